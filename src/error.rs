@@ -1,0 +1,106 @@
+//! The library's error type: every variant names where the problem is (a
+//! file, a field, a contact, a robot) and what is wrong, in one line.
+
+use std::path::PathBuf;
+
+/// Result alias for the library.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong reading inputs or solving.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// A JSON file is not well formed or does not match the schema.
+    #[error("{}: line {line} column {column}: {message}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the problem.
+        line: usize,
+        /// 1-based column of the problem.
+        column: usize,
+        /// What serde said, e.g. "unknown field `tips`".
+        message: String,
+    },
+    /// A value in an input file is well formed but wrong (units, length, range, reference).
+    #[error("{}: {field}: {message}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The field, as a JSON path such as `contacts[2].joints`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A URDF file could not be parsed or uses a feature basecal does not support.
+    #[error("{}: {message}", path.display())]
+    Urdf {
+        /// The URDF file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The contact geometry of a robot does not determine its pose.
+    #[error("robot '{robot}': {message}")]
+    Degenerate {
+        /// The robot whose contacts are degenerate.
+        robot: String,
+        /// Why.
+        message: String,
+    },
+    /// A solver cannot be applied to these readings.
+    #[error("method '{method}': {message}")]
+    NotApplicable {
+        /// The solver.
+        method: String,
+        /// Why it cannot run.
+        message: String,
+    },
+    /// Inverse kinematics did not reach the target.
+    #[error(
+        "inverse kinematics for tip '{tip_link}' did not converge after {iterations} iterations: \
+         {position_error_m:.3e} m, {rotation_error_rad:.3e} rad from the target"
+    )]
+    IkNotConverged {
+        /// The tip link.
+        tip_link: String,
+        /// Iterations used.
+        iterations: usize,
+        /// Remaining position error.
+        position_error_m: f64,
+        /// Remaining rotation error (0 for position-only IK).
+        rotation_error_rad: f64,
+    },
+    /// A joint vector has the wrong length for the chain.
+    #[error("chain to '{tip_link}' has {expected} joints, got {got} values")]
+    JointCount {
+        /// The tip link of the chain.
+        tip_link: String,
+        /// Number of moving joints in the chain.
+        expected: usize,
+        /// Number of values given.
+        got: usize,
+    },
+}
+
+impl Error {
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(
+        path: impl Into<PathBuf>,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Invalid {
+            path: path.into(),
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}

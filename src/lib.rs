@@ -1,0 +1,16 @@
+//! basecal: locate one robot's base in another's through a calibration stand.
+//!
+//! Data flow: readings (from a real stand or the twin) → [`readings::Readings`]
+//! (validated, robots loaded from URDF) → [`solve::solve`] (`paper`, `rigid`,
+//! `ml`) → [`solve::Solution`] → [`report`] (text, JSON, URDF, ROS 2).
+//! See ARCHITECTURE.md.
+
+pub mod error;
+pub mod pose;
+pub mod readings;
+pub mod report;
+pub mod robot;
+pub mod solve;
+pub mod stand;
+
+pub use error::{Error, Result};

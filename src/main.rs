@@ -1,0 +1,113 @@
+//! The `basecal` command line: parses arguments and calls the library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use clap::{Parser, Subcommand, ValueEnum};
+
+use basecal::readings::Readings;
+use basecal::report;
+use basecal::robot::urdf::load_chain;
+use basecal::solve::{Method, SolveOptions, solve};
+
+/// Locate one robot's base in another's from calibration-stand readings.
+#[derive(Debug, Parser)]
+#[command(name = "basecal", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Solve a readings file (basecal/readings@1) for the base transforms.
+    Solve {
+        /// The readings file.
+        file: PathBuf,
+        /// The solver.
+        #[arg(long, value_enum, default_value = "ml")]
+        method: Method,
+        /// Print the basecal/solution@1 JSON instead of a table.
+        #[arg(long, conflicts_with = "format")]
+        json: bool,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "text")]
+        format: OutputFormat,
+        /// Assume a levelled stand (4 DOF) even where the contacts give 6.
+        #[arg(long)]
+        assume_levelled: bool,
+    },
+    /// Print the tip pose of a URDF chain at the given joint values (rad, m).
+    Fk {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// The tip link.
+        #[arg(long)]
+        tip: String,
+        /// Joint values from base to tip.
+        #[arg(allow_negative_numbers = true)]
+        joints: Vec<f64>,
+    },
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum OutputFormat {
+    /// A readable table.
+    Text,
+    /// A URDF fixed `<joint>` per transform.
+    Urdf,
+    /// ROS 2 static_transform_publisher commands.
+    Ros2,
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Solve {
+            file,
+            method,
+            json,
+            format,
+            assume_levelled,
+        } => {
+            let readings = Readings::load(&file)?;
+            let solution = solve(&readings, method, &SolveOptions { assume_levelled })
+                .with_context(|| format!("{}", file.display()))?;
+            let text = match (json, format) {
+                (true, _) => report::to_json(&solution) + "\n",
+                (false, OutputFormat::Text) => report::to_text(&solution),
+                (false, OutputFormat::Urdf) => report::to_urdf(&solution, &readings),
+                (false, OutputFormat::Ros2) => report::to_ros2(&solution, &readings),
+            };
+            print!("{text}");
+        }
+        Command::Fk { urdf, tip, joints } => {
+            let model = load_chain(&urdf, &tip)?;
+            let pose = model
+                .chain
+                .forward(&joints)
+                .with_context(|| format!("{}", urdf.display()))?;
+            print!("{}", report::fk_text(&model.chain, &joints, &pose));
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn cli_definition_is_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
+}

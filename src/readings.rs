@@ -1,0 +1,656 @@
+//! The readings file `basecal/readings@1` (FORMATS.md): read, validate, write.
+//!
+//! [`ReadingsFile`] mirrors the JSON one to one (strict: unknown fields are
+//! errors, except inside `meta`). [`Readings`] is the validated form the
+//! solvers use: robots loaded from their URDF, contacts typed, sigmas filled
+//! with their defaults, truths keyed by robot.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::pose::{Pose, PoseRecord};
+use crate::robot::JointKind;
+use crate::robot::urdf::{RobotModel, load_chain};
+use crate::stand::{CupReading, StandGeometry, StandSigma};
+
+/// The `format` value of a readings file.
+pub const READINGS_FORMAT: &str = "basecal/readings@1";
+
+/// Largest plausible magnitude of a position (tip, slide, rod length), m.
+/// Larger values are taken for a unit mistake (millimetres).
+pub const MAX_PLAUSIBLE_DISTANCE_M: f64 = 100.0;
+
+/// A readings file as written on disk.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReadingsFile {
+    /// Always [`READINGS_FORMAT`].
+    pub format: String,
+    /// The robot whose base frame the answers are expressed in.
+    pub reference: String,
+    /// Robot name → its nominal kinematic model.
+    pub robots: BTreeMap<String, RobotEntry>,
+    /// The built stand's offsets; all optional, default 0.
+    #[serde(default)]
+    pub stand: StandGeometry,
+    /// 1σ standard deviations weighting the `ml` solver; defaults in [`Sigma::default`].
+    #[serde(default)]
+    pub sigma: SigmaEntry,
+    /// One entry per touch.
+    pub contacts: Vec<ContactEntry>,
+    /// Optional truths, keyed `<reference>_from_<robot>`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub truth: BTreeMap<String, PoseRecord>,
+    /// Free-form metadata.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub meta: Option<serde_json::Value>,
+}
+
+/// A robot's nominal model in a readings file.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotEntry {
+    /// URDF path, relative to the readings file's folder or absolute.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<String>,
+    /// The link whose origin is the needle tip centre.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_link: Option<String>,
+}
+
+/// The optional `sigma` object; missing values take the defaults of [`Sigma`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SigmaEntry {
+    /// Revolute joint reading, rad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_rad: Option<f64>,
+    /// Prismatic joint reading, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_m: Option<f64>,
+    /// Tip position read directly from a controller, per axis, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_m: Option<f64>,
+    /// Laser range finder, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slide_m: Option<f64>,
+    /// Angle sensor, rad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rod_angle_rad: Option<f64>,
+    /// Displacement sensor, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rod_length_m: Option<f64>,
+    /// Seating repeatability of the needle in a cup, per axis, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seat_m: Option<f64>,
+}
+
+/// The cup a contact touched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CupName {
+    /// The cup at the rod tip.
+    Rod,
+    /// The cup on the sliding table.
+    Slide,
+}
+
+/// One touch as written in a readings file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactEntry {
+    /// The robot that touched.
+    pub robot: String,
+    /// The cup it touched.
+    pub cup: CupName,
+    /// Table position along the rail, m.
+    pub slide_m: f64,
+    /// Rod angle, rad (rod cup only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rod_angle_rad: Option<f64>,
+    /// Rod length, m (rod cup only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rod_length_m: Option<f64>,
+    /// Joint readings from base to tip, rad or m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joints: Option<Vec<f64>>,
+    /// Needle tip in the robot's base frame, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_m: Option<[f64; 3]>,
+    /// Free-form metadata (the twin writes truth and seating error here).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub meta: Option<serde_json::Value>,
+}
+
+/// The 1σ values used by the `ml` solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sigma {
+    /// Revolute joint reading, rad (default 1e-5).
+    pub joint_rad: f64,
+    /// Prismatic joint reading, m (default 1e-6).
+    pub joint_m: f64,
+    /// Tip position read from a controller, per axis, m (default 5e-5).
+    pub tip_m: f64,
+    /// The stand's sensors (defaults: slide 5e-5 m, angle 2e-5 rad, length 1e-5 m).
+    pub stand: StandSigma,
+    /// Seating repeatability, per axis, m (default 2e-5).
+    pub seat_m: f64,
+}
+
+impl Default for Sigma {
+    fn default() -> Self {
+        Sigma {
+            joint_rad: 1e-5,
+            joint_m: 1e-6,
+            tip_m: 5e-5,
+            stand: StandSigma {
+                slide_m: 5e-5,
+                rod_angle_rad: 2e-5,
+                rod_length_m: 1e-5,
+            },
+            seat_m: 2e-5,
+        }
+    }
+}
+
+impl Sigma {
+    /// The 1σ of one joint reading of the given kind.
+    pub fn joint(&self, kind: JointKind) -> f64 {
+        match kind {
+            JointKind::Revolute => self.joint_rad,
+            JointKind::Prismatic => self.joint_m,
+        }
+    }
+
+    /// The entry that writes these values.
+    pub fn to_entry(&self) -> SigmaEntry {
+        SigmaEntry {
+            joint_rad: Some(self.joint_rad),
+            joint_m: Some(self.joint_m),
+            tip_m: Some(self.tip_m),
+            slide_m: Some(self.stand.slide_m),
+            rod_angle_rad: Some(self.stand.rod_angle_rad),
+            rod_length_m: Some(self.stand.rod_length_m),
+            seat_m: Some(self.seat_m),
+        }
+    }
+}
+
+/// What a contact measured of the needle tip.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Measurement {
+    /// Joint readings, in chain order; the tip follows from forward kinematics.
+    Joints(Vec<f64>),
+    /// The tip position in the robot's base frame, m.
+    Tip([f64; 3]),
+}
+
+/// A validated contact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contact {
+    /// The robot that touched.
+    pub robot: String,
+    /// The cup and the stand readings.
+    pub reading: CupReading,
+    /// The robot's measurement.
+    pub measurement: Measurement,
+}
+
+/// A validated readings file.
+#[derive(Debug, Clone)]
+pub struct Readings {
+    /// Where it was read from (for messages).
+    pub path: PathBuf,
+    /// The reference robot.
+    pub reference: String,
+    /// Robot name → its model (`None` when all its contacts give `tip_m`).
+    pub robots: BTreeMap<String, Option<RobotModel>>,
+    /// The stand's offsets.
+    pub stand: StandGeometry,
+    /// The 1σ values.
+    pub sigma: Sigma,
+    /// The contacts, in file order (indices match `contacts[i]` in the file).
+    pub contacts: Vec<Contact>,
+    /// Robot name → the true `reference_from_robot`, where the file gives it.
+    pub truth: BTreeMap<String, Pose>,
+}
+
+impl Readings {
+    /// Reads and validates a readings file.
+    pub fn load(path: &Path) -> Result<Readings> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file = parse_readings(&text, path)?;
+        let folder = path.parent().unwrap_or(Path::new("."));
+        Readings::from_file(&file, path, folder)
+    }
+
+    /// Validates a parsed readings file; URDF paths resolve against `folder`.
+    pub fn from_file(file: &ReadingsFile, path: &Path, folder: &Path) -> Result<Readings> {
+        Validator { path }.validate(file, folder)
+    }
+
+    /// Indices of the contacts of one robot.
+    pub fn contacts_of<'a>(
+        &'a self,
+        robot: &'a str,
+    ) -> impl Iterator<Item = (usize, &'a Contact)> + 'a {
+        self.contacts
+            .iter()
+            .enumerate()
+            .filter(move |(_, c)| c.robot == robot)
+    }
+
+    /// The robots other than the reference, in name order.
+    pub fn other_robots(&self) -> impl Iterator<Item = &str> {
+        self.robots
+            .keys()
+            .map(String::as_str)
+            .filter(move |name| *name != self.reference)
+    }
+}
+
+/// Parses the JSON of a readings file, with errors naming the field path and line.
+pub fn parse_readings(text: &str, path: &Path) -> Result<ReadingsFile> {
+    parse_json(text, path)
+}
+
+/// Parses JSON into `T` with errors naming file, field path, line and column.
+pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
+    let mut deserializer = serde_json::Deserializer::from_str(text);
+    let parsed: std::result::Result<T, _> = serde_path_to_error::deserialize(&mut deserializer);
+    let value = parsed.map_err(|e| {
+        let field = e.path().to_string();
+        let inner = e.into_inner();
+        let message = strip_position(&inner.to_string());
+        let message = if field.is_empty() || field == "." {
+            message
+        } else {
+            format!("{field}: {message}")
+        };
+        Error::Json {
+            path: path.to_path_buf(),
+            line: inner.line(),
+            column: inner.column(),
+            message,
+        }
+    })?;
+    deserializer.end().map_err(|e| Error::Json {
+        path: path.to_path_buf(),
+        line: e.line(),
+        column: e.column(),
+        message: strip_position(&e.to_string()),
+    })?;
+    Ok(value)
+}
+
+/// serde_json appends " at line L column C"; we print the position ourselves.
+fn strip_position(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(index) => message[..index].to_string(),
+        None => message.to_string(),
+    }
+}
+
+/// Writes a readings file as pretty JSON; refuses to overwrite unless `overwrite`.
+pub fn write_readings(file: &ReadingsFile, path: &Path, overwrite: bool) -> Result<()> {
+    let text =
+        serde_json::to_string_pretty(file).map_err(|e| Error::invalid(path, "", e.to_string()))?;
+    write_new_file(path, &(text + "\n"), overwrite)
+}
+
+/// Writes `text` to `path`; an existing file is an error unless `overwrite`.
+pub fn write_new_file(path: &Path, text: &str, overwrite: bool) -> Result<()> {
+    use std::io::Write;
+    let io_error = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut options = std::fs::OpenOptions::new();
+    options.write(true);
+    if overwrite {
+        options.create(true).truncate(true);
+    } else {
+        options.create_new(true);
+    }
+    let mut handle = options.open(path).map_err(|source| {
+        if source.kind() == std::io::ErrorKind::AlreadyExists {
+            Error::invalid(
+                path,
+                "",
+                "file exists; not overwriting it (pass --force to replace it)",
+            )
+        } else {
+            io_error(source)
+        }
+    })?;
+    handle.write_all(text.as_bytes()).map_err(io_error)?;
+    handle.sync_all().map_err(io_error)
+}
+
+struct Validator<'a> {
+    path: &'a Path,
+}
+
+impl Validator<'_> {
+    fn err(&self, field: impl Into<String>, message: impl Into<String>) -> Error {
+        Error::invalid(self.path, field, message)
+    }
+
+    fn finite(&self, field: &str, value: f64) -> Result<()> {
+        if value.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("{value} is not a finite number")))
+        }
+    }
+
+    fn distance(&self, field: &str, value: f64) -> Result<()> {
+        self.finite(field, value)?;
+        if value.abs() > MAX_PLAUSIBLE_DISTANCE_M {
+            return Err(self.err(
+                field,
+                format!("{value} m is beyond {MAX_PLAUSIBLE_DISTANCE_M} m: is it in millimetres? values are in metres"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate(&self, file: &ReadingsFile, folder: &Path) -> Result<Readings> {
+        if file.format != READINGS_FORMAT {
+            return Err(self.err(
+                "format",
+                format!("expected \"{READINGS_FORMAT}\", got \"{}\"", file.format),
+            ));
+        }
+        let robot_names = || file.robots.keys().cloned().collect::<Vec<_>>().join(", ");
+        if !file.robots.contains_key(&file.reference) {
+            return Err(self.err(
+                "reference",
+                format!(
+                    "'{}' is not one of the robots ({})",
+                    file.reference,
+                    robot_names()
+                ),
+            ));
+        }
+        if file.robots.len() < 2 {
+            return Err(self.err(
+                "robots",
+                "at least two robots are needed (the reference and one more)",
+            ));
+        }
+        let sigma = self.sigma(&file.sigma)?;
+        self.stand(&file.stand)?;
+
+        let mut robots = BTreeMap::new();
+        for (name, entry) in &file.robots {
+            let needs_model = file
+                .contacts
+                .iter()
+                .any(|c| &c.robot == name && c.joints.is_some());
+            let model = match (&entry.urdf, &entry.tip_link) {
+                (Some(urdf), Some(tip_link)) => {
+                    let urdf_path = folder.join(urdf);
+                    let model = load_chain(&urdf_path, tip_link)
+                        .map_err(|e| self.err(format!("robots.{name}.urdf"), e.to_string()))?;
+                    Some(model)
+                }
+                (Some(_), None) => {
+                    return Err(self.err(
+                        format!("robots.{name}.tip_link"),
+                        "required when urdf is given",
+                    ));
+                }
+                (None, Some(_)) => {
+                    return Err(self.err(
+                        format!("robots.{name}.urdf"),
+                        "required when tip_link is given",
+                    ));
+                }
+                (None, None) if needs_model => {
+                    return Err(self.err(
+                        format!("robots.{name}"),
+                        "has contacts with joints but no urdf and tip_link to compute the tip",
+                    ));
+                }
+                (None, None) => None,
+            };
+            robots.insert(name.clone(), model);
+        }
+
+        let mut contacts = Vec::with_capacity(file.contacts.len());
+        for (index, entry) in file.contacts.iter().enumerate() {
+            contacts.push(self.contact(index, entry, &robots, &robot_names)?);
+        }
+        for name in file.robots.keys() {
+            let count = contacts.iter().filter(|c| &c.robot == name).count();
+            if count < 2 {
+                return Err(self.err(
+                    "contacts",
+                    format!("robot '{name}' has {count} contact(s); at least 2 are needed"),
+                ));
+            }
+        }
+
+        let mut truth = BTreeMap::new();
+        for (key, record) in &file.truth {
+            let field = format!("truth.{key}");
+            let robot = key
+                .strip_prefix(&format!("{}_from_", file.reference))
+                .filter(|robot| *robot != file.reference && file.robots.contains_key(*robot))
+                .ok_or_else(|| {
+                    self.err(
+                        &field,
+                        format!(
+                            "keys are '{}_from_<robot>' with <robot> one of ({})",
+                            file.reference,
+                            robot_names()
+                        ),
+                    )
+                })?;
+            for (i, value) in record.xyz_m.iter().chain(&record.rpy_rad).enumerate() {
+                self.finite(&format!("{field}[{i}]"), *value)?;
+            }
+            truth.insert(robot.to_string(), record.to_pose());
+        }
+
+        Ok(Readings {
+            path: self.path.to_path_buf(),
+            reference: file.reference.clone(),
+            robots,
+            stand: file.stand,
+            sigma,
+            contacts,
+            truth,
+        })
+    }
+
+    fn sigma(&self, entry: &SigmaEntry) -> Result<Sigma> {
+        let defaults = Sigma::default();
+        let pick = |name: &str, value: Option<f64>, default: f64| -> Result<f64> {
+            let value = value.unwrap_or(default);
+            if !(value.is_finite() && value > 0.0) {
+                return Err(self.err(
+                    format!("sigma.{name}"),
+                    format!("{value} must be a positive finite 1σ"),
+                ));
+            }
+            Ok(value)
+        };
+        Ok(Sigma {
+            joint_rad: pick("joint_rad", entry.joint_rad, defaults.joint_rad)?,
+            joint_m: pick("joint_m", entry.joint_m, defaults.joint_m)?,
+            tip_m: pick("tip_m", entry.tip_m, defaults.tip_m)?,
+            stand: StandSigma {
+                slide_m: pick("slide_m", entry.slide_m, defaults.stand.slide_m)?,
+                rod_angle_rad: pick(
+                    "rod_angle_rad",
+                    entry.rod_angle_rad,
+                    defaults.stand.rod_angle_rad,
+                )?,
+                rod_length_m: pick(
+                    "rod_length_m",
+                    entry.rod_length_m,
+                    defaults.stand.rod_length_m,
+                )?,
+            },
+            seat_m: pick("seat_m", entry.seat_m, defaults.seat_m)?,
+        })
+    }
+
+    fn stand(&self, stand: &StandGeometry) -> Result<()> {
+        for i in 0..3 {
+            self.distance(&format!("stand.slide_cup_m[{i}]"), stand.slide_cup_m[i])?;
+            self.distance(&format!("stand.rod_pivot_m[{i}]"), stand.rod_pivot_m[i])?;
+        }
+        self.distance("stand.rod_cup_rise_m", stand.rod_cup_rise_m)
+    }
+
+    fn contact(
+        &self,
+        index: usize,
+        entry: &ContactEntry,
+        robots: &BTreeMap<String, Option<RobotModel>>,
+        robot_names: &dyn Fn() -> String,
+    ) -> Result<Contact> {
+        let at = |field: &str| format!("contacts[{index}].{field}");
+        let Some(model) = robots.get(&entry.robot) else {
+            return Err(self.err(
+                at("robot"),
+                format!(
+                    "unknown robot '{}' (robots: {})",
+                    entry.robot,
+                    robot_names()
+                ),
+            ));
+        };
+        self.distance(&at("slide_m"), entry.slide_m)?;
+        let reading = match entry.cup {
+            CupName::Slide => {
+                for (name, value) in [
+                    ("rod_angle_rad", entry.rod_angle_rad),
+                    ("rod_length_m", entry.rod_length_m),
+                ] {
+                    if value.is_some() {
+                        return Err(self.err(
+                            at(name),
+                            "is only read for the rod cup; this contact is on the slide cup",
+                        ));
+                    }
+                }
+                CupReading::Slide {
+                    slide_m: entry.slide_m,
+                }
+            }
+            CupName::Rod => {
+                let rod_angle_rad = entry
+                    .rod_angle_rad
+                    .ok_or_else(|| self.err(at("rod_angle_rad"), "required for the rod cup"))?;
+                let rod_length_m = entry
+                    .rod_length_m
+                    .ok_or_else(|| self.err(at("rod_length_m"), "required for the rod cup"))?;
+                self.finite(&at("rod_angle_rad"), rod_angle_rad)?;
+                if rod_angle_rad.abs() > std::f64::consts::TAU {
+                    return Err(self.err(
+                        at("rod_angle_rad"),
+                        format!("{rod_angle_rad} rad is more than a full turn: is it in degrees? values are in radians"),
+                    ));
+                }
+                self.distance(&at("rod_length_m"), rod_length_m)?;
+                if rod_length_m <= 0.0 {
+                    return Err(self.err(
+                        at("rod_length_m"),
+                        format!("{rod_length_m} m must be positive"),
+                    ));
+                }
+                CupReading::Rod {
+                    slide_m: entry.slide_m,
+                    rod_angle_rad,
+                    rod_length_m,
+                }
+            }
+        };
+        let measurement = match (&entry.joints, &entry.tip_m) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    at("joints"),
+                    "give exactly one of joints and tip_m, not both",
+                ));
+            }
+            (None, None) => {
+                return Err(self.err(at("joints"), "give exactly one of joints and tip_m"));
+            }
+            (None, Some(tip)) => {
+                for (i, value) in tip.iter().enumerate() {
+                    self.distance(&at(&format!("tip_m[{i}]")), *value)?;
+                }
+                Measurement::Tip(*tip)
+            }
+            (Some(joints), None) => {
+                let Some(model) = model else {
+                    return Err(
+                        self.err(at("joints"), format!("robot '{}' has no urdf", entry.robot))
+                    );
+                };
+                let chain = &model.chain;
+                if joints.len() != chain.dof() {
+                    return Err(self.err(
+                        at("joints"),
+                        format!(
+                            "{} values, but the chain of '{}' from '{}' to '{}' has {} joints ({})",
+                            joints.len(),
+                            entry.robot,
+                            chain.base_link,
+                            chain.tip_link,
+                            chain.dof(),
+                            chain
+                                .joints
+                                .iter()
+                                .map(|j| j.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
+                }
+                for (i, (value, joint)) in joints.iter().zip(&chain.joints).enumerate() {
+                    let field = at(&format!("joints[{i}]"));
+                    self.finite(&field, *value)?;
+                    if *value < joint.lower || *value > joint.upper {
+                        let unit = match joint.kind {
+                            JointKind::Revolute => "rad",
+                            JointKind::Prismatic => "m",
+                        };
+                        let hint = match joint.kind {
+                            JointKind::Revolute if value.abs() > std::f64::consts::TAU => {
+                                ": is it in degrees? values are in radians"
+                            }
+                            JointKind::Prismatic if value.abs() > 10.0 => {
+                                ": is it in millimetres? values are in metres"
+                            }
+                            _ => "",
+                        };
+                        return Err(self.err(
+                            field,
+                            format!(
+                                "{value} {unit} is outside the limits [{}, {}] of joint '{}'{hint}",
+                                joint.lower, joint.upper, joint.name
+                            ),
+                        ));
+                    }
+                }
+                Measurement::Joints(joints.clone())
+            }
+        };
+        Ok(Contact {
+            robot: entry.robot.clone(),
+            reading,
+            measurement,
+        })
+    }
+}

@@ -1,0 +1,349 @@
+//! Robot kinematic models: the serial chain from a URDF's root link to a tip
+//! link, forward kinematics, the geometric Jacobian and damped-least-squares
+//! inverse kinematics with joint limits.
+//!
+//! The chain is built from URDF in [`urdf`]; everything here is plain math on
+//! the [`Chain`].
+
+pub mod urdf;
+
+use nalgebra::{
+    DMatrix, DVector, Matrix3xX, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
+};
+
+use crate::error::{Error, Result};
+use crate::pose::Pose;
+
+/// The kind of motion of a moving joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis, rad (URDF `revolute` and `continuous`).
+    Revolute,
+    /// Translation along the axis, m (URDF `prismatic`).
+    Prismatic,
+}
+
+/// A moving joint of a chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainJoint {
+    /// URDF joint name.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Unit axis in the joint frame.
+    pub axis: Unit<Vector3<f64>>,
+    /// Lower limit, rad or m (`-inf` for continuous joints).
+    pub lower: f64,
+    /// Upper limit, rad or m (`+inf` for continuous joints).
+    pub upper: f64,
+}
+
+/// One step of the chain: a fixed origin transform, then optionally a joint's motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// URDF joint name (fixed or moving).
+    pub joint_name: String,
+    /// `parent_link_from_joint`: the URDF `<origin>` of the joint.
+    pub parent_from_joint: Pose,
+    /// Index into [`Chain::joints`] if the joint moves.
+    pub moving: Option<usize>,
+    /// Name of the child link.
+    pub child_link: String,
+}
+
+/// A serial kinematic chain from a base link to a tip link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// The root link of the chain (the robot's base frame).
+    pub base_link: String,
+    /// The tip link (the needle tip centre for basecal robots).
+    pub tip_link: String,
+    /// The segments from base to tip.
+    pub segments: Vec<Segment>,
+    /// The moving joints in order from base to tip; joint vectors use this order.
+    pub joints: Vec<ChainJoint>,
+}
+
+/// Options of [`Chain::inverse_kinematics`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkOptions {
+    /// Solve position only (3 equations) instead of the full pose (6). Default false.
+    pub position_only: bool,
+    /// Position tolerance, m. Default 1e-10.
+    pub tolerance_m: f64,
+    /// Rotation tolerance, rad. Default 1e-10.
+    pub tolerance_rad: f64,
+    /// Maximum number of iterations. Default 200.
+    pub max_iterations: usize,
+    /// Damping λ of `Δq = Jᵀ(JJᵀ + λ²I)⁻¹e`, in the units of the error. Default 1e-3.
+    pub damping: f64,
+    /// Largest joint step per iteration, rad or m. Default 0.2.
+    pub max_step: f64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        IkOptions {
+            position_only: false,
+            tolerance_m: 1e-10,
+            tolerance_rad: 1e-10,
+            max_iterations: 200,
+            damping: 1e-3,
+            max_step: 0.2,
+        }
+    }
+}
+
+impl Chain {
+    /// Number of moving joints.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    fn check_len(&self, q: &[f64]) -> Result<()> {
+        if q.len() != self.dof() {
+            return Err(Error::JointCount {
+                tip_link: self.tip_link.clone(),
+                expected: self.dof(),
+                got: q.len(),
+            });
+        }
+        Ok(())
+    }
+
+    fn joint_motion(joint: &ChainJoint, value: f64) -> Pose {
+        match joint.kind {
+            JointKind::Revolute => Pose::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&joint.axis, value),
+            ),
+            JointKind::Prismatic => Pose::from_parts(
+                Translation3::from(joint.axis.into_inner() * value),
+                UnitQuaternion::identity(),
+            ),
+        }
+    }
+
+    /// Forward kinematics: `base_from_tip` at joint values `q`.
+    pub fn forward(&self, q: &[f64]) -> Result<Pose> {
+        self.check_len(q)?;
+        let mut base_from_link = Pose::identity();
+        for segment in &self.segments {
+            base_from_link *= segment.parent_from_joint;
+            if let Some(index) = segment.moving {
+                base_from_link *= Self::joint_motion(&self.joints[index], q[index]);
+            }
+        }
+        Ok(base_from_link)
+    }
+
+    /// Forward kinematics and the geometric Jacobian of the tip, both in the base frame.
+    ///
+    /// Rows 0..3 are the tip's linear velocity, rows 3..6 its angular velocity,
+    /// per unit joint velocity.
+    pub fn forward_with_jacobian(&self, q: &[f64]) -> Result<(Pose, Matrix6xX<f64>)> {
+        self.check_len(q)?;
+        let mut base_from_link = Pose::identity();
+        // Joint axis (base frame) and origin of each moving joint.
+        let mut axes = Vec::with_capacity(self.dof());
+        for segment in &self.segments {
+            base_from_link *= segment.parent_from_joint;
+            if let Some(index) = segment.moving {
+                let joint = &self.joints[index];
+                let axis_base = base_from_link.rotation * joint.axis.into_inner();
+                axes.push((joint.kind, axis_base, base_from_link.translation.vector));
+                base_from_link *= Self::joint_motion(joint, q[index]);
+            }
+        }
+        let tip = base_from_link.translation.vector;
+        let mut jacobian = Matrix6xX::zeros(self.dof());
+        for (column, (kind, axis, origin)) in axes.iter().enumerate() {
+            let (linear, angular) = match kind {
+                JointKind::Revolute => (axis.cross(&(tip - origin)), *axis),
+                JointKind::Prismatic => (*axis, Vector3::zeros()),
+            };
+            jacobian
+                .fixed_view_mut::<3, 1>(0, column)
+                .copy_from(&linear);
+            jacobian
+                .fixed_view_mut::<3, 1>(3, column)
+                .copy_from(&angular);
+        }
+        Ok((base_from_link, jacobian))
+    }
+
+    /// The tip position (base frame) and its 3×n position Jacobian.
+    pub fn position_jacobian(&self, q: &[f64]) -> Result<(Vector3<f64>, Matrix3xX<f64>)> {
+        let (pose, jacobian) = self.forward_with_jacobian(q)?;
+        Ok((
+            pose.translation.vector,
+            jacobian.fixed_rows::<3>(0).into_owned(),
+        ))
+    }
+
+    /// Joint values clamped into their limits.
+    pub fn clamp_to_limits(&self, q: &mut [f64]) {
+        for (value, joint) in q.iter_mut().zip(&self.joints) {
+            *value = value.clamp(joint.lower, joint.upper);
+        }
+    }
+
+    /// The first joint whose value lies outside its limits, with that value.
+    pub fn first_out_of_limits(&self, q: &[f64]) -> Option<(usize, f64)> {
+        q.iter()
+            .zip(&self.joints)
+            .position(|(value, joint)| *value < joint.lower || *value > joint.upper)
+            .map(|index| (index, q[index]))
+    }
+
+    /// Damped-least-squares inverse kinematics from the start `q_start`, with
+    /// joints kept within their limits. Returns joint values whose tip reaches
+    /// `base_from_target` within the tolerances of `options`.
+    pub fn inverse_kinematics(
+        &self,
+        base_from_target: &Pose,
+        q_start: &[f64],
+        options: &IkOptions,
+    ) -> Result<Vec<f64>> {
+        self.check_len(q_start)?;
+        let mut q = q_start.to_vec();
+        self.clamp_to_limits(&mut q);
+        let rows = if options.position_only { 3 } else { 6 };
+        let mut position_error_m = f64::INFINITY;
+        let mut rotation_error_rad = f64::INFINITY;
+        for _ in 0..options.max_iterations {
+            let (pose, jacobian) = self.forward_with_jacobian(&q)?;
+            let dp = base_from_target.translation.vector - pose.translation.vector;
+            let dr = (base_from_target.rotation * pose.rotation.inverse()).scaled_axis();
+            position_error_m = dp.norm();
+            rotation_error_rad = if options.position_only {
+                0.0
+            } else {
+                dr.norm()
+            };
+            if position_error_m <= options.tolerance_m
+                && rotation_error_rad <= options.tolerance_rad
+            {
+                return Ok(q);
+            }
+            let error = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
+            let e = DVector::from_iterator(rows, error.iter().take(rows).copied());
+            let j = DMatrix::from_fn(rows, self.dof(), |r, c| jacobian[(r, c)]);
+            let jjt = &j * j.transpose() + DMatrix::identity(rows, rows) * options.damping.powi(2);
+            let Some(solved) = jjt.lu().solve(&e) else {
+                break;
+            };
+            let mut dq = j.transpose() * solved;
+            let largest = dq.amax();
+            if largest > options.max_step {
+                dq *= options.max_step / largest;
+            }
+            for (value, step) in q.iter_mut().zip(dq.iter()) {
+                *value += step;
+            }
+            self.clamp_to_limits(&mut q);
+        }
+        Err(Error::IkNotConverged {
+            tip_link: self.tip_link.clone(),
+            iterations: options.max_iterations,
+            position_error_m,
+            rotation_error_rad,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A planar two-link arm: link lengths 1 and 0.5 about z, then a prismatic z.
+    fn planar_arm() -> Chain {
+        let revolute = |name: &str| ChainJoint {
+            name: name.into(),
+            kind: JointKind::Revolute,
+            axis: Vector3::z_axis(),
+            lower: -3.0,
+            upper: 3.0,
+        };
+        Chain {
+            base_link: "base".into(),
+            tip_link: "tip".into(),
+            joints: vec![
+                revolute("j1"),
+                revolute("j2"),
+                ChainJoint {
+                    name: "j3".into(),
+                    kind: JointKind::Prismatic,
+                    axis: -Vector3::z_axis(),
+                    lower: 0.0,
+                    upper: 0.2,
+                },
+            ],
+            segments: vec![
+                Segment {
+                    joint_name: "j1".into(),
+                    parent_from_joint: Pose::identity(),
+                    moving: Some(0),
+                    child_link: "l1".into(),
+                },
+                Segment {
+                    joint_name: "j2".into(),
+                    parent_from_joint: Pose::translation(1.0, 0.0, 0.0),
+                    moving: Some(1),
+                    child_link: "l2".into(),
+                },
+                Segment {
+                    joint_name: "j3".into(),
+                    parent_from_joint: Pose::translation(0.5, 0.0, 0.0),
+                    moving: Some(2),
+                    child_link: "l3".into(),
+                },
+                Segment {
+                    joint_name: "tool".into(),
+                    parent_from_joint: Pose::translation(0.0, 0.0, -0.1),
+                    moving: None,
+                    child_link: "tip".into(),
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn forward_planar_arm() {
+        let chain = planar_arm();
+        let pose = chain
+            .forward(&[std::f64::consts::FRAC_PI_2, 0.0, 0.05])
+            .unwrap();
+        let p = pose.translation.vector;
+        assert!((p - Vector3::new(0.0, 1.5, -0.15)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn wrong_joint_count_is_an_error() {
+        let err = planar_arm().forward(&[0.0]).unwrap_err().to_string();
+        assert_eq!(err, "chain to 'tip' has 3 joints, got 1 values");
+    }
+
+    #[test]
+    fn ik_respects_limits_and_reports_failure() {
+        let chain = planar_arm();
+        // Out of reach (2 m): IK must fail, not return garbage.
+        let target = Pose::translation(2.0, 0.0, -0.1);
+        let options = IkOptions {
+            position_only: true,
+            ..IkOptions::default()
+        };
+        let err = chain
+            .inverse_kinematics(&target, &[0.1, 0.1, 0.0], &options)
+            .unwrap_err();
+        assert!(err.to_string().contains("did not converge"), "{err}");
+        // Reachable: converges within tolerance and within limits.
+        let target = Pose::translation(0.9, 0.7, -0.2);
+        let q = chain
+            .inverse_kinematics(&target, &[0.1, 0.5, 0.0], &options)
+            .unwrap();
+        assert!(chain.first_out_of_limits(&q).is_none());
+        let reached = chain.forward(&q).unwrap().translation.vector;
+        assert!((reached - target.translation.vector).norm() < 1e-10);
+    }
+}

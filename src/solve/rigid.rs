@@ -1,0 +1,135 @@
+//! `rigid`: closed-form least squares between seat points (stand frame) and
+//! tips (robot base frame) for each robot, then composed.
+//!
+//! 6 DOF: Horn/Umeyama via SVD of the cross-covariance, reflection-safe.
+//! Levelled 4 DOF: yaw from the 2-D Procrustes angle of the horizontal
+//! components, translation from the centroids.
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+use super::{
+    Dof, Observation, Solution, SolveOptions, TransformEstimate, choose_dof, levelled_note,
+    observations,
+};
+use crate::error::{Error, Result};
+use crate::pose::{Pose, rot_z};
+use crate::readings::Readings;
+
+/// Least-squares `robot_from_stand` in 6 DOF: minimises `Σ|R·q + t − p|²`.
+pub fn fit_full(observations: &[Observation]) -> Option<Pose> {
+    let n = observations.len() as f64;
+    let q_mean = observations
+        .iter()
+        .map(|o| o.seat_point_stand_m)
+        .sum::<Vector3<f64>>()
+        / n;
+    let p_mean = observations
+        .iter()
+        .map(|o| o.tip_base_m)
+        .sum::<Vector3<f64>>()
+        / n;
+    let cross: Matrix3<f64> = observations
+        .iter()
+        .map(|o| (o.seat_point_stand_m - q_mean) * (o.tip_base_m - p_mean).transpose())
+        .sum();
+    let svd = cross.svd(true, true);
+    let u = svd.u?;
+    let v = svd.v_t?.transpose();
+    let mut correction = Matrix3::identity();
+    if (v * u.transpose()).determinant() < 0.0 {
+        correction[(2, 2)] = -1.0;
+    }
+    let rotation_matrix = v * correction * u.transpose();
+    let rotation = UnitQuaternion::from_matrix(&rotation_matrix);
+    let translation = p_mean - rotation * q_mean;
+    Some(Pose::from_parts(translation.into(), rotation))
+}
+
+/// Least-squares `robot_from_stand` in 4 DOF (`R = Rz(ψ)`): minimises `Σ|Rz(ψ)·q + t − p|²`.
+pub fn fit_levelled(observations: &[Observation]) -> Pose {
+    let n = observations.len() as f64;
+    let q_mean = observations
+        .iter()
+        .map(|o| o.seat_point_stand_m)
+        .sum::<Vector3<f64>>()
+        / n;
+    let p_mean = observations
+        .iter()
+        .map(|o| o.tip_base_m)
+        .sum::<Vector3<f64>>()
+        / n;
+    let (mut sin_sum, mut cos_sum) = (0.0, 0.0);
+    for o in observations {
+        let q = o.seat_point_stand_m - q_mean;
+        let p = o.tip_base_m - p_mean;
+        sin_sum += q.x * p.y - q.y * p.x;
+        cos_sum += q.x * p.x + q.y * p.y;
+    }
+    let rotation = rot_z(sin_sum.atan2(cos_sum));
+    let translation = p_mean - rotation * q_mean;
+    Pose::from_parts(translation.into(), rotation)
+}
+
+/// Fits one robot's `robot_from_stand` with the DOF its contacts allow.
+pub fn fit_robot(
+    robot: &str,
+    observations: &[Observation],
+    options: &SolveOptions,
+) -> Result<(Pose, Dof)> {
+    let dof = choose_dof(robot, observations, options)?;
+    let pose = match dof {
+        Dof::Full6 => fit_full(observations).ok_or_else(|| Error::Degenerate {
+            robot: robot.to_string(),
+            message: "the SVD of the contact cross-covariance failed".to_string(),
+        })?,
+        Dof::Levelled4 => fit_levelled(observations),
+    };
+    Ok((pose, dof))
+}
+
+/// `rigid` on a readings file.
+pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
+    let mut notes = Vec::new();
+    let mut fitted = Vec::new();
+    for robot in readings.robots.keys() {
+        let obs = observations(readings, robot)?;
+        let (pose, dof) = fit_robot(robot, &obs, options)?;
+        if dof == Dof::Levelled4 {
+            notes.push(levelled_note(robot, obs.len(), options.assume_levelled));
+        }
+        fitted.push((robot.clone(), pose, dof, obs));
+    }
+    let Some((_, reference_from_stand, reference_dof, _)) =
+        fitted.iter().find(|(name, ..)| *name == readings.reference)
+    else {
+        return Err(Error::invalid(&readings.path, "reference", "no contacts"));
+    };
+    let transforms = fitted
+        .iter()
+        .filter(|(name, ..)| *name != readings.reference)
+        .map(|(name, robot_from_stand, dof, _)| TransformEstimate {
+            reference: readings.reference.clone(),
+            robot: name.clone(),
+            dof: if *dof == Dof::Full6 && *reference_dof == Dof::Full6 {
+                Dof::Full6
+            } else {
+                Dof::Levelled4
+            },
+            reference_from_robot: reference_from_stand * robot_from_stand.inverse(),
+            std: None,
+            error: None,
+        })
+        .collect();
+    let residuals: Vec<(&Pose, &[Observation])> = fitted
+        .iter()
+        .map(|(_, pose, _, obs)| (pose, obs.as_slice()))
+        .collect();
+    Ok(Solution {
+        method: super::Method::Rigid,
+        transforms,
+        residual_rms_m: Some(super::residual_rms(&residuals)),
+        chi2_per_dof: None,
+        suspects: Vec::new(),
+        notes,
+    })
+}
