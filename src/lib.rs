@@ -6,6 +6,7 @@
 //! See ARCHITECTURE.md.
 
 pub mod error;
+pub mod paper;
 pub mod pose;
 pub mod readings;
 pub mod report;
