@@ -1,0 +1,122 @@
+//! Helpers shared by the integration tests: paths, seeded random numbers,
+//! and synthetic readings built from known poses.
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use basecal::pose::{Pose, PoseRecord, pose_from_xyz_rpy};
+use basecal::readings::{ContactEntry, CupName, READINGS_FORMAT, ReadingsFile, Readings, RobotEntry, SigmaEntry};
+use basecal::stand::{CupReading, StandGeometry};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A shipped robot's URDF.
+pub fn robot_urdf(name: &str) -> PathBuf {
+    repo().join("assets/robots").join(name).join("robot.urdf")
+}
+
+/// A shipped readings file.
+pub fn shipped_readings(name: &str) -> PathBuf {
+    repo().join("scenes/readings").join(name)
+}
+
+/// The seeded generator every test uses.
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// A uniform value in [lo, hi).
+pub fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+    rng.random_range(lo..hi)
+}
+
+/// A synthetic set-up: true poses of the stand and of each robot base in a world frame.
+pub struct Setup {
+    pub world_from_stand: Pose,
+    pub world_from_base: BTreeMap<String, Pose>,
+    pub stand: StandGeometry,
+    pub contacts: Vec<(String, CupReading)>,
+}
+
+impl Setup {
+    /// The true `reference_from_robot`.
+    pub fn truth(&self, reference: &str, robot: &str) -> Pose {
+        self.world_from_base[reference].inverse() * self.world_from_base[robot]
+    }
+
+    /// The exact tip of a contact in its robot's base frame.
+    pub fn tip(&self, robot: &str, reading: &CupReading) -> nalgebra::Vector3<f64> {
+        let seat = self.stand.seat_point(reading);
+        let base_from_stand = self.world_from_base[robot].inverse() * self.world_from_stand;
+        base_from_stand.transform_point(&seat.into()).coords
+    }
+
+    /// A readings file with exact `tip_m` measurements and the truths.
+    pub fn readings_file(&self, reference: &str) -> ReadingsFile {
+        let robots = self
+            .world_from_base
+            .keys()
+            .map(|name| (name.clone(), RobotEntry::default()))
+            .collect();
+        let contacts = self
+            .contacts
+            .iter()
+            .map(|(robot, reading)| contact_entry(robot, reading, None, Some(self.tip(robot, reading).into())))
+            .collect();
+        let truth = self
+            .world_from_base
+            .keys()
+            .filter(|name| *name != reference)
+            .map(|name| (format!("{reference}_from_{name}"), PoseRecord::from_pose(&self.truth(reference, name))))
+            .collect();
+        ReadingsFile {
+            format: READINGS_FORMAT.to_string(),
+            reference: reference.to_string(),
+            robots,
+            stand: self.stand,
+            sigma: SigmaEntry::default(),
+            contacts,
+            truth,
+            meta: None,
+        }
+    }
+}
+
+/// A contact entry from a typed reading.
+pub fn contact_entry(robot: &str, reading: &CupReading, joints: Option<Vec<f64>>, tip_m: Option<[f64; 3]>) -> ContactEntry {
+    let (cup, slide_m, rod_angle_rad, rod_length_m) = match *reading {
+        CupReading::Slide { slide_m } => (CupName::Slide, slide_m, None, None),
+        CupReading::Rod { slide_m, rod_angle_rad, rod_length_m } => {
+            (CupName::Rod, slide_m, Some(rod_angle_rad), Some(rod_length_m))
+        }
+    };
+    ContactEntry { robot: robot.to_string(), cup, slide_m, rod_angle_rad, rod_length_m, joints, tip_m, meta: None }
+}
+
+/// Validates an in-memory readings file (URDF paths resolve against the repository root).
+pub fn validate(file: &ReadingsFile) -> Readings {
+    Readings::from_file(file, Path::new("<test>"), &repo()).expect("valid readings")
+}
+
+/// A random pose: translation within ±`reach_m`, yaw anywhere, roll and pitch within ±`tilt_rad`.
+pub fn random_pose(rng: &mut ChaCha8Rng, reach_m: f64, tilt_rad: f64) -> Pose {
+    let t = [uniform(rng, -reach_m, reach_m), uniform(rng, -reach_m, reach_m), uniform(rng, -0.5, 0.5)];
+    let rpy = if tilt_rad > 0.0 {
+        [uniform(rng, -tilt_rad, tilt_rad), uniform(rng, -tilt_rad, tilt_rad), uniform(rng, -3.1, 3.1)]
+    } else {
+        [0.0, 0.0, uniform(rng, -3.1, 3.1)]
+    };
+    pose_from_xyz_rpy(t, rpy)
+}
+
+/// A random built stand (offsets of a few centimetres).
+pub fn random_stand(rng: &mut ChaCha8Rng) -> StandGeometry {
+    let mut v = || uniform(rng, -0.05, 0.05);
+    StandGeometry { slide_cup_m: [v(), v(), v()], rod_pivot_m: [v(), v(), v()], rod_cup_rise_m: v() }
+}
