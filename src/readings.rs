@@ -223,7 +223,7 @@ impl Readings {
     pub fn load(path: &Path) -> Result<Readings> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
-            source,
+            error: source,
         })?;
         let file = parse_readings(&text, path)?;
         let folder = path.parent().unwrap_or(Path::new("."));
@@ -309,7 +309,7 @@ pub fn write_new_file(path: &Path, text: &str, overwrite: bool) -> Result<()> {
     use std::io::Write;
     let io_error = |source| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error: source,
     };
     let mut options = std::fs::OpenOptions::new();
     options.write(true);

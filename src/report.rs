@@ -132,6 +132,16 @@ pub fn to_text(solution: &Solution) -> String {
     out
 }
 
+/// A value with 9 decimals (nanometres, nanoradians), without a sign on zero.
+fn fixed9(value: f64) -> String {
+    let text = format!("{value:.9}");
+    if text.starts_with('-') && text[1..].chars().all(|c| c == '0' || c == '.') {
+        text[1..].to_string()
+    } else {
+        text
+    }
+}
+
 fn frame_name(readings: &Readings, robot: &str) -> String {
     match readings.robots.get(robot).and_then(Option::as_ref) {
         Some(model) => format!("{robot}_{}", model.chain.base_link),
@@ -170,8 +180,13 @@ pub fn to_urdf(solution: &Solution, readings: &Readings) -> String {
         );
         let _ = writeln!(
             out,
-            "  <origin xyz=\"{:.9} {:.9} {:.9}\" rpy=\"{:.9} {:.9} {:.9}\"/>",
-            p.x, p.y, p.z, rpy[0], rpy[1], rpy[2]
+            "  <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
+            fixed9(p.x),
+            fixed9(p.y),
+            fixed9(p.z),
+            fixed9(rpy[0]),
+            fixed9(rpy[1]),
+            fixed9(rpy[2])
         );
         let _ = writeln!(out, "</joint>");
     }
@@ -186,13 +201,13 @@ pub fn to_ros2(solution: &Solution, readings: &Readings) -> String {
         let rpy = rpy_from_rotation(&t.reference_from_robot.rotation);
         let _ = writeln!(
             out,
-            "ros2 run tf2_ros static_transform_publisher --x {:.9} --y {:.9} --z {:.9} --roll {:.9} --pitch {:.9} --yaw {:.9} --frame-id {} --child-frame-id {}",
-            p.x,
-            p.y,
-            p.z,
-            rpy[0],
-            rpy[1],
-            rpy[2],
+            "ros2 run tf2_ros static_transform_publisher --x {} --y {} --z {} --roll {} --pitch {} --yaw {} --frame-id {} --child-frame-id {}",
+            fixed9(p.x),
+            fixed9(p.y),
+            fixed9(p.z),
+            fixed9(rpy[0]),
+            fixed9(rpy[1]),
+            fixed9(rpy[2]),
             frame_name(readings, &t.reference),
             frame_name(readings, &t.robot)
         );

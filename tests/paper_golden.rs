@@ -15,10 +15,17 @@ fn load(name: &str) -> Readings {
 
 #[test]
 fn projection_parameters_reproduce_table_4() {
-    for (file, px, py, pz) in [("paper-exp1.json", 4.0, -1.0, 1.0), ("paper-exp2.json", 6.0, -4.0, 1.0)] {
+    for (file, px, py, pz) in [
+        ("paper-exp1.json", 4.0, -1.0, 1.0),
+        ("paper-exp2.json", 6.0, -4.0, 1.0),
+    ] {
         let readings = load(file);
         let p = paper::project(&readings, "scara").unwrap();
-        assert!((p.gamma_z_rad - 1.5708).abs() < 1e-4, "{file}: γz {}", p.gamma_z_rad);
+        assert!(
+            (p.gamma_z_rad - 1.5708).abs() < 1e-4,
+            "{file}: γz {}",
+            p.gamma_z_rad
+        );
         for (name, got, want) in [
             ("Px1", p.px1_m, px),
             ("Py1", p.py1_m, py),
@@ -47,8 +54,15 @@ fn every_method_recovers_the_noise_free_experiments() {
         for method in Method::ALL {
             let solution = solve(&readings, method, &SolveOptions::default()).unwrap();
             let e = solution.transforms[0].error.unwrap();
-            assert!(e.tran_m < 1e-9 && e.rot_rad < 1e-9 && e.rot_geodesic_rad < 1e-9, "{file} {method:?}: {e:?}");
-            assert_eq!(solution.transforms[0].dof.count(), 4, "2 contacts per robot: levelled");
+            assert!(
+                e.tran_m < 1e-9 && e.rot_rad < 1e-9 && e.rot_geodesic_rad < 1e-9,
+                "{file} {method:?}: {e:?}"
+            );
+            assert_eq!(
+                solution.transforms[0].dof.count(),
+                4,
+                "2 contacts per robot: levelled"
+            );
         }
     }
 }
@@ -58,14 +72,25 @@ fn noisy_tables_give_errors_of_table_5_size() {
     // Table 5: e_rot 1e-4..5.4e-4 rad, e_tran 0.14..0.36 mm from one noise draw each.
     // The same draws (Table 2, rounded to 1e-4 rad) must give errors of that order
     // for every method: under 1 mm and 1e-3 rad, and not exact.
-    for file in ["paper-exp1-lambda0.1.json", "paper-exp1-lambda0.5.json", "paper-exp2-lambda0.1.json", "paper-exp2-lambda0.5.json"] {
+    for file in [
+        "paper-exp1-lambda0.1.json",
+        "paper-exp1-lambda0.5.json",
+        "paper-exp2-lambda0.1.json",
+        "paper-exp2-lambda0.5.json",
+    ] {
         let readings = load(file);
         for method in Method::ALL {
             let solution = solve(&readings, method, &SolveOptions::default()).unwrap();
             let e = solution.transforms[0].error.unwrap();
-            assert!(e.tran_m < 1e-3 && e.rot_rad < 1e-3, "{file} {method:?}: {e:?}");
+            assert!(
+                e.tran_m < 1e-3 && e.rot_rad < 1e-3,
+                "{file} {method:?}: {e:?}"
+            );
             assert!(e.tran_m > 1e-6, "{file} {method:?}: noise must show: {e:?}");
-            assert!(solution.suspects.is_empty(), "{file} {method:?}: corrected tables are plausible");
+            assert!(
+                solution.suspects.is_empty(),
+                "{file} {method:?}: corrected tables are plausible"
+            );
         }
     }
 }
@@ -74,19 +99,42 @@ fn noisy_tables_give_errors_of_table_5_size() {
 fn ml_flags_the_misprints_of_table_2() {
     // Experiment 1, λ = 0.5: P2 joint 2 printed +1.5710. P1 and P2 are the
     // reference arm's only contacts, so ml names one of them.
-    let solution = solve(&load("paper-exp1-lambda0.5-literal.json"), Method::Ml, &SolveOptions::default()).unwrap();
+    let solution = solve(
+        &load("paper-exp1-lambda0.5-literal.json"),
+        Method::Ml,
+        &SolveOptions::default(),
+    )
+    .unwrap();
     assert!(solution.chi2_per_dof.unwrap() > 1e3);
     assert_eq!(solution.suspects.len(), 1, "{:?}", solution.suspects);
     assert_eq!(solution.suspects[0].robot, "arm6");
     assert!([0, 1].contains(&solution.suspects[0].contact_index));
-    assert!(solution.notes.iter().any(|n| n.contains("implausible residuals for arm6") && n.contains("check contacts[0] and contacts[1]")));
+    assert!(
+        solution
+            .notes
+            .iter()
+            .any(|n| n.contains("implausible residuals for arm6")
+                && n.contains("check contacts[0] and contacts[1]"))
+    );
 
     // Experiment 2, λ = 0.5: P2 joint 2 printed -1.7509 and R1 joint 1 -0.6183:
     // both robots are flagged.
-    let solution = solve(&load("paper-exp2-lambda0.5-literal.json"), Method::Ml, &SolveOptions::default()).unwrap();
+    let solution = solve(
+        &load("paper-exp2-lambda0.5-literal.json"),
+        Method::Ml,
+        &SolveOptions::default(),
+    )
+    .unwrap();
     let robots: Vec<&str> = solution.suspects.iter().map(|s| s.robot.as_str()).collect();
-    assert!(robots.contains(&"arm6") && robots.contains(&"scara"), "{robots:?}");
-    let scara = solution.suspects.iter().find(|s| s.robot == "scara").unwrap();
+    assert!(
+        robots.contains(&"arm6") && robots.contains(&"scara"),
+        "{robots:?}"
+    );
+    let scara = solution
+        .suspects
+        .iter()
+        .find(|s| s.robot == "scara")
+        .unwrap();
     assert!([2, 3].contains(&scara.contact_index));
     assert!(scara.residual_sigma > 5.0);
 }

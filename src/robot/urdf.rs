@@ -31,7 +31,7 @@ pub struct RobotModel {
 pub fn load_chain(urdf_path: &Path, tip_link: &str) -> Result<RobotModel> {
     let text = std::fs::read_to_string(urdf_path).map_err(|source| Error::Io {
         path: urdf_path.to_path_buf(),
-        source,
+        error: source,
     })?;
     let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::Urdf {
         path: urdf_path.to_path_buf(),

@@ -6,7 +6,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use basecal::pose::{Pose, PoseRecord, pose_from_xyz_rpy};
-use basecal::readings::{ContactEntry, CupName, READINGS_FORMAT, ReadingsFile, Readings, RobotEntry, SigmaEntry};
+use basecal::readings::{
+    ContactEntry, CupName, READINGS_FORMAT, Readings, ReadingsFile, RobotEntry, SigmaEntry,
+};
 use basecal::stand::{CupReading, StandGeometry};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -67,13 +69,20 @@ impl Setup {
         let contacts = self
             .contacts
             .iter()
-            .map(|(robot, reading)| contact_entry(robot, reading, None, Some(self.tip(robot, reading).into())))
+            .map(|(robot, reading)| {
+                contact_entry(robot, reading, None, Some(self.tip(robot, reading).into()))
+            })
             .collect();
         let truth = self
             .world_from_base
             .keys()
             .filter(|name| *name != reference)
-            .map(|name| (format!("{reference}_from_{name}"), PoseRecord::from_pose(&self.truth(reference, name))))
+            .map(|name| {
+                (
+                    format!("{reference}_from_{name}"),
+                    PoseRecord::from_pose(&self.truth(reference, name)),
+                )
+            })
             .collect();
         ReadingsFile {
             format: READINGS_FORMAT.to_string(),
@@ -89,14 +98,35 @@ impl Setup {
 }
 
 /// A contact entry from a typed reading.
-pub fn contact_entry(robot: &str, reading: &CupReading, joints: Option<Vec<f64>>, tip_m: Option<[f64; 3]>) -> ContactEntry {
+pub fn contact_entry(
+    robot: &str,
+    reading: &CupReading,
+    joints: Option<Vec<f64>>,
+    tip_m: Option<[f64; 3]>,
+) -> ContactEntry {
     let (cup, slide_m, rod_angle_rad, rod_length_m) = match *reading {
         CupReading::Slide { slide_m } => (CupName::Slide, slide_m, None, None),
-        CupReading::Rod { slide_m, rod_angle_rad, rod_length_m } => {
-            (CupName::Rod, slide_m, Some(rod_angle_rad), Some(rod_length_m))
-        }
+        CupReading::Rod {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+        } => (
+            CupName::Rod,
+            slide_m,
+            Some(rod_angle_rad),
+            Some(rod_length_m),
+        ),
     };
-    ContactEntry { robot: robot.to_string(), cup, slide_m, rod_angle_rad, rod_length_m, joints, tip_m, meta: None }
+    ContactEntry {
+        robot: robot.to_string(),
+        cup,
+        slide_m,
+        rod_angle_rad,
+        rod_length_m,
+        joints,
+        tip_m,
+        meta: None,
+    }
 }
 
 /// Validates an in-memory readings file (URDF paths resolve against the repository root).
@@ -106,9 +136,17 @@ pub fn validate(file: &ReadingsFile) -> Readings {
 
 /// A random pose: translation within ±`reach_m`, yaw anywhere, roll and pitch within ±`tilt_rad`.
 pub fn random_pose(rng: &mut ChaCha8Rng, reach_m: f64, tilt_rad: f64) -> Pose {
-    let t = [uniform(rng, -reach_m, reach_m), uniform(rng, -reach_m, reach_m), uniform(rng, -0.5, 0.5)];
+    let t = [
+        uniform(rng, -reach_m, reach_m),
+        uniform(rng, -reach_m, reach_m),
+        uniform(rng, -0.5, 0.5),
+    ];
     let rpy = if tilt_rad > 0.0 {
-        [uniform(rng, -tilt_rad, tilt_rad), uniform(rng, -tilt_rad, tilt_rad), uniform(rng, -3.1, 3.1)]
+        [
+            uniform(rng, -tilt_rad, tilt_rad),
+            uniform(rng, -tilt_rad, tilt_rad),
+            uniform(rng, -3.1, 3.1),
+        ]
     } else {
         [0.0, 0.0, uniform(rng, -3.1, 3.1)]
     };
@@ -118,5 +156,9 @@ pub fn random_pose(rng: &mut ChaCha8Rng, reach_m: f64, tilt_rad: f64) -> Pose {
 /// A random built stand (offsets of a few centimetres).
 pub fn random_stand(rng: &mut ChaCha8Rng) -> StandGeometry {
     let mut v = || uniform(rng, -0.05, 0.05);
-    StandGeometry { slide_cup_m: [v(), v(), v()], rod_pivot_m: [v(), v(), v()], rod_cup_rise_m: v() }
+    StandGeometry {
+        slide_cup_m: [v(), v(), v()],
+        rod_pivot_m: [v(), v(), v()],
+        rod_cup_rise_m: v(),
+    }
 }

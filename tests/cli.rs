@@ -1,0 +1,172 @@
+//! The command line: `solve` in every output format and `fk`, run as a user
+//! runs them.
+
+mod common;
+
+use std::process::{Command, Output};
+
+use common::*;
+use serde_json::Value;
+
+fn basecal(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_basecal"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .unwrap()
+}
+
+fn stdout_of(args: &[&str]) -> String {
+    let output = basecal(args);
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8(output.stdout).unwrap()
+}
+
+#[test]
+fn solve_prints_a_table_with_errors_against_truth() {
+    let text = stdout_of(&["solve", "scenes/readings/paper-exp1-lambda0.1.json"]);
+    assert!(text.starts_with("method ml"), "{text}");
+    assert!(text.contains("arm6_from_scara  (4 DOF)"), "{text}");
+    assert!(
+        text.contains("yaw rad") && text.contains("assumed"),
+        "{text}"
+    );
+    assert!(text.contains("error vs truth: e_tran"), "{text}");
+    assert!(
+        text.contains("note: levelled stand assumed for scara"),
+        "{text}"
+    );
+}
+
+#[test]
+fn solve_json_is_a_solution_file() {
+    for method in ["paper", "rigid", "ml"] {
+        let text = stdout_of(&[
+            "solve",
+            "scenes/readings/paper-exp2.json",
+            "--method",
+            method,
+            "--json",
+        ]);
+        let value: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(value["format"], "basecal/solution@1");
+        assert_eq!(value["method"], method);
+        let t = &value["transforms"][0];
+        assert_eq!(t["reference"], "arm6");
+        assert_eq!(t["robot"], "scara");
+        assert_eq!(t["dof"], 4);
+        let xyz: Vec<f64> = serde_json::from_value(t["pose"]["xyz_m"].clone()).unwrap();
+        assert!(
+            (xyz[0] - 6.0).abs() < 1e-9
+                && (xyz[1] + 4.0).abs() < 1e-9
+                && (xyz[2] - 1.0).abs() < 1e-9
+        );
+        let matrix: Vec<Vec<f64>> = serde_json::from_value(t["pose"]["matrix"].clone()).unwrap();
+        assert!(
+            (matrix[0][1] + 1.0).abs() < 1e-9
+                && (matrix[1][0] - 1.0).abs() < 1e-9
+                && matrix[3] == [0.0, 0.0, 0.0, 1.0]
+        );
+        assert!(t["pose"]["quat_xyzw"].as_array().unwrap().len() == 4);
+        assert!(t["error"]["tran_m"].as_f64().unwrap() < 1e-9);
+        assert!(t["error"]["rot_geodesic_rad"].is_f64());
+        assert_eq!(t["std"].is_object(), method == "ml");
+        assert_eq!(value["chi2_per_dof"].is_f64(), method == "ml");
+        assert!(value["notes"].is_array());
+        assert!(!text.contains("NaN") && !text.contains("null"), "{text}");
+    }
+}
+
+#[test]
+fn solve_writes_urdf_and_ros2_snippets() {
+    let urdf = stdout_of(&[
+        "solve",
+        "scenes/readings/paper-exp1.json",
+        "--format",
+        "urdf",
+    ]);
+    assert!(
+        urdf.contains("<joint name=\"arm6_to_scara\" type=\"fixed\">"),
+        "{urdf}"
+    );
+    assert!(
+        urdf.contains("<parent link=\"arm6_base_link\"/>")
+            && urdf.contains("<child link=\"scara_base_link\"/>")
+    );
+    assert!(
+        urdf.contains("xyz=\"4.000000000 -1.000000000 1.000000000\""),
+        "{urdf}"
+    );
+    assert!(
+        urdf.contains("rpy=\"0.000000000 0.000000000 1.570796327\""),
+        "{urdf}"
+    );
+    let ros2 = stdout_of(&[
+        "solve",
+        "scenes/readings/paper-exp1.json",
+        "--format",
+        "ros2",
+    ]);
+    assert!(
+        ros2.starts_with(
+            "ros2 run tf2_ros static_transform_publisher --x 4.000000000 --y -1.000000000"
+        ),
+        "{ros2}"
+    );
+    assert!(
+        ros2.contains("--frame-id arm6_base_link --child-frame-id scara_base_link"),
+        "{ros2}"
+    );
+}
+
+#[test]
+fn json_and_format_conflict() {
+    let output = basecal(&[
+        "solve",
+        "scenes/readings/paper-exp1.json",
+        "--json",
+        "--format",
+        "urdf",
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("cannot be used with"));
+}
+
+#[test]
+fn fk_prints_the_tip_pose() {
+    let text = stdout_of(&[
+        "fk",
+        "assets/robots/paper-6r/robot.urdf",
+        "--tip",
+        "needle_tip",
+        "0.6283",
+        "-1.5707963",
+        "0",
+        "0",
+        "1.5707963",
+        "0",
+    ]);
+    assert!(
+        text.contains("xyz_m       1.173090     0.852267     1.300000"),
+        "{text}"
+    );
+    assert!(text.contains("rpy_rad     3.141593"), "{text}");
+    assert!(text.contains("matrix"));
+    let output = basecal(&[
+        "fk",
+        "assets/robots/paper-6r/robot.urdf",
+        "--tip",
+        "needle_tip",
+        "0.1",
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("robot.urdf: chain to 'needle_tip' has 6 joints, got 1 values"),
+        "{stderr}"
+    );
+}
