@@ -13,5 +13,6 @@ pub mod report;
 pub mod robot;
 pub mod solve;
 pub mod stand;
+pub mod synthetic;
 
 pub use error::{Error, Result};

@@ -20,6 +20,9 @@
 //! opposite, and its R1/R2 labels swap). For experiment 2 the paper's θ and
 //! L were computed from experiment 1's joint values, so ours differ.
 
+// The paper's printed, rounded values (1.5708, 1.0472) are data, not π/2, π/3.
+#![allow(clippy::approx_constant)]
+
 use std::collections::BTreeMap;
 use std::f64::consts::FRAC_PI_2;
 

@@ -2,6 +2,8 @@
 //! stderr naming the file, the field or contact, and what is wrong; never a
 //! panic.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use std::path::Path;

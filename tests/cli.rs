@@ -1,6 +1,8 @@
 //! The command line: `solve` in every output format and `fk`, run as a user
 //! runs them.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use std::process::{Command, Output};

@@ -2,6 +2,8 @@
 //! readings example parses with the strict schema, and a solution file
 //! carries every field of the solution example with the same types.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use basecal::readings::parse_readings;

@@ -2,6 +2,9 @@
 //! Table 3, UR5e matches its published zero pose, the geometric Jacobian
 //! matches finite differences, and IK reaches targets within joint limits.
 
+// Table 3 prints q1 = 1.0472 (π/3 rounded): data, not a constant.
+#![allow(clippy::approx_constant, clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use basecal::pose::rpy_from_rotation;

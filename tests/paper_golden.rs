@@ -3,6 +3,9 @@
 //! 1e-4, and every method recovers the truth; on Table 2's noisy joint values
 //! the errors are of the size of Table 5.
 
+// Table 4 prints γz = 1.5708 (π/2 rounded): data, not a constant.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
+
 mod common;
 
 use basecal::readings::Readings;

@@ -2,6 +2,8 @@
 //! `cargo run --example paper_readings -- --force` writes (re-mint them with
 //! that command after changing src/paper.rs or the paper robots).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use basecal::paper::{VARIANTS, experiment, file_name, readings_file, stand_placement};

@@ -2,6 +2,8 @@
 //! and 1e-9 rad): levelled 4-DOF with 2 contacts per robot, and tilted 6-DOF
 //! with 3+ contacts per robot, where assuming a levelled stand is wrong.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use basecal::pose::PoseError;

@@ -1,6 +1,8 @@
 //! URDF features basecal does not support, and broken URDFs, are errors that
 //! name the file and the problem.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use basecal::robot::urdf::load_chain;
 use std::path::Path;
 

@@ -25,6 +25,10 @@ use crate::readings::Readings;
 pub const IMPLAUSIBLE_P: f64 = 1e-3;
 
 const MAX_ITERATIONS: usize = 50;
+/// A Gauss-Newton step shorter than this (m and rad mixed) ends the iteration.
+const STEP_TOLERANCE: f64 = 1e-12;
+/// A relative χ² improvement below this ends the iteration.
+const CHI2_TOLERANCE: f64 = 1e-10;
 
 /// The ML fit of one robot.
 #[derive(Debug, Clone, PartialEq)]
@@ -154,9 +158,13 @@ pub fn fit_robot(
         let Some((candidate, candidate_normal)) = accepted else {
             break;
         };
+        let improvement = normal.chi2 - candidate_normal.chi2;
         pose = candidate;
         normal = candidate_normal;
-        if step.norm() * scale < 1e-14 {
+        // Converged: the step is below a picometre / picoradian, or χ² no longer falls.
+        if step.norm() * scale < STEP_TOLERANCE
+            || improvement <= CHI2_TOLERANCE * (1.0 + normal.chi2)
+        {
             break;
         }
     }

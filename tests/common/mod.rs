@@ -1,6 +1,6 @@
 //! Helpers shared by the integration tests: paths, seeded random numbers,
 //! and synthetic readings built from known poses.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -1,0 +1,258 @@
+//! Synthetic readings without physics: tips from the nominal models by IK,
+//! stand readings from the stand model, and optional seeded Gaussian noise on
+//! every sensor and on the seating. Used by tests, benchmarks and fast
+//! studies; it is not the twin (no contact, no servo, no as-built error).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::error::Result;
+use crate::pose::{Pose, PoseRecord, pose_from_xyz_rpy, rotation_from_rpy};
+use crate::readings::{ContactEntry, CupName, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma};
+use crate::robot::urdf::load_chain;
+use crate::robot::{Chain, IkOptions};
+use crate::stand::{CupReading, StandGeometry};
+
+/// A robot of a synthetic set-up.
+#[derive(Debug, Clone)]
+pub struct SyntheticRobot {
+    /// Name in the readings file.
+    pub name: String,
+    /// Its URDF.
+    pub urdf_path: PathBuf,
+    /// The chain to `needle_tip`.
+    pub chain: Chain,
+    /// True pose of its base.
+    pub world_from_base: Pose,
+    /// Reach each cup with the needle pointing straight down (full-pose IK);
+    /// otherwise position-only IK.
+    pub needle_down: bool,
+    /// Joint values IK starts from.
+    pub ik_start: Vec<f64>,
+}
+
+/// A synthetic set-up: the stand and the robots in a world frame, and a contact plan.
+#[derive(Debug, Clone)]
+pub struct SyntheticSetup {
+    /// The built stand.
+    pub stand: StandGeometry,
+    /// True pose of the stand.
+    pub world_from_stand: Pose,
+    /// The robots; the first is the reference.
+    pub robots: Vec<SyntheticRobot>,
+    /// Contacts: (robot index, true stand readings).
+    pub plan: Vec<(usize, CupReading)>,
+}
+
+fn gaussian<R: Rng>(rng: &mut R, sigma: f64) -> f64 {
+    let unit: f64 = StandardNormal.sample(rng);
+    sigma * unit
+}
+
+impl SyntheticSetup {
+    /// The true `reference_from_robot` of robot `index`.
+    pub fn truth(&self, index: usize) -> Pose {
+        self.robots[0].world_from_base.inverse() * self.robots[index].world_from_base
+    }
+
+    /// The joint values that put the needle tip on `world_point` (m).
+    pub fn reach(
+        &self,
+        robot: &SyntheticRobot,
+        world_point: &Vector3<f64>,
+        start: &[f64],
+    ) -> Result<Vec<f64>> {
+        let base_point = robot
+            .world_from_base
+            .inverse_transform_point(&(*world_point).into());
+        let rotation = if robot.needle_down {
+            robot.world_from_base.rotation.inverse()
+                * rotation_from_rpy([std::f64::consts::PI, 0.0, 0.0])
+        } else {
+            UnitQuaternion::identity()
+        };
+        let target = Pose::from_parts(base_point.coords.into(), rotation);
+        let options = IkOptions {
+            position_only: !robot.needle_down,
+            ..IkOptions::default()
+        };
+        robot.chain.inverse_kinematics(&target, start, &options)
+    }
+
+    /// The seat point of a planned contact in the world frame, m.
+    pub fn world_seat_point(&self, reading: &CupReading) -> Vector3<f64> {
+        self.world_from_stand
+            .transform_point(&self.stand.seat_point(reading).into())
+            .coords
+    }
+
+    /// Joint values at the exact seat point of every planned contact.
+    pub fn nominal_joints(&self) -> Result<Vec<Vec<f64>>> {
+        self.plan
+            .iter()
+            .map(|(index, reading)| {
+                let robot = &self.robots[*index];
+                self.reach(robot, &self.world_seat_point(reading), &robot.ik_start)
+            })
+            .collect()
+    }
+
+    /// A readings file of the plan. With `noise`, the tip is displaced from
+    /// the seat point by the seating σ, and every joint and stand reading
+    /// gets its σ of Gaussian noise; `nominal` (from [`Self::nominal_joints`])
+    /// starts the IK. The file's `sigma` is the noise model's (or the
+    /// defaults without noise); truths are included.
+    pub fn readings<R: Rng>(
+        &self,
+        nominal: &[Vec<f64>],
+        mut noise: Option<(&Sigma, &mut R)>,
+    ) -> Result<ReadingsFile> {
+        let mut contacts = Vec::with_capacity(self.plan.len());
+        for ((index, reading), start) in self.plan.iter().zip(nominal) {
+            let robot = &self.robots[*index];
+            let seat = self.world_seat_point(reading);
+            let (joints, measured) = match noise.as_mut() {
+                None => (start.clone(), *reading),
+                Some((sigma, rng)) => {
+                    let seating = Vector3::new(
+                        gaussian(rng, sigma.seat_m),
+                        gaussian(rng, sigma.seat_m),
+                        gaussian(rng, sigma.seat_m),
+                    );
+                    let q_true = self.reach(robot, &(seat + seating), start)?;
+                    let joints = q_true
+                        .iter()
+                        .zip(&robot.chain.joints)
+                        .map(|(q, joint)| q + gaussian(rng, sigma.joint(joint.kind)))
+                        .collect();
+                    let stand = &sigma.stand;
+                    let measured = match *reading {
+                        CupReading::Slide { slide_m } => CupReading::Slide {
+                            slide_m: slide_m + gaussian(rng, stand.slide_m),
+                        },
+                        CupReading::Rod {
+                            slide_m,
+                            rod_angle_rad,
+                            rod_length_m,
+                        } => CupReading::Rod {
+                            slide_m: slide_m + gaussian(rng, stand.slide_m),
+                            rod_angle_rad: rod_angle_rad + gaussian(rng, stand.rod_angle_rad),
+                            rod_length_m: rod_length_m + gaussian(rng, stand.rod_length_m),
+                        },
+                    };
+                    (joints, measured)
+                }
+            };
+            contacts.push(contact_entry(&robot.name, &measured, joints));
+        }
+        let reference = &self.robots[0].name;
+        let truth = (1..self.robots.len())
+            .map(|i| {
+                (
+                    format!("{reference}_from_{}", self.robots[i].name),
+                    PoseRecord::from_pose(&self.truth(i)),
+                )
+            })
+            .collect();
+        let robots = self
+            .robots
+            .iter()
+            .map(|robot| {
+                let entry = RobotEntry {
+                    urdf: Some(robot.urdf_path.display().to_string()),
+                    tip_link: Some(robot.chain.tip_link.clone()),
+                };
+                (robot.name.clone(), entry)
+            })
+            .collect::<BTreeMap<_, _>>();
+        let sigma = noise.map(|(sigma, _)| *sigma).unwrap_or_default();
+        Ok(ReadingsFile {
+            format: READINGS_FORMAT.to_string(),
+            reference: reference.clone(),
+            robots,
+            stand: self.stand,
+            sigma: sigma.to_entry(),
+            contacts,
+            truth,
+            meta: Some(serde_json::json!({ "source": "synthetic (no physics)" })),
+        })
+    }
+}
+
+/// A contact entry with joint readings.
+pub fn contact_entry(robot: &str, reading: &CupReading, joints: Vec<f64>) -> ContactEntry {
+    let (cup, slide_m, rod_angle_rad, rod_length_m) = match *reading {
+        CupReading::Slide { slide_m } => (CupName::Slide, slide_m, None, None),
+        CupReading::Rod {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+        } => (
+            CupName::Rod,
+            slide_m,
+            Some(rod_angle_rad),
+            Some(rod_length_m),
+        ),
+    };
+    ContactEntry {
+        robot: robot.to_string(),
+        cup,
+        slide_m,
+        rod_angle_rad,
+        rod_length_m,
+        joints: Some(joints),
+        tip_m: None,
+        meta: None,
+    }
+}
+
+/// A UR5e (reference) and a 0.65 m SCARA about 3 m apart on a stand tilted
+/// by about 0.3°, three contacts each (6 DOF); `robots` is the folder of the
+/// shipped robot models.
+pub fn ur5e_scara_setup(robots: &Path) -> Result<SyntheticSetup> {
+    let ur5e = robots.join("ur5e/robot.urdf");
+    let scara = robots.join("scara-650/robot.urdf");
+    let rod = |slide_m, rod_angle_rad, rod_length_m| CupReading::Rod {
+        slide_m,
+        rod_angle_rad,
+        rod_length_m,
+    };
+    Ok(SyntheticSetup {
+        stand: StandGeometry {
+            slide_cup_m: [0.03, -0.02, 0.01],
+            rod_pivot_m: [0.0, 0.05, 0.0],
+            rod_cup_rise_m: 0.02,
+        },
+        world_from_stand: pose_from_xyz_rpy([0.45, -0.25, 0.05], [0.004, -0.003, 0.3]),
+        robots: vec![
+            SyntheticRobot {
+                name: "ur5e".to_string(),
+                chain: load_chain(&ur5e, "needle_tip")?.chain,
+                urdf_path: ur5e,
+                world_from_base: Pose::identity(),
+                needle_down: true,
+                ik_start: vec![0.0, -1.2, 1.6, -1.97, -1.57, 0.0],
+            },
+            SyntheticRobot {
+                name: "scara".to_string(),
+                chain: load_chain(&scara, "needle_tip")?.chain,
+                urdf_path: scara,
+                world_from_base: pose_from_xyz_rpy([3.05, 0.45, -0.1], [0.002, 0.001, 2.0]),
+                needle_down: false,
+                ik_start: vec![0.3, 1.0, 0.09, 0.0],
+            },
+        ],
+        plan: vec![
+            (0, CupReading::Slide { slide_m: 0.0 }),
+            (0, rod(0.0, 0.0, 0.25)),
+            (0, rod(0.0, 0.8, 0.25)),
+            (1, rod(2.0, -0.5, 0.4)),
+            (1, rod(2.0, 0.0, 0.4)),
+            (1, rod(2.0, 0.6, 0.4)),
+        ],
+    })
+}
