@@ -5,14 +5,17 @@
 //! `ml`) → [`solve::Solution`] → [`report`] (text, JSON, URDF, ROS 2).
 //! See ARCHITECTURE.md.
 
+pub mod episode;
 pub mod error;
 pub mod paper;
 pub mod pose;
 pub mod readings;
 pub mod report;
 pub mod robot;
+pub mod scene;
 pub mod solve;
 pub mod stand;
 pub mod synthetic;
+pub mod twin;
 
 pub use error::{Error, Result};

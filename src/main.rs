@@ -38,6 +38,23 @@ enum Command {
         #[arg(long)]
         assume_levelled: bool,
     },
+    /// Run a calibration episode of a scene in physics, then solve its readings.
+    Run {
+        /// The scene file (scenes/*.toml).
+        scene: PathBuf,
+        /// Seed of the episode's random draws (default: the scene's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write the readings file here.
+        #[arg(long)]
+        readings: Option<PathBuf>,
+        /// Solve with this method only (default: every method).
+        #[arg(long, value_enum)]
+        method: Option<Method>,
+        /// Replace an existing readings file.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print the tip pose of a URDF chain at the given joint values (rad, m).
     Fk {
         /// The URDF file.
@@ -80,6 +97,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 (false, OutputFormat::Ros2) => report::to_ros2(&solution, &readings),
             };
             print!("{text}");
+        }
+        Command::Run {
+            scene,
+            seed,
+            readings,
+            method,
+            force,
+        } => {
+            let scene = basecal::scene::load_scene(&scene)?;
+            let methods: Vec<Method> = method.map_or(Method::ALL.to_vec(), |m| vec![m]);
+            let report = basecal::episode::run_and_solve(&scene, seed, readings.as_deref(), force, &methods)?;
+            print!("{report}");
         }
         Command::Fk { urdf, tip, joints } => {
             let model = load_chain(&urdf, &tip)?;

@@ -30,9 +30,7 @@ use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use crate::error::Result;
 use crate::pose::{PoseRecord, pose_from_xyz_rpy};
-use crate::readings::{
-    ContactEntry, CupName, READINGS_FORMAT, ReadingsFile, RobotEntry, SigmaEntry,
-};
+use crate::readings::{ContactEntry, CupName, READINGS_FORMAT, ReadingsFile, RobotEntry, SigmaEntry};
 use crate::robot::urdf::load_chain;
 
 /// The paper's zero reference of E: our `slide_m` = E + this, m.
@@ -188,8 +186,7 @@ pub fn stand_placement(
     let x = (p1 - p2).normalize();
     let z = Vector3::z();
     let y = z.cross(&x);
-    let rotation =
-        UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, z]));
+    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, z]));
     let arm6_from_stand = Isometry3::from_parts(Translation3::from(p2), rotation);
     let truth = pose_from_xyz_rpy(experiment.truth_xyz_m, [0.0, 0.0, experiment.truth_yaw_rad]);
     let slide_m = experiment.paper_e_m + PAPER_E_OFFSET_M;
@@ -264,11 +261,7 @@ pub fn readings_file(
         meta: None,
     };
     let contacts = vec![
-        rod_contact(
-            "arm6",
-            (0.0, 0.0, placement.p1_rod_length_m),
-            joints.p1.to_vec(),
-        ),
+        rod_contact("arm6", (0.0, 0.0, placement.p1_rod_length_m), joints.p1.to_vec()),
         ContactEntry {
             robot: "arm6".to_string(),
             cup: CupName::Slide,
@@ -310,14 +303,8 @@ pub fn readings_file(
 pub fn file_name(number: u8, variant: Variant) -> String {
     match variant {
         Variant::NoiseFree => format!("paper-exp{number}.json"),
-        Variant::Noisy {
-            lambda,
-            literal: false,
-        } => format!("paper-exp{number}-lambda{lambda}.json"),
-        Variant::Noisy {
-            lambda,
-            literal: true,
-        } => format!("paper-exp{number}-lambda{lambda}-literal.json"),
+        Variant::Noisy { lambda, literal: false } => format!("paper-exp{number}-lambda{lambda}.json"),
+        Variant::Noisy { lambda, literal: true } => format!("paper-exp{number}-lambda{lambda}-literal.json"),
     }
 }
 

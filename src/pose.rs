@@ -170,8 +170,7 @@ mod tests {
 
     #[test]
     fn output_matrix_of_yaw_90() {
-        let out =
-            PoseOutput::from_pose(&pose_from_xyz_rpy([4.0, -1.0, 1.0], [0.0, 0.0, FRAC_PI_2]));
+        let out = PoseOutput::from_pose(&pose_from_xyz_rpy([4.0, -1.0, 1.0], [0.0, 0.0, FRAC_PI_2]));
         assert!((out.matrix[0][1] + 1.0).abs() < 1e-15);
         assert!((out.matrix[1][0] - 1.0).abs() < 1e-15);
         assert_eq!(out.matrix[0][3], 4.0);

@@ -236,14 +236,8 @@ impl Readings {
     }
 
     /// Indices of the contacts of one robot.
-    pub fn contacts_of<'a>(
-        &'a self,
-        robot: &'a str,
-    ) -> impl Iterator<Item = (usize, &'a Contact)> + 'a {
-        self.contacts
-            .iter()
-            .enumerate()
-            .filter(move |(_, c)| c.robot == robot)
+    pub fn contacts_of<'a>(&'a self, robot: &'a str) -> impl Iterator<Item = (usize, &'a Contact)> + 'a {
+        self.contacts.iter().enumerate().filter(move |(_, c)| c.robot == robot)
     }
 
     /// The robots other than the reference, in name order.
@@ -299,8 +293,7 @@ fn strip_position(message: &str) -> String {
 
 /// Writes a readings file as pretty JSON; refuses to overwrite unless `overwrite`.
 pub fn write_readings(file: &ReadingsFile, path: &Path, overwrite: bool) -> Result<()> {
-    let text =
-        serde_json::to_string_pretty(file).map_err(|e| Error::invalid(path, "", e.to_string()))?;
+    let text = serde_json::to_string_pretty(file).map_err(|e| Error::invalid(path, "", e.to_string()))?;
     write_new_file(path, &(text + "\n"), overwrite)
 }
 
@@ -320,11 +313,7 @@ pub fn write_new_file(path: &Path, text: &str, overwrite: bool) -> Result<()> {
     }
     let mut handle = options.open(path).map_err(|source| {
         if source.kind() == std::io::ErrorKind::AlreadyExists {
-            Error::invalid(
-                path,
-                "",
-                "file exists; not overwriting it (pass --force to replace it)",
-            )
+            Error::invalid(path, "", "file exists; not overwriting it (pass --force to replace it)")
         } else {
             io_error(source)
         }
@@ -372,28 +361,18 @@ impl Validator<'_> {
         if !file.robots.contains_key(&file.reference) {
             return Err(self.err(
                 "reference",
-                format!(
-                    "'{}' is not one of the robots ({})",
-                    file.reference,
-                    robot_names()
-                ),
+                format!("'{}' is not one of the robots ({})", file.reference, robot_names()),
             ));
         }
         if file.robots.len() < 2 {
-            return Err(self.err(
-                "robots",
-                "at least two robots are needed (the reference and one more)",
-            ));
+            return Err(self.err("robots", "at least two robots are needed (the reference and one more)"));
         }
         let sigma = self.sigma(&file.sigma)?;
         self.stand(&file.stand)?;
 
         let mut robots = BTreeMap::new();
         for (name, entry) in &file.robots {
-            let needs_model = file
-                .contacts
-                .iter()
-                .any(|c| &c.robot == name && c.joints.is_some());
+            let needs_model = file.contacts.iter().any(|c| &c.robot == name && c.joints.is_some());
             let model = match (&entry.urdf, &entry.tip_link) {
                 (Some(urdf), Some(tip_link)) => {
                     let urdf_path = folder.join(urdf);
@@ -402,16 +381,10 @@ impl Validator<'_> {
                     Some(model)
                 }
                 (Some(_), None) => {
-                    return Err(self.err(
-                        format!("robots.{name}.tip_link"),
-                        "required when urdf is given",
-                    ));
+                    return Err(self.err(format!("robots.{name}.tip_link"), "required when urdf is given"));
                 }
                 (None, Some(_)) => {
-                    return Err(self.err(
-                        format!("robots.{name}.urdf"),
-                        "required when tip_link is given",
-                    ));
+                    return Err(self.err(format!("robots.{name}.urdf"), "required when tip_link is given"));
                 }
                 (None, None) if needs_model => {
                     return Err(self.err(
@@ -476,10 +449,7 @@ impl Validator<'_> {
         let pick = |name: &str, value: Option<f64>, default: f64| -> Result<f64> {
             let value = value.unwrap_or(default);
             if !(value.is_finite() && value > 0.0) {
-                return Err(self.err(
-                    format!("sigma.{name}"),
-                    format!("{value} must be a positive finite 1σ"),
-                ));
+                return Err(self.err(format!("sigma.{name}"), format!("{value} must be a positive finite 1σ")));
             }
             Ok(value)
         };
@@ -489,16 +459,8 @@ impl Validator<'_> {
             tip_m: pick("tip_m", entry.tip_m, defaults.tip_m)?,
             stand: StandSigma {
                 slide_m: pick("slide_m", entry.slide_m, defaults.stand.slide_m)?,
-                rod_angle_rad: pick(
-                    "rod_angle_rad",
-                    entry.rod_angle_rad,
-                    defaults.stand.rod_angle_rad,
-                )?,
-                rod_length_m: pick(
-                    "rod_length_m",
-                    entry.rod_length_m,
-                    defaults.stand.rod_length_m,
-                )?,
+                rod_angle_rad: pick("rod_angle_rad", entry.rod_angle_rad, defaults.stand.rod_angle_rad)?,
+                rod_length_m: pick("rod_length_m", entry.rod_length_m, defaults.stand.rod_length_m)?,
             },
             seat_m: pick("seat_m", entry.seat_m, defaults.seat_m)?,
         })
@@ -523,11 +485,7 @@ impl Validator<'_> {
         let Some(model) = robots.get(&entry.robot) else {
             return Err(self.err(
                 at("robot"),
-                format!(
-                    "unknown robot '{}' (robots: {})",
-                    entry.robot,
-                    robot_names()
-                ),
+                format!("unknown robot '{}' (robots: {})", entry.robot, robot_names()),
             ));
         };
         self.distance(&at("slide_m"), entry.slide_m)?;
@@ -544,9 +502,7 @@ impl Validator<'_> {
                         ));
                     }
                 }
-                CupReading::Slide {
-                    slide_m: entry.slide_m,
-                }
+                CupReading::Slide { slide_m: entry.slide_m }
             }
             CupName::Rod => {
                 let rod_angle_rad = entry
@@ -559,15 +515,14 @@ impl Validator<'_> {
                 if rod_angle_rad.abs() > std::f64::consts::TAU {
                     return Err(self.err(
                         at("rod_angle_rad"),
-                        format!("{rod_angle_rad} rad is more than a full turn: is it in degrees? values are in radians"),
+                        format!(
+                            "{rod_angle_rad} rad is more than a full turn: is it in degrees? values are in radians"
+                        ),
                     ));
                 }
                 self.distance(&at("rod_length_m"), rod_length_m)?;
                 if rod_length_m <= 0.0 {
-                    return Err(self.err(
-                        at("rod_length_m"),
-                        format!("{rod_length_m} m must be positive"),
-                    ));
+                    return Err(self.err(at("rod_length_m"), format!("{rod_length_m} m must be positive")));
                 }
                 CupReading::Rod {
                     slide_m: entry.slide_m,
@@ -578,10 +533,7 @@ impl Validator<'_> {
         };
         let measurement = match (&entry.joints, &entry.tip_m) {
             (Some(_), Some(_)) => {
-                return Err(self.err(
-                    at("joints"),
-                    "give exactly one of joints and tip_m, not both",
-                ));
+                return Err(self.err(at("joints"), "give exactly one of joints and tip_m, not both"));
             }
             (None, None) => {
                 return Err(self.err(at("joints"), "give exactly one of joints and tip_m"));
@@ -594,9 +546,7 @@ impl Validator<'_> {
             }
             (Some(joints), None) => {
                 let Some(model) = model else {
-                    return Err(
-                        self.err(at("joints"), format!("robot '{}' has no urdf", entry.robot))
-                    );
+                    return Err(self.err(at("joints"), format!("robot '{}' has no urdf", entry.robot)));
                 };
                 let chain = &model.chain;
                 if joints.len() != chain.dof() {

@@ -91,13 +91,7 @@ pub fn to_text(solution: &Solution) -> String {
     for t in &solution.transforms {
         let p = t.reference_from_robot.translation.vector;
         let rpy = rpy_from_rotation(&t.reference_from_robot.rotation);
-        let _ = writeln!(
-            out,
-            "\n{}_from_{}  ({} DOF)",
-            t.reference,
-            t.robot,
-            t.dof.count()
-        );
+        let _ = writeln!(out, "\n{}_from_{}  ({} DOF)", t.reference, t.robot, t.dof.count());
         let _ = writeln!(out, "  {:<6} {:>14} {:>12}", "axis", "value", "1σ");
         let names = ["x m", "y m", "z m", "roll rad", "pitch rad", "yaw rad"];
         let values = [p.x, p.y, p.z, rpy[0], rpy[1], rpy[2]];
@@ -163,21 +157,9 @@ pub fn to_urdf(solution: &Solution, readings: &Readings) -> String {
             t.reference,
             t.robot
         );
-        let _ = writeln!(
-            out,
-            "<joint name=\"{}_to_{}\" type=\"fixed\">",
-            t.reference, t.robot
-        );
-        let _ = writeln!(
-            out,
-            "  <parent link=\"{}\"/>",
-            frame_name(readings, &t.reference)
-        );
-        let _ = writeln!(
-            out,
-            "  <child link=\"{}\"/>",
-            frame_name(readings, &t.robot)
-        );
+        let _ = writeln!(out, "<joint name=\"{}_to_{}\" type=\"fixed\">", t.reference, t.robot);
+        let _ = writeln!(out, "  <parent link=\"{}\"/>", frame_name(readings, &t.reference));
+        let _ = writeln!(out, "  <child link=\"{}\"/>", frame_name(readings, &t.robot));
         let _ = writeln!(
             out,
             "  <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
@@ -216,11 +198,7 @@ pub fn to_ros2(solution: &Solution, readings: &Readings) -> String {
 }
 
 /// The tip pose of a chain as printed by `basecal fk`: joints, xyz, rpy, matrix.
-pub fn fk_text(
-    chain: &crate::robot::Chain,
-    joints: &[f64],
-    base_from_tip: &crate::pose::Pose,
-) -> String {
+pub fn fk_text(chain: &crate::robot::Chain, joints: &[f64], base_from_tip: &crate::pose::Pose) -> String {
     let mut out = String::new();
     let p = base_from_tip.translation.vector;
     let rpy = rpy_from_rotation(&base_from_tip.rotation);
@@ -233,11 +211,7 @@ pub fn fk_text(
         let _ = writeln!(out, "  joint {:<24} {value:>12.6} {unit}", joint.name);
     }
     let _ = writeln!(out, "xyz_m   {:>12.6} {:>12.6} {:>12.6}", p.x, p.y, p.z);
-    let _ = writeln!(
-        out,
-        "rpy_rad {:>12.6} {:>12.6} {:>12.6}",
-        rpy[0], rpy[1], rpy[2]
-    );
+    let _ = writeln!(out, "rpy_rad {:>12.6} {:>12.6} {:>12.6}", rpy[0], rpy[1], rpy[2]);
     let h = base_from_tip.to_homogeneous();
     let _ = writeln!(out, "matrix");
     for r in 0..4 {

@@ -75,9 +75,7 @@ impl StandGeometry {
     /// The seat point of the touched cup in the stand frame, m.
     pub fn seat_point(&self, reading: &CupReading) -> Vector3<f64> {
         match *reading {
-            CupReading::Slide { slide_m } => {
-                Vector3::new(slide_m, 0.0, 0.0) + Vector3::from(self.slide_cup_m)
-            }
+            CupReading::Slide { slide_m } => Vector3::new(slide_m, 0.0, 0.0) + Vector3::from(self.slide_cup_m),
             CupReading::Rod {
                 slide_m,
                 rod_angle_rad,

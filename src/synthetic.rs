@@ -60,18 +60,10 @@ impl SyntheticSetup {
     }
 
     /// The joint values that put the needle tip on `world_point` (m).
-    pub fn reach(
-        &self,
-        robot: &SyntheticRobot,
-        world_point: &Vector3<f64>,
-        start: &[f64],
-    ) -> Result<Vec<f64>> {
-        let base_point = robot
-            .world_from_base
-            .inverse_transform_point(&(*world_point).into());
+    pub fn reach(&self, robot: &SyntheticRobot, world_point: &Vector3<f64>, start: &[f64]) -> Result<Vec<f64>> {
+        let base_point = robot.world_from_base.inverse_transform_point(&(*world_point).into());
         let rotation = if robot.needle_down {
-            robot.world_from_base.rotation.inverse()
-                * rotation_from_rpy([std::f64::consts::PI, 0.0, 0.0])
+            robot.world_from_base.rotation.inverse() * rotation_from_rpy([std::f64::consts::PI, 0.0, 0.0])
         } else {
             UnitQuaternion::identity()
         };
@@ -106,11 +98,7 @@ impl SyntheticSetup {
     /// gets its σ of Gaussian noise; `nominal` (from [`Self::nominal_joints`])
     /// starts the IK. The file's `sigma` is the noise model's (or the
     /// defaults without noise); truths are included.
-    pub fn readings<R: Rng>(
-        &self,
-        nominal: &[Vec<f64>],
-        mut noise: Option<(&Sigma, &mut R)>,
-    ) -> Result<ReadingsFile> {
+    pub fn readings<R: Rng>(&self, nominal: &[Vec<f64>], mut noise: Option<(&Sigma, &mut R)>) -> Result<ReadingsFile> {
         let mut contacts = Vec::with_capacity(self.plan.len());
         for ((index, reading), start) in self.plan.iter().zip(nominal) {
             let robot = &self.robots[*index];
@@ -191,12 +179,7 @@ pub fn contact_entry(robot: &str, reading: &CupReading, joints: Vec<f64>) -> Con
             slide_m,
             rod_angle_rad,
             rod_length_m,
-        } => (
-            CupName::Rod,
-            slide_m,
-            Some(rod_angle_rad),
-            Some(rod_length_m),
-        ),
+        } => (CupName::Rod, slide_m, Some(rod_angle_rad), Some(rod_length_m)),
     };
     ContactEntry {
         robot: robot.to_string(),

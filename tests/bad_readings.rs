@@ -29,11 +29,7 @@ fn solve_error(dir: &Path, name: &str, text: &str, method: &str) -> String {
         .output()
         .unwrap();
     let stderr = String::from_utf8(output.stderr).unwrap();
-    assert_eq!(
-        output.status.code(),
-        Some(1),
-        "{name}: exit status; stderr: {stderr}"
-    );
+    assert_eq!(output.status.code(), Some(1), "{name}: exit status; stderr: {stderr}");
     assert!(output.stdout.is_empty(), "{name}: nothing on stdout");
     assert_eq!(stderr.lines().count(), 1, "{name}: one line: {stderr}");
     assert!(!stderr.contains("panicked"), "{name}: {stderr}");
@@ -44,12 +40,7 @@ fn solve_error(dir: &Path, name: &str, text: &str, method: &str) -> String {
 fn case(dir: &Path, name: &str, edit: impl FnOnce(&mut Value), expected: &[&str]) {
     let mut value = valid();
     edit(&mut value);
-    let line = solve_error(
-        dir,
-        name,
-        &serde_json::to_string_pretty(&value).unwrap(),
-        "ml",
-    );
+    let line = solve_error(dir, name, &serde_json::to_string_pretty(&value).unwrap(), "ml");
     for part in expected {
         assert!(line.contains(part), "{name}: expected {part:?} in: {line}");
     }
@@ -163,10 +154,7 @@ fn wrong_units_and_lengths_name_the_contact() {
         d,
         "missing-angle.json",
         |v| {
-            v["contacts"][2]
-                .as_object_mut()
-                .unwrap()
-                .remove("rod_angle_rad");
+            v["contacts"][2].as_object_mut().unwrap().remove("rod_angle_rad");
         },
         &["contacts[2].rod_angle_rad", "required for the rod cup"],
     );
@@ -230,10 +218,7 @@ fn too_few_and_collinear_contacts() {
         |v| {
             v["contacts"].as_array_mut().unwrap().remove(3);
         },
-        &[
-            "contacts",
-            "robot 'scara' has 1 contact(s); at least 2 are needed",
-        ],
+        &["contacts", "robot 'scara' has 1 contact(s); at least 2 are needed"],
     );
     // Both SCARA contacts at one stand point: nothing is observable.
     case(
@@ -246,12 +231,7 @@ fn too_few_and_collinear_contacts() {
     let mut value = valid();
     value["stand"]["rod_cup_rise_m"] = json!(0.2);
     value["contacts"][0]["rod_length_m"] = json!(1e-9);
-    let line = solve_error(
-        d,
-        "vertical.json",
-        &serde_json::to_string(&value).unwrap(),
-        "rigid",
-    );
+    let line = solve_error(d, "vertical.json", &serde_json::to_string(&value).unwrap(), "rigid");
     assert!(
         line.contains("robot 'arm6'") && line.contains("collinear along the pivot axis"),
         "{line}"

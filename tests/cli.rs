@@ -33,27 +33,15 @@ fn solve_prints_a_table_with_errors_against_truth() {
     let text = stdout_of(&["solve", "scenes/readings/paper-exp1-lambda0.1.json"]);
     assert!(text.starts_with("method ml"), "{text}");
     assert!(text.contains("arm6_from_scara  (4 DOF)"), "{text}");
-    assert!(
-        text.contains("yaw rad") && text.contains("assumed"),
-        "{text}"
-    );
+    assert!(text.contains("yaw rad") && text.contains("assumed"), "{text}");
     assert!(text.contains("error vs truth: e_tran"), "{text}");
-    assert!(
-        text.contains("note: levelled stand assumed for scara"),
-        "{text}"
-    );
+    assert!(text.contains("note: levelled stand assumed for scara"), "{text}");
 }
 
 #[test]
 fn solve_json_is_a_solution_file() {
     for method in ["paper", "rigid", "ml"] {
-        let text = stdout_of(&[
-            "solve",
-            "scenes/readings/paper-exp2.json",
-            "--method",
-            method,
-            "--json",
-        ]);
+        let text = stdout_of(&["solve", "scenes/readings/paper-exp2.json", "--method", method, "--json"]);
         let value: Value = serde_json::from_str(&text).unwrap();
         assert_eq!(value["format"], "basecal/solution@1");
         assert_eq!(value["method"], method);
@@ -62,16 +50,10 @@ fn solve_json_is_a_solution_file() {
         assert_eq!(t["robot"], "scara");
         assert_eq!(t["dof"], 4);
         let xyz: Vec<f64> = serde_json::from_value(t["pose"]["xyz_m"].clone()).unwrap();
-        assert!(
-            (xyz[0] - 6.0).abs() < 1e-9
-                && (xyz[1] + 4.0).abs() < 1e-9
-                && (xyz[2] - 1.0).abs() < 1e-9
-        );
+        assert!((xyz[0] - 6.0).abs() < 1e-9 && (xyz[1] + 4.0).abs() < 1e-9 && (xyz[2] - 1.0).abs() < 1e-9);
         let matrix: Vec<Vec<f64>> = serde_json::from_value(t["pose"]["matrix"].clone()).unwrap();
         assert!(
-            (matrix[0][1] + 1.0).abs() < 1e-9
-                && (matrix[1][0] - 1.0).abs() < 1e-9
-                && matrix[3] == [0.0, 0.0, 0.0, 1.0]
+            (matrix[0][1] + 1.0).abs() < 1e-9 && (matrix[1][0] - 1.0).abs() < 1e-9 && matrix[3] == [0.0, 0.0, 0.0, 1.0]
         );
         assert!(t["pose"]["quat_xyzw"].as_array().unwrap().len() == 4);
         assert!(t["error"]["tran_m"].as_f64().unwrap() < 1e-9);
@@ -85,38 +67,14 @@ fn solve_json_is_a_solution_file() {
 
 #[test]
 fn solve_writes_urdf_and_ros2_snippets() {
-    let urdf = stdout_of(&[
-        "solve",
-        "scenes/readings/paper-exp1.json",
-        "--format",
-        "urdf",
-    ]);
+    let urdf = stdout_of(&["solve", "scenes/readings/paper-exp1.json", "--format", "urdf"]);
+    assert!(urdf.contains("<joint name=\"arm6_to_scara\" type=\"fixed\">"), "{urdf}");
+    assert!(urdf.contains("<parent link=\"arm6_base_link\"/>") && urdf.contains("<child link=\"scara_base_link\"/>"));
+    assert!(urdf.contains("xyz=\"4.000000000 -1.000000000 1.000000000\""), "{urdf}");
+    assert!(urdf.contains("rpy=\"0.000000000 0.000000000 1.570796327\""), "{urdf}");
+    let ros2 = stdout_of(&["solve", "scenes/readings/paper-exp1.json", "--format", "ros2"]);
     assert!(
-        urdf.contains("<joint name=\"arm6_to_scara\" type=\"fixed\">"),
-        "{urdf}"
-    );
-    assert!(
-        urdf.contains("<parent link=\"arm6_base_link\"/>")
-            && urdf.contains("<child link=\"scara_base_link\"/>")
-    );
-    assert!(
-        urdf.contains("xyz=\"4.000000000 -1.000000000 1.000000000\""),
-        "{urdf}"
-    );
-    assert!(
-        urdf.contains("rpy=\"0.000000000 0.000000000 1.570796327\""),
-        "{urdf}"
-    );
-    let ros2 = stdout_of(&[
-        "solve",
-        "scenes/readings/paper-exp1.json",
-        "--format",
-        "ros2",
-    ]);
-    assert!(
-        ros2.starts_with(
-            "ros2 run tf2_ros static_transform_publisher --x 4.000000000 --y -1.000000000"
-        ),
+        ros2.starts_with("ros2 run tf2_ros static_transform_publisher --x 4.000000000 --y -1.000000000"),
         "{ros2}"
     );
     assert!(
@@ -127,13 +85,7 @@ fn solve_writes_urdf_and_ros2_snippets() {
 
 #[test]
 fn json_and_format_conflict() {
-    let output = basecal(&[
-        "solve",
-        "scenes/readings/paper-exp1.json",
-        "--json",
-        "--format",
-        "urdf",
-    ]);
+    let output = basecal(&["solve", "scenes/readings/paper-exp1.json", "--json", "--format", "urdf"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("cannot be used with"));
 }
@@ -158,13 +110,7 @@ fn fk_prints_the_tip_pose() {
     );
     assert!(text.contains("rpy_rad     3.141593"), "{text}");
     assert!(text.contains("matrix"));
-    let output = basecal(&[
-        "fk",
-        "assets/robots/paper-6r/robot.urdf",
-        "--tip",
-        "needle_tip",
-        "0.1",
-    ]);
+    let output = basecal(&["fk", "assets/robots/paper-6r/robot.urdf", "--tip", "needle_tip", "0.1"]);
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(

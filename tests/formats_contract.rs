@@ -79,11 +79,7 @@ fn same_shape(example: &Value, ours: &Value, at: &str) {
 fn solution_output_has_the_example_fields() {
     // A tilted 6-DOF case so that every field of the example is present.
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_basecal"))
-        .args([
-            "solve",
-            "scenes/readings/paper-exp1-lambda0.1.json",
-            "--json",
-        ])
+        .args(["solve", "scenes/readings/paper-exp1-lambda0.1.json", "--json"])
         .current_dir(common::repo())
         .output()
         .unwrap();

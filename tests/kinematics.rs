@@ -16,9 +16,7 @@ use std::f64::consts::FRAC_PI_2;
 
 #[test]
 fn paper_6r_reproduces_table_3() {
-    let chain = load_chain(&robot_urdf("paper-6r"), "needle_tip")
-        .unwrap()
-        .chain;
+    let chain = load_chain(&robot_urdf("paper-6r"), "needle_tip").unwrap().chain;
     // Table 3 rows (experiment, q1) → (Px, Py, Pz); γ = q1 and α = ±π, β = 0.
     for (q1, expected) in [
         (0.6283, [1.1731, 0.8523, 1.3000]),
@@ -26,14 +24,9 @@ fn paper_6r_reproduces_table_3() {
         (1.0472, [0.7250, 1.2558, 1.3000]),
         (-1.0472, [0.7250, -1.2558, 1.3000]),
     ] {
-        let pose = chain
-            .forward(&[q1, -FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, 0.0])
-            .unwrap();
+        let pose = chain.forward(&[q1, -FRAC_PI_2, 0.0, 0.0, FRAC_PI_2, 0.0]).unwrap();
         let p = pose.translation.vector;
-        assert!(
-            (p - Vector3::from(expected)).amax() < 1e-4,
-            "q1 {q1}: {p:?}"
-        );
+        assert!((p - Vector3::from(expected)).amax() < 1e-4, "q1 {q1}: {p:?}");
         // The needle points straight down.
         assert!((pose.rotation * Vector3::z() + Vector3::z()).norm() < 1e-12);
         let rpy = rpy_from_rotation(&pose.rotation);
@@ -44,9 +37,7 @@ fn paper_6r_reproduces_table_3() {
 
 #[test]
 fn paper_scara_reproduces_table_3() {
-    let chain = load_chain(&robot_urdf("paper-scara"), "needle_tip")
-        .unwrap()
-        .chain;
+    let chain = load_chain(&robot_urdf("paper-scara"), "needle_tip").unwrap().chain;
     for (q1, expected) in [
         (0.4488, [0.6307, 0.3037, 0.3]),
         (-0.4488, [0.6307, -0.3037, 0.3]),
@@ -77,20 +68,10 @@ fn ur5e_zero_pose_matches_dh() {
 
 #[test]
 fn scara_650_reach_is_0_65_m() {
-    let chain = load_chain(&robot_urdf("scara-650"), "needle_tip")
-        .unwrap()
-        .chain;
-    let p = chain
-        .forward(&[0.0, 0.0, 0.0, 0.0])
-        .unwrap()
-        .translation
-        .vector;
+    let chain = load_chain(&robot_urdf("scara-650"), "needle_tip").unwrap().chain;
+    let p = chain.forward(&[0.0, 0.0, 0.0, 0.0]).unwrap().translation.vector;
     assert!((p.xy().norm() - 0.65).abs() < 1e-12);
-    let lowered = chain
-        .forward(&[0.0, 0.0, 0.18, 0.0])
-        .unwrap()
-        .translation
-        .vector;
+    let lowered = chain.forward(&[0.0, 0.0, 0.18, 0.0]).unwrap().translation.vector;
     assert!((p.z - lowered.z - 0.18).abs() < 1e-12);
 }
 
@@ -139,10 +120,7 @@ fn ik_reaches_random_reachable_poses_within_limits() {
     for _ in 0..30 {
         let q_true: Vec<f64> = (0..6).map(|_| uniform(&mut r, -2.5, 2.5)).collect();
         let target = chain.forward(&q_true).unwrap();
-        let start: Vec<f64> = q_true
-            .iter()
-            .map(|q| q + uniform(&mut r, -0.2, 0.2))
-            .collect();
+        let start: Vec<f64> = q_true.iter().map(|q| q + uniform(&mut r, -0.2, 0.2)).collect();
         let q = chain.inverse_kinematics(&target, &start, &options).unwrap();
         assert!(chain.first_out_of_limits(&q).is_none());
         let reached = chain.forward(&q).unwrap();
@@ -150,9 +128,7 @@ fn ik_reaches_random_reachable_poses_within_limits() {
         assert!(reached.rotation.angle_to(&target.rotation) < 1e-10);
     }
     // Position-only IK on the SCARA, whose joint 3 is prismatic with limits [0, 0.18].
-    let scara = load_chain(&robot_urdf("scara-650"), "needle_tip")
-        .unwrap()
-        .chain;
+    let scara = load_chain(&robot_urdf("scara-650"), "needle_tip").unwrap().chain;
     let options = IkOptions {
         position_only: true,
         ..IkOptions::default()
@@ -162,9 +138,7 @@ fn ik_reaches_random_reachable_poses_within_limits() {
         .inverse_kinematics(&target, &[0.0, 0.5, 0.05, 0.0], &options)
         .unwrap();
     assert!(scara.first_out_of_limits(&q).is_none());
-    assert!(
-        (scara.forward(&q).unwrap().translation.vector - target.translation.vector).norm() < 1e-10
-    );
+    assert!((scara.forward(&q).unwrap().translation.vector - target.translation.vector).norm() < 1e-10);
     // Below the quill's stroke: the limit holds and IK reports failure.
     let too_low = basecal::pose::Pose::translation(0.45, -0.2, 0.0);
     let err = scara

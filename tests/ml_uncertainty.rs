@@ -51,24 +51,14 @@ fn ml_sigma_matches_monte_carlo_scatter() {
         let parameters = pose_parameters(&estimate.reference_from_robot);
         for axis in 0..6 {
             let error = parameters[axis] - truth[axis];
-            let error = if axis >= 3 {
-                wrap_angle_rad(error)
-            } else {
-                error
-            };
+            let error = if axis >= 3 { wrap_angle_rad(error) } else { error };
             sum_squares[axis] += (error / sigmas[axis]).powi(2);
         }
     }
-    let rms: Vec<f64> = sum_squares
-        .iter()
-        .map(|s| (s / trials as f64).sqrt())
-        .collect();
+    let rms: Vec<f64> = sum_squares.iter().map(|s| (s / trials as f64).sqrt()).collect();
     eprintln!("RMS(error/σ) per axis x y z roll pitch yaw: {rms:.3?}");
     for (axis, value) in ["x", "y", "z", "roll", "pitch", "yaw"].iter().zip(&rms) {
-        assert!(
-            (0.8..=1.25).contains(value),
-            "{axis}: RMS(error/σ) = {value:.3}"
-        );
+        assert!((0.8..=1.25).contains(value), "{axis}: RMS(error/σ) = {value:.3}");
     }
 }
 
@@ -76,15 +66,10 @@ fn ml_sigma_matches_monte_carlo_scatter() {
 fn noise_free_synthetic_readings_are_exact() {
     let setup = ur5e_scara_setup(&repo().join("assets/robots")).unwrap();
     let nominal = setup.nominal_joints().unwrap();
-    let file = setup
-        .readings::<rand_chacha::ChaCha8Rng>(&nominal, None)
-        .unwrap();
+    let file = setup.readings::<rand_chacha::ChaCha8Rng>(&nominal, None).unwrap();
     for method in [Method::Rigid, Method::Ml] {
         let solution = solve(&validate(&file), method, &SolveOptions::default()).unwrap();
         let e = solution.transforms[0].error.unwrap();
-        assert!(
-            e.tran_m < 1e-9 && e.rot_geodesic_rad < 1e-9,
-            "{method:?}: {e:?}"
-        );
+        assert!(e.tran_m < 1e-9 && e.rot_geodesic_rad < 1e-9, "{method:?}: {e:?}");
     }
 }

@@ -18,17 +18,10 @@ fn load(name: &str) -> Readings {
 
 #[test]
 fn projection_parameters_reproduce_table_4() {
-    for (file, px, py, pz) in [
-        ("paper-exp1.json", 4.0, -1.0, 1.0),
-        ("paper-exp2.json", 6.0, -4.0, 1.0),
-    ] {
+    for (file, px, py, pz) in [("paper-exp1.json", 4.0, -1.0, 1.0), ("paper-exp2.json", 6.0, -4.0, 1.0)] {
         let readings = load(file);
         let p = paper::project(&readings, "scara").unwrap();
-        assert!(
-            (p.gamma_z_rad - 1.5708).abs() < 1e-4,
-            "{file}: γz {}",
-            p.gamma_z_rad
-        );
+        assert!((p.gamma_z_rad - 1.5708).abs() < 1e-4, "{file}: γz {}", p.gamma_z_rad);
         for (name, got, want) in [
             ("Px1", p.px1_m, px),
             ("Py1", p.py1_m, py),
@@ -61,11 +54,7 @@ fn every_method_recovers_the_noise_free_experiments() {
                 e.tran_m < 1e-9 && e.rot_rad < 1e-9 && e.rot_geodesic_rad < 1e-9,
                 "{file} {method:?}: {e:?}"
             );
-            assert_eq!(
-                solution.transforms[0].dof.count(),
-                4,
-                "2 contacts per robot: levelled"
-            );
+            assert_eq!(solution.transforms[0].dof.count(), 4, "2 contacts per robot: levelled");
         }
     }
 }
@@ -85,10 +74,7 @@ fn noisy_tables_give_errors_of_table_5_size() {
         for method in Method::ALL {
             let solution = solve(&readings, method, &SolveOptions::default()).unwrap();
             let e = solution.transforms[0].error.unwrap();
-            assert!(
-                e.tran_m < 1e-3 && e.rot_rad < 1e-3,
-                "{file} {method:?}: {e:?}"
-            );
+            assert!(e.tran_m < 1e-3 && e.rot_rad < 1e-3, "{file} {method:?}: {e:?}");
             assert!(e.tran_m > 1e-6, "{file} {method:?}: noise must show: {e:?}");
             assert!(
                 solution.suspects.is_empty(),
@@ -116,8 +102,7 @@ fn ml_flags_the_misprints_of_table_2() {
         solution
             .notes
             .iter()
-            .any(|n| n.contains("implausible residuals for arm6")
-                && n.contains("check contacts[0] and contacts[1]"))
+            .any(|n| n.contains("implausible residuals for arm6") && n.contains("check contacts[0] and contacts[1]"))
     );
 
     // Experiment 2, λ = 0.5: P2 joint 2 printed -1.7509 and R1 joint 1 -0.6183:
@@ -129,15 +114,8 @@ fn ml_flags_the_misprints_of_table_2() {
     )
     .unwrap();
     let robots: Vec<&str> = solution.suspects.iter().map(|s| s.robot.as_str()).collect();
-    assert!(
-        robots.contains(&"arm6") && robots.contains(&"scara"),
-        "{robots:?}"
-    );
-    let scara = solution
-        .suspects
-        .iter()
-        .find(|s| s.robot == "scara")
-        .unwrap();
+    assert!(robots.contains(&"arm6") && robots.contains(&"scara"), "{robots:?}");
+    let scara = solution.suspects.iter().find(|s| s.robot == "scara").unwrap();
     assert!([2, 3].contains(&scara.contact_index));
     assert!(scara.residual_sigma > 5.0);
 }

@@ -14,8 +14,7 @@ use common::*;
 fn shipped_files_match_the_generator() {
     for number in [1, 2] {
         let e = experiment(number);
-        let placement =
-            stand_placement(&e, &robot_urdf("paper-6r"), &robot_urdf("paper-scara")).unwrap();
+        let placement = stand_placement(&e, &robot_urdf("paper-6r"), &robot_urdf("paper-scara")).unwrap();
         for variant in VARIANTS {
             let expected = readings_file(
                 &e,
@@ -37,18 +36,11 @@ fn experiment_1_stand_readings_match_the_paper() {
     // Our derivation reproduces the paper's θ (sign flipped) and L for
     // experiment 1, with its R1/R2 labels swapped.
     let e = experiment(1);
-    let placement =
-        stand_placement(&e, &robot_urdf("paper-6r"), &robot_urdf("paper-scara")).unwrap();
+    let placement = stand_placement(&e, &robot_urdf("paper-6r"), &robot_urdf("paper-scara")).unwrap();
     let [(s1, a1, l1), (s2, a2, l2)] = placement.scara_rod;
     assert_eq!(s1, -3.8822 + 1.2614);
     assert_eq!(s2, s1);
-    assert!(
-        (a1 + 0.7897).abs() < 1e-4 && (l1 - 4.4084).abs() < 1e-4,
-        "R1 {a1} {l1}"
-    );
-    assert!(
-        (a2 + 0.6826).abs() < 1e-4 && (l2 - 4.0000).abs() < 1e-4,
-        "R2 {a2} {l2}"
-    );
+    assert!((a1 + 0.7897).abs() < 1e-4 && (l1 - 4.4084).abs() < 1e-4, "R1 {a1} {l1}");
+    assert!((a2 + 0.6826).abs() < 1e-4 && (l2 - 4.0000).abs() < 1e-4, "R2 {a2} {l2}");
     assert!((placement.p1_rod_length_m - 2.0 * 1.45 * 0.6283f64.sin()).abs() < 1e-12);
 }

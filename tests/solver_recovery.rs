@@ -33,11 +33,7 @@ fn levelled_setup(seed: u64) -> Setup {
         ("arm".to_string(), CupReading::Slide { slide_m: 0.0 }),
         (
             "scara".to_string(),
-            rod(
-                table,
-                uniform(&mut r, -2.0, -0.2),
-                uniform(&mut r, 1.0, 5.0),
-            ),
+            rod(table, uniform(&mut r, -2.0, -0.2), uniform(&mut r, 1.0, 5.0)),
         ),
         (
             "scara".to_string(),
@@ -71,11 +67,7 @@ fn tilted_setup(seed: u64) -> Setup {
         ),
         (
             "scara".to_string(),
-            rod(
-                table,
-                uniform(&mut r, -2.0, -0.2),
-                uniform(&mut r, 1.0, 5.0),
-            ),
+            rod(table, uniform(&mut r, -2.0, -0.2), uniform(&mut r, 1.0, 5.0)),
         ),
         (
             "scara".to_string(),
@@ -154,19 +146,10 @@ fn tilted_three_plus_contacts_recovered_exactly() {
 fn levelled_assumption_is_wrong_on_tilted_setups() {
     for seed in 0..20 {
         let setup = tilted_setup(1000 + seed);
-        let (e, dof) = max_errors(
-            &setup,
-            Method::Rigid,
-            &SolveOptions {
-                assume_levelled: true,
-            },
-        );
+        let (e, dof) = max_errors(&setup, Method::Rigid, &SolveOptions { assume_levelled: true });
         assert_eq!(dof, Dof::Levelled4);
         // Degrees of tilt over metres: centimetres and milliradians off.
-        assert!(
-            e.tran_m > 1e-3 && e.rot_geodesic_rad > 1e-3,
-            "seed {seed}: {e:?}"
-        );
+        assert!(e.tran_m > 1e-3 && e.rot_geodesic_rad > 1e-3, "seed {seed}: {e:?}");
     }
 }
 
@@ -182,10 +165,7 @@ fn ml_reports_consistent_fit_on_exact_data() {
     for t in &solution.transforms {
         let std = t.std.expect("ml gives σ");
         assert!(
-            std.xyz_m
-                .iter()
-                .chain(&std.rpy_rad)
-                .all(|s| s.is_finite() && *s > 0.0),
+            std.xyz_m.iter().chain(&std.rpy_rad).all(|s| s.is_finite() && *s > 0.0),
             "{std:?}"
         );
     }

@@ -62,50 +62,33 @@ fn unsupported_and_broken_urdfs() {
     let mimic = format!(
         "{LINKS}{}{}",
         joint("j1", "revolute", "base", "a", ""),
-        joint(
-            "j2",
-            "revolute",
-            "a",
-            "tip",
-            r#"<mimic joint="j1" multiplier="1"/>"#
-        )
+        joint("j2", "revolute", "a", "tip", r#"<mimic joint="j1" multiplier="1"/>"#)
     );
     assert!(error_of(d, "mimic.urdf", &mimic, "tip").contains("joint 'j2' is a mimic joint"));
 
     let m = error_of(d, "missing-tip.urdf", &ok, "needle_tip");
-    assert!(
-        m.contains("tip link 'needle_tip' is not a link of robot 'r'"),
-        "{m}"
-    );
+    assert!(m.contains("tip link 'needle_tip' is not a link of robot 'r'"), "{m}");
 
     let two_roots = format!(
         "{LINKS}<link name=\"other\"/>{}{}",
         joint("j1", "revolute", "base", "a", ""),
         joint("j2", "revolute", "a", "tip", "")
     );
-    assert!(
-        error_of(d, "two-roots.urdf", &two_roots, "tip")
-            .contains("expected exactly one root link, found 2")
-    );
+    assert!(error_of(d, "two-roots.urdf", &two_roots, "tip").contains("expected exactly one root link, found 2"));
 
     let zero_axis = format!(
         "{LINKS}{}{}",
         joint("j1", "revolute", "base", "a", ""),
         joint("j2", "revolute", "a", "tip", "").replace("0 0 1", "0 0 0")
     );
-    assert!(
-        error_of(d, "zero-axis.urdf", &zero_axis, "tip").contains("joint 'j2' has a zero axis")
-    );
+    assert!(error_of(d, "zero-axis.urdf", &zero_axis, "tip").contains("joint 'j2' has a zero axis"));
 
     let m = error_of(d, "garbage.urdf", "<link name=", "tip");
     assert!(m.contains("not a readable URDF"), "{m}");
 
     let missing = d.join("nowhere.urdf");
     let m = load_chain(&missing, "tip").unwrap_err().to_string();
-    assert!(
-        m.contains("nowhere.urdf") && m.contains("No such file"),
-        "{m}"
-    );
+    assert!(m.contains("nowhere.urdf") && m.contains("No such file"), "{m}");
 }
 
 #[test]
@@ -122,11 +105,7 @@ fn joints_off_the_chain_are_ignored() {
         .unwrap()
         .chain;
     assert_eq!(
-        chain
-            .joints
-            .iter()
-            .map(|j| j.name.as_str())
-            .collect::<Vec<_>>(),
+        chain.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(),
         ["j1", "j2"]
     );
 }

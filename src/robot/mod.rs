@@ -7,9 +7,7 @@
 
 pub mod urdf;
 
-use nalgebra::{
-    DMatrix, DVector, Matrix3xX, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
-};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3, Vector6};
 
 use crate::error::{Error, Result};
 use crate::pose::Pose;
@@ -69,6 +67,9 @@ pub struct Chain {
 pub struct IkOptions {
     /// Solve position only (3 equations) instead of the full pose (6). Default false.
     pub position_only: bool,
+    /// With the full pose: leave the rotation about the tip's z axis free
+    /// (position and tool axis, 5 equations), as for a needle. Default false.
+    pub free_spin_about_tip_z: bool,
     /// Position tolerance, m. Default 1e-10.
     pub tolerance_m: f64,
     /// Rotation tolerance, rad. Default 1e-10.
@@ -85,6 +86,7 @@ impl Default for IkOptions {
     fn default() -> Self {
         IkOptions {
             position_only: false,
+            free_spin_about_tip_z: false,
             tolerance_m: 1e-10,
             tolerance_rad: 1e-10,
             max_iterations: 200,
@@ -162,12 +164,8 @@ impl Chain {
                 JointKind::Revolute => (axis.cross(&(tip - origin)), *axis),
                 JointKind::Prismatic => (*axis, Vector3::zeros()),
             };
-            jacobian
-                .fixed_view_mut::<3, 1>(0, column)
-                .copy_from(&linear);
-            jacobian
-                .fixed_view_mut::<3, 1>(3, column)
-                .copy_from(&angular);
+            jacobian.fixed_view_mut::<3, 1>(0, column).copy_from(&linear);
+            jacobian.fixed_view_mut::<3, 1>(3, column).copy_from(&angular);
         }
         Ok((base_from_link, jacobian))
     }
@@ -175,10 +173,50 @@ impl Chain {
     /// The tip position (base frame) and its 3×n position Jacobian.
     pub fn position_jacobian(&self, q: &[f64]) -> Result<(Vector3<f64>, Matrix3xX<f64>)> {
         let (pose, jacobian) = self.forward_with_jacobian(q)?;
-        Ok((
-            pose.translation.vector,
-            jacobian.fixed_rows::<3>(0).into_owned(),
-        ))
+        Ok((pose.translation.vector, jacobian.fixed_rows::<3>(0).into_owned()))
+    }
+
+    /// The joint torques (N·m) or forces (N) that hold the chain still
+    /// against gravity at `q`: `∂V/∂q` with `V = −Σ mᵢ g·pᵢ`. `mass_of` gives a
+    /// link's centre of mass (link frame, m) and mass (kg); `gravity` is in the
+    /// base frame (m/s²).
+    pub fn gravity_torques(
+        &self,
+        q: &[f64],
+        mass_of: &dyn Fn(&str) -> Option<(Vector3<f64>, f64)>,
+        gravity: &Vector3<f64>,
+    ) -> Result<Vec<f64>> {
+        self.check_len(q)?;
+        let mut base_from_link = Pose::identity();
+        let mut axes: Vec<(JointKind, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(self.dof());
+        let mut torques = vec![0.0; self.dof()];
+        let mut add_link = |base_from_link: &Pose, name: &str, axes: &[(JointKind, Vector3<f64>, Vector3<f64>)]| {
+            let Some((com_link, mass)) = mass_of(name) else { return };
+            let com = base_from_link.transform_point(&com_link.into()).coords;
+            let weight = gravity * mass;
+            for (torque, (kind, axis, origin)) in torques.iter_mut().zip(axes) {
+                let velocity = match kind {
+                    JointKind::Revolute => axis.cross(&(com - origin)),
+                    JointKind::Prismatic => *axis,
+                };
+                *torque -= weight.dot(&velocity);
+            }
+        };
+        add_link(&base_from_link, &self.base_link, &axes);
+        for segment in &self.segments {
+            base_from_link *= segment.parent_from_joint;
+            if let Some(index) = segment.moving {
+                let joint = &self.joints[index];
+                axes.push((
+                    joint.kind,
+                    base_from_link.rotation * joint.axis.into_inner(),
+                    base_from_link.translation.vector,
+                ));
+                base_from_link *= Self::joint_motion(joint, q[index]);
+            }
+            add_link(&base_from_link, &segment.child_link, &axes);
+        }
+        Ok(torques)
     }
 
     /// Joint values clamped into their limits.
@@ -214,16 +252,23 @@ impl Chain {
         for _ in 0..options.max_iterations {
             let (pose, jacobian) = self.forward_with_jacobian(&q)?;
             let dp = base_from_target.translation.vector - pose.translation.vector;
-            let dr = (base_from_target.rotation * pose.rotation.inverse()).scaled_axis();
-            position_error_m = dp.norm();
-            rotation_error_rad = if options.position_only {
-                0.0
+            let mut jacobian = jacobian;
+            let dr = if options.free_spin_about_tip_z {
+                // Align the tip z axes; spin about them is free.
+                let z_now = pose.rotation * Vector3::z();
+                let z_goal = base_from_target.rotation * Vector3::z();
+                let projection = nalgebra::Matrix3::identity() - z_now * z_now.transpose();
+                let angular = projection * jacobian.fixed_rows::<3>(3);
+                jacobian.fixed_rows_mut::<3>(3).copy_from(&angular);
+                let axis = z_now.cross(&z_goal);
+                let angle = axis.norm().atan2(z_now.dot(&z_goal));
+                axis.try_normalize(1e-15).map_or(Vector3::zeros(), |a| a * angle)
             } else {
-                dr.norm()
+                (base_from_target.rotation * pose.rotation.inverse()).scaled_axis()
             };
-            if position_error_m <= options.tolerance_m
-                && rotation_error_rad <= options.tolerance_rad
-            {
+            position_error_m = dp.norm();
+            rotation_error_rad = if options.position_only { 0.0 } else { dr.norm() };
+            if position_error_m <= options.tolerance_m && rotation_error_rad <= options.tolerance_rad {
                 return Ok(q);
             }
             let error = Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z);
@@ -311,11 +356,51 @@ mod tests {
     #[test]
     fn forward_planar_arm() {
         let chain = planar_arm();
-        let pose = chain
-            .forward(&[std::f64::consts::FRAC_PI_2, 0.0, 0.05])
-            .unwrap();
+        let pose = chain.forward(&[std::f64::consts::FRAC_PI_2, 0.0, 0.05]).unwrap();
         let p = pose.translation.vector;
         assert!((p - Vector3::new(0.0, 1.5, -0.15)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn gravity_torques_are_the_gradient_of_potential_energy() {
+        let chain = planar_arm();
+        // Tilt gravity so that the revolute joints feel it too.
+        let gravity = Vector3::new(3.0, -1.0, -9.0);
+        let mass_of = |name: &str| match name {
+            "l1" => Some((Vector3::new(0.5, 0.0, 0.0), 2.0)),
+            "l2" => Some((Vector3::new(0.2, 0.1, 0.0), 1.0)),
+            "tip" => Some((Vector3::new(0.0, 0.0, 0.05), 0.5)),
+            _ => None,
+        };
+        let potential = |q: &[f64]| {
+            let mut pose = Pose::identity();
+            let mut energy = 0.0;
+            for segment in &chain.segments {
+                pose *= segment.parent_from_joint;
+                if let Some(i) = segment.moving {
+                    pose *= Chain::joint_motion(&chain.joints[i], q[i]);
+                }
+                if let Some((com, mass)) = mass_of(&segment.child_link) {
+                    energy -= mass * gravity.dot(&pose.transform_point(&com.into()).coords);
+                }
+            }
+            energy
+        };
+        let q = [0.3, -0.7, 0.05];
+        let torques = chain.gravity_torques(&q, &mass_of, &gravity).unwrap();
+        for j in 0..3 {
+            let h = 1e-6;
+            let mut plus = q;
+            let mut minus = q;
+            plus[j] += h;
+            minus[j] -= h;
+            let numeric = (potential(&plus) - potential(&minus)) / (2.0 * h);
+            assert!(
+                (torques[j] - numeric).abs() < 1e-6,
+                "joint {j}: {} vs {numeric}",
+                torques[j]
+            );
+        }
     }
 
     #[test]
@@ -339,9 +424,7 @@ mod tests {
         assert!(err.to_string().contains("did not converge"), "{err}");
         // Reachable: converges within tolerance and within limits.
         let target = Pose::translation(0.9, 0.7, -0.2);
-        let q = chain
-            .inverse_kinematics(&target, &[0.1, 0.5, 0.0], &options)
-            .unwrap();
+        let q = chain.inverse_kinematics(&target, &[0.1, 0.5, 0.0], &options).unwrap();
         assert!(chain.first_out_of_limits(&q).is_none());
         let reached = chain.forward(&q).unwrap().translation.vector;
         assert!((reached - target.translation.vector).norm() < 1e-10);

@@ -5,18 +5,20 @@
 //! on that path): `floating`, `planar` and `spherical` joints, `mimic`
 //! joints, a zero axis. Joints and links off the path are ignored. A URDF with
 //! more than one root link, or a tip link that is missing, is an error.
-//! Inertials, geometry and materials are not read here.
+//! Link inertials, collision and visual primitives and material colours are
+//! read into [`LinkDescription`]s for the twin; meshes are kept by name only.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::{Chain, ChainJoint, JointKind, Segment};
 use crate::error::{Error, Result};
-use crate::pose::pose_from_xyz_rpy;
+use crate::pose::{Pose, pose_from_xyz_rpy};
 
-/// A robot model read from a URDF file: its kinematic chain to a tip link.
+/// A robot model read from a URDF file: its kinematic chain to a tip link
+/// and the geometry and inertia of every link.
 #[derive(Debug, Clone)]
 pub struct RobotModel {
     /// The URDF file it was read from.
@@ -25,6 +27,152 @@ pub struct RobotModel {
     pub name: String,
     /// The chain from the root link to the tip link.
     pub chain: Chain,
+    /// Link name → its geometry and inertia.
+    pub links: BTreeMap<String, LinkDescription>,
+}
+
+/// A primitive shape from a URDF `<geometry>`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// `<box size>`: full edge lengths, m.
+    Box {
+        /// Edge lengths along x, y, z, m.
+        size_m: [f64; 3],
+    },
+    /// `<cylinder>` along the shape frame's z.
+    Cylinder {
+        /// Radius, m.
+        radius_m: f64,
+        /// Length, m.
+        length_m: f64,
+    },
+    /// `<capsule>` along z (length between the cap centres).
+    Capsule {
+        /// Radius, m.
+        radius_m: f64,
+        /// Length, m.
+        length_m: f64,
+    },
+    /// `<sphere>`.
+    Sphere {
+        /// Radius, m.
+        radius_m: f64,
+    },
+    /// `<mesh>`: not supported by the twin; kept so that it can say so.
+    Mesh {
+        /// The mesh file as written.
+        filename: String,
+    },
+}
+
+/// A shape placed in its link's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedShape {
+    /// `link_from_shape`: the URDF `<origin>`.
+    pub link_from_shape: Pose,
+    /// The shape.
+    pub shape: Shape,
+    /// RGBA colour (visuals with a coloured material).
+    pub rgba: Option<[f64; 4]>,
+}
+
+/// The inertia of a link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkInertial {
+    /// `link_from_inertial`: the centre of mass and the frame of the inertia tensor.
+    pub link_from_inertial: Pose,
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Inertia tensor about the centre of mass in the inertial frame, kg·m².
+    pub inertia_kg_m2: Matrix3<f64>,
+}
+
+/// What the twin needs of a link beyond kinematics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkDescription {
+    /// `<collision>` shapes.
+    pub collisions: Vec<PlacedShape>,
+    /// `<visual>` shapes.
+    pub visuals: Vec<PlacedShape>,
+    /// `<inertial>`.
+    pub inertial: LinkInertial,
+}
+
+fn shape_of(geometry: &urdf_rs::Geometry) -> Shape {
+    match geometry {
+        urdf_rs::Geometry::Box { size } => Shape::Box { size_m: size.0 },
+        urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+            radius_m: *radius,
+            length_m: *length,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
+            radius_m: *radius,
+            length_m: *length,
+        },
+        urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius_m: *radius },
+        urdf_rs::Geometry::Mesh { filename, .. } => Shape::Mesh {
+            filename: filename.clone(),
+        },
+    }
+}
+
+fn material_rgba(robot: &urdf_rs::Robot, material: Option<&urdf_rs::Material>) -> Option<[f64; 4]> {
+    let material = material?;
+    if let Some(color) = &material.color {
+        return Some(color.rgba.0);
+    }
+    robot
+        .materials
+        .iter()
+        .find(|m| m.name == material.name)
+        .and_then(|m| m.color.as_ref())
+        .map(|c| c.rgba.0)
+}
+
+fn link_descriptions(robot: &urdf_rs::Robot) -> BTreeMap<String, LinkDescription> {
+    robot
+        .links
+        .iter()
+        .map(|link| {
+            let inertia = &link.inertial.inertia;
+            let description = LinkDescription {
+                collisions: link
+                    .collision
+                    .iter()
+                    .map(|c| PlacedShape {
+                        link_from_shape: pose_from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0),
+                        shape: shape_of(&c.geometry),
+                        rgba: None,
+                    })
+                    .collect(),
+                visuals: link
+                    .visual
+                    .iter()
+                    .map(|v| PlacedShape {
+                        link_from_shape: pose_from_xyz_rpy(v.origin.xyz.0, v.origin.rpy.0),
+                        shape: shape_of(&v.geometry),
+                        rgba: material_rgba(robot, v.material.as_ref()),
+                    })
+                    .collect(),
+                inertial: LinkInertial {
+                    link_from_inertial: pose_from_xyz_rpy(link.inertial.origin.xyz.0, link.inertial.origin.rpy.0),
+                    mass_kg: link.inertial.mass.value,
+                    inertia_kg_m2: Matrix3::new(
+                        inertia.ixx,
+                        inertia.ixy,
+                        inertia.ixz,
+                        inertia.ixy,
+                        inertia.iyy,
+                        inertia.iyz,
+                        inertia.ixz,
+                        inertia.iyz,
+                        inertia.izz,
+                    ),
+                },
+            };
+            (link.name.clone(), description)
+        })
+        .collect()
 }
 
 /// Reads a URDF file and builds the chain from its root link to `tip_link`.
@@ -45,6 +193,7 @@ pub fn load_chain(urdf_path: &Path, tip_link: &str) -> Result<RobotModel> {
         urdf_path: urdf_path.to_path_buf(),
         name: robot.name.clone(),
         chain,
+        links: link_descriptions(&robot),
     })
 }
 
@@ -53,10 +202,7 @@ fn first_line(text: &str) -> &str {
 }
 
 /// Builds the chain from the root link of `robot` to `tip_link`; the error is a message.
-pub fn chain_from_urdf(
-    robot: &urdf_rs::Robot,
-    tip_link: &str,
-) -> std::result::Result<Chain, String> {
+pub fn chain_from_urdf(robot: &urdf_rs::Robot, tip_link: &str) -> std::result::Result<Chain, String> {
     if !robot.links.iter().any(|link| link.name == tip_link) {
         let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
         return Err(format!(
@@ -67,10 +213,7 @@ pub fn chain_from_urdf(
     }
     let mut joint_by_child: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
     for joint in &robot.joints {
-        if joint_by_child
-            .insert(joint.child.link.as_str(), joint)
-            .is_some()
-        {
+        if joint_by_child.insert(joint.child.link.as_str(), joint).is_some() {
             return Err(format!(
                 "link '{}' is the child of more than one joint: not a tree",
                 joint.child.link
@@ -115,9 +258,7 @@ pub fn chain_from_urdf(
         }
         let kind = match joint.joint_type {
             urdf_rs::JointType::Fixed => None,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                Some(JointKind::Revolute)
-            }
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Some(JointKind::Revolute),
             urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic),
             ref other => {
                 return Err(format!(

@@ -14,8 +14,8 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::stats::chi2_survival;
 use super::{
-    Dof, Method, Observation, PoseStd, Solution, SolveOptions, SuspectContact, TransformEstimate,
-    levelled_note, observations, parameter_jacobian, perturb, residual, rigid,
+    Dof, Method, Observation, PoseStd, Solution, SolveOptions, SuspectContact, TransformEstimate, levelled_note,
+    observations, parameter_jacobian, perturb, residual, rigid,
 };
 use crate::error::{Error, Result};
 use crate::pose::{Pose, skew};
@@ -52,17 +52,11 @@ pub struct RobotFit {
 }
 
 /// The residual's Jacobian with respect to the perturbation of [`perturb`], 3×n.
-pub fn residual_jacobian(
-    robot_from_stand: &Pose,
-    dof: Dof,
-    observation: &Observation,
-) -> DMatrix<f64> {
+pub fn residual_jacobian(robot_from_stand: &Pose, dof: Dof, observation: &Observation) -> DMatrix<f64> {
     let rotation = robot_from_stand.rotation;
     let q = observation.seat_point_stand_m;
     let mut jacobian = DMatrix::zeros(3, dof.count());
-    jacobian
-        .view_mut((0, 0), (3, 3))
-        .copy_from(&Matrix3::identity());
+    jacobian.view_mut((0, 0), (3, 3)).copy_from(&Matrix3::identity());
     match dof {
         Dof::Full6 => {
             let rotational = -(rotation.to_rotation_matrix().matrix() * skew(&q));
@@ -79,8 +73,7 @@ pub fn residual_jacobian(
 fn weight(robot_from_stand: &Pose, observation: &Observation) -> Option<Matrix3<f64>> {
     let rotation = robot_from_stand.rotation.to_rotation_matrix();
     let r = rotation.matrix();
-    let covariance =
-        r * observation.seat_point_covariance * r.transpose() + observation.tip_covariance;
+    let covariance = r * observation.seat_point_covariance * r.transpose() + observation.tip_covariance;
     covariance.cholesky().map(|c| c.inverse())
 }
 
@@ -90,12 +83,7 @@ struct Normal {
     chi2: f64,
 }
 
-fn normal_equations(
-    robot: &str,
-    pose: &Pose,
-    dof: Dof,
-    observations: &[Observation],
-) -> Result<Normal> {
+fn normal_equations(robot: &str, pose: &Pose, dof: Dof, observations: &[Observation]) -> Result<Normal> {
     let n = dof.count();
     let mut hessian = DMatrix::zeros(n, n);
     let mut gradient = DVector::zeros(n);
@@ -125,11 +113,7 @@ fn normal_equations(
 }
 
 /// Fits one robot by Gauss-Newton from the `rigid` solution.
-pub fn fit_robot(
-    robot: &str,
-    observations: &[Observation],
-    options: &SolveOptions,
-) -> Result<RobotFit> {
+pub fn fit_robot(robot: &str, observations: &[Observation], options: &SolveOptions) -> Result<RobotFit> {
     let (mut pose, dof) = rigid::fit_robot(robot, observations, options)?;
     let singular = || Error::Degenerate {
         robot: robot.to_string(),
@@ -162,18 +146,11 @@ pub fn fit_robot(
         pose = candidate;
         normal = candidate_normal;
         // Converged: the step is below a picometre / picoradian, or χ² no longer falls.
-        if step.norm() * scale < STEP_TOLERANCE
-            || improvement <= CHI2_TOLERANCE * (1.0 + normal.chi2)
-        {
+        if step.norm() * scale < STEP_TOLERANCE || improvement <= CHI2_TOLERANCE * (1.0 + normal.chi2) {
             break;
         }
     }
-    let covariance = normal
-        .hessian
-        .clone()
-        .cholesky()
-        .ok_or_else(singular)?
-        .inverse();
+    let covariance = normal.hessian.clone().cholesky().ok_or_else(singular)?.inverse();
     let mut contact_residuals = Vec::with_capacity(observations.len());
     let mut residuals_m = Vec::with_capacity(observations.len());
     for observation in observations {
@@ -205,8 +182,7 @@ pub fn composed_std(reference: &RobotFit, robot: &RobotFit) -> PoseStd {
     let b_inverse = b.inverse();
     let ja = parameter_jacobian(&a, reference.dof, &|a_perturbed| a_perturbed * b_inverse);
     let jb = parameter_jacobian(&b, robot.dof, &|b_perturbed| a * b_perturbed.inverse());
-    let covariance =
-        &ja * &reference.covariance * ja.transpose() + &jb * &robot.covariance * jb.transpose();
+    let covariance = &ja * &reference.covariance * ja.transpose() + &jb * &robot.covariance * jb.transpose();
     let sigma = |i: usize| covariance[(i, i)].max(0.0).sqrt();
     PoseStd {
         xyz_m: [sigma(0), sigma(1), sigma(2)],
@@ -252,10 +228,8 @@ pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
     for fit in &fits {
         let p = chi2_survival(fit.chi2, fit.residual_dof);
         if fit.residual_dof > 0 && p < IMPLAUSIBLE_P {
-            let Some(&(contact_index, residual_sigma)) = fit
-                .contact_residuals
-                .iter()
-                .max_by(|a, b| a.1.total_cmp(&b.1))
+            let Some(&(contact_index, residual_sigma)) =
+                fit.contact_residuals.iter().max_by(|a, b| a.1.total_cmp(&b.1))
             else {
                 continue;
             };

@@ -96,10 +96,7 @@ pub fn observations(readings: &Readings, robot: &str) -> Result<Vec<Observation>
         .contacts_of(robot)
         .map(|(contact_index, contact)| {
             let (tip_base_m, tip_covariance) = match (&contact.measurement, model) {
-                (Measurement::Tip(tip), _) => (
-                    Vector3::from(*tip),
-                    Matrix3::identity() * sigma.tip_m.powi(2),
-                ),
+                (Measurement::Tip(tip), _) => (Vector3::from(*tip), Matrix3::identity() * sigma.tip_m.powi(2)),
                 (Measurement::Joints(q), Some(model)) => {
                     let chain = &model.chain;
                     let (tip, jacobian) = chain.position_jacobian(q)?;
@@ -121,9 +118,7 @@ pub fn observations(readings: &Readings, robot: &str) -> Result<Vec<Observation>
             Ok(Observation {
                 contact_index,
                 seat_point_stand_m: readings.stand.seat_point(&contact.reading),
-                seat_point_covariance: readings
-                    .stand
-                    .seat_point_covariance(&contact.reading, &sigma.stand),
+                seat_point_covariance: readings.stand.seat_point_covariance(&contact.reading, &sigma.stand),
                 tip_base_m,
                 tip_covariance: tip_covariance + seat,
             })
@@ -204,11 +199,7 @@ pub fn solve(readings: &Readings, method: Method, options: &SolveOptions) -> Res
 /// Which fit a robot's contacts allow: 6 DOF when 3+ seat points are not
 /// collinear (and levelling is not forced), else the levelled 4 DOF, which
 /// needs the seat points to spread horizontally.
-pub fn choose_dof(
-    robot: &str,
-    observations: &[Observation],
-    options: &SolveOptions,
-) -> Result<Dof> {
+pub fn choose_dof(robot: &str, observations: &[Observation], options: &SolveOptions) -> Result<Dof> {
     let points: Vec<Vector3<f64>> = observations.iter().map(|o| o.seat_point_stand_m).collect();
     if points.len() < 2 {
         return Err(Error::Degenerate {
@@ -217,16 +208,10 @@ pub fn choose_dof(
         });
     }
     let centroid = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
-    let scatter: Matrix3<f64> = points
-        .iter()
-        .map(|p| (p - centroid) * (p - centroid).transpose())
-        .sum();
+    let scatter: Matrix3<f64> = points.iter().map(|p| (p - centroid) * (p - centroid).transpose()).sum();
     let mut spreads = scatter.symmetric_eigenvalues().map(|v| v.max(0.0).sqrt());
     spreads.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
-    let horizontal = points
-        .iter()
-        .map(|p| (p - centroid).xy().norm())
-        .fold(0.0, f64::max);
+    let horizontal = points.iter().map(|p| (p - centroid).xy().norm()).fold(0.0, f64::max);
     let contacts = observations
         .iter()
         .map(|o| o.contact_index.to_string())
@@ -235,9 +220,7 @@ pub fn choose_dof(
     if spreads[0] < MIN_SPREAD_M {
         return Err(Error::Degenerate {
             robot: robot.to_string(),
-            message: format!(
-                "contacts {contacts} touch the same stand point: the pose is not observable"
-            ),
+            message: format!("contacts {contacts} touch the same stand point: the pose is not observable"),
         });
     }
     if !options.assume_levelled && points.len() >= 3 && spreads[1] > COLLINEAR_RATIO * spreads[0] {
@@ -246,9 +229,7 @@ pub fn choose_dof(
     if horizontal < MIN_SPREAD_M {
         return Err(Error::Degenerate {
             robot: robot.to_string(),
-            message: format!(
-                "contacts {contacts} are collinear along the pivot axis: the yaw is not observable"
-            ),
+            message: format!("contacts {contacts} are collinear along the pivot axis: the yaw is not observable"),
         });
     }
     Ok(Dof::Levelled4)
@@ -278,10 +259,7 @@ pub fn perturb(pose: &Pose, dof: Dof, delta: &[f64]) -> Pose {
     let translation = pose.translation.vector + Vector3::new(delta[0], delta[1], delta[2]);
     let rotation = match dof {
         Dof::Full6 => {
-            pose.rotation
-                * nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(
-                    delta[3], delta[4], delta[5],
-                ))
+            pose.rotation * nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(delta[3], delta[4], delta[5]))
         }
         Dof::Levelled4 => rot_z(delta[3]) * pose.rotation,
     };
@@ -296,11 +274,7 @@ pub fn pose_parameters(pose: &Pose) -> [f64; 6] {
 }
 
 /// Central-difference Jacobian of `[x, y, z, roll, pitch, yaw]` of `f(perturb(pose, dof, δ))`.
-pub fn parameter_jacobian(
-    pose: &Pose,
-    dof: Dof,
-    f: &dyn Fn(&Pose) -> Pose,
-) -> nalgebra::DMatrix<f64> {
+pub fn parameter_jacobian(pose: &Pose, dof: Dof, f: &dyn Fn(&Pose) -> Pose) -> nalgebra::DMatrix<f64> {
     const STEP: f64 = 1e-6;
     let n = dof.count();
     let mut jacobian = nalgebra::DMatrix::zeros(6, n);
@@ -340,9 +314,5 @@ pub fn residual_rms(fits: &[(&Pose, &[Observation])]) -> f64 {
             count += 1;
         }
     }
-    if count == 0 {
-        0.0
-    } else {
-        (sum / count as f64).sqrt()
-    }
+    if count == 0 { 0.0 } else { (sum / count as f64).sqrt() }
 }

@@ -94,16 +94,12 @@ fn not_applicable(message: impl Into<String>) -> Error {
 /// Planar registration of a segment seen in two frames: the rotation from
 /// frame 2 to frame 1 (`None` if either projection is degenerate) and the
 /// origin of frame 2 in frame 1, anchored at the second point.
-fn planar(
-    first: [Vector2<f64>; 2],
-    second: [Vector2<f64>; 2],
-    length_3d: f64,
-) -> (Option<f64>, Vector2<f64>) {
+fn planar(first: [Vector2<f64>; 2], second: [Vector2<f64>; 2], length_3d: f64) -> (Option<f64>, Vector2<f64>) {
     let d1 = first[1] - first[0];
     let d2 = second[1] - second[0];
     let minimum = DEGENERATE_FRACTION * length_3d;
-    let angle = (d1.norm() >= minimum && d2.norm() >= minimum)
-        .then(|| wrap_angle_rad(d1.y.atan2(d1.x) - d2.y.atan2(d2.x)));
+    let angle =
+        (d1.norm() >= minimum && d2.norm() >= minimum).then(|| wrap_angle_rad(d1.y.atan2(d1.x) - d2.y.atan2(d2.x)));
     let (sin, cos) = angle.unwrap_or(0.0).sin_cos();
     let rotated = Vector2::new(
         cos * second[1].x - sin * second[1].y,
@@ -120,17 +116,12 @@ pub fn project(readings: &Readings, robot: &str) -> Result<ProjectionParameters>
         ));
     }
     let reference_obs = observations(readings, &readings.reference)?;
-    let reference_contacts: Vec<_> = readings
-        .contacts_of(&readings.reference)
-        .map(|(_, c)| c)
-        .collect();
+    let reference_contacts: Vec<_> = readings.contacts_of(&readings.reference).map(|(_, c)| c).collect();
     let (mut p1, mut p2, mut s0) = (None, None, 0.0);
     for (contact, obs) in reference_contacts.iter().zip(&reference_obs) {
         match contact.reading {
             CupReading::Rod {
-                rod_angle_rad,
-                slide_m,
-                ..
+                rod_angle_rad, slide_m, ..
             } if rod_angle_rad.abs() <= P1_ANGLE_TOLERANCE_RAD => {
                 p1 = Some(obs.tip_base_m);
                 s0 = slide_m;
@@ -178,9 +169,7 @@ pub fn project(readings: &Readings, robot: &str) -> Result<ProjectionParameters>
     let rail_vector = p1 - p2;
     let rail_length = rail_vector.norm();
     let Some(rail) = nalgebra::Unit::try_new(rail_vector, 1e-9) else {
-        return Err(not_applicable(
-            "P1 and P2 coincide: the rail direction is unknown",
-        ));
+        return Err(not_applicable("P1 and P2 coincide: the rail direction is unknown"));
     };
     let rail_tilt_psi_rad = rail_vector.z.atan2(rail_vector.xy().norm());
     let Some(across) = nalgebra::Unit::try_new(Vector3::z().cross(&rail), 1e-9) else {
@@ -195,8 +184,7 @@ pub fn project(readings: &Readings, robot: &str) -> Result<ProjectionParameters>
         .iter()
         .map(|(slide_m, angle, length)| {
             let moved = slide_m - s0;
-            p2 + (moved + length * angle.cos()) * rail.into_inner()
-                + length * angle.sin() * across.into_inner()
+            p2 + (moved + length * angle.cos()) * rail.into_inner() + length * angle.sin() * across.into_inner()
         })
         .collect();
     let tips: Vec<Vector3<f64>> = robot_obs.iter().map(|o| o.tip_base_m).collect();
@@ -219,16 +207,8 @@ pub fn project(readings: &Readings, robot: &str) -> Result<ProjectionParameters>
     let cups: Vec<Vector3<f64>> = rod_cups.iter().map(|c| derotate * c).collect();
     let zx = |v: &Vector3<f64>| Vector2::new(v.z, v.x);
     let yz = |v: &Vector3<f64>| Vector2::new(v.y, v.z);
-    let (beta_y_rad, offset_zx) = planar(
-        [zx(&cups[0]), zx(&cups[1])],
-        [zx(&tips[0]), zx(&tips[1])],
-        length_3d,
-    );
-    let (alpha_x_rad, offset_yz) = planar(
-        [yz(&cups[0]), yz(&cups[1])],
-        [yz(&tips[0]), yz(&tips[1])],
-        length_3d,
-    );
+    let (beta_y_rad, offset_zx) = planar([zx(&cups[0]), zx(&cups[1])], [zx(&tips[0]), zx(&tips[1])], length_3d);
+    let (alpha_x_rad, offset_yz) = planar([yz(&cups[0]), yz(&cups[1])], [yz(&tips[0]), yz(&tips[1])], length_3d);
     // Offsets of the de-rotated frame back in reference axes.
     let offsets = rot_z(gamma_z_rad) * Vector3::new(offset_zx.y, offset_yz.x, 0.0);
     Ok(ProjectionParameters {
@@ -254,8 +234,7 @@ pub fn solve(readings: &Readings) -> Result<Solution> {
     let mut transforms = Vec::new();
     for robot in readings.other_robots() {
         let parameters = project(readings, robot)?;
-        let show =
-            |angle: Option<f64>| angle.map_or("not observable".to_string(), |a| format!("{a:.6}"));
+        let show = |angle: Option<f64>| angle.map_or("not observable".to_string(), |a| format!("{a:.6}"));
         notes.push(format!(
             "{robot}: X-Y γz {:.6} Px1 {:.6} Py1 {:.6}; X-Z βy {} Px2 {:.6} Pz1 {:.6}; Y-Z αx {} Py2 {:.6} Pz2 {:.6}; rail tilt ψ {:.2e} rad",
             parameters.gamma_z_rad,

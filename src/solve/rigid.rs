@@ -7,10 +7,7 @@
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
-use super::{
-    Dof, Observation, Solution, SolveOptions, TransformEstimate, choose_dof, levelled_note,
-    observations,
-};
+use super::{Dof, Observation, Solution, SolveOptions, TransformEstimate, choose_dof, levelled_note, observations};
 use crate::error::{Error, Result};
 use crate::pose::{Pose, rot_z};
 use crate::readings::Readings;
@@ -18,16 +15,8 @@ use crate::readings::Readings;
 /// Least-squares `robot_from_stand` in 6 DOF: minimises `Σ|R·q + t − p|²`.
 pub fn fit_full(observations: &[Observation]) -> Option<Pose> {
     let n = observations.len() as f64;
-    let q_mean = observations
-        .iter()
-        .map(|o| o.seat_point_stand_m)
-        .sum::<Vector3<f64>>()
-        / n;
-    let p_mean = observations
-        .iter()
-        .map(|o| o.tip_base_m)
-        .sum::<Vector3<f64>>()
-        / n;
+    let q_mean = observations.iter().map(|o| o.seat_point_stand_m).sum::<Vector3<f64>>() / n;
+    let p_mean = observations.iter().map(|o| o.tip_base_m).sum::<Vector3<f64>>() / n;
     let cross: Matrix3<f64> = observations
         .iter()
         .map(|o| (o.seat_point_stand_m - q_mean) * (o.tip_base_m - p_mean).transpose())
@@ -48,16 +37,8 @@ pub fn fit_full(observations: &[Observation]) -> Option<Pose> {
 /// Least-squares `robot_from_stand` in 4 DOF (`R = Rz(ψ)`): minimises `Σ|Rz(ψ)·q + t − p|²`.
 pub fn fit_levelled(observations: &[Observation]) -> Pose {
     let n = observations.len() as f64;
-    let q_mean = observations
-        .iter()
-        .map(|o| o.seat_point_stand_m)
-        .sum::<Vector3<f64>>()
-        / n;
-    let p_mean = observations
-        .iter()
-        .map(|o| o.tip_base_m)
-        .sum::<Vector3<f64>>()
-        / n;
+    let q_mean = observations.iter().map(|o| o.seat_point_stand_m).sum::<Vector3<f64>>() / n;
+    let p_mean = observations.iter().map(|o| o.tip_base_m).sum::<Vector3<f64>>() / n;
     let (mut sin_sum, mut cos_sum) = (0.0, 0.0);
     for o in observations {
         let q = o.seat_point_stand_m - q_mean;
@@ -71,11 +52,7 @@ pub fn fit_levelled(observations: &[Observation]) -> Pose {
 }
 
 /// Fits one robot's `robot_from_stand` with the DOF its contacts allow.
-pub fn fit_robot(
-    robot: &str,
-    observations: &[Observation],
-    options: &SolveOptions,
-) -> Result<(Pose, Dof)> {
+pub fn fit_robot(robot: &str, observations: &[Observation], options: &SolveOptions) -> Result<(Pose, Dof)> {
     let dof = choose_dof(robot, observations, options)?;
     let pose = match dof {
         Dof::Full6 => fit_full(observations).ok_or_else(|| Error::Degenerate {
@@ -120,10 +97,8 @@ pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
             error: None,
         })
         .collect();
-    let residuals: Vec<(&Pose, &[Observation])> = fitted
-        .iter()
-        .map(|(_, pose, _, obs)| (pose, obs.as_slice()))
-        .collect();
+    let residuals: Vec<(&Pose, &[Observation])> =
+        fitted.iter().map(|(_, pose, _, obs)| (pose, obs.as_slice())).collect();
     Ok(Solution {
         method: super::Method::Rigid,
         transforms,

@@ -6,9 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use basecal::pose::{Pose, PoseRecord, pose_from_xyz_rpy};
-use basecal::readings::{
-    ContactEntry, CupName, READINGS_FORMAT, Readings, ReadingsFile, RobotEntry, SigmaEntry,
-};
+use basecal::readings::{ContactEntry, CupName, READINGS_FORMAT, Readings, ReadingsFile, RobotEntry, SigmaEntry};
 use basecal::stand::{CupReading, StandGeometry};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -69,9 +67,7 @@ impl Setup {
         let contacts = self
             .contacts
             .iter()
-            .map(|(robot, reading)| {
-                contact_entry(robot, reading, None, Some(self.tip(robot, reading).into()))
-            })
+            .map(|(robot, reading)| contact_entry(robot, reading, None, Some(self.tip(robot, reading).into())))
             .collect();
         let truth = self
             .world_from_base
@@ -110,12 +106,7 @@ pub fn contact_entry(
             slide_m,
             rod_angle_rad,
             rod_length_m,
-        } => (
-            CupName::Rod,
-            slide_m,
-            Some(rod_angle_rad),
-            Some(rod_length_m),
-        ),
+        } => (CupName::Rod, slide_m, Some(rod_angle_rad), Some(rod_length_m)),
     };
     ContactEntry {
         robot: robot.to_string(),

@@ -30,38 +30,40 @@
     <axis xyz="0 -1 0"/>
     <limit lower="-3.14159265" upper="3.14159265" effort="2000" velocity="2.0"/>
   </joint>
+  <!-- Upper arm, 0.8 m, leaving the shoulder 30 deg above the line to the wrist. -->
   <link name="link_2">
-    <inertial><origin xyz="0 0 0.35"/><mass value="25"/><inertia ixx="1.061" ixy="0" ixz="0" iyy="1.061" iyz="0" izz="0.08"/></inertial>
-    <visual><origin xyz="0 0 0.35"/><geometry><cylinder radius="0.08" length="0.7"/></geometry><material name="orange"/></visual>
-    <collision><origin xyz="0 0 0.35"/><geometry><cylinder radius="0.08" length="0.54"/></geometry></collision>
+    <inertial><origin xyz="-0.2 0 0.34641" rpy="0 -0.52359878 0"/><mass value="25"/><inertia ixx="1.373" ixy="0" ixz="0" iyy="1.373" iyz="0" izz="0.08"/></inertial>
+    <visual><origin xyz="-0.2 0 0.34641" rpy="0 -0.52359878 0"/><geometry><cylinder radius="0.08" length="0.8"/></geometry><material name="orange"/></visual>
+    <collision><origin xyz="-0.2 0 0.34641" rpy="0 -0.52359878 0"/><geometry><cylinder radius="0.08" length="0.6"/></geometry></collision>
   </link>
 
   <joint name="joint_3" type="revolute">
-    <origin xyz="0 0 0.7" rpy="0 0 0"/>
+    <origin xyz="-0.4 0 0.69282032" rpy="0 0 0"/>
     <parent link="link_2"/><child link="link_3"/>
     <axis xyz="0 -1 0"/>
     <limit lower="-2.6" upper="2.6" effort="1000" velocity="2.0"/>
   </joint>
+  <!-- Forearm, 0.8564 m from elbow to wrist, in two halves split by the roll joint 4. -->
   <link name="link_3">
-    <inertial><origin xyz="0 0 0.3"/><mass value="12"/><inertia ixx="0.3708" ixy="0" ixz="0" iyy="0.3708" iyz="0" izz="0.0216"/></inertial>
-    <visual><origin xyz="0 0 0.3"/><geometry><cylinder radius="0.06" length="0.6"/></geometry><material name="orange"/></visual>
-    <collision><origin xyz="0 0 0.3"/><geometry><cylinder radius="0.06" length="0.48"/></geometry></collision>
+    <inertial><origin xyz="0.1 0 0.18929492" rpy="0 0.48601 0"/><mass value="7"/><inertia ixx="0.1133" ixy="0" ixz="0" iyy="0.1133" iyz="0" izz="0.0126"/></inertial>
+    <visual><origin xyz="0.1 0 0.18929492" rpy="0 0.48601 0"/><geometry><cylinder radius="0.06" length="0.4282"/></geometry><material name="orange"/></visual>
+    <collision><origin xyz="0.1 0 0.18929492" rpy="0 0.48601 0"/><geometry><cylinder radius="0.06" length="0.3"/></geometry></collision>
   </link>
 
   <joint name="joint_4" type="revolute">
-    <origin xyz="0 0 0.6" rpy="0 0 0"/>
+    <origin xyz="0.2 0 0.37858984" rpy="0 0 0"/>
     <parent link="link_3"/><child link="link_4"/>
-    <axis xyz="0 0 1"/>
+    <axis xyz="0.46710293 0 0.88419029"/>
     <limit lower="-3.14159265" upper="3.14159265" effort="300" velocity="3.0"/>
   </joint>
   <link name="link_4">
-    <inertial><origin xyz="0 0 0.075"/><mass value="4"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.005"/></inertial>
-    <visual><origin xyz="0 0 0.075"/><geometry><cylinder radius="0.05" length="0.15"/></geometry><material name="grey"/></visual>
-    <collision><origin xyz="0 0 0.06"/><geometry><cylinder radius="0.05" length="0.08"/></geometry></collision>
+    <inertial><origin xyz="0.1 0 0.18929492" rpy="0 0.48601 0"/><mass value="6"/><inertia ixx="0.0971" ixy="0" ixz="0" iyy="0.0971" iyz="0" izz="0.0075"/></inertial>
+    <visual><origin xyz="0.1 0 0.18929492" rpy="0 0.48601 0"/><geometry><cylinder radius="0.05" length="0.4282"/></geometry><material name="grey"/></visual>
+    <collision><origin xyz="0.1 0 0.18929492" rpy="0 0.48601 0"/><geometry><cylinder radius="0.05" length="0.3"/></geometry></collision>
   </link>
 
   <joint name="joint_5" type="revolute">
-    <origin xyz="0 0 0.15" rpy="0 0 0"/>
+    <origin xyz="0.2 0 0.37858984" rpy="0 0 0"/>
     <parent link="link_4"/><child link="link_5"/>
     <axis xyz="0 1 0"/>
     <limit lower="-2.5" upper="2.5" effort="300" velocity="3.0"/>

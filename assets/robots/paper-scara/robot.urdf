@@ -18,30 +18,32 @@
     <axis xyz="0 0 1"/>
     <limit lower="-2.5" upper="2.5" effort="300" velocity="3.0"/>
   </joint>
+  <!-- Arm 1 (0.4 m) leaves joint 1 at 28.955 deg to the line to the needle; arm 2
+       (0.4 m) comes back to it: at joint 2 = 0 the elbow is bent, not at the singular stretch. -->
   <link name="arm_1">
-    <inertial><origin xyz="0.2 0 0" rpy="0 1.5707963 0"/><mass value="10"/><inertia ixx="0.1423" ixy="0" ixz="0" iyy="0.1423" iyz="0" izz="0.018"/></inertial>
-    <visual><origin xyz="0.2 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.06" length="0.4"/></geometry><material name="white"/></visual>
-    <collision><origin xyz="0.2 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.06" length="0.28"/></geometry></collision>
+    <inertial><origin xyz="0.175 0.096824584 0" rpy="0 1.5707963 0.505360510"/><mass value="10"/><inertia ixx="0.1423" ixy="0" ixz="0" iyy="0.1423" iyz="0" izz="0.018"/></inertial>
+    <visual><origin xyz="0.175 0.096824584 0" rpy="0 1.5707963 0.505360510"/><geometry><cylinder radius="0.06" length="0.4"/></geometry><material name="white"/></visual>
+    <collision><origin xyz="0.175 0.096824584 0" rpy="0 1.5707963 0.505360510"/><geometry><cylinder radius="0.06" length="0.28"/></geometry></collision>
   </link>
 
   <joint name="joint_2" type="revolute">
-    <origin xyz="0.4 0 0" rpy="0 0 0"/>
+    <origin xyz="0.35 0.193649167 0" rpy="0 0 0"/>
     <parent link="arm_1"/><child link="arm_2"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.5" upper="2.5" effort="150" velocity="3.0"/>
   </joint>
   <link name="arm_2">
-    <inertial><origin xyz="0.15 0 0" rpy="0 1.5707963 0"/><mass value="6"/><inertia ixx="0.04875" ixy="0" ixz="0" iyy="0.04875" iyz="0" izz="0.0075"/></inertial>
-    <visual><origin xyz="0.15 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.05" length="0.3"/></geometry><material name="white"/></visual>
-    <collision><origin xyz="0.15 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.05" length="0.18"/></geometry></collision>
+    <inertial><origin xyz="0.175 -0.096824584 0" rpy="0 1.5707963 -0.505360510"/><mass value="6"/><inertia ixx="0.0838" ixy="0" ixz="0" iyy="0.0838" iyz="0" izz="0.0075"/></inertial>
+    <visual><origin xyz="0.175 -0.096824584 0" rpy="0 1.5707963 -0.505360510"/><geometry><cylinder radius="0.05" length="0.4"/></geometry><material name="white"/></visual>
+    <collision><origin xyz="0.175 -0.096824584 0" rpy="0 1.5707963 -0.505360510"/><geometry><cylinder radius="0.05" length="0.28"/></geometry></collision>
   </link>
 
   <!-- The quill: positive values move the needle down. -->
   <joint name="joint_3" type="prismatic">
-    <origin xyz="0.3 0 0" rpy="0 0 0"/>
+    <origin xyz="0.35 -0.193649167 0" rpy="0 0 0"/>
     <parent link="arm_2"/><child link="quill"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="0" upper="0.2" effort="200" velocity="1.0"/>
+    <limit lower="-0.1" upper="0.1" effort="200" velocity="1.0"/>
   </joint>
   <link name="quill">
     <inertial><mass value="1.5"/><inertia ixx="0.0114" ixy="0" ixz="0" iyy="0.0114" iyz="0" izz="0.0003"/></inertial>

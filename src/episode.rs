@@ -1,0 +1,121 @@
+//! `basecal run`: an episode of a scene in physics, its readings written
+//! and solved with every method, and a readable report.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::error::Result;
+use crate::readings::Readings;
+use crate::report;
+use crate::scene::Scene;
+use crate::solve::{Method, SolveOptions, solve};
+use crate::twin::world::TwinWorld;
+use crate::twin::{ContactOutcome, Episode, Observer, Phase, run_episode, write_episode_readings};
+
+/// Shows the episode's progress (contacts done, current phase) on a terminal.
+struct Progress {
+    bar: ProgressBar,
+    last: Option<(usize, Phase)>,
+}
+
+impl Observer for Progress {
+    fn on_step(&mut self, world: &TwinWorld, contact: usize, phase: Phase) {
+        if self.last != Some((contact, phase)) {
+            self.last = Some((contact, phase));
+            self.bar.set_message(format!(
+                "contact {contact}: {} (t = {:.2} s)",
+                phase.name(),
+                world.time_s
+            ));
+        }
+    }
+
+    fn on_contact(&mut self, _world: &TwinWorld, _outcome: &ContactOutcome) {
+        self.bar.inc(1);
+    }
+}
+
+/// Runs the episode and times it; the progress bar shows only on a terminal.
+pub fn run_timed(scene: &Scene, seed: u64) -> Result<(Episode, f64)> {
+    let bar = ProgressBar::new(scene.contacts.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} contacts  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut progress = Progress { bar, last: None };
+    let started = Instant::now();
+    let episode = run_episode(scene, seed, &mut progress);
+    progress.bar.finish_and_clear();
+    Ok((episode?, started.elapsed().as_secs_f64()))
+}
+
+/// Runs an episode, optionally writes its readings, solves them with
+/// `methods`, and returns the report.
+pub fn run_and_solve(
+    scene: &Scene,
+    seed: Option<u64>,
+    readings_out: Option<&Path>,
+    overwrite: bool,
+    methods: &[Method],
+) -> Result<String> {
+    let seed = seed.unwrap_or(scene.seed);
+    if let Some(path) = readings_out
+        && path.exists()
+        && !overwrite
+    {
+        return Err(crate::error::Error::invalid(
+            path,
+            "",
+            "file exists; not overwriting it (pass --force to replace it)",
+        ));
+    }
+    let (episode, wall_s) = run_timed(scene, seed)?;
+    if let Some(path) = readings_out {
+        write_episode_readings(&episode, path, overwrite)?;
+    }
+    let readings = Readings::from_file(&episode.readings, &scene.path, Path::new("."))?;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "episode {} (seed {seed}): {} contacts, {:.2} s simulated in {:.2} s wall ({:.1}× real time), {} steps",
+        scene.name,
+        episode.contacts.len(),
+        episode.sim_time_s,
+        wall_s,
+        episode.sim_time_s / wall_s.max(1e-9),
+        episode.steps
+    );
+    let _ = writeln!(
+        out,
+        "\n{:<8} {:<8} {:<6} {:>12} {:>10} {:>9}",
+        "contact", "robot", "cup", "seating mm", "force N", "settle s"
+    );
+    for outcome in &episode.contacts {
+        let _ = writeln!(
+            out,
+            "{:<8} {:<8} {:<6} {:>12.4} {:>10.2} {:>9.3}",
+            outcome.index,
+            scene.robots[outcome.robot].name,
+            scene.contacts[outcome.index].reading.cup_name(),
+            outcome.seating_error_m() * 1e3,
+            outcome.contact_force_n,
+            outcome.settle_time_s
+        );
+    }
+    for method in methods {
+        let _ = writeln!(out);
+        match solve(&readings, *method, &SolveOptions::default()) {
+            Ok(solution) => out.push_str(&report::to_text(&solution)),
+            Err(error) => {
+                let _ = writeln!(out, "method {}: not solved: {error}", method.name());
+            }
+        }
+    }
+    if let Some(path) = readings_out {
+        let _ = writeln!(out, "\nreadings written to {}", path.display());
+    }
+    Ok(out)
+}

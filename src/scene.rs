@@ -1,0 +1,743 @@
+//! Scene files (`scenes/*.toml`): the one boundary for the twin's input.
+//! Strict: unknown keys are errors naming file, line and key. Every key, its
+//! unit and its default is documented here and in `scenes/README.md`.
+//! Degrees appear only in keys ending in `_deg` and are converted at load.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+use crate::pose::{Pose, pose_from_xyz_rpy};
+use crate::robot::urdf::{RobotModel, load_chain};
+use crate::robot::{Chain, JointKind};
+use crate::stand::{CupReading, StandGeometry};
+
+/// A pose in a scene file: translation and RPY in radians or degrees (one of them).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenePose {
+    /// Translation, m (default 0).
+    #[serde(default)]
+    pub xyz_m: [f64; 3],
+    /// `[roll, pitch, yaw]`, rad.
+    pub rpy_rad: Option<[f64; 3]>,
+    /// `[roll, pitch, yaw]`, degrees.
+    pub rpy_deg: Option<[f64; 3]>,
+}
+
+/// `[simulation]`: integration and controller timing.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationFile {
+    /// Physics time step, s (default 0.001).
+    pub dt_s: f64,
+    /// Solver iterations per step (default 4).
+    pub solver_iterations: usize,
+    /// Contact stiffness as a natural frequency, Hz (default 2000).
+    pub contact_frequency_hz: f64,
+    /// Contact damping ratio (default 5).
+    pub contact_damping_ratio: f64,
+    /// The needle counts as still below this tip speed, m/s (default 2e-4).
+    pub settle_speed_m_per_s: f64,
+    /// ... for this long, s (default 0.05).
+    pub settle_time_s: f64,
+    /// Longest time any controller phase may take, s (default 5).
+    pub watchdog_s: f64,
+    /// Height above the taught point where the descent starts, m (default 0.02).
+    pub approach_height_m: f64,
+    /// Descent speed along the cup axis, m/s (default 0.05).
+    pub descent_speed_m_per_s: f64,
+    /// Force the controller presses the needle into the cup with, N (default
+    /// 20): the servo target goes `press_force_n / k_axis` past the taught
+    /// point, `k_axis` being the nominal tip stiffness along the cup axis.
+    pub press_force_n: f64,
+    /// Duration of a joint-space move between poses, s (default 0.5).
+    pub move_time_s: f64,
+}
+
+impl Default for SimulationFile {
+    fn default() -> Self {
+        SimulationFile {
+            dt_s: 1e-3,
+            solver_iterations: 4,
+            contact_frequency_hz: 2000.0,
+            contact_damping_ratio: 5.0,
+            settle_speed_m_per_s: 2e-4,
+            settle_time_s: 0.05,
+            watchdog_s: 5.0,
+            approach_height_m: 0.02,
+            descent_speed_m_per_s: 0.05,
+            press_force_n: 20.0,
+            move_time_s: 0.5,
+        }
+    }
+}
+
+/// `[robots.servo]`: the joint position servos (rapier force-based motors).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoFile {
+    /// Stiffness, N·m/rad (revolute) or N/m (prismatic).
+    pub stiffness: f64,
+    /// Damping, N·m·s/rad or N·s/m.
+    pub damping: f64,
+    /// Largest torque or force, N·m or N.
+    pub max_force: f64,
+    /// Reflected motor inertia added to every joint, kg·m² or kg (default 0).
+    #[serde(default)]
+    pub armature: f64,
+}
+
+/// `[robots.as_built]`: how the physical robot differs from its nominal URDF.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AsBuiltFile {
+    /// Per moving joint: the physical joint sits this far from where its encoder reads zero, rad or m (default 0).
+    #[serde(default)]
+    pub joint_zero_error: Vec<f64>,
+    /// Per moving joint: its origin offset from the previous joint is longer by this much, m (default 0).
+    #[serde(default)]
+    pub link_length_error_m: Vec<f64>,
+}
+
+/// `[[robots]]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Name used in the readings file.
+    pub name: String,
+    /// Nominal URDF, relative to the scene file.
+    pub urdf: String,
+    /// Link whose origin is the needle tip centre (default `needle_tip`).
+    #[serde(default = "default_tip_link")]
+    pub tip_link: String,
+    /// True pose of the base in the world.
+    pub world_from_base: ScenePose,
+    /// Joint values at the start and between contacts (default all 0).
+    #[serde(default)]
+    pub home_joints: Vec<f64>,
+    /// The servos.
+    pub servo: ServoFile,
+    /// As-built deviations (default none).
+    #[serde(default)]
+    pub as_built: AsBuiltFile,
+}
+
+fn default_tip_link() -> String {
+    "needle_tip".to_string()
+}
+
+/// `[stand.cup]`: the cone-bottomed cups (both cups alike).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CupFile {
+    /// Cone half-angle from the axis, degrees (default 45).
+    pub half_angle_deg: f64,
+    /// Rim radius, m (default 0.008).
+    pub rim_radius_m: f64,
+    /// Coulomb friction coefficient between needle and cup (default 0.15).
+    pub friction: f64,
+    /// Triangles around the cone (default 48).
+    pub segments: usize,
+}
+
+impl Default for CupFile {
+    fn default() -> Self {
+        CupFile {
+            half_angle_deg: 45.0,
+            rim_radius_m: 0.008,
+            friction: 0.15,
+            segments: 48,
+        }
+    }
+}
+
+/// `[stand]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StandFile {
+    /// True pose of the stand frame S in the world.
+    pub world_from_stand: ScenePose,
+    /// As-built offsets (DESIGN.md section 2; default 0).
+    #[serde(default)]
+    pub slide_cup_m: [f64; 3],
+    /// Rod pivot offset, m (default 0).
+    #[serde(default)]
+    pub rod_pivot_m: [f64; 3],
+    /// Rod cup rise, m (default 0).
+    #[serde(default)]
+    pub rod_cup_rise_m: f64,
+    /// Rail travel `[min, max]` of `slide_m`, m.
+    pub rail_travel_m: [f64; 2],
+    /// Rod length range, m.
+    pub rod_length_range_m: [f64; 2],
+    /// Rod angle range, rad (or `rod_angle_range_deg`; default ±180°).
+    pub rod_angle_range_rad: Option<[f64; 2]>,
+    /// Rod angle range, degrees.
+    pub rod_angle_range_deg: Option<[f64; 2]>,
+    /// The cups.
+    #[serde(default)]
+    pub cup: CupFile,
+}
+
+/// `[needle]`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NeedleFile {
+    /// Radius of the ball at the needle tip, m (default 0.0015).
+    pub tip_radius_m: f64,
+}
+
+impl Default for NeedleFile {
+    fn default() -> Self {
+        NeedleFile { tip_radius_m: 1.5e-3 }
+    }
+}
+
+/// A sensor model: `model` is `none`, `gaussian` (`sigma`), `uniform`
+/// (`half_width`) or `eq12` (the paper's `u = t + λ·1e-3·t·(U − 0.5)`,
+/// `lambda`); then `bias` is added and the value rounded to `resolution`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFile {
+    /// `none`, `gaussian`, `uniform` or `eq12`.
+    pub model: SensorKind,
+    /// 1σ for `gaussian`, in the sensor's unit (rad or m).
+    #[serde(default)]
+    pub sigma: f64,
+    /// Half width for `uniform`, in the sensor's unit.
+    #[serde(default)]
+    pub half_width: f64,
+    /// λ for `eq12`.
+    #[serde(default)]
+    pub lambda: f64,
+    /// Quantisation step, in the sensor's unit (default 0: none).
+    #[serde(default)]
+    pub resolution: f64,
+    /// Constant bias, in the sensor's unit (default 0).
+    #[serde(default)]
+    pub bias: f64,
+}
+
+/// The kind of a sensor model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorKind {
+    /// Exact reading.
+    None,
+    /// Gaussian noise.
+    Gaussian,
+    /// Uniform noise.
+    Uniform,
+    /// The paper's Eq. 12.
+    Eq12,
+}
+
+impl Default for SensorFile {
+    fn default() -> Self {
+        SensorFile {
+            model: SensorKind::None,
+            sigma: 0.0,
+            half_width: 0.0,
+            lambda: 0.0,
+            resolution: 0.0,
+            bias: 0.0,
+        }
+    }
+}
+
+impl SensorFile {
+    /// The 1σ this model adds, for weighting the solver (quantisation counted as uniform).
+    pub fn sigma_of(&self, typical_value: f64) -> f64 {
+        let noise = match self.model {
+            SensorKind::None => 0.0,
+            SensorKind::Gaussian => self.sigma,
+            SensorKind::Uniform => self.half_width / 3f64.sqrt(),
+            SensorKind::Eq12 => self.lambda * 1e-3 * typical_value.abs() / 12f64.sqrt(),
+        };
+        let quantisation = self.resolution / 12f64.sqrt();
+        (noise * noise + quantisation * quantisation).sqrt()
+    }
+}
+
+/// `[sensors]`: one model per kind of sensor (default: exact).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorsFile {
+    /// Every joint encoder of every robot.
+    pub joint: SensorFile,
+    /// The laser range finder (`slide_m`).
+    pub laser: SensorFile,
+    /// The pivot angle sensor (`rod_angle_rad`).
+    pub angle: SensorFile,
+    /// The rod's displacement sensor (`rod_length_m`).
+    pub displacement: SensorFile,
+}
+
+/// `[[contacts]]`: one planned touch.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactFile {
+    /// Which robot.
+    pub robot: String,
+    /// `rod` or `slide`.
+    pub cup: crate::readings::CupName,
+    /// Table position, m.
+    pub slide_m: f64,
+    /// Rod angle, rad (rod cup).
+    pub rod_angle_rad: Option<f64>,
+    /// Rod angle, degrees (rod cup).
+    pub rod_angle_deg: Option<f64>,
+    /// Rod length, m (rod cup).
+    pub rod_length_m: Option<f64>,
+}
+
+/// A scene file as written.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Scene name (default: the file stem).
+    pub name: Option<String>,
+    /// Seed of every random draw (default 1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// The reference robot.
+    pub reference: String,
+    /// Distance of each taught point from the true seat point, perpendicular
+    /// to the cup axis, in a seeded random direction, m (default 0).
+    #[serde(default)]
+    pub teaching_error_m: f64,
+    /// Integration and controller timing.
+    #[serde(default)]
+    pub simulation: SimulationFile,
+    /// The robots.
+    pub robots: Vec<RobotFile>,
+    /// The stand.
+    pub stand: StandFile,
+    /// The needle (both robots alike).
+    #[serde(default)]
+    pub needle: NeedleFile,
+    /// Sensor models.
+    #[serde(default)]
+    pub sensors: SensorsFile,
+    /// The contact plan, in order.
+    pub contacts: Vec<ContactFile>,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// A robot of a validated scene.
+#[derive(Debug, Clone)]
+pub struct SceneRobot {
+    /// Name.
+    pub name: String,
+    /// The nominal model (what the controller and solver use).
+    pub nominal: RobotModel,
+    /// The as-built chain (what the physics builds).
+    pub as_built: Chain,
+    /// True pose of the base.
+    pub world_from_base: Pose,
+    /// Home joint values.
+    pub home_joints: Vec<f64>,
+    /// Servo gains.
+    pub servo: ServoFile,
+    /// The URDF path as written in the scene (for readings files).
+    pub urdf_in_scene: String,
+}
+
+/// A planned contact of a validated scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedContact {
+    /// Index into [`Scene::robots`].
+    pub robot: usize,
+    /// The cup and the stand pose to drive to.
+    pub reading: CupReading,
+}
+
+/// A validated scene, in SI units.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file it came from.
+    pub path: PathBuf,
+    /// Scene name.
+    pub name: String,
+    /// Seed.
+    pub seed: u64,
+    /// Index of the reference robot.
+    pub reference: usize,
+    /// Teaching error magnitude, m.
+    pub teaching_error_m: f64,
+    /// Simulation parameters.
+    pub simulation: SimulationFile,
+    /// Robots.
+    pub robots: Vec<SceneRobot>,
+    /// Stand geometry (offsets).
+    pub stand: StandGeometry,
+    /// True pose of the stand.
+    pub world_from_stand: Pose,
+    /// Rail travel, m.
+    pub rail_travel_m: [f64; 2],
+    /// Rod length range, m.
+    pub rod_length_range_m: [f64; 2],
+    /// Rod angle range, rad.
+    pub rod_angle_range_rad: [f64; 2],
+    /// Cups: half-angle (rad), rim radius (m), friction, segments.
+    pub cup: CupFile,
+    /// Cone half-angle, rad.
+    pub cup_half_angle_rad: f64,
+    /// Needle.
+    pub needle: NeedleFile,
+    /// Sensor models.
+    pub sensors: SensorsFile,
+    /// The plan.
+    pub contacts: Vec<PlannedContact>,
+}
+
+struct Located<'a> {
+    path: &'a Path,
+}
+
+impl Located<'_> {
+    fn err(&self, key: impl Into<String>, message: impl Into<String>) -> Error {
+        Error::invalid(self.path, key, message)
+    }
+
+    fn positive(&self, key: &str, value: f64) -> Result<()> {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("{value} must be positive")))
+        }
+    }
+
+    fn non_negative(&self, key: &str, value: f64) -> Result<()> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("{value} must be zero or positive")))
+        }
+    }
+
+    fn pose(&self, key: &str, pose: &ScenePose) -> Result<Pose> {
+        let rpy = match (pose.rpy_rad, pose.rpy_deg) {
+            (Some(_), Some(_)) => return Err(self.err(key, "give rpy_rad or rpy_deg, not both")),
+            (Some(rad), None) => rad,
+            (None, Some(deg)) => deg.map(f64::to_radians),
+            (None, None) => [0.0; 3],
+        };
+        if pose.xyz_m.iter().chain(&rpy).any(|v| !v.is_finite()) {
+            return Err(self.err(key, "values must be finite"));
+        }
+        Ok(pose_from_xyz_rpy(pose.xyz_m, rpy))
+    }
+
+    fn range(&self, key: &str, range: [f64; 2]) -> Result<()> {
+        if range.iter().all(|v| v.is_finite()) && range[0] < range[1] {
+            Ok(())
+        } else {
+            Err(self.err(
+                key,
+                format!("[{}, {}] must be finite with min < max", range[0], range[1]),
+            ))
+        }
+    }
+}
+
+/// Reads, parses and validates a scene file.
+pub fn load_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|error| Error::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let file = parse_scene(&text, path)?;
+    validate(&file, path)
+}
+
+/// Parses the TOML of a scene; errors name the file, line and key.
+pub fn parse_scene(text: &str, path: &Path) -> Result<SceneFile> {
+    let line_of = |offset: usize| text[..offset.min(text.len())].matches('\n').count() + 1;
+    let to_error = |key: String, error: &toml::de::Error| {
+        let line = error.span().map(|span| line_of(span.start)).unwrap_or(1);
+        let message = error.message().trim().to_string();
+        let key = if key.is_empty() || key == "." {
+            String::new()
+        } else {
+            format!("{key}: ")
+        };
+        Error::Invalid {
+            path: path.to_path_buf(),
+            field: format!("line {line}"),
+            message: format!("{key}{message}"),
+        }
+    };
+    let deserializer = toml::de::Deserializer::parse(text).map_err(|e| to_error(String::new(), &e))?;
+    serde_path_to_error::deserialize(deserializer).map_err(|e| {
+        let key = e.path().to_string();
+        to_error(key, e.inner())
+    })
+}
+
+fn adjust_chain(chain: &Chain, as_built: &AsBuiltFile) -> Chain {
+    let mut adjusted = chain.clone();
+    for segment in &mut adjusted.segments {
+        let Some(index) = segment.moving else { continue };
+        let joint = &chain.joints[index];
+        if let Some(error) = as_built.link_length_error_m.get(index) {
+            let offset = segment.parent_from_joint.translation.vector;
+            if let Some(direction) = offset.try_normalize(1e-12) {
+                segment.parent_from_joint.translation.vector += direction * *error;
+            }
+        }
+        if let Some(zero) = as_built.joint_zero_error.get(index) {
+            let motion = match joint.kind {
+                JointKind::Revolute => Pose::from_parts(
+                    nalgebra::Translation3::identity(),
+                    nalgebra::UnitQuaternion::from_axis_angle(&joint.axis, *zero),
+                ),
+                JointKind::Prismatic => Pose::from_parts(
+                    nalgebra::Translation3::from(joint.axis.into_inner() * *zero),
+                    nalgebra::UnitQuaternion::identity(),
+                ),
+            };
+            segment.parent_from_joint *= motion;
+        }
+    }
+    adjusted
+}
+
+/// Validates a parsed scene (URDF paths resolve against the scene's folder).
+pub fn validate(file: &SceneFile, path: &Path) -> Result<Scene> {
+    let at = Located { path };
+    let folder = path.parent().unwrap_or(Path::new("."));
+    let sim = &file.simulation;
+    at.positive("simulation.dt_s", sim.dt_s)?;
+    if sim.dt_s > 0.01 {
+        return Err(at.err(
+            "simulation.dt_s",
+            format!("{} s is too coarse for contact work (at most 0.01 s)", sim.dt_s),
+        ));
+    }
+    if sim.solver_iterations == 0 {
+        return Err(at.err("simulation.solver_iterations", "must be at least 1"));
+    }
+    for (key, value) in [
+        ("simulation.contact_frequency_hz", sim.contact_frequency_hz),
+        ("simulation.contact_damping_ratio", sim.contact_damping_ratio),
+        ("simulation.settle_speed_m_per_s", sim.settle_speed_m_per_s),
+        ("simulation.settle_time_s", sim.settle_time_s),
+        ("simulation.watchdog_s", sim.watchdog_s),
+        ("simulation.approach_height_m", sim.approach_height_m),
+        ("simulation.descent_speed_m_per_s", sim.descent_speed_m_per_s),
+        ("simulation.move_time_s", sim.move_time_s),
+    ] {
+        at.positive(key, value)?;
+    }
+    at.non_negative("simulation.press_force_n", sim.press_force_n)?;
+    at.non_negative("teaching_error_m", file.teaching_error_m)?;
+
+    if file.robots.len() < 2 {
+        return Err(at.err("robots", "at least two robots are needed"));
+    }
+    let mut robots = Vec::with_capacity(file.robots.len());
+    for (i, robot) in file.robots.iter().enumerate() {
+        let key = |k: &str| format!("robots[{i}].{k}");
+        if robots.iter().any(|r: &SceneRobot| r.name == robot.name) {
+            return Err(at.err(key("name"), format!("'{}' is used twice", robot.name)));
+        }
+        let nominal =
+            load_chain(&folder.join(&robot.urdf), &robot.tip_link).map_err(|e| at.err(key("urdf"), e.to_string()))?;
+        let dof = nominal.chain.dof();
+        let home_joints = if robot.home_joints.is_empty() {
+            vec![0.0; dof]
+        } else {
+            robot.home_joints.clone()
+        };
+        for (name, values) in [
+            ("home_joints", &home_joints),
+            ("as_built.joint_zero_error", &robot.as_built.joint_zero_error),
+            ("as_built.link_length_error_m", &robot.as_built.link_length_error_m),
+        ] {
+            if !(values.is_empty() || values.len() == dof) {
+                return Err(at.err(
+                    key(name),
+                    format!("{} values, but the chain has {dof} joints", values.len()),
+                ));
+            }
+        }
+        if let Some((j, value)) = nominal.chain.first_out_of_limits(&home_joints) {
+            return Err(at.err(
+                format!("robots[{i}].home_joints[{j}]"),
+                format!("{value} is outside the joint limits"),
+            ));
+        }
+        at.positive(&key("servo.stiffness"), robot.servo.stiffness)?;
+        at.non_negative(&key("servo.damping"), robot.servo.damping)?;
+        at.positive(&key("servo.max_force"), robot.servo.max_force)?;
+        at.non_negative(&key("servo.armature"), robot.servo.armature)?;
+        let as_built = adjust_chain(&nominal.chain, &robot.as_built);
+        robots.push(SceneRobot {
+            name: robot.name.clone(),
+            world_from_base: at.pose(&key("world_from_base"), &robot.world_from_base)?,
+            nominal,
+            as_built,
+            home_joints,
+            servo: robot.servo,
+            urdf_in_scene: robot.urdf.clone(),
+        });
+    }
+    let reference = robots
+        .iter()
+        .position(|r| r.name == file.reference)
+        .ok_or_else(|| at.err("reference", format!("'{}' is not one of the robots", file.reference)))?;
+
+    let stand_file = &file.stand;
+    let world_from_stand = at.pose("stand.world_from_stand", &stand_file.world_from_stand)?;
+    at.range("stand.rail_travel_m", stand_file.rail_travel_m)?;
+    at.range("stand.rod_length_range_m", stand_file.rod_length_range_m)?;
+    if stand_file.rod_length_range_m[0] <= 0.0 {
+        return Err(at.err("stand.rod_length_range_m", "the shortest rod must be longer than 0"));
+    }
+    let rod_angle_range_rad = match (stand_file.rod_angle_range_rad, stand_file.rod_angle_range_deg) {
+        (Some(_), Some(_)) => return Err(at.err("stand.rod_angle_range_rad", "give _rad or _deg, not both")),
+        (Some(rad), None) => rad,
+        (None, Some(deg)) => deg.map(f64::to_radians),
+        (None, None) => [-std::f64::consts::PI, std::f64::consts::PI],
+    };
+    at.range("stand.rod_angle_range_rad", rod_angle_range_rad)?;
+    let cup = stand_file.cup;
+    if !(cup.half_angle_deg > 5.0 && cup.half_angle_deg < 85.0) {
+        return Err(at.err(
+            "stand.cup.half_angle_deg",
+            format!("{} must be between 5 and 85 degrees", cup.half_angle_deg),
+        ));
+    }
+    at.positive("stand.cup.rim_radius_m", cup.rim_radius_m)?;
+    at.non_negative("stand.cup.friction", cup.friction)?;
+    if cup.segments < 8 {
+        return Err(at.err("stand.cup.segments", "at least 8"));
+    }
+    at.positive("needle.tip_radius_m", file.needle.tip_radius_m)?;
+    if file.needle.tip_radius_m >= cup.rim_radius_m {
+        return Err(at.err("needle.tip_radius_m", "the needle tip must be smaller than the cup rim"));
+    }
+    for (name, sensor) in [
+        ("joint", &file.sensors.joint),
+        ("laser", &file.sensors.laser),
+        ("angle", &file.sensors.angle),
+        ("displacement", &file.sensors.displacement),
+    ] {
+        for (field, value) in [
+            ("sigma", sensor.sigma),
+            ("half_width", sensor.half_width),
+            ("lambda", sensor.lambda),
+            ("resolution", sensor.resolution),
+        ] {
+            at.non_negative(&format!("sensors.{name}.{field}"), value)?;
+        }
+        if !sensor.bias.is_finite() {
+            return Err(at.err(format!("sensors.{name}.bias"), "must be finite"));
+        }
+    }
+
+    let mut contacts = Vec::with_capacity(file.contacts.len());
+    for (i, contact) in file.contacts.iter().enumerate() {
+        let key = |k: &str| format!("contacts[{i}].{k}");
+        let name = contact.robot.as_str();
+        let robot = robots
+            .iter()
+            .position(|r| r.name == name)
+            .ok_or_else(|| at.err(key("robot"), format!("unknown robot '{name}'")))?;
+        let slide_m = contact.slide_m;
+        let in_range = |value: f64, range: [f64; 2]| value >= range[0] && value <= range[1];
+        if !in_range(slide_m, stand_file.rail_travel_m) {
+            return Err(at.err(
+                key("slide_m"),
+                format!(
+                    "{slide_m} m is outside the rail travel [{}, {}]",
+                    stand_file.rail_travel_m[0], stand_file.rail_travel_m[1]
+                ),
+            ));
+        }
+        let reading = match contact.cup {
+            crate::readings::CupName::Slide => {
+                if contact.rod_angle_rad.is_some() || contact.rod_angle_deg.is_some() || contact.rod_length_m.is_some()
+                {
+                    return Err(at.err(key("cup"), "the slide cup takes no rod angle or length"));
+                }
+                CupReading::Slide { slide_m }
+            }
+            crate::readings::CupName::Rod => {
+                let rod_angle_rad = match (contact.rod_angle_rad, contact.rod_angle_deg) {
+                    (Some(rad), None) => rad,
+                    (None, Some(deg)) => deg.to_radians(),
+                    _ => {
+                        return Err(at.err(
+                            key("rod_angle_rad"),
+                            "the rod cup needs exactly one of rod_angle_rad, rod_angle_deg",
+                        ));
+                    }
+                };
+                let rod_length_m = contact
+                    .rod_length_m
+                    .ok_or_else(|| at.err(key("rod_length_m"), "required for the rod cup"))?;
+                if !in_range(rod_angle_rad, rod_angle_range_rad) {
+                    return Err(at.err(
+                        key("rod_angle_rad"),
+                        format!("{rod_angle_rad} rad is outside the rod angle range"),
+                    ));
+                }
+                if !in_range(rod_length_m, stand_file.rod_length_range_m) {
+                    return Err(at.err(
+                        key("rod_length_m"),
+                        format!(
+                            "{rod_length_m} m is outside the rod length range [{}, {}]",
+                            stand_file.rod_length_range_m[0], stand_file.rod_length_range_m[1]
+                        ),
+                    ));
+                }
+                CupReading::Rod {
+                    slide_m,
+                    rod_angle_rad,
+                    rod_length_m,
+                }
+            }
+        };
+        contacts.push(PlannedContact { robot, reading });
+    }
+    for (index, robot) in robots.iter().enumerate() {
+        if contacts.iter().filter(|c| c.robot == index).count() < 2 {
+            return Err(at.err("contacts", format!("robot '{}' needs at least 2 contacts", robot.name)));
+        }
+    }
+
+    Ok(Scene {
+        path: path.to_path_buf(),
+        name: file.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        }),
+        seed: file.seed,
+        reference,
+        teaching_error_m: file.teaching_error_m,
+        simulation: file.simulation,
+        robots,
+        stand: StandGeometry {
+            slide_cup_m: stand_file.slide_cup_m,
+            rod_pivot_m: stand_file.rod_pivot_m,
+            rod_cup_rise_m: stand_file.rod_cup_rise_m,
+        },
+        world_from_stand,
+        rail_travel_m: stand_file.rail_travel_m,
+        rod_length_range_m: stand_file.rod_length_range_m,
+        rod_angle_range_rad,
+        cup,
+        cup_half_angle_rad: cup.half_angle_deg.to_radians(),
+        needle: file.needle,
+        sensors: file.sensors,
+        contacts,
+    })
+}

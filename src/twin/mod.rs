@@ -1,0 +1,644 @@
+//! The twin: a calibration episode simulated in rapier, from which the
+//! readings come.
+//!
+//! An episode runs the scene's contact plan in order. For each contact:
+//! 1. the stand drives to the planned pose and locks;
+//! 2. the robot's controller, which knows only its nominal model, turns its
+//!    taught cup position (the true seat point in its base frame plus the
+//!    teaching error) into joint targets by IK, moves above the cup,
+//!    descends along the cup axis and presses with `press_force_n` (the
+//!    target goes past the taught point by force / nominal tip stiffness);
+//! 3. when the needle tip has been still for `settle_time_s` the recorder
+//!    reads every joint and stand coordinate through the sensor models;
+//! 4. the robot retracts (home, when the next contact is another robot's or
+//!    needs the stand to move).
+//!
+//! The needle ends wherever the physics puts it (servo stiffness, friction,
+//! press depth, as-built model); that is the seating error, reported per
+//! contact but never given to the solvers. A watchdog ends any phase that
+//! does not finish, and an arm link touching the stand is an error.
+
+pub mod sensors;
+pub mod world;
+
+use std::path::Path;
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::{Error, Result};
+use crate::pose::{Pose, PoseRecord};
+use crate::readings::{READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma, SigmaEntry};
+use crate::robot::IkOptions;
+use crate::scene::Scene;
+use crate::stand::CupReading;
+use crate::synthetic::contact_entry;
+use world::TwinWorld;
+
+/// What the controller is doing, for observers (progress, recording).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// The stand drives to a contact's pose and locks.
+    StandMove,
+    /// A robot moves above its taught cup position.
+    Approach,
+    /// It descends along the cup axis and presses.
+    Descend,
+    /// It waits for the needle to be still.
+    Settle,
+    /// The recorder reads the sensors.
+    Record,
+    /// It retracts.
+    Retract,
+}
+
+impl Phase {
+    /// A short name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Phase::StandMove => "stand move",
+            Phase::Approach => "approach",
+            Phase::Descend => "descend",
+            Phase::Settle => "settle",
+            Phase::Record => "record",
+            Phase::Retract => "retract",
+        }
+    }
+}
+
+/// Receives the world after every physics step.
+pub trait Observer {
+    /// Called after each step with the current contact index and phase.
+    fn on_step(&mut self, world: &TwinWorld, contact: usize, phase: Phase);
+    /// Called once per recorded contact.
+    fn on_contact(&mut self, _world: &TwinWorld, _outcome: &ContactOutcome) {}
+}
+
+/// An observer that does nothing.
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn on_step(&mut self, _world: &TwinWorld, _contact: usize, _phase: Phase) {}
+}
+
+/// What happened at one contact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactOutcome {
+    /// Index in the plan.
+    pub index: usize,
+    /// Robot index in the scene.
+    pub robot: usize,
+    /// The needle tip centre after settling (world, m).
+    pub tip_world_m: Vector3<f64>,
+    /// The cup's seat point (world, m), from the stand's physical state.
+    pub seat_world_m: Vector3<f64>,
+    /// The point the robot was taught (world, m).
+    pub taught_world_m: Vector3<f64>,
+    /// Normal force of the cup on the needle, N.
+    pub contact_force_n: f64,
+    /// Time from the start of the descent to the reading, s.
+    pub settle_time_s: f64,
+    /// True joint coordinates at the reading.
+    pub joints_true: Vec<f64>,
+    /// Joint readings (through the sensor model).
+    pub joints_read: Vec<f64>,
+    /// True stand coordinates (slide, angle, length).
+    pub stand_true: [f64; 3],
+    /// Stand readings (through the sensor models).
+    pub stand_read: [f64; 3],
+}
+
+impl ContactOutcome {
+    /// Seating error: tip centre minus seat point, m.
+    pub fn seating_error_m(&self) -> f64 {
+        (self.tip_world_m - self.seat_world_m).norm()
+    }
+}
+
+/// The result of an episode.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    /// The readings, as a readings file (URDF paths absolute).
+    pub readings: ReadingsFile,
+    /// Per contact.
+    pub contacts: Vec<ContactOutcome>,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Physics steps.
+    pub steps: u64,
+}
+
+fn contact_error(index: usize, scene: &Scene, message: impl Into<String>) -> Error {
+    Error::Invalid {
+        path: scene.path.clone(),
+        field: format!("contacts[{index}]"),
+        message: message.into(),
+    }
+}
+
+/// Runs the episode of `scene` with random draws seeded by `seed`.
+pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Result<Episode> {
+    let mut world = TwinWorld::build(scene)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut runner = Runner {
+        scene,
+        world: &mut world,
+        observer,
+        targets: Vec::new(),
+    };
+    runner.targets = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
+    let mut outcomes = Vec::with_capacity(scene.contacts.len());
+    let mut stand_pose: Option<[f64; 3]> = None;
+    for (index, planned) in scene.contacts.iter().enumerate() {
+        let goal = stand_goal(&planned.reading, stand_pose);
+        if stand_pose != Some(goal) {
+            // Every arm goes home before the stand moves.
+            for robot in 0..scene.robots.len() {
+                let home = scene.robots[robot].home_joints.clone();
+                runner.move_joints(index, robot, &home, Phase::Retract)?;
+            }
+            runner.move_stand(index, goal)?;
+            stand_pose = Some(goal);
+        }
+        let outcome = runner.touch(index, &mut rng)?;
+        runner.observer.on_contact(runner.world, &outcome);
+        outcomes.push(outcome);
+        let next_same = scene
+            .contacts
+            .get(index + 1)
+            .is_some_and(|next| next.robot == planned.robot && stand_goal(&next.reading, stand_pose) == goal);
+        if !next_same {
+            let home = scene.robots[planned.robot].home_joints.clone();
+            runner.move_joints(index, planned.robot, &home, Phase::Retract)?;
+        }
+    }
+    let readings = readings_file(scene, &outcomes, seed)?;
+    Ok(Episode {
+        readings,
+        contacts: outcomes,
+        sim_time_s: world.time_s,
+        steps: world.steps,
+    })
+}
+
+/// The stand pose a contact needs; a slide-cup contact keeps the rod where it is.
+fn stand_goal(reading: &CupReading, current: Option<[f64; 3]>) -> [f64; 3] {
+    match *reading {
+        CupReading::Rod {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+        } => [slide_m, rod_angle_rad, rod_length_m],
+        CupReading::Slide { slide_m } => match current {
+            Some([_, angle, length]) => [slide_m, angle, length],
+            None => [slide_m, 0.0, f64::NAN],
+        },
+    }
+}
+
+struct Runner<'a> {
+    scene: &'a Scene,
+    world: &'a mut TwinWorld,
+    observer: &'a mut dyn Observer,
+    /// Current servo targets per robot.
+    targets: Vec<Vec<f64>>,
+}
+
+/// Standard gravity, m/s² (the world's gravity is along −z).
+pub const GRAVITY_M_PER_S2: f64 = 9.81;
+
+/// Steps over which the settling speed is measured from tip positions.
+const SETTLE_WINDOW_STEPS: usize = 10;
+
+/// How often (in steps) arm-stand overlaps are checked.
+const OVERLAP_CHECK_EVERY: u64 = 5;
+
+impl Runner<'_> {
+    fn step(&mut self, contact: usize, phase: Phase) -> Result<()> {
+        self.world.step();
+        self.observer.on_step(self.world, contact, phase);
+        if self.world.steps % OVERLAP_CHECK_EVERY == 0
+            && let Some((arm, link, part)) = self.world.arm_stand_overlap()
+        {
+            return Err(contact_error(
+                contact,
+                self.scene,
+                format!(
+                    "robot '{}' link '{link}' collides with the stand ({part}) during {} at t = {:.3} s",
+                    self.scene.robots[arm].name,
+                    phase.name(),
+                    self.world.time_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Sets a robot's servo targets to `q` plus gravity compensation from its
+    /// nominal model (the controller's feedforward: `q + τ_gravity / k`).
+    fn command(&mut self, robot: usize, q: &[f64]) -> Result<()> {
+        let robot_scene = &self.scene.robots[robot];
+        let model = &robot_scene.nominal;
+        let mass_of = |name: &str| {
+            model.links.get(name).map(|link| {
+                (
+                    link.inertial.link_from_inertial.translation.vector,
+                    link.inertial.mass_kg,
+                )
+            })
+        };
+        let gravity = robot_scene.world_from_base.rotation.inverse() * Vector3::new(0.0, 0.0, -GRAVITY_M_PER_S2);
+        let torques = model.chain.gravity_torques(q, &mass_of, &gravity)?;
+        let stiffness = robot_scene.servo.stiffness;
+        let command: Vec<f64> = q.iter().zip(&torques).map(|(q, tau)| q + tau / stiffness).collect();
+        self.world.set_arm_targets(robot, &command);
+        Ok(())
+    }
+
+    /// The nominal tip stiffness along `axis_base` at `q`, N/m:
+    /// `1 / (aᵀ·J·K⁻¹·Jᵀ·a)` with the servo stiffness K on every joint.
+    fn axis_stiffness(&self, robot: usize, q: &[f64], axis_base: &Vector3<f64>) -> Result<f64> {
+        let robot_scene = &self.scene.robots[robot];
+        let (_, jacobian) = robot_scene.nominal.chain.position_jacobian(q)?;
+        let compliance = &jacobian * jacobian.transpose() / robot_scene.servo.stiffness;
+        Ok(1.0 / axis_base.dot(&(compliance * axis_base)).max(1e-12))
+    }
+
+    fn steps_for(&self, seconds: f64) -> usize {
+        (seconds / self.world.dt_s()).ceil().max(1.0) as usize
+    }
+
+    fn move_stand(&mut self, contact: usize, goal: [f64; 3]) -> Result<()> {
+        let mut goal = goal;
+        if goal[2].is_nan() {
+            goal[2] = self.world.stand_coordinates()[2];
+        }
+        let tolerance = [1e-7, 1e-7, 1e-7];
+        self.world.command_stand(goal, false);
+        let limit = self.steps_for(self.scene.simulation.watchdog_s);
+        for _ in 0..limit {
+            self.step(contact, Phase::StandMove)?;
+            let now = self.world.stand_coordinates();
+            let close = (0..3).all(|i| (now[i] - goal[i]).abs() < tolerance[i]);
+            if close && self.world.stand_speed() < 1e-6 {
+                self.world.command_stand(goal, true);
+                return Ok(());
+            }
+        }
+        let now = self.world.stand_coordinates();
+        Err(contact_error(
+            contact,
+            self.scene,
+            format!(
+                "watchdog: the stand did not reach slide {:.4} m, angle {:.4} rad, length {:.4} m within {} s (at {:.4}, {:.4}, {:.4})",
+                goal[0], goal[1], goal[2], self.scene.simulation.watchdog_s, now[0], now[1], now[2]
+            ),
+        ))
+    }
+
+    /// A smooth joint-space move of one robot's servo targets.
+    fn move_joints(&mut self, contact: usize, robot: usize, goal: &[f64], phase: Phase) -> Result<()> {
+        let start = self.targets[robot].clone();
+        let distance = start.iter().zip(goal).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        if distance < 1e-12 {
+            return Ok(());
+        }
+        let steps = self.steps_for(self.scene.simulation.move_time_s);
+        for k in 1..=steps {
+            let s = k as f64 / steps as f64;
+            let blend = s * s * (3.0 - 2.0 * s);
+            let q: Vec<f64> = start.iter().zip(goal).map(|(a, b)| a + (b - a) * blend).collect();
+            self.command(robot, &q)?;
+            self.step(contact, phase)?;
+        }
+        self.targets[robot] = goal.to_vec();
+        Ok(())
+    }
+
+    /// Joint targets (nominal model) that put the needle tip at `base_point`
+    /// with the needle along `-axis_base` (6+ axis arms) or anywhere (SCARA).
+    fn ik(
+        &self,
+        contact: usize,
+        robot: usize,
+        base_point: &Vector3<f64>,
+        axis_base: &Vector3<f64>,
+        start: &[f64],
+    ) -> Result<Vec<f64>> {
+        let chain = &self.scene.robots[robot].nominal.chain;
+        let full_pose = chain.dof() >= 6;
+        // The needle (the tip frame's z) along the cup axis, into the cup; spin about it is free.
+        let rotation = UnitQuaternion::rotation_between(&Vector3::z(), &(-axis_base))
+            .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+        let target = Pose::from_parts((*base_point).into(), rotation);
+        let options = IkOptions {
+            position_only: !full_pose,
+            free_spin_about_tip_z: true,
+            tolerance_m: 1e-9,
+            tolerance_rad: 1e-9,
+            ..IkOptions::default()
+        };
+        chain.inverse_kinematics(&target, start, &options).map_err(|e| {
+            contact_error(
+                contact,
+                self.scene,
+                format!(
+                    "robot '{}' cannot reach its taught cup position: {e}",
+                    self.scene.robots[robot].name
+                ),
+            )
+        })
+    }
+
+    fn touch(&mut self, index: usize, rng: &mut ChaCha8Rng) -> Result<ContactOutcome> {
+        let scene = self.scene;
+        let planned = scene.contacts[index];
+        let robot = planned.robot;
+        let sim = scene.simulation;
+        let robot_scene = &scene.robots[robot];
+
+        // The true seat point and cup axis, from the stand's physical state.
+        let stand_now = self.world.stand_coordinates();
+        let reading_now = match planned.reading {
+            CupReading::Slide { .. } => CupReading::Slide { slide_m: stand_now[0] },
+            CupReading::Rod { .. } => CupReading::Rod {
+                slide_m: stand_now[0],
+                rod_angle_rad: stand_now[1],
+                rod_length_m: stand_now[2],
+            },
+        };
+        let seat_world = scene
+            .world_from_stand
+            .transform_point(&scene.stand.seat_point(&reading_now).into())
+            .coords;
+        let axis_world = scene.world_from_stand.rotation * Vector3::z();
+
+        // Teaching error: a fixed distance in a random direction across the cup axis.
+        let across = axis_world
+            .cross(&Vector3::x())
+            .try_normalize(1e-9)
+            .unwrap_or_else(|| axis_world.cross(&Vector3::y()).normalize());
+        let across2 = axis_world.cross(&across);
+        let direction: f64 = rng.random::<f64>() * std::f64::consts::TAU;
+        let taught_world = seat_world + scene.teaching_error_m * (across * direction.cos() + across2 * direction.sin());
+
+        let base_from_world = robot_scene.world_from_base.inverse();
+        let taught_base = base_from_world.transform_point(&taught_world.into()).coords;
+        let axis_base = base_from_world.rotation * axis_world;
+        let start = self.targets[robot].clone();
+        let above = self.ik(
+            index,
+            robot,
+            &(taught_base + axis_base * sim.approach_height_m),
+            &axis_base,
+            &start,
+        )?;
+        if let Some((j, value)) = robot_scene.nominal.chain.first_out_of_limits(&above) {
+            return Err(contact_error(
+                index,
+                scene,
+                format!(
+                    "joint {j} of robot '{}' would be at {value}, outside its limits",
+                    robot_scene.name
+                ),
+            ));
+        }
+        self.move_joints(index, robot, &above, Phase::Approach)?;
+
+        // Descend along the axis and press past the taught point.
+        let descent_start = self.world.time_s;
+        let press_depth_m = sim.press_force_n / self.axis_stiffness(robot, &above, &axis_base)?;
+        let travel = sim.approach_height_m + press_depth_m;
+        let steps = self.steps_for(travel / sim.descent_speed_m_per_s);
+        let mut q = above;
+        for k in 1..=steps {
+            let height = sim.approach_height_m - travel * k as f64 / steps as f64;
+            q = self.ik(index, robot, &(taught_base + axis_base * height), &axis_base, &q)?;
+            self.command(robot, &q)?;
+            self.step(index, Phase::Descend)?;
+        }
+        self.targets[robot] = q;
+
+        // Settle: the tip moves less than settle_speed · window over every
+        // window of SETTLE_WINDOW_STEPS, for settle_time_s.
+        let needed = self.steps_for(sim.settle_time_s);
+        let limit = self.steps_for(sim.watchdog_s);
+        let mut history = std::collections::VecDeque::with_capacity(SETTLE_WINDOW_STEPS + 1);
+        let mut still = 0;
+        let mut settled = false;
+        let mut speed = f64::INFINITY;
+        for _ in 0..limit {
+            self.step(index, Phase::Settle)?;
+            history.push_back(self.world.tip_pose(robot).translation.vector);
+            if history.len() > SETTLE_WINDOW_STEPS {
+                history.pop_front();
+            }
+            if let (Some(first), Some(last)) = (history.front(), history.back())
+                && history.len() == SETTLE_WINDOW_STEPS
+            {
+                speed = (last - first).norm() / (self.world.dt_s() * (SETTLE_WINDOW_STEPS - 1) as f64);
+            }
+            if speed < sim.settle_speed_m_per_s {
+                still += 1;
+                if still >= needed {
+                    settled = true;
+                    break;
+                }
+            } else {
+                still = 0;
+            }
+        }
+        if !settled {
+            return Err(contact_error(
+                index,
+                scene,
+                format!(
+                    "watchdog: the needle of '{}' did not settle within {} s (tip speed {speed:.2e} m/s)",
+                    robot_scene.name, sim.watchdog_s
+                ),
+            ));
+        }
+        let contact_force_n = self.world.needle_force_n(robot);
+        if contact_force_n <= 0.0 {
+            return Err(contact_error(
+                index,
+                scene,
+                format!(
+                    "the needle of '{}' settled without touching the cup (teaching error {} m against a rim radius of {} m?)",
+                    robot_scene.name, scene.teaching_error_m, scene.cup.rim_radius_m
+                ),
+            ));
+        }
+
+        // Record.
+        self.observer.on_step(self.world, index, Phase::Record);
+        let joints_true = self.world.arm_joints(robot);
+        let joints_read = joints_true
+            .iter()
+            .map(|q| sensors::read(&scene.sensors.joint, *q, rng))
+            .collect();
+        let stand_true = self.world.stand_coordinates();
+        let stand_read = [
+            sensors::read(&scene.sensors.laser, stand_true[0], rng),
+            sensors::read(&scene.sensors.angle, stand_true[1], rng),
+            sensors::read(&scene.sensors.displacement, stand_true[2], rng),
+        ];
+        let tip_world_m = self.world.tip_pose(robot).translation.vector;
+        let outcome = ContactOutcome {
+            index,
+            robot,
+            tip_world_m,
+            seat_world_m: seat_world,
+            taught_world_m: taught_world,
+            contact_force_n,
+            settle_time_s: self.world.time_s - descent_start,
+            joints_true,
+            joints_read,
+            stand_true,
+            stand_read,
+        };
+
+        // Retract to above the cup.
+        let q_above = self.ik(
+            index,
+            robot,
+            &(taught_base + axis_base * sim.approach_height_m),
+            &axis_base,
+            &self.targets[robot].clone(),
+        )?;
+        let steps = self.steps_for(sim.approach_height_m / sim.descent_speed_m_per_s / 2.0);
+        let from = self.targets[robot].clone();
+        for k in 1..=steps {
+            let s = k as f64 / steps as f64;
+            let q: Vec<f64> = from.iter().zip(&q_above).map(|(a, b)| a + (b - a) * s).collect();
+            self.command(robot, &q)?;
+            self.step(index, Phase::Retract)?;
+        }
+        self.targets[robot] = q_above;
+        Ok(outcome)
+    }
+}
+
+/// The solver weights of a scene's sensor models.
+pub fn solver_sigma(scene: &Scene) -> Sigma {
+    let floor = |value: f64| value.max(1e-9);
+    let defaults = Sigma::default();
+    Sigma {
+        joint_rad: floor(scene.sensors.joint.sigma_of(std::f64::consts::FRAC_PI_2)),
+        joint_m: floor(scene.sensors.joint.sigma_of(0.1)),
+        tip_m: defaults.tip_m,
+        stand: crate::stand::StandSigma {
+            slide_m: floor(scene.sensors.laser.sigma_of(1.0)),
+            rod_angle_rad: floor(scene.sensors.angle.sigma_of(1.0)),
+            rod_length_m: floor(scene.sensors.displacement.sigma_of(1.0)),
+        },
+        seat_m: defaults.seat_m,
+    }
+}
+
+fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> Result<ReadingsFile> {
+    let reference = &scene.robots[scene.reference];
+    let robots = scene
+        .robots
+        .iter()
+        .map(|robot| {
+            let path = robot
+                .nominal
+                .urdf_path
+                .canonicalize()
+                .unwrap_or_else(|_| robot.nominal.urdf_path.clone());
+            let entry = RobotEntry {
+                urdf: Some(path.display().to_string()),
+                tip_link: Some(robot.nominal.chain.tip_link.clone()),
+            };
+            (robot.name.clone(), entry)
+        })
+        .collect();
+    let contacts = outcomes
+        .iter()
+        .map(|outcome| {
+            let planned = scene.contacts[outcome.index];
+            let [slide_m, rod_angle_rad, rod_length_m] = outcome.stand_read;
+            let reading = match planned.reading {
+                CupReading::Slide { .. } => CupReading::Slide { slide_m },
+                CupReading::Rod { .. } => CupReading::Rod {
+                    slide_m,
+                    rod_angle_rad,
+                    rod_length_m,
+                },
+            };
+            let mut entry = contact_entry(&scene.robots[outcome.robot].name, &reading, outcome.joints_read.clone());
+            let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
+            entry.meta = Some(serde_json::json!({
+                "true_tip_world_m": v(&outcome.tip_world_m),
+                "seat_point_world_m": v(&outcome.seat_world_m),
+                "taught_point_world_m": v(&outcome.taught_world_m),
+                "seating_error_m": outcome.seating_error_m(),
+                "contact_force_n": outcome.contact_force_n,
+                "settle_time_s": outcome.settle_time_s,
+                "true_joints": outcome.joints_true,
+                "true_stand": outcome.stand_true,
+            }));
+            entry
+        })
+        .collect();
+    let truth = scene
+        .robots
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != scene.reference)
+        .map(|(_, robot)| {
+            let pose = reference.world_from_base.inverse() * robot.world_from_base;
+            (
+                format!("{}_from_{}", reference.name, robot.name),
+                PoseRecord::from_pose(&pose),
+            )
+        })
+        .collect();
+    let sigma: SigmaEntry = solver_sigma(scene).to_entry();
+    Ok(ReadingsFile {
+        format: READINGS_FORMAT.to_string(),
+        reference: reference.name.clone(),
+        robots,
+        stand: scene.stand,
+        sigma,
+        contacts,
+        truth,
+        meta: Some(serde_json::json!({ "scene": scene.name, "seed": seed, "source": "basecal twin (rapier physics)" })),
+    })
+}
+
+/// Writes an episode's readings with URDF paths relative to the file's folder.
+pub fn write_episode_readings(episode: &Episode, path: &Path, overwrite: bool) -> Result<()> {
+    let mut file = episode.readings.clone();
+    let folder = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let folder = folder.canonicalize().map_err(|error| Error::Io {
+        path: folder.to_path_buf(),
+        error,
+    })?;
+    for entry in file.robots.values_mut() {
+        if let Some(urdf) = &entry.urdf {
+            entry.urdf = Some(relative_path(&folder, Path::new(urdf)).display().to_string());
+        }
+    }
+    crate::readings::write_readings(&file, path, overwrite)
+}
+
+/// `target` relative to the folder `from` (both absolute).
+fn relative_path(from: &Path, target: &Path) -> std::path::PathBuf {
+    let from: Vec<_> = from.components().collect();
+    let to: Vec<_> = target.components().collect();
+    let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+    let mut relative = std::path::PathBuf::new();
+    for _ in common..from.len() {
+        relative.push("..");
+    }
+    for component in &to[common..] {
+        relative.push(component);
+    }
+    relative
+}

@@ -1,0 +1,816 @@
+//! The rapier world of an episode: both arms as multibody articulations
+//! built from their as-built chains and URDF links (our own f64 import), the
+//! stand (rail, sliding table, pivot, telescopic rod) as a multibody with
+//! motor-driven, lockable joints, the two concave cone cups, and the needle
+//! tip as a ball collider on each arm's flange body.
+//!
+//! This is the only module that speaks rapier; it converts to nalgebra at
+//! its boundary. Gravity is −z.
+
+use nalgebra as na;
+use rapier3d_f64::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::pose::Pose as NaPose;
+use crate::robot::JointKind;
+use crate::robot::urdf::{LinkDescription, PlacedShape, Shape};
+use crate::scene::{Scene, SceneRobot};
+use crate::stand::CupReading;
+
+/// Collision group of the needle balls.
+const NEEDLE: Group = Group::GROUP_1;
+/// Collision group of the arm links (sensors: they only report overlaps).
+const ARM_LINK: Group = Group::GROUP_2;
+/// Collision group of the cups.
+const CUP: Group = Group::GROUP_3;
+/// Collision group of the stand's structure (rail, table, rod).
+const STAND_PART: Group = Group::GROUP_4;
+
+/// The stand motors (acceleration based: gains per unit mass).
+const STAND_STIFFNESS: f64 = 4.0e4;
+const STAND_DAMPING: f64 = 400.0;
+
+fn to_pose(pose: &NaPose) -> Pose {
+    (*pose).into()
+}
+
+fn to_na(pose: &Pose) -> NaPose {
+    (*pose).into()
+}
+
+/// A rotation taking +x onto `axis` (rapier's free joint axis is the frame's x).
+fn frame_with_x_along(axis: &na::Unit<na::Vector3<f64>>) -> NaPose {
+    let rotation = na::UnitQuaternion::rotation_between(&na::Vector3::x(), axis)
+        .unwrap_or_else(|| na::UnitQuaternion::from_axis_angle(&na::Vector3::z_axis(), std::f64::consts::PI));
+    NaPose::from_parts(na::Translation3::identity(), rotation)
+}
+
+/// One arm in the world.
+#[derive(Debug, Clone)]
+pub struct Arm {
+    /// Robot name.
+    pub name: String,
+    /// One multibody joint per moving joint, in chain order.
+    pub joints: Vec<MultibodyJointHandle>,
+    /// Their kinds.
+    pub kinds: Vec<JointKind>,
+    /// Every body with the URDF link it stands for (base first).
+    pub bodies: Vec<(RigidBodyHandle, String)>,
+    /// The body carrying the needle.
+    pub tip_body: RigidBodyHandle,
+    /// Where the needle tip centre sits on that body.
+    pub body_from_tip: NaPose,
+    /// The needle ball.
+    pub tip_collider: ColliderHandle,
+    /// Link colliders (sensors), with their link names.
+    pub link_colliders: Vec<(ColliderHandle, String)>,
+    /// The tip link (the needle tip centre).
+    pub tip_link: String,
+    /// Servo stiffness, damping, max force.
+    pub servo: (f64, f64, f64),
+}
+
+/// The stand in the world.
+#[derive(Debug, Clone)]
+pub struct Stand {
+    /// Rail (fixed), table, pivot arm, rod.
+    pub bodies: [RigidBodyHandle; 4],
+    /// Table (prismatic), pivot (revolute), rod (prismatic).
+    pub joints: [MultibodyJointHandle; 3],
+    /// Travel limits of the three joints.
+    pub ranges: [[f64; 2]; 3],
+    /// The slide cup and the rod cup.
+    pub cups: [ColliderHandle; 2],
+    /// Structure colliders with their names.
+    pub parts: Vec<(ColliderHandle, &'static str)>,
+}
+
+/// A rapier world of one episode.
+pub struct TwinWorld {
+    /// Rigid bodies.
+    pub bodies: RigidBodySet,
+    /// Colliders.
+    pub colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    /// Multibody joints.
+    pub multibody_joints: MultibodyJointSet,
+    pipeline: PhysicsPipeline,
+    islands: IslandManager,
+    broad_phase: DefaultBroadPhase,
+    narrow_phase: NarrowPhase,
+    ccd: CCDSolver,
+    soft_bodies: SoftBodySet,
+    params: IntegrationParameters,
+    gravity: Vector,
+    /// The arms, in scene order.
+    pub arms: Vec<Arm>,
+    /// The stand.
+    pub stand: Stand,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+fn collider_of(shape: &Shape, link: &str, robot: &str) -> Result<ColliderBuilder> {
+    // parry's cylinders run along y; URDF's along z.
+    let to_z = Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2));
+    Ok(match *shape {
+        Shape::Box { size_m } => ColliderBuilder::cuboid(size_m[0] / 2.0, size_m[1] / 2.0, size_m[2] / 2.0),
+        Shape::Cylinder { radius_m, length_m } => ColliderBuilder::cylinder(length_m / 2.0, radius_m).position(to_z),
+        Shape::Capsule { radius_m, length_m } => ColliderBuilder::capsule_z(length_m / 2.0, radius_m),
+        Shape::Sphere { radius_m } => ColliderBuilder::ball(radius_m),
+        Shape::Mesh { ref filename } => {
+            return Err(Error::NotApplicable {
+                method: "twin".to_string(),
+                message: format!(
+                    "robot '{robot}' link '{link}': mesh collision geometry ({filename}) is not supported; use primitives"
+                ),
+            });
+        }
+    })
+}
+
+fn mass_properties(description: &LinkDescription, body_from_link: &NaPose) -> MassProperties {
+    let inertial = &description.inertial;
+    let rotation = inertial.link_from_inertial.rotation.to_rotation_matrix();
+    let inertia_link = rotation.matrix() * inertial.inertia_kg_m2 * rotation.matrix().transpose();
+    let com: na::Vector3<f64> = inertial.link_from_inertial.translation.vector;
+    let matrix = glamx::DMat3::from_cols_array(&[
+        inertia_link[(0, 0)],
+        inertia_link[(1, 0)],
+        inertia_link[(2, 0)],
+        inertia_link[(0, 1)],
+        inertia_link[(1, 1)],
+        inertia_link[(2, 1)],
+        inertia_link[(0, 2)],
+        inertia_link[(1, 2)],
+        inertia_link[(2, 2)],
+    ]);
+    MassProperties::with_inertia_matrix(com.into(), inertial.mass_kg.max(1e-6), matrix)
+        .transform_by(&to_pose(body_from_link))
+}
+
+/// Moves a multibody whose coordinates are all zero to `q` (its moving
+/// joints in order), after settling its root type (fixed roots add no DOF).
+fn set_coordinates(multibody: &mut Multibody, bodies: &RigidBodySet, q: &[f64]) {
+    multibody.forward_kinematics(bodies, true);
+    let root_dofs = multibody.ndofs().saturating_sub(q.len());
+    let mut displacement = vec![0.0; root_dofs];
+    displacement.extend_from_slice(q);
+    if displacement.len() == multibody.ndofs() {
+        multibody.apply_displacements(&displacement);
+    }
+    multibody.forward_kinematics(bodies, false);
+}
+
+fn groups(member: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(member, filter, InteractionTestMode::And)
+}
+
+impl TwinWorld {
+    /// Builds the world of a scene with every arm at its home joints and the
+    /// stand at its first planned pose.
+    pub fn build(scene: &Scene) -> Result<TwinWorld> {
+        let mut params = IntegrationParameters::default();
+        params.dt = scene.simulation.dt_s;
+        params.num_solver_iterations = scene.simulation.solver_iterations;
+        let softness = SpringCoefficients::new(
+            scene.simulation.contact_frequency_hz,
+            scene.simulation.contact_damping_ratio,
+        );
+        params.contact_softness = softness;
+        params.static_contact_softness = softness;
+        params.contact_recycling = false;
+        params.contact_clustering = false;
+        params.friction_model = FrictionModel::Coulomb;
+        // Allowed penetration 1 µm, prediction 2 mm (length unit 1 m).
+        params.normalized_allowed_linear_error = 1e-6;
+        params.normalized_prediction_distance = 2e-3;
+        let mut world = TwinWorld {
+            bodies: RigidBodySet::new(),
+            colliders: ColliderSet::new(),
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints: MultibodyJointSet::new(),
+            pipeline: PhysicsPipeline::new(),
+            islands: IslandManager::new(),
+            broad_phase: DefaultBroadPhase::default(),
+            narrow_phase: NarrowPhase::new(),
+            ccd: CCDSolver::new(),
+            soft_bodies: SoftBodySet::new(),
+            params,
+            gravity: Vector::new(0.0, 0.0, -super::GRAVITY_M_PER_S2),
+            arms: Vec::new(),
+            stand: Stand {
+                bodies: [RigidBodyHandle::invalid(); 4],
+                joints: [MultibodyJointHandle::invalid(); 3],
+                ranges: [[0.0; 2]; 3],
+                cups: [ColliderHandle::invalid(); 2],
+                parts: Vec::new(),
+            },
+            time_s: 0.0,
+            steps: 0,
+        };
+        for robot in &scene.robots {
+            let arm = world.add_arm(robot, scene.needle.tip_radius_m, scene.cup.friction)?;
+            world.arms.push(arm);
+        }
+        let first = scene
+            .contacts
+            .first()
+            .map(|c| c.reading)
+            .unwrap_or(CupReading::Slide { slide_m: 0.0 });
+        world.stand = world.add_stand(scene, &first)?;
+        Ok(world)
+    }
+
+    fn add_arm(&mut self, robot: &SceneRobot, tip_radius_m: f64, friction: f64) -> Result<Arm> {
+        let chain = &robot.as_built;
+        let links = &robot.nominal.links;
+        let link = |name: &str| {
+            links.get(name).ok_or_else(|| Error::Urdf {
+                path: robot.nominal.urdf_path.clone(),
+                message: format!("link '{name}' is missing"),
+            })
+        };
+        let base = self
+            .bodies
+            .insert(RigidBodyBuilder::fixed().pose(to_pose(&robot.world_from_base)));
+        let mut arm = Arm {
+            name: robot.name.clone(),
+            joints: Vec::new(),
+            kinds: Vec::new(),
+            bodies: vec![(base, chain.base_link.clone())],
+            tip_body: base,
+            body_from_tip: NaPose::identity(),
+            tip_collider: ColliderHandle::invalid(),
+            link_colliders: Vec::new(),
+            tip_link: chain.tip_link.clone(),
+            servo: (robot.servo.stiffness, robot.servo.damping, robot.servo.max_force),
+        };
+        let mut body = base;
+        let mut world_from_body = robot.world_from_base;
+        let mut mass = MassProperties::default();
+        self.attach_link(
+            &mut arm,
+            body,
+            link(&chain.base_link)?,
+            &chain.base_link,
+            &NaPose::identity(),
+            &mut mass,
+        )?;
+        // Fixed offset from the current body to the frame of the next joint.
+        let mut body_from_frame = NaPose::identity();
+        for segment in &chain.segments {
+            let child_link = link(&segment.child_link)?;
+            match segment.moving {
+                None => {
+                    body_from_frame *= segment.parent_from_joint;
+                    self.attach_link(
+                        &mut arm,
+                        body,
+                        child_link,
+                        &segment.child_link,
+                        &body_from_frame,
+                        &mut mass,
+                    )?;
+                }
+                Some(index) => {
+                    self.set_mass(body, &mass);
+                    mass = MassProperties::default();
+                    let joint = &chain.joints[index];
+                    let parent_from_joint = body_from_frame * segment.parent_from_joint;
+                    let axis_frame = frame_with_x_along(&joint.axis);
+                    let home = robot.home_joints[index];
+                    let motion = match joint.kind {
+                        JointKind::Revolute => NaPose::from_parts(
+                            na::Translation3::identity(),
+                            na::UnitQuaternion::from_axis_angle(&joint.axis, home),
+                        ),
+                        JointKind::Prismatic => NaPose::from_parts(
+                            na::Translation3::from(joint.axis.into_inner() * home),
+                            na::UnitQuaternion::identity(),
+                        ),
+                    };
+                    world_from_body = world_from_body * parent_from_joint * motion;
+                    let child = self.bodies.insert(
+                        RigidBodyBuilder::dynamic()
+                            .pose(to_pose(&world_from_body))
+                            .can_sleep(false),
+                    );
+                    let (locked, axis) = match joint.kind {
+                        JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
+                        JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
+                    };
+                    let (stiffness, damping, max_force) = arm.servo;
+                    let mut builder = GenericJointBuilder::new(locked)
+                        .local_frame1(to_pose(&(parent_from_joint * axis_frame)))
+                        .local_frame2(to_pose(&axis_frame))
+                        .motor_model(axis, MotorModel::ForceBased)
+                        .motor_position(axis, home, stiffness, damping)
+                        .motor_max_force(axis, max_force)
+                        .contacts_enabled(false);
+                    if joint.lower.is_finite() && joint.upper.is_finite() {
+                        builder = builder.limits(axis, [joint.lower, joint.upper]);
+                    }
+                    let handle = self
+                        .multibody_joints
+                        .insert(body, child, builder.build(), true)
+                        .ok_or_else(|| Error::Urdf {
+                            path: robot.nominal.urdf_path.clone(),
+                            message: format!("joint '{}' would close a kinematic loop", joint.name),
+                        })?;
+                    arm.joints.push(handle);
+                    arm.kinds.push(joint.kind);
+                    arm.bodies.push((child, segment.child_link.clone()));
+                    body = child;
+                    body_from_frame = NaPose::identity();
+                    self.attach_link(
+                        &mut arm,
+                        body,
+                        child_link,
+                        &segment.child_link,
+                        &body_from_frame,
+                        &mut mass,
+                    )?;
+                }
+            }
+        }
+        self.set_mass(body, &mass);
+        arm.tip_body = body;
+        arm.body_from_tip = body_from_frame;
+        arm.tip_collider = self.colliders.insert_with_parent(
+            ColliderBuilder::ball(tip_radius_m)
+                .position(to_pose(&body_from_frame))
+                .density(0.0)
+                .friction(friction)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .collision_groups(groups(NEEDLE, CUP)),
+            body,
+            &mut self.bodies,
+        );
+        if let Some(&first) = arm.joints.first()
+            && let Some(link_id) = self.multibody_joints.rigid_body_link(self.bodies_of_joint(first))
+        {
+            let index = link_id.multibody;
+            if let Some(multibody) = self.multibody_joints.get_multibody_mut(index) {
+                multibody.set_self_contacts_enabled(false);
+                multibody.damping_mut().fill(0.0);
+                multibody.armature_mut().fill(robot.servo.armature);
+                // Joint coordinates start at zero: move them to the home pose.
+                set_coordinates(multibody, &self.bodies, &robot.home_joints);
+                multibody.update_rigid_bodies(&mut self.bodies, true);
+            }
+        }
+        Ok(arm)
+    }
+
+    fn bodies_of_joint(&self, handle: MultibodyJointHandle) -> RigidBodyHandle {
+        self.multibody_joints
+            .get(handle)
+            .and_then(|(multibody, id)| multibody.link(id).map(|link| link.rigid_body_handle()))
+            .unwrap_or(RigidBodyHandle::invalid())
+    }
+
+    fn set_mass(&mut self, body: RigidBodyHandle, mass: &MassProperties) {
+        if let Some(rb) = self.bodies.get_mut(body)
+            && rb.is_dynamic()
+        {
+            rb.set_additional_mass_properties(*mass, true);
+        }
+    }
+
+    fn attach_link(
+        &mut self,
+        arm: &mut Arm,
+        body: RigidBodyHandle,
+        description: &LinkDescription,
+        link_name: &str,
+        body_from_link: &NaPose,
+        mass: &mut MassProperties,
+    ) -> Result<()> {
+        *mass += mass_properties(description, body_from_link);
+        // The tip link's own shapes are replaced by the needle ball.
+        if link_name == arm.tip_link {
+            return Ok(());
+        }
+        for PlacedShape {
+            link_from_shape, shape, ..
+        } in &description.collisions
+        {
+            let builder = collider_of(shape, link_name, &arm.name)?;
+            let local = to_pose(&(body_from_link * link_from_shape)) * builder.position;
+            let handle = self.colliders.insert_with_parent(
+                builder
+                    .position(local)
+                    .density(0.0)
+                    .sensor(true)
+                    .collision_groups(groups(ARM_LINK, CUP | STAND_PART)),
+                body,
+                &mut self.bodies,
+            );
+            arm.link_colliders.push((handle, link_name.to_string()));
+        }
+        Ok(())
+    }
+
+    fn cup_collider(scene: &Scene) -> Result<ColliderBuilder> {
+        let half_angle = scene.cup_half_angle_rad;
+        let rim = scene.cup.rim_radius_m;
+        let height = rim / half_angle.tan();
+        // The ball centre seats r / sin(α) above the apex.
+        let apex_below_seat = scene.needle.tip_radius_m / half_angle.sin();
+        let n = scene.cup.segments as u32;
+        let mut vertices = vec![Vector::new(0.0, 0.0, -apex_below_seat)];
+        for i in 0..n {
+            let angle = i as f64 / n as f64 * std::f64::consts::TAU;
+            vertices.push(Vector::new(
+                rim * angle.cos(),
+                rim * angle.sin(),
+                height - apex_below_seat,
+            ));
+        }
+        // [apex, ring_i, ring_i+1] with the ring counter-clockwise from above: normals face into the cup.
+        let indices: Vec<[u32; 3]> = (0..n).map(|i| [0, 1 + i, 1 + (i + 1) % n]).collect();
+        let builder = ColliderBuilder::trimesh_with_flags(vertices, indices, TriMeshFlags::FIX_INTERNAL_EDGES)
+            .map_err(|e| Error::NotApplicable {
+                method: "twin".into(),
+                message: format!("cup mesh: {e}"),
+            })?;
+        Ok(builder
+            .friction(scene.cup.friction)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .collision_groups(groups(CUP, NEEDLE | ARM_LINK)))
+    }
+
+    fn add_stand(&mut self, scene: &Scene, first: &CupReading) -> Result<Stand> {
+        let stand = &scene.stand;
+        let (slide, angle, length) = match *first {
+            CupReading::Slide { slide_m } => (slide_m, 0.0, scene.rod_length_range_m[0]),
+            CupReading::Rod {
+                slide_m,
+                rod_angle_rad,
+                rod_length_m,
+            } => (slide_m, rod_angle_rad, rod_length_m),
+        };
+        let world_from_stand = to_pose(&scene.world_from_stand);
+        let rail = self.bodies.insert(RigidBodyBuilder::fixed().pose(world_from_stand));
+        let pivot_offset: Vector = na::Vector3::from(stand.rod_pivot_m).into();
+        let table = self.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(world_from_stand * Pose::from_translation(Vector::new(slide, 0.0, 0.0)))
+                .additional_mass_properties(MassProperties::new(
+                    Vector::new(0.0, 0.0, -0.05),
+                    8.0,
+                    Vector::splat(0.05),
+                ))
+                .can_sleep(false),
+        );
+        let pivot = self.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(
+                    world_from_stand
+                        * Pose::from_translation(Vector::new(slide, 0.0, 0.0) + pivot_offset)
+                        * Pose::from_rotation(Rotation::from_rotation_z(angle)),
+                )
+                .additional_mass_properties(MassProperties::new(
+                    Vector::new(0.3, 0.0, 0.0),
+                    2.0,
+                    Vector::splat(0.05),
+                ))
+                .can_sleep(false),
+        );
+        let rod = self.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(
+                    world_from_stand
+                        * Pose::from_translation(Vector::new(slide, 0.0, 0.0) + pivot_offset)
+                        * Pose::from_rotation(Rotation::from_rotation_z(angle))
+                        * Pose::from_translation(Vector::new(length, 0.0, 0.0)),
+                )
+                .additional_mass_properties(MassProperties::new(
+                    Vector::new(-0.2, 0.0, 0.0),
+                    1.0,
+                    Vector::splat(0.02),
+                ))
+                .can_sleep(false),
+        );
+        let ranges = [scene.rail_travel_m, scene.rod_angle_range_rad, scene.rod_length_range_m];
+        let motor = |locked: JointAxesMask, axis: JointAxis, frame1: Pose, target: f64, range: [f64; 2]| {
+            GenericJointBuilder::new(locked)
+                .local_frame1(frame1)
+                .local_frame2(Pose::IDENTITY)
+                .motor_model(axis, MotorModel::AccelerationBased)
+                .motor_position(axis, target, STAND_STIFFNESS, STAND_DAMPING)
+                .limits(axis, range)
+                .contacts_enabled(false)
+                .build()
+        };
+        let insert_error = || Error::NotApplicable {
+            method: "twin".into(),
+            message: "stand joints form a loop".into(),
+        };
+        let table_joint = self
+            .multibody_joints
+            .insert(
+                rail,
+                table,
+                motor(
+                    JointAxesMask::LOCKED_PRISMATIC_AXES,
+                    JointAxis::LinX,
+                    Pose::IDENTITY,
+                    slide,
+                    ranges[0],
+                ),
+                true,
+            )
+            .ok_or_else(insert_error)?;
+        // Revolute about the stand z: a frame whose x is z.
+        let z_frame = to_pose(&frame_with_x_along(&na::Vector3::z_axis()));
+        let pivot_joint = {
+            let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                .local_frame1(Pose::from_translation(pivot_offset) * z_frame)
+                .local_frame2(z_frame)
+                .motor_model(JointAxis::AngX, MotorModel::AccelerationBased)
+                .motor_position(JointAxis::AngX, angle, STAND_STIFFNESS, STAND_DAMPING)
+                .limits(JointAxis::AngX, ranges[1])
+                .contacts_enabled(false)
+                .build();
+            self.multibody_joints
+                .insert(table, pivot, joint, true)
+                .ok_or_else(insert_error)?
+        };
+        let rod_joint = self
+            .multibody_joints
+            .insert(
+                pivot,
+                rod,
+                motor(
+                    JointAxesMask::LOCKED_PRISMATIC_AXES,
+                    JointAxis::LinX,
+                    Pose::IDENTITY,
+                    length,
+                    ranges[2],
+                ),
+                true,
+            )
+            .ok_or_else(insert_error)?;
+        if let Some(link) = self.multibody_joints.rigid_body_link(table)
+            && let Some(multibody) = self.multibody_joints.get_multibody_mut(link.multibody)
+        {
+            multibody.set_self_contacts_enabled(false);
+            multibody.damping_mut().fill(0.0);
+            set_coordinates(multibody, &self.bodies, &[slide, angle, length]);
+            multibody.update_rigid_bodies(&mut self.bodies, true);
+        }
+
+        // Cups: the seat point of each cup in its body's frame.
+        let seat_slide: Vector = na::Vector3::from(stand.slide_cup_m).into();
+        let seat_rod = Vector::new(0.0, 0.0, stand.rod_cup_rise_m);
+        let cup = Self::cup_collider(scene)?;
+        let slide_cup = self.colliders.insert_with_parent(
+            cup.clone().position(Pose::from_translation(seat_slide)),
+            table,
+            &mut self.bodies,
+        );
+        let rod_cup =
+            self.colliders
+                .insert_with_parent(cup.position(Pose::from_translation(seat_rod)), rod, &mut self.bodies);
+        // Structure well below the cups (visual and collision checks only).
+        let depth = scene.cup.rim_radius_m / scene.cup_half_angle_rad.tan() + 0.03;
+        let part = |hx: f64, hy: f64, hz: f64, center: Vector| {
+            ColliderBuilder::cuboid(hx, hy, hz)
+                .position(Pose::from_translation(center))
+                .density(0.0)
+                .collision_groups(groups(STAND_PART, ARM_LINK))
+        };
+        let rail_length = ranges[0][1] - ranges[0][0] + 0.4;
+        let rail_center = (ranges[0][0] + ranges[0][1]) / 2.0;
+        let mut parts = Vec::new();
+        parts.push((
+            self.colliders.insert_with_parent(
+                part(
+                    rail_length / 2.0,
+                    0.04,
+                    0.02,
+                    Vector::new(rail_center, 0.0, -depth - 0.08),
+                ),
+                rail,
+                &mut self.bodies,
+            ),
+            "rail",
+        ));
+        parts.push((
+            self.colliders.insert_with_parent(
+                part(0.12, 0.08, 0.02, Vector::new(0.0, 0.0, -depth - 0.04)),
+                table,
+                &mut self.bodies,
+            ),
+            "sliding table",
+        ));
+        let short = scene.rod_length_range_m[0];
+        parts.push((
+            self.colliders.insert_with_parent(
+                part(
+                    short / 2.0,
+                    0.015,
+                    0.015,
+                    pivot_offset + Vector::new(short / 2.0, 0.0, -depth),
+                ),
+                pivot,
+                &mut self.bodies,
+            ),
+            "rod (outer tube)",
+        ));
+        parts.push((
+            self.colliders.insert_with_parent(
+                part(0.15, 0.01, 0.01, Vector::new(-0.17, 0.0, -depth)),
+                rod,
+                &mut self.bodies,
+            ),
+            "rod (inner tube)",
+        ));
+        Ok(Stand {
+            bodies: [rail, table, pivot, rod],
+            joints: [table_joint, pivot_joint, rod_joint],
+            ranges,
+            cups: [slide_cup, rod_cup],
+            parts,
+        })
+    }
+
+    /// Advances the simulation by one step.
+    pub fn step(&mut self) {
+        self.pipeline.step(
+            self.gravity,
+            &self.params,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &(),
+            &(),
+        );
+        self.time_s += self.params.dt;
+        self.steps += 1;
+    }
+
+    /// The physics time step, s.
+    pub fn dt_s(&self) -> f64 {
+        self.params.dt
+    }
+
+    fn joint_coordinate(&self, handle: MultibodyJointHandle, revolute: bool) -> f64 {
+        self.multibody_joints
+            .get(handle)
+            .and_then(|(multibody, id)| multibody.link(id))
+            .map(|link| {
+                let coords = link.joint.coords();
+                if revolute { coords[3] } else { coords[0] }
+            })
+            .unwrap_or(f64::NAN)
+    }
+
+    /// The joint coordinates of an arm (rad, m), in chain order.
+    pub fn arm_joints(&self, arm: usize) -> Vec<f64> {
+        let arm = &self.arms[arm];
+        arm.joints
+            .iter()
+            .zip(&arm.kinds)
+            .map(|(handle, kind)| self.joint_coordinate(*handle, *kind == JointKind::Revolute))
+            .collect()
+    }
+
+    /// Sets an arm's servo targets (rad, m).
+    pub fn set_arm_targets(&mut self, arm: usize, targets: &[f64]) {
+        let (stiffness, damping, _) = self.arms[arm].servo;
+        for ((handle, kind), target) in self.arms[arm].joints.iter().zip(&self.arms[arm].kinds).zip(targets) {
+            let axis = if *kind == JointKind::Revolute {
+                JointAxis::AngX
+            } else {
+                JointAxis::LinX
+            };
+            if let Some((multibody, id)) = self.multibody_joints.get_mut(*handle)
+                && let Some(link) = multibody.link_mut(id)
+            {
+                link.joint.data.set_motor_position(axis, *target, stiffness, damping);
+            }
+        }
+    }
+
+    /// The world pose of an arm's needle tip centre.
+    pub fn tip_pose(&self, arm: usize) -> NaPose {
+        let arm = &self.arms[arm];
+        to_na(self.bodies[arm.tip_body].position()) * arm.body_from_tip
+    }
+
+    /// The speed of an arm's needle tip centre, m/s.
+    pub fn tip_speed(&self, arm: usize) -> f64 {
+        let point = self.tip_pose(arm).translation.vector;
+        let velocity: na::Vector3<f64> = self.bodies[self.arms[arm].tip_body]
+            .velocity_at_point(point.into())
+            .into();
+        velocity.norm()
+    }
+
+    /// The stand's joint coordinates: (slide_m, rod_angle_rad, rod_length_m).
+    pub fn stand_coordinates(&self) -> [f64; 3] {
+        let [table, pivot, rod] = self.stand.joints;
+        [
+            self.joint_coordinate(table, false),
+            self.joint_coordinate(pivot, true),
+            self.joint_coordinate(rod, false),
+        ]
+    }
+
+    /// Drives the stand's motors to a pose; `lock` holds each joint at its
+    /// current coordinate (limits closed), `lock = false` frees it to its range.
+    pub fn command_stand(&mut self, targets: [f64; 3], lock: bool) {
+        let current = self.stand_coordinates();
+        let axes = [JointAxis::LinX, JointAxis::AngX, JointAxis::LinX];
+        for i in 0..3 {
+            let handle = self.stand.joints[i];
+            let range = self.stand.ranges[i];
+            if let Some((multibody, id)) = self.multibody_joints.get_mut(handle)
+                && let Some(link) = multibody.link_mut(id)
+            {
+                link.joint
+                    .data
+                    .set_motor_position(axes[i], targets[i], STAND_STIFFNESS, STAND_DAMPING);
+                let limits = if lock { [current[i], current[i]] } else { range };
+                link.joint.data.set_limits(axes[i], limits);
+            }
+        }
+    }
+
+    /// Speed of the stand's joints (largest of the three, m/s or rad/s).
+    pub fn stand_speed(&self) -> f64 {
+        self.stand
+            .joints
+            .iter()
+            .filter_map(|handle| {
+                let (multibody, id) = self.multibody_joints.get(*handle)?;
+                let link = multibody.link(id)?;
+                Some(multibody.joint_velocity(link).amax())
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Normal force on an arm's needle ball from the cups, N.
+    pub fn needle_force_n(&self, arm: usize) -> f64 {
+        let collider = self.arms[arm].tip_collider;
+        let mut impulse = 0.0;
+        for pair in self.narrow_phase.contact_pairs_with(collider) {
+            for manifold in pair.solver_manifolds() {
+                impulse += manifold.points.iter().map(|p| p.data.impulse).sum::<f64>();
+            }
+        }
+        impulse / self.params.dt
+    }
+
+    /// The first arm link overlapping a cup or a stand part: (arm, link, part).
+    pub fn arm_stand_overlap(&self) -> Option<(usize, String, String)> {
+        for (index, arm) in self.arms.iter().enumerate() {
+            for (collider, link) in &arm.link_colliders {
+                for (a, b, intersecting) in self.narrow_phase.intersection_pairs_with(*collider) {
+                    if !intersecting {
+                        continue;
+                    }
+                    let other = if a == *collider { b } else { a };
+                    let part = if self.stand.cups.contains(&other) {
+                        Some("a cup".to_string())
+                    } else {
+                        self.stand
+                            .parts
+                            .iter()
+                            .find(|(h, _)| *h == other)
+                            .map(|(_, name)| (*name).to_string())
+                    };
+                    if let Some(part) = part {
+                        return Some((index, link.clone(), part));
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// World poses of every body with a label, for recording.
+    pub fn body_poses(&self) -> Vec<(String, NaPose)> {
+        let mut poses = Vec::new();
+        for arm in &self.arms {
+            for (handle, link) in &arm.bodies {
+                poses.push((format!("{}/{link}", arm.name), to_na(self.bodies[*handle].position())));
+            }
+        }
+        for (handle, name) in self.stand.bodies.iter().zip(["rail", "table", "pivot", "rod"]) {
+            poses.push((format!("stand/{name}"), to_na(self.bodies[*handle].position())));
+        }
+        poses
+    }
+}
