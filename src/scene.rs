@@ -32,19 +32,19 @@ pub struct ScenePose {
 pub struct SimulationFile {
     /// Physics time step, s (default 0.001).
     pub dt_s: f64,
-    /// Solver iterations per step (default 4).
+    /// Solver iterations per step (default 2).
     pub solver_iterations: usize,
     /// Contact stiffness as a natural frequency, Hz (default 2000).
     pub contact_frequency_hz: f64,
     /// Contact damping ratio (default 5).
     pub contact_damping_ratio: f64,
-    /// The needle counts as still below this tip speed, m/s (default 2e-4).
+    /// The needle counts as still below this tip speed, m/s (default 1e-3).
     pub settle_speed_m_per_s: f64,
     /// ... for this long, s (default 0.05).
     pub settle_time_s: f64,
     /// Longest time any controller phase may take, s (default 5).
     pub watchdog_s: f64,
-    /// Height above the taught point where the descent starts, m (default 0.02).
+    /// Height above the taught point where the descent starts, m (default 0.015).
     pub approach_height_m: f64,
     /// Descent speed along the cup axis, m/s (default 0.05).
     pub descent_speed_m_per_s: f64,
@@ -52,7 +52,7 @@ pub struct SimulationFile {
     /// 20): the servo target goes `press_force_n / k_axis` past the taught
     /// point, `k_axis` being the nominal tip stiffness along the cup axis.
     pub press_force_n: f64,
-    /// Duration of a joint-space move between poses, s (default 0.5).
+    /// Duration of a joint-space move between poses, s (default 0.4).
     pub move_time_s: f64,
 }
 
@@ -60,16 +60,16 @@ impl Default for SimulationFile {
     fn default() -> Self {
         SimulationFile {
             dt_s: 1e-3,
-            solver_iterations: 4,
+            solver_iterations: 2,
             contact_frequency_hz: 2000.0,
             contact_damping_ratio: 5.0,
-            settle_speed_m_per_s: 2e-4,
+            settle_speed_m_per_s: 1e-3,
             settle_time_s: 0.05,
             watchdog_s: 5.0,
-            approach_height_m: 0.02,
+            approach_height_m: 0.015,
             descent_speed_m_per_s: 0.05,
             press_force_n: 20.0,
-            move_time_s: 0.5,
+            move_time_s: 0.4,
         }
     }
 }
@@ -87,6 +87,20 @@ pub struct ServoFile {
     /// Reflected motor inertia added to every joint, kg·m² or kg (default 0).
     #[serde(default)]
     pub armature: f64,
+    /// Soft-servo stiffness used from the start of the descent until the
+    /// reading (like a controller's soft-float mode), N·m/rad or N/m; damping
+    /// scales with its square root (default: `stiffness`, no soft mode).
+    pub soft_stiffness: Option<f64>,
+}
+
+impl ServoFile {
+    /// Stiffness and damping in normal (`soft = false`) or soft mode.
+    pub fn gains(&self, soft: bool) -> (f64, f64) {
+        match (soft, self.soft_stiffness) {
+            (true, Some(soft)) => (soft, self.damping * (soft / self.stiffness).sqrt()),
+            _ => (self.stiffness, self.damping),
+        }
+    }
 }
 
 /// `[robots.as_built]`: how the physical robot differs from its nominal URDF.
@@ -577,6 +591,9 @@ pub fn validate(file: &SceneFile, path: &Path) -> Result<Scene> {
         at.non_negative(&key("servo.damping"), robot.servo.damping)?;
         at.positive(&key("servo.max_force"), robot.servo.max_force)?;
         at.non_negative(&key("servo.armature"), robot.servo.armature)?;
+        if let Some(soft) = robot.servo.soft_stiffness {
+            at.positive(&key("servo.soft_stiffness"), soft)?;
+        }
         let as_built = adjust_chain(&nominal.chain, &robot.as_built);
         robots.push(SceneRobot {
             name: robot.name.clone(),

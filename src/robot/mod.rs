@@ -62,6 +62,9 @@ pub struct Chain {
     pub joints: Vec<ChainJoint>,
 }
 
+/// A link's centre of mass (link frame, m) and mass (kg), by link name.
+pub type LinkMass<'a> = dyn Fn(&str) -> Option<(Vector3<f64>, f64)> + 'a;
+
 /// Options of [`Chain::inverse_kinematics`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IkOptions {
@@ -180,12 +183,7 @@ impl Chain {
     /// against gravity at `q`: `∂V/∂q` with `V = −Σ mᵢ g·pᵢ`. `mass_of` gives a
     /// link's centre of mass (link frame, m) and mass (kg); `gravity` is in the
     /// base frame (m/s²).
-    pub fn gravity_torques(
-        &self,
-        q: &[f64],
-        mass_of: &dyn Fn(&str) -> Option<(Vector3<f64>, f64)>,
-        gravity: &Vector3<f64>,
-    ) -> Result<Vec<f64>> {
+    pub fn gravity_torques(&self, q: &[f64], mass_of: &LinkMass, gravity: &Vector3<f64>) -> Result<Vec<f64>> {
         self.check_len(q)?;
         let mut base_from_link = Pose::identity();
         let mut axes: Vec<(JointKind, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(self.dof());

@@ -39,6 +39,8 @@ use crate::stand::CupReading;
 
 /// A projected segment shorter than this fraction of its 3-D length is degenerate.
 pub const DEGENERATE_FRACTION: f64 = 0.01;
+/// Table positions closer than this count as one (the table did not move), m.
+pub const SAME_TABLE_POSITION_M: f64 = 1e-4;
 /// Largest |rod angle| at P1 taken as the paper's "rod angle 0", rad.
 pub const P1_ANGLE_TOLERANCE_RAD: f64 = 1e-3;
 
@@ -139,7 +141,7 @@ pub fn project(readings: &Readings, robot: &str) -> Result<ProjectionParameters>
     if let Some(slide) = reference_contacts
         .iter()
         .map(|c| c.reading.slide_m())
-        .find(|s| *s != s0)
+        .find(|s| (s - s0).abs() > SAME_TABLE_POSITION_M)
     {
         return Err(not_applicable(format!(
             "P1 and P2 must be touched at one table position (slide_m {s0} and {slide})"

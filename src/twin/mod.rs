@@ -209,7 +209,7 @@ struct Runner<'a> {
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
 
 /// Steps over which the settling speed is measured from tip positions.
-const SETTLE_WINDOW_STEPS: usize = 10;
+const SETTLE_WINDOW_STEPS: usize = 25;
 
 /// How often (in steps) arm-stand overlaps are checked.
 const OVERLAP_CHECK_EVERY: u64 = 5;
@@ -218,7 +218,7 @@ impl Runner<'_> {
     fn step(&mut self, contact: usize, phase: Phase) -> Result<()> {
         self.world.step();
         self.observer.on_step(self.world, contact, phase);
-        if self.world.steps % OVERLAP_CHECK_EVERY == 0
+        if self.world.steps.is_multiple_of(OVERLAP_CHECK_EVERY)
             && let Some((arm, link, part)) = self.world.arm_stand_overlap()
         {
             return Err(contact_error(
@@ -250,7 +250,7 @@ impl Runner<'_> {
         };
         let gravity = robot_scene.world_from_base.rotation.inverse() * Vector3::new(0.0, 0.0, -GRAVITY_M_PER_S2);
         let torques = model.chain.gravity_torques(q, &mass_of, &gravity)?;
-        let stiffness = robot_scene.servo.stiffness;
+        let (stiffness, _) = self.world.arms[robot].gains;
         let command: Vec<f64> = q.iter().zip(&torques).map(|(q, tau)| q + tau / stiffness).collect();
         self.world.set_arm_targets(robot, &command);
         Ok(())
@@ -261,7 +261,8 @@ impl Runner<'_> {
     fn axis_stiffness(&self, robot: usize, q: &[f64], axis_base: &Vector3<f64>) -> Result<f64> {
         let robot_scene = &self.scene.robots[robot];
         let (_, jacobian) = robot_scene.nominal.chain.position_jacobian(q)?;
-        let compliance = &jacobian * jacobian.transpose() / robot_scene.servo.stiffness;
+        let (stiffness, _) = robot_scene.servo.gains(true);
+        let compliance = &jacobian * jacobian.transpose() / stiffness;
         Ok(1.0 / axis_base.dot(&(compliance * axis_base)).max(1e-12))
     }
 
@@ -274,14 +275,32 @@ impl Runner<'_> {
         if goal[2].is_nan() {
             goal[2] = self.world.stand_coordinates()[2];
         }
-        let tolerance = [1e-7, 1e-7, 1e-7];
+        let ranges = [
+            ("slide_m", "rail travel", self.scene.rail_travel_m),
+            ("rod_angle_rad", "rod angle range", self.scene.rod_angle_range_rad),
+            ("rod_length_m", "rod length range", self.scene.rod_length_range_m),
+        ];
+        for ((name, what, range), value) in ranges.iter().zip(goal) {
+            if value < range[0] || value > range[1] {
+                return Err(contact_error(
+                    contact,
+                    self.scene,
+                    format!(
+                        "the stand cannot reach {name} = {value}: outside the {what} [{}, {}]",
+                        range[0], range[1]
+                    ),
+                ));
+            }
+        }
+        // The plan is a target: the readings are whatever the locked stand reads.
+        let tolerance = [1e-5, 1e-5, 1e-5];
         self.world.command_stand(goal, false);
         let limit = self.steps_for(self.scene.simulation.watchdog_s);
         for _ in 0..limit {
             self.step(contact, Phase::StandMove)?;
             let now = self.world.stand_coordinates();
             let close = (0..3).all(|i| (now[i] - goal[i]).abs() < tolerance[i]);
-            if close && self.world.stand_speed() < 1e-6 {
+            if close && self.world.stand_speed() < 1e-5 {
                 self.world.command_stand(goal, true);
                 return Ok(());
             }
@@ -406,7 +425,8 @@ impl Runner<'_> {
         }
         self.move_joints(index, robot, &above, Phase::Approach)?;
 
-        // Descend along the axis and press past the taught point.
+        // Descend along the axis (soft servo, if any) and press past the taught point.
+        self.world.set_arm_gains(robot, robot_scene.servo.gains(true));
         let descent_start = self.world.time_s;
         let press_depth_m = sim.press_force_n / self.axis_stiffness(robot, &above, &axis_base)?;
         let travel = sim.approach_height_m + press_depth_m;
@@ -499,7 +519,8 @@ impl Runner<'_> {
             stand_read,
         };
 
-        // Retract to above the cup.
+        // Retract to above the cup, stiff again.
+        self.world.set_arm_gains(robot, robot_scene.servo.gains(false));
         let q_above = self.ik(
             index,
             robot,

@@ -50,8 +50,8 @@ mod tests {
         };
         assert_eq!(read(&sensor, 0.0, &mut rng), 0.0);
         for _ in 0..1000 {
-            let value = read(&sensor, 1.5708, &mut rng);
-            assert!((value - 1.5708).abs() <= 0.5e-3 * 1.5708 * 0.5);
+            let value = read(&sensor, 1.5, &mut rng);
+            assert!((value - 1.5).abs() <= 0.5e-3 * 1.5 * 0.5);
         }
     }
 

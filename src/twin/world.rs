@@ -66,8 +66,8 @@ pub struct Arm {
     pub link_colliders: Vec<(ColliderHandle, String)>,
     /// The tip link (the needle tip centre).
     pub tip_link: String,
-    /// Servo stiffness, damping, max force.
-    pub servo: (f64, f64, f64),
+    /// Servo stiffness and damping now.
+    pub gains: (f64, f64),
 }
 
 /// The stand in the world.
@@ -172,21 +172,23 @@ impl TwinWorld {
     /// Builds the world of a scene with every arm at its home joints and the
     /// stand at its first planned pose.
     pub fn build(scene: &Scene) -> Result<TwinWorld> {
-        let mut params = IntegrationParameters::default();
-        params.dt = scene.simulation.dt_s;
-        params.num_solver_iterations = scene.simulation.solver_iterations;
         let softness = SpringCoefficients::new(
             scene.simulation.contact_frequency_hz,
             scene.simulation.contact_damping_ratio,
         );
-        params.contact_softness = softness;
-        params.static_contact_softness = softness;
-        params.contact_recycling = false;
-        params.contact_clustering = false;
-        params.friction_model = FrictionModel::Coulomb;
-        // Allowed penetration 1 µm, prediction 2 mm (length unit 1 m).
-        params.normalized_allowed_linear_error = 1e-6;
-        params.normalized_prediction_distance = 2e-3;
+        let params = IntegrationParameters {
+            dt: scene.simulation.dt_s,
+            num_solver_iterations: scene.simulation.solver_iterations,
+            contact_softness: softness,
+            static_contact_softness: softness,
+            contact_recycling: false,
+            contact_clustering: false,
+            friction_model: FrictionModel::Coulomb,
+            // Allowed penetration 1 µm, prediction 2 mm (length unit 1 m).
+            normalized_allowed_linear_error: 1e-6,
+            normalized_prediction_distance: 2e-3,
+            ..IntegrationParameters::default()
+        };
         let mut world = TwinWorld {
             bodies: RigidBodySet::new(),
             colliders: ColliderSet::new(),
@@ -246,7 +248,7 @@ impl TwinWorld {
             tip_collider: ColliderHandle::invalid(),
             link_colliders: Vec::new(),
             tip_link: chain.tip_link.clone(),
-            servo: (robot.servo.stiffness, robot.servo.damping, robot.servo.max_force),
+            gains: robot.servo.gains(false),
         };
         let mut body = base;
         let mut world_from_body = robot.world_from_base;
@@ -302,7 +304,8 @@ impl TwinWorld {
                         JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
                         JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
                     };
-                    let (stiffness, damping, max_force) = arm.servo;
+                    let (stiffness, damping) = arm.gains;
+                    let max_force = robot.servo.max_force;
                     let mut builder = GenericJointBuilder::new(locked)
                         .local_frame1(to_pose(&(parent_from_joint * axis_frame)))
                         .local_frame2(to_pose(&axis_frame))
@@ -688,7 +691,7 @@ impl TwinWorld {
 
     /// Sets an arm's servo targets (rad, m).
     pub fn set_arm_targets(&mut self, arm: usize, targets: &[f64]) {
-        let (stiffness, damping, _) = self.arms[arm].servo;
+        let (stiffness, damping) = self.arms[arm].gains;
         for ((handle, kind), target) in self.arms[arm].joints.iter().zip(&self.arms[arm].kinds).zip(targets) {
             let axis = if *kind == JointKind::Revolute {
                 JointAxis::AngX
@@ -701,6 +704,11 @@ impl TwinWorld {
                 link.joint.data.set_motor_position(axis, *target, stiffness, damping);
             }
         }
+    }
+
+    /// Changes an arm's servo stiffness and damping (targets unchanged until the next command).
+    pub fn set_arm_gains(&mut self, arm: usize, gains: (f64, f64)) {
+        self.arms[arm].gains = gains;
     }
 
     /// The world pose of an arm's needle tip centre.

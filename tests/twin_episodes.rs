@@ -1,0 +1,213 @@
+//! Physics episodes: every shipped scene loads and runs; an episode is
+//! deterministic for a seed; in `paper-exp1` without noise the arm's joint
+//! readings match the paper's and the transform is recovered within 0.05 mm
+//! and 5e-5 rad; seating error comes from the physics (non-zero, smaller
+//! than the teaching error, larger with friction and servo stiffness); bad
+//! plans are clear errors naming the contact.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use basecal::readings::Readings;
+use basecal::scene::{Scene, SensorFile, load_scene};
+use basecal::solve::{Method, SolveOptions, solve};
+use basecal::twin::{Episode, NoObserver, run_episode};
+use common::*;
+use std::path::Path;
+
+fn scene(name: &str) -> Scene {
+    load_scene(&repo().join("scenes").join(name)).unwrap()
+}
+
+fn noise_free(mut scene: Scene) -> Scene {
+    let exact = SensorFile::default();
+    scene.sensors.joint = exact;
+    scene.sensors.laser = exact;
+    scene.sensors.angle = exact;
+    scene.sensors.displacement = exact;
+    scene.teaching_error_m = 0.0;
+    scene
+}
+
+fn run(scene: &Scene) -> Episode {
+    run_episode(scene, scene.seed, &mut NoObserver).unwrap()
+}
+
+fn solve_episode(scene: &Scene, episode: &Episode, method: Method) -> basecal::solve::Solution {
+    let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
+    solve(&readings, method, &SolveOptions::default()).unwrap()
+}
+
+fn mean_seating_m(episode: &Episode) -> f64 {
+    episode.contacts.iter().map(|c| c.seating_error_m()).sum::<f64>() / episode.contacts.len() as f64
+}
+
+#[test]
+fn every_shipped_scene_runs_and_solves() {
+    let mut names: Vec<String> = std::fs::read_dir(repo().join("scenes"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 3, "{names:?}");
+    for name in names {
+        let scene = scene(&name);
+        let episode = run(&scene);
+        assert_eq!(episode.contacts.len(), scene.contacts.len(), "{name}");
+        let solution = solve_episode(&scene, &episode, Method::Ml);
+        for t in &solution.transforms {
+            let e = t.error.unwrap();
+            eprintln!(
+                "{name}: {} e_tran {:.4} mm e_rot {:.2e} rad",
+                t.robot,
+                e.tran_m * 1e3,
+                e.rot_geodesic_rad
+            );
+            assert!(e.tran_m < 5e-3, "{name}: {e:?}");
+        }
+    }
+}
+
+#[test]
+fn episodes_are_deterministic_for_a_seed() {
+    let scene = scene("paper-exp1.toml");
+    let first = serde_json::to_string(&run(&scene).readings).unwrap();
+    let second = serde_json::to_string(&run(&scene).readings).unwrap();
+    assert_eq!(first, second);
+    let other = serde_json::to_string(&run_episode(&scene, scene.seed + 1, &mut NoObserver).unwrap().readings).unwrap();
+    assert_ne!(first, other, "the seed changes the sensor draws");
+}
+
+#[test]
+fn paper_exp1_without_noise_reproduces_the_paper() {
+    let scene = noise_free(scene("paper-exp1.toml"));
+    let episode = run(&scene);
+    // The paper's noise-free joint values (section 4.2), ±1.5708 as ±π/2.
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let expected: [&[f64]; 4] = [
+        &[0.6283, -half_pi, 0.0, 0.0, half_pi, 0.0],
+        &[-0.6283, -half_pi, 0.0, 0.0, half_pi, 0.0],
+        &[-0.4488, 0.0, 0.0, 0.0],
+        &[0.4488, 0.0, 0.0, 0.0],
+    ];
+    for (contact, want) in episode.contacts.iter().zip(expected) {
+        for (j, (got, want)) in contact.joints_read.iter().zip(want).enumerate() {
+            assert!(
+                (got - want).abs() < 2e-3,
+                "contact {} joint {j}: {got} vs {want}",
+                contact.index
+            );
+        }
+    }
+    for method in [Method::Rigid, Method::Ml, Method::Paper] {
+        let solution = solve_episode(&scene, &episode, method);
+        let e = solution.transforms[0].error.unwrap();
+        eprintln!(
+            "noise-free paper-exp1 {method:?}: e_tran {:.4} mm, e_rot {:.2e} rad",
+            e.tran_m * 1e3,
+            e.rot_geodesic_rad
+        );
+        assert!(
+            e.tran_m < 5e-5 && e.rot_geodesic_rad < 5e-5 && e.rot_rad < 5e-5,
+            "{method:?}: {e:?}"
+        );
+    }
+}
+
+#[test]
+fn seating_error_comes_from_the_physics() {
+    let mut base = noise_free(scene("paper-exp1.toml"));
+    base.teaching_error_m = 1e-3;
+    let episode = run(&base);
+    for c in &episode.contacts {
+        let taught = (c.taught_world_m - c.seat_world_m).norm();
+        assert!((taught - 1e-3).abs() < 1e-12, "the taught point is 1 mm off");
+        let e = c.seating_error_m();
+        assert!(
+            e > 0.0 && e < 1e-3,
+            "contact {}: seating error {e} must be below the teaching error",
+            c.index
+        );
+    }
+    let nominal = mean_seating_m(&episode);
+
+    let mut sticky = base.clone();
+    sticky.cup.friction = 0.5;
+    let with_friction = mean_seating_m(&run(&sticky));
+
+    let mut stiff = base.clone();
+    for robot in &mut stiff.robots {
+        robot.servo.stiffness *= 4.0;
+        robot.servo.damping *= 2.0;
+    }
+    let with_stiffness = mean_seating_m(&run(&stiff));
+    eprintln!(
+        "mean seating error with 1 mm teaching error: {:.4} mm; friction 0.5: {:.4} mm; servo stiffness ×4: {:.4} mm",
+        nominal * 1e3,
+        with_friction * 1e3,
+        with_stiffness * 1e3
+    );
+    assert!(with_friction > nominal, "friction raises seating error");
+    assert!(with_stiffness > nominal, "servo stiffness raises seating error");
+}
+
+fn episode_error(scene: &Scene) -> String {
+    match run_episode(scene, scene.seed, &mut NoObserver) {
+        Ok(_) => panic!("the episode should fail"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn unreachable_plans_are_errors_naming_the_contact() {
+    let extend = |by: f64| {
+        let mut far = scene("paper-exp1.toml");
+        if let basecal::stand::CupReading::Rod { rod_length_m, .. } = &mut far.contacts[2].reading {
+            *rod_length_m += by;
+        }
+        episode_error(&far)
+    };
+    // The third contact's cup 0.3 m further out: beyond the SCARA's reach.
+    let message = extend(0.3);
+    assert!(
+        message.contains("contacts[2]") && message.contains("robot 'scara' cannot reach"),
+        "{message}"
+    );
+    // 1 m further: beyond the rod's travel.
+    let message = extend(1.0);
+    assert!(
+        message.contains("contacts[2]") && message.contains("outside the rod length range [0.5, 5]"),
+        "{message}"
+    );
+
+    let mut hurried = scene("paper-exp1.toml");
+    hurried.simulation.watchdog_s = 0.02;
+    let message = episode_error(&hurried);
+    assert!(
+        message.contains("contacts[0]") && message.contains("watchdog"),
+        "{message}"
+    );
+
+    let mut missed = noise_free(scene("paper-exp1.toml"));
+    missed.teaching_error_m = 3.0 * missed.cup.rim_radius_m;
+    let message = episode_error(&missed);
+    assert!(
+        message.contains("contacts[0]") && message.contains("without touching the cup"),
+        "{message}"
+    );
+}
+
+#[test]
+fn an_arm_hitting_the_stand_is_an_error() {
+    let mut low = scene("paper-exp1.toml");
+    // Lift the stand so that the SCARA's arms sweep through the rod.
+    low.world_from_stand.translation.vector.z += 0.25;
+    let message = episode_error(&low);
+    assert!(
+        message.contains("collides with the stand") || message.contains("cannot reach"),
+        "{message}"
+    );
+}
