@@ -298,7 +298,7 @@ impl TwinWorld {
                     let child = self.bodies.insert(
                         RigidBodyBuilder::dynamic()
                             .pose(to_pose(&world_from_body))
-                            .can_sleep(false),
+            
                     );
                     let (locked, axis) = match joint.kind {
                         JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
@@ -467,7 +467,7 @@ impl TwinWorld {
                     8.0,
                     Vector::splat(0.05),
                 ))
-                .can_sleep(false),
+
         );
         let pivot = self.bodies.insert(
             RigidBodyBuilder::dynamic()
@@ -481,7 +481,7 @@ impl TwinWorld {
                     2.0,
                     Vector::splat(0.05),
                 ))
-                .can_sleep(false),
+
         );
         let rod = self.bodies.insert(
             RigidBodyBuilder::dynamic()
@@ -496,7 +496,7 @@ impl TwinWorld {
                     1.0,
                     Vector::splat(0.02),
                 ))
-                .can_sleep(false),
+
         );
         let ranges = [scene.rail_travel_m, scene.rod_angle_range_rad, scene.rod_length_range_m];
         let motor = |locked: JointAxesMask, axis: JointAxis, frame1: Pose, target: f64, range: [f64; 2]| {
@@ -704,6 +704,11 @@ impl TwinWorld {
                 link.joint.data.set_motor_position(axis, *target, stiffness, damping);
             }
         }
+        // An idle arm may sleep (rapier skips it); a command wakes it.
+        let tip_body = self.arms[arm].tip_body;
+        if let Some(body) = self.bodies.get_mut(tip_body) {
+            body.wake_up(true);
+        }
     }
 
     /// Changes an arm's servo stiffness and damping (targets unchanged until the next command).
@@ -752,6 +757,11 @@ impl TwinWorld {
                     .set_motor_position(axes[i], targets[i], STAND_STIFFNESS, STAND_DAMPING);
                 let limits = if lock { [current[i], current[i]] } else { range };
                 link.joint.data.set_limits(axes[i], limits);
+            }
+        }
+        for body in self.stand.bodies {
+            if let Some(body) = self.bodies.get_mut(body) {
+                body.wake_up(true);
             }
         }
     }
