@@ -295,11 +295,9 @@ impl TwinWorld {
                         ),
                     };
                     world_from_body = world_from_body * parent_from_joint * motion;
-                    let child = self.bodies.insert(
-                        RigidBodyBuilder::dynamic()
-                            .pose(to_pose(&world_from_body))
-            
-                    );
+                    let child = self
+                        .bodies
+                        .insert(RigidBodyBuilder::dynamic().pose(to_pose(&world_from_body)));
                     let (locked, axis) = match joint.kind {
                         JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
                         JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
@@ -466,8 +464,7 @@ impl TwinWorld {
                     Vector::new(0.0, 0.0, -0.05),
                     8.0,
                     Vector::splat(0.05),
-                ))
-
+                )),
         );
         let pivot = self.bodies.insert(
             RigidBodyBuilder::dynamic()
@@ -480,8 +477,7 @@ impl TwinWorld {
                     Vector::new(0.3, 0.0, 0.0),
                     2.0,
                     Vector::splat(0.05),
-                ))
-
+                )),
         );
         let rod = self.bodies.insert(
             RigidBodyBuilder::dynamic()
@@ -495,8 +491,7 @@ impl TwinWorld {
                     Vector::new(-0.2, 0.0, 0.0),
                     1.0,
                     Vector::splat(0.02),
-                ))
-
+                )),
         );
         let ranges = [scene.rail_travel_m, scene.rod_angle_range_rad, scene.rod_length_range_m];
         let motor = |locked: JointAxesMask, axis: JointAxis, frame1: Pose, target: f64, range: [f64; 2]| {

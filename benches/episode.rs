@@ -1,0 +1,48 @@
+//! Episode speed report: `cargo bench --bench episode`.
+//!
+//! Runs the `paper-exp1` episode (headless, release) several times and
+//! prints simulated seconds, wall seconds (min / median / max), their ratio
+//! and the process's peak resident memory. Targets on a 2-core machine: at
+//! least 20× real time, under 200 MB.
+
+#![allow(clippy::expect_used)]
+
+use std::path::Path;
+use std::time::Instant;
+
+use basecal::scene::load_scene;
+use basecal::twin::{NoObserver, run_episode};
+
+fn peak_resident_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let runs = 7;
+    for name in ["paper-exp1", "ur5e-scara-6m"] {
+        let scene = load_scene(&root.join("scenes").join(format!("{name}.toml"))).expect("scene");
+        let mut walls = Vec::with_capacity(runs);
+        let mut sim_s = 0.0;
+        for _ in 0..runs {
+            let started = Instant::now();
+            let episode = run_episode(&scene, scene.seed, &mut NoObserver).expect("episode");
+            walls.push(started.elapsed().as_secs_f64());
+            sim_s = episode.sim_time_s;
+        }
+        walls.sort_by(f64::total_cmp);
+        let median = walls[runs / 2];
+        println!(
+            "{name}: {sim_s:.2} s simulated; wall min {:.3} s, median {median:.3} s, max {:.3} s; {:.1}x real time (median)",
+            walls[0],
+            walls[runs - 1],
+            sim_s / median
+        );
+    }
+    if let Some(mb) = peak_resident_mb() {
+        println!("peak resident memory of this process: {mb:.1} MB");
+    }
+}
