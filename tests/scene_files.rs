@@ -42,11 +42,14 @@ fn run_error(dir: &Path, name: &str, text: &str) -> String {
     stderr
 }
 
+/// An edit of a scene's text.
+type Edit = Box<dyn FnOnce(String) -> String>;
+
 #[test]
 fn bad_scenes_are_located_errors() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let cases: Vec<(&str, Box<dyn FnOnce(String) -> String>, Vec<&str>)> = vec![
+    let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
         (
             "unknown-key.toml",
             Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\nsubsteps = 2")),
