@@ -10,6 +10,29 @@ use basecal::paper::{VARIANTS, experiment, file_name, readings_file, stand_place
 use basecal::readings::parse_readings;
 use common::*;
 
+fn assert_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-12 * (1.0 + x.abs()), "{at}: {x} vs {y}");
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                assert_close(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "{at}");
+            for (key, value) in x {
+                assert_close(value, &y[key], &format!("{at}.{key}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
 #[test]
 fn shipped_files_match_the_generator() {
     for number in [1, 2] {
@@ -26,7 +49,10 @@ fn shipped_files_match_the_generator() {
             let path = shipped_readings(&file_name(number, variant));
             let text = std::fs::read_to_string(&path).unwrap();
             let shipped = parse_readings(&text, &path).unwrap();
-            assert_eq!(shipped, expected, "{} is stale", path.display());
+            // Equal up to the last bits, which differ between build profiles.
+            let shipped = serde_json::to_value(&shipped).unwrap();
+            let expected = serde_json::to_value(&expected).unwrap();
+            assert_close(&shipped, &expected, &format!("{} is stale", path.display()));
         }
     }
 }

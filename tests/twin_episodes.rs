@@ -202,12 +202,12 @@ fn unreachable_plans_are_errors_naming_the_contact() {
 
 #[test]
 fn an_arm_hitting_the_stand_is_an_error() {
-    let mut low = scene("paper-exp1.toml");
-    // Lift the stand so that the SCARA's arms sweep through the rod.
-    low.world_from_stand.translation.vector.z += 0.25;
-    let message = episode_error(&low);
+    let mut high = scene("paper-exp1.toml");
+    // Lift the stand 0.25 m: the rod swings into the SCARA's outer arm.
+    high.world_from_stand.translation.vector.z += 0.25;
+    let message = episode_error(&high);
     assert!(
-        message.contains("collides with the stand") || message.contains("cannot reach"),
+        message.contains("contacts[2]") && message.contains("robot 'scara' link 'arm_2' collides with the stand"),
         "{message}"
     );
 }
