@@ -235,7 +235,7 @@ pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
             };
             let mut note = format!(
                 "implausible residuals for {}: χ²/dof = {:.3} over {} dof (p = {:.1e}); largest residual: contacts[{}], {:.1}σ \
-                 (a mistyped or misread value?)",
+                 (a mistyped or misread value, a needle not seated, or a robot model error?)",
                 fit.robot,
                 fit.chi2 / fit.residual_dof as f64,
                 fit.residual_dof,
