@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::Result;
 use crate::readings::Readings;
+use crate::record::Recorder;
 use crate::report;
 use crate::scene::Scene;
 use crate::solve::{Method, SolveOptions, solve};
@@ -38,8 +39,24 @@ impl Observer for Progress {
     }
 }
 
-/// Runs the episode and times it; the progress bar shows only on a terminal.
-pub fn run_timed(scene: &Scene, seed: u64) -> Result<(Episode, f64)> {
+/// Two observers in one.
+struct Both<'a>(&'a mut dyn Observer, &'a mut dyn Observer);
+
+impl Observer for Both<'_> {
+    fn on_step(&mut self, world: &TwinWorld, contact: usize, phase: Phase) {
+        self.0.on_step(world, contact, phase);
+        self.1.on_step(world, contact, phase);
+    }
+
+    fn on_contact(&mut self, world: &TwinWorld, outcome: &ContactOutcome) {
+        self.0.on_contact(world, outcome);
+        self.1.on_contact(world, outcome);
+    }
+}
+
+/// Runs the episode and times it; the progress bar shows only on a terminal;
+/// `also` observes every step too (a recorder).
+pub fn run_timed(scene: &Scene, seed: u64, also: Option<&mut dyn Observer>) -> Result<(Episode, f64)> {
     let bar = ProgressBar::new(scene.contacts.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} contacts  {msg}")
@@ -47,24 +64,36 @@ pub fn run_timed(scene: &Scene, seed: u64) -> Result<(Episode, f64)> {
     );
     let mut progress = Progress { bar, last: None };
     let started = Instant::now();
-    let episode = run_episode(scene, seed, &mut progress);
+    let episode = match also {
+        Some(other) => run_episode(scene, seed, &mut Both(&mut progress, other)),
+        None => run_episode(scene, seed, &mut progress),
+    };
     progress.bar.finish_and_clear();
     Ok((episode?, started.elapsed().as_secs_f64()))
 }
 
-/// Runs an episode, optionally writes its readings, solves them with
-/// `methods`, and returns the report.
-pub fn run_and_solve(
-    scene: &Scene,
-    seed: Option<u64>,
-    readings_out: Option<&Path>,
-    overwrite: bool,
-    methods: &[Method],
-) -> Result<String> {
-    let seed = seed.unwrap_or(scene.seed);
-    if let Some(path) = readings_out
+/// What `basecal run` writes and solves.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions<'a> {
+    /// Seed (default: the scene's).
+    pub seed: Option<u64>,
+    /// Write the readings file here.
+    pub readings_out: Option<&'a Path>,
+    /// Write a Rerun recording here.
+    pub rrd_out: Option<&'a Path>,
+    /// Replace existing output files.
+    pub overwrite: bool,
+    /// The methods to solve with.
+    pub methods: &'a [Method],
+}
+
+/// Runs an episode, optionally writes its readings and a recording, solves
+/// the readings with the chosen methods, and returns the report.
+pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
+    let seed = options.seed.unwrap_or(scene.seed);
+    if let Some(path) = options.readings_out
         && path.exists()
-        && !overwrite
+        && !options.overwrite
     {
         return Err(crate::error::Error::invalid(
             path,
@@ -72,9 +101,13 @@ pub fn run_and_solve(
             "file exists; not overwriting it (pass --force to replace it)",
         ));
     }
-    let (episode, wall_s) = run_timed(scene, seed)?;
-    if let Some(path) = readings_out {
-        write_episode_readings(&episode, path, overwrite)?;
+    let mut recorder = match options.rrd_out {
+        Some(path) => Some(Recorder::to_file(scene, path, options.overwrite)?),
+        None => None,
+    };
+    let (episode, wall_s) = run_timed(scene, seed, recorder.as_mut().map(|r| r as &mut dyn Observer))?;
+    if let Some(path) = options.readings_out {
+        write_episode_readings(&episode, path, options.overwrite)?;
     }
     let readings = Readings::from_file(&episode.readings, &scene.path, Path::new("."))?;
     let mut out = String::new();
@@ -105,17 +138,35 @@ pub fn run_and_solve(
             outcome.settle_time_s
         );
     }
-    for method in methods {
+    let mut solutions = Vec::with_capacity(options.methods.len());
+    for method in options.methods {
         let _ = writeln!(out);
         match solve(&readings, *method, &SolveOptions::default()) {
-            Ok(solution) => out.push_str(&report::to_text(&solution)),
+            Ok(solution) => {
+                out.push_str(&report::to_text(&solution));
+                solutions.push((method.name().to_string(), Ok(solution)));
+            }
             Err(error) => {
                 let _ = writeln!(out, "method {}: not solved: {error}", method.name());
+                solutions.push((method.name().to_string(), Err(error.to_string())));
             }
         }
     }
-    if let Some(path) = readings_out {
+    if let Some(recorder) = recorder {
+        recorder.finish(scene, &solutions)?;
+    }
+    if let Some(path) = options.readings_out {
         let _ = writeln!(out, "\nreadings written to {}", path.display());
+    }
+    if let Some(path) = options.rrd_out {
+        let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+        let _ = writeln!(
+            out,
+            "recording written to {} ({:.1} MB); open it with `rerun {}`",
+            path.display(),
+            size as f64 / 1e6,
+            path.display()
+        );
     }
     Ok(out)
 }

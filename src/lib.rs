@@ -10,6 +10,7 @@ pub mod error;
 pub mod paper;
 pub mod pose;
 pub mod readings;
+pub mod record;
 pub mod report;
 pub mod robot;
 pub mod scene;

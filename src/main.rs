@@ -51,7 +51,10 @@ enum Command {
         /// Solve with this method only (default: every method).
         #[arg(long, value_enum)]
         method: Option<Method>,
-        /// Replace an existing readings file.
+        /// Write a Rerun recording of the episode here (open with `rerun FILE`).
+        #[arg(long)]
+        rrd: Option<PathBuf>,
+        /// Replace existing output files.
         #[arg(long)]
         force: bool,
     },
@@ -103,12 +106,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             readings,
             method,
+            rrd,
             force,
         } => {
             let scene = basecal::scene::load_scene(&scene)?;
             let methods: Vec<Method> = method.map_or(Method::ALL.to_vec(), |m| vec![m]);
-            let report = basecal::episode::run_and_solve(&scene, seed, readings.as_deref(), force, &methods)?;
-            print!("{report}");
+            let options = basecal::episode::RunOptions {
+                seed,
+                readings_out: readings.as_deref(),
+                rrd_out: rrd.as_deref(),
+                overwrite: force,
+                methods: &methods,
+            };
+            print!("{}", basecal::episode::run_and_solve(&scene, &options)?);
         }
         Command::Fk { urdf, tip, joints } => {
             let model = load_chain(&urdf, &tip)?;

@@ -45,6 +45,31 @@ fn frame_with_x_along(axis: &na::Unit<na::Vector3<f64>>) -> NaPose {
     NaPose::from_parts(na::Translation3::identity(), rotation)
 }
 
+/// What a body looks like, for recording: shapes in the body's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Visual {
+    /// A URDF primitive (boxes take full sizes; cylinders and capsules run along z).
+    Primitive(Shape),
+    /// A triangle mesh, m.
+    Mesh {
+        /// Vertex positions in the shape frame, m.
+        vertices: Vec<[f64; 3]>,
+        /// Triangles (indices into `vertices`).
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+/// The visual shapes of one body.
+#[derive(Debug, Clone)]
+pub struct BodyVisuals {
+    /// `robot/link` or `stand/part`.
+    pub label: String,
+    /// The body.
+    pub body: RigidBodyHandle,
+    /// `(body_from_shape, shape, rgba)`.
+    pub shapes: Vec<(NaPose, Visual, Option<[f64; 4]>)>,
+}
+
 /// One arm in the world.
 #[derive(Debug, Clone)]
 pub struct Arm {
@@ -106,6 +131,8 @@ pub struct TwinWorld {
     pub arms: Vec<Arm>,
     /// The stand.
     pub stand: Stand,
+    /// Every body's shapes, for recording (arms in chain order, then the stand).
+    pub visuals: Vec<BodyVisuals>,
     /// Simulated time, s.
     pub time_s: f64,
     /// Steps taken.
@@ -210,6 +237,7 @@ impl TwinWorld {
                 cups: [ColliderHandle::invalid(); 2],
                 parts: Vec::new(),
             },
+            visuals: Vec::new(),
             time_s: 0.0,
             steps: 0,
         };
@@ -391,6 +419,21 @@ impl TwinWorld {
         mass: &mut MassProperties,
     ) -> Result<()> {
         *mass += mass_properties(description, body_from_link);
+        let shapes = description.visuals.iter().map(|v| {
+            (
+                body_from_link * v.link_from_shape,
+                Visual::Primitive(v.shape.clone()),
+                v.rgba,
+            )
+        });
+        match self.visuals.iter_mut().find(|v| v.body == body) {
+            Some(visuals) => visuals.shapes.extend(shapes),
+            None => self.visuals.push(BodyVisuals {
+                label: format!("{}/{link_name}", arm.name),
+                body,
+                shapes: shapes.collect(),
+            }),
+        }
         // The tip link's own shapes are replaced by the needle ball.
         if link_name == arm.tip_link {
             return Ok(());
@@ -415,25 +458,29 @@ impl TwinWorld {
         Ok(())
     }
 
-    fn cup_collider(scene: &Scene) -> Result<ColliderBuilder> {
+    /// The cone of a cup in its seat frame (origin at the seat point, z up the
+    /// cup axis): apex `r / sin(α)` below the seat, rim ring above it.
+    fn cup_mesh(scene: &Scene) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
         let half_angle = scene.cup_half_angle_rad;
         let rim = scene.cup.rim_radius_m;
         let height = rim / half_angle.tan();
         // The ball centre seats r / sin(α) above the apex.
         let apex_below_seat = scene.needle.tip_radius_m / half_angle.sin();
         let n = scene.cup.segments as u32;
-        let mut vertices = vec![Vector::new(0.0, 0.0, -apex_below_seat)];
+        let mut vertices = vec![[0.0, 0.0, -apex_below_seat]];
         for i in 0..n {
             let angle = i as f64 / n as f64 * std::f64::consts::TAU;
-            vertices.push(Vector::new(
-                rim * angle.cos(),
-                rim * angle.sin(),
-                height - apex_below_seat,
-            ));
+            vertices.push([rim * angle.cos(), rim * angle.sin(), height - apex_below_seat]);
         }
         // [apex, ring_i, ring_i+1] with the ring counter-clockwise from above: normals face into the cup.
-        let indices: Vec<[u32; 3]> = (0..n).map(|i| [0, 1 + i, 1 + (i + 1) % n]).collect();
-        let builder = ColliderBuilder::trimesh_with_flags(vertices, indices, TriMeshFlags::FIX_INTERNAL_EDGES)
+        let triangles: Vec<[u32; 3]> = (0..n).map(|i| [0, 1 + i, 1 + (i + 1) % n]).collect();
+        (vertices, triangles)
+    }
+
+    fn cup_collider(scene: &Scene) -> Result<ColliderBuilder> {
+        let (vertices, triangles) = Self::cup_mesh(scene);
+        let vertices: Vec<Vector> = vertices.iter().map(|v| Vector::new(v[0], v[1], v[2])).collect();
+        let builder = ColliderBuilder::trimesh_with_flags(vertices, triangles, TriMeshFlags::FIX_INTERNAL_EDGES)
             .map_err(|e| Error::NotApplicable {
                 method: "twin".into(),
                 message: format!("cup mesh: {e}"),
@@ -576,58 +623,80 @@ impl TwinWorld {
                 .insert_with_parent(cup.position(Pose::from_translation(seat_rod)), rod, &mut self.bodies);
         // Structure well below the cups (visual and collision checks only).
         let depth = scene.cup.rim_radius_m / scene.cup_half_angle_rad.tan() + 0.03;
-        let part = |hx: f64, hy: f64, hz: f64, center: Vector| {
-            ColliderBuilder::cuboid(hx, hy, hz)
-                .position(Pose::from_translation(center))
-                .density(0.0)
-                .collision_groups(groups(STAND_PART, ARM_LINK))
-        };
         let rail_length = ranges[0][1] - ranges[0][0] + 0.4;
         let rail_center = (ranges[0][0] + ranges[0][1]) / 2.0;
-        let mut parts = Vec::new();
-        parts.push((
-            self.colliders.insert_with_parent(
-                part(
-                    rail_length / 2.0,
-                    0.04,
-                    0.02,
-                    Vector::new(rail_center, 0.0, -depth - 0.08),
-                ),
-                rail,
-                &mut self.bodies,
-            ),
-            "rail",
-        ));
-        parts.push((
-            self.colliders.insert_with_parent(
-                part(0.12, 0.08, 0.02, Vector::new(0.0, 0.0, -depth - 0.04)),
-                table,
-                &mut self.bodies,
-            ),
-            "sliding table",
-        ));
         let short = scene.rod_length_range_m[0];
-        parts.push((
-            self.colliders.insert_with_parent(
-                part(
-                    short / 2.0,
-                    0.015,
-                    0.015,
-                    pivot_offset + Vector::new(short / 2.0, 0.0, -depth),
-                ),
+        let pivot_center: na::Vector3<f64> =
+            na::Vector3::from(stand.rod_pivot_m) + na::Vector3::new(short / 2.0, 0.0, -depth);
+        // (body, label, part name, half extents, centre in the body frame)
+        let layout = [
+            (
+                rail,
+                "stand/rail",
+                "rail",
+                [rail_length / 2.0, 0.04, 0.02],
+                na::Vector3::new(rail_center, 0.0, -depth - 0.08),
+            ),
+            (
+                table,
+                "stand/table",
+                "sliding table",
+                [0.12, 0.08, 0.02],
+                na::Vector3::new(0.0, 0.0, -depth - 0.04),
+            ),
+            (
                 pivot,
-                &mut self.bodies,
+                "stand/pivot",
+                "rod (outer tube)",
+                [short / 2.0, 0.015, 0.015],
+                pivot_center,
             ),
-            "rod (outer tube)",
-        ));
-        parts.push((
-            self.colliders.insert_with_parent(
-                part(0.15, 0.01, 0.01, Vector::new(-0.17, 0.0, -depth)),
+            (
                 rod,
-                &mut self.bodies,
+                "stand/rod",
+                "rod (inner tube)",
+                [0.15, 0.01, 0.01],
+                na::Vector3::new(-0.17, 0.0, -depth),
             ),
-            "rod (inner tube)",
-        ));
+        ];
+        let mut parts = Vec::new();
+        let grey = Some([0.55, 0.57, 0.6, 1.0]);
+        for (body, label, name, half, center) in layout {
+            let collider = ColliderBuilder::cuboid(half[0], half[1], half[2])
+                .position(Pose::from_translation(center.into()))
+                .density(0.0)
+                .collision_groups(groups(STAND_PART, ARM_LINK));
+            parts.push((
+                self.colliders.insert_with_parent(collider, body, &mut self.bodies),
+                name,
+            ));
+            let size_m = [2.0 * half[0], 2.0 * half[1], 2.0 * half[2]];
+            self.visuals.push(BodyVisuals {
+                label: label.to_string(),
+                body,
+                shapes: vec![(
+                    NaPose::translation(center.x, center.y, center.z),
+                    Visual::Primitive(Shape::Box { size_m }),
+                    grey,
+                )],
+            });
+        }
+        let (vertices, triangles) = Self::cup_mesh(scene);
+        let brass = Some([0.85, 0.65, 0.25, 1.0]);
+        for (label, seat) in [
+            ("stand/table", stand.slide_cup_m),
+            ("stand/rod", [0.0, 0.0, stand.rod_cup_rise_m]),
+        ] {
+            if let Some(visuals) = self.visuals.iter_mut().find(|v| v.label == label) {
+                let mesh = Visual::Mesh {
+                    vertices: vertices.clone(),
+                    triangles: triangles.clone(),
+                };
+                visuals
+                    .shapes
+                    .push((NaPose::translation(seat[0], seat[1], seat[2]), mesh, brass));
+            }
+        }
         Ok(Stand {
             bodies: [rail, table, pivot, rod],
             joints: [table_joint, pivot_joint, rod_joint],
@@ -813,17 +882,11 @@ impl TwinWorld {
         None
     }
 
-    /// World poses of every body with a label, for recording.
-    pub fn body_poses(&self) -> Vec<(String, NaPose)> {
-        let mut poses = Vec::new();
-        for arm in &self.arms {
-            for (handle, link) in &arm.bodies {
-                poses.push((format!("{}/{link}", arm.name), to_na(self.bodies[*handle].position())));
-            }
-        }
-        for (handle, name) in self.stand.bodies.iter().zip(["rail", "table", "pivot", "rod"]) {
-            poses.push((format!("stand/{name}"), to_na(self.bodies[*handle].position())));
-        }
-        poses
+    /// World poses of every body with its label (`robot/link`, `stand/part`), for recording.
+    pub fn body_poses(&self) -> Vec<(&str, NaPose)> {
+        self.visuals
+            .iter()
+            .map(|v| (v.label.as_str(), to_na(self.bodies[v.body].position())))
+            .collect()
     }
 }

@@ -1,0 +1,433 @@
+//! Rerun recordings of episodes: the only module that speaks rerun.
+//!
+//! Entity layout (z-up world, SI units; timelines `sim_time` (s) and `step`):
+//!
+//! | entity | archetypes | what |
+//! |---|---|---|
+//! | `world` | ViewCoordinates (static) | right-handed, z up |
+//! | `world/<robot>/<link>` | Transform3D | `world_from_link` of each arm body, over time |
+//! | `world/<robot>/<link>/shape_<k>` | Transform3D, Boxes3D / Cylinders3D / Capsules3D / Ellipsoids3D (static) | URDF visuals in the link frame |
+//! | `world/stand/<part>` | Transform3D | rail, table, pivot, rod |
+//! | `world/stand/<part>/shape_<k>` | Transform3D, Boxes3D / Mesh3D (static) | structure and the cone cups |
+//! | `world/<robot>/needle_tip` | Points3D | needle tip centre over time |
+//! | `world/<robot>/path/contact_<i>` | LineStrips3D | the tip's path from approach to reading |
+//! | `world/contacts/contact_<i>` | Points3D | seat point (labelled) and the settled tip |
+//! | `world/frames/<robot>/true`, `.../<method>` | Transform3D, TransformAxes3D, Points3D (label) | true and recovered base frames, in the reference robot's frame placed at its true pose |
+//! | `plots/<robot>/<joint>` | Scalars | joint coordinates, rad or m |
+//! | `plots/<robot>/contact_force_n` | Scalars | normal force on the needle, N |
+//! | `plots/stand/{slide_m,rod_angle_rad,rod_length_m}` | Scalars | stand coordinates |
+//! | `log` | TextLog | controller phases, contacts, results |
+//! | `summary` | TextDocument | errors per method (end) |
+
+use std::path::Path;
+
+use rerun::RecordingStream;
+use rerun::blueprint::{
+    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,
+};
+
+use crate::error::{Error, Result};
+use crate::pose::Pose;
+use crate::robot::urdf::Shape;
+use crate::scene::Scene;
+use crate::solve::Solution;
+use crate::twin::world::{TwinWorld, Visual};
+use crate::twin::{ContactOutcome, Observer, Phase};
+
+/// Simulated time between logged frames, s (smooth motion, small files).
+pub const FRAME_INTERVAL_S: f64 = 0.02;
+
+fn f32x3(v: &nalgebra::Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+fn transform(pose: &Pose) -> rerun::Transform3D {
+    let q = pose.rotation.into_inner();
+    rerun::Transform3D::from_translation_rotation(
+        f32x3(&pose.translation.vector),
+        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+    )
+}
+
+fn color(rgba: Option<[f64; 4]>) -> rerun::Color {
+    let c = rgba.unwrap_or([0.7, 0.7, 0.72, 1.0]);
+    rerun::Color::from_unmultiplied_rgba(
+        (c[0] * 255.0) as u8,
+        (c[1] * 255.0) as u8,
+        (c[2] * 255.0) as u8,
+        (c[3] * 255.0) as u8,
+    )
+}
+
+fn rerun_error(path: &Path, error: impl std::fmt::Display) -> Error {
+    Error::Invalid {
+        path: path.to_path_buf(),
+        field: "recording".to_string(),
+        message: error.to_string(),
+    }
+}
+
+/// Logs an episode to a Rerun recording as it runs.
+pub struct Recorder {
+    rec: RecordingStream,
+    path: std::path::PathBuf,
+    scene_robots: Vec<String>,
+    joint_names: Vec<Vec<String>>,
+    contact_robots: Vec<usize>,
+    frame_steps: u64,
+    last_phase: Option<(usize, Phase)>,
+    paths: Vec<Vec<[f32; 3]>>,
+    error: Option<String>,
+}
+
+impl Recorder {
+    /// A recorder writing the `.rrd` file `path`; an existing file is an
+    /// error unless `overwrite`.
+    pub fn to_file(scene: &Scene, path: &Path, overwrite: bool) -> Result<Recorder> {
+        if path.exists() && !overwrite {
+            return Err(Error::invalid(
+                path,
+                "",
+                "file exists; not overwriting it (pass --force to replace it)",
+            ));
+        }
+        // Fail early, with the operating system's reason, if the file cannot be created.
+        std::fs::File::create(path).map_err(|error| Error::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        let rec = rerun::RecordingStreamBuilder::new("basecal")
+            .send_properties(false)
+            .with_blueprint(blueprint(scene))
+            .save(path)
+            .map_err(|e| rerun_error(path, e))?;
+        Recorder::new(scene, rec, path)
+    }
+
+    /// A recorder into memory (tests); returns the storage holding the messages.
+    pub fn in_memory(scene: &Scene) -> Result<(Recorder, rerun::sink::MemorySinkStorage)> {
+        let path = Path::new("<memory>");
+        let (rec, storage) = rerun::RecordingStreamBuilder::new("basecal")
+            .send_properties(false)
+            .with_blueprint(blueprint(scene))
+            .memory()
+            .map_err(|e| rerun_error(path, e))?;
+        Ok((Recorder::new(scene, rec, path)?, storage))
+    }
+
+    fn new(scene: &Scene, rec: RecordingStream, path: &Path) -> Result<Recorder> {
+        rec.set_log_time_enabled(false);
+        let frame_steps = (FRAME_INTERVAL_S / scene.simulation.dt_s).round().max(1.0) as u64;
+        let recorder = Recorder {
+            rec,
+            path: path.to_path_buf(),
+            scene_robots: scene.robots.iter().map(|r| r.name.clone()).collect(),
+            joint_names: scene
+                .robots
+                .iter()
+                .map(|r| r.nominal.chain.joints.iter().map(|j| j.name.clone()).collect())
+                .collect(),
+            contact_robots: scene.contacts.iter().map(|c| c.robot).collect(),
+            frame_steps,
+            last_phase: None,
+            paths: vec![Vec::new(); scene.robots.len()],
+            error: None,
+        };
+        recorder.log_static(scene).map_err(|e| rerun_error(path, e))?;
+        Ok(recorder)
+    }
+
+    fn log_static(&self, scene: &Scene) -> rerun::RecordingStreamResult<()> {
+        let rec = &self.rec;
+        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        for (i, robot) in self.scene_robots.iter().enumerate() {
+            for joint in &self.joint_names[i] {
+                rec.log_static(
+                    format!("plots/{robot}/{joint}"),
+                    &rerun::SeriesLines::new().with_names([joint.as_str()]),
+                )?;
+            }
+        }
+        for name in ["slide_m", "rod_angle_rad", "rod_length_m"] {
+            rec.log_static(
+                format!("plots/stand/{name}"),
+                &rerun::SeriesLines::new().with_names([name]),
+            )?;
+        }
+        rec.log_static(
+            "summary",
+            &rerun::TextDocument::from_markdown(format!("# {}\n\nEpisode running…", scene.name)),
+        )?;
+        Ok(())
+    }
+
+    /// Logs the shapes of every body (once, static) and their first poses.
+    fn log_shapes(&self, world: &TwinWorld) -> rerun::RecordingStreamResult<()> {
+        for body in &world.visuals {
+            for (k, (body_from_shape, visual, rgba)) in body.shapes.iter().enumerate() {
+                let entity = format!("world/{}/shape_{k}", body.label);
+                self.rec.log_static(entity.as_str(), &transform(body_from_shape))?;
+                let c = color(*rgba);
+                match visual {
+                    Visual::Primitive(Shape::Box { size_m }) => {
+                        let half = [size_m[0] as f32 / 2.0, size_m[1] as f32 / 2.0, size_m[2] as f32 / 2.0];
+                        self.rec.log_static(
+                            entity.as_str(),
+                            &rerun::Boxes3D::from_half_sizes([half]).with_colors([c]),
+                        )?
+                    }
+                    Visual::Primitive(Shape::Cylinder { radius_m, length_m }) => self.rec.log_static(
+                        entity.as_str(),
+                        &rerun::Cylinders3D::from_lengths_and_radii([*length_m as f32], [*radius_m as f32])
+                            .with_colors([c]),
+                    )?,
+                    Visual::Primitive(Shape::Capsule { radius_m, length_m }) => self.rec.log_static(
+                        entity.as_str(),
+                        &rerun::Capsules3D::from_lengths_and_radii([*length_m as f32], [*radius_m as f32])
+                            .with_colors([c]),
+                    )?,
+                    Visual::Primitive(Shape::Sphere { radius_m }) => self.rec.log_static(
+                        entity.as_str(),
+                        &rerun::Ellipsoids3D::from_centers_and_radii([[0.0f32; 3]], [*radius_m as f32])
+                            .with_colors([c]),
+                    )?,
+                    Visual::Primitive(Shape::Mesh { .. }) => {}
+                    Visual::Mesh { vertices, triangles } => {
+                        let positions: Vec<[f32; 3]> = vertices
+                            .iter()
+                            .map(|v| [v[0] as f32, v[1] as f32, v[2] as f32])
+                            .collect();
+                        self.rec.log_static(
+                            entity.as_str(),
+                            &rerun::Mesh3D::new(positions)
+                                .with_triangle_indices(triangles.clone())
+                                .with_albedo_factor(c.0),
+                        )?
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn log_frame(&mut self, world: &TwinWorld) -> rerun::RecordingStreamResult<()> {
+        let rec = &self.rec;
+        rec.set_duration_secs("sim_time", world.time_s);
+        rec.set_time_sequence("step", world.steps as i64);
+        for (label, pose) in world.body_poses() {
+            rec.log(format!("world/{label}"), &transform(&pose))?;
+        }
+        for (i, robot) in self.scene_robots.iter().enumerate() {
+            let tip = world.tip_pose(i).translation.vector;
+            rec.log(
+                format!("world/{robot}/needle_tip"),
+                &rerun::Points3D::new([f32x3(&tip)]).with_radii([0.004]),
+            )?;
+            for (joint, value) in self.joint_names[i].iter().zip(world.arm_joints(i)) {
+                rec.log(format!("plots/{robot}/{joint}"), &rerun::Scalars::single(value))?;
+            }
+            rec.log(
+                format!("plots/{robot}/contact_force_n"),
+                &rerun::Scalars::single(world.needle_force_n(i)),
+            )?;
+        }
+        let [slide, angle, length] = world.stand_coordinates();
+        rec.log("plots/stand/slide_m", &rerun::Scalars::single(slide))?;
+        rec.log("plots/stand/rod_angle_rad", &rerun::Scalars::single(angle))?;
+        rec.log("plots/stand/rod_length_m", &rerun::Scalars::single(length))?;
+        Ok(())
+    }
+
+    fn keep(&mut self, result: rerun::RecordingStreamResult<()>) {
+        if let Err(error) = result
+            && self.error.is_none()
+        {
+            self.error = Some(error.to_string());
+        }
+    }
+
+    /// Logs the true and recovered frames and the error summary, then
+    /// flushes; a write failure (full disk) is an error here.
+    pub fn finish(self, scene: &Scene, solutions: &[(String, std::result::Result<Solution, String>)]) -> Result<()> {
+        let result = self.log_results(scene, solutions);
+        if let Some(error) = &self.error {
+            return Err(rerun_error(&self.path, error));
+        }
+        result.map_err(|e| rerun_error(&self.path, e))?;
+        self.rec.flush_blocking().map_err(|e| rerun_error(&self.path, e))?;
+        // Dropping the stream closes the file (footer written).
+        drop(self.rec);
+        Ok(())
+    }
+
+    fn log_results(
+        &self,
+        scene: &Scene,
+        solutions: &[(String, std::result::Result<Solution, String>)],
+    ) -> rerun::RecordingStreamResult<()> {
+        let rec = &self.rec;
+        let reference = &scene.robots[scene.reference];
+        let world_from_reference = reference.world_from_base;
+        let mut summary = format!(
+            "# {}\n\n| method | robot | DOF | e_tran mm | e_rot rad | geodesic rad |\n|---|---|---|---|---|---|\n",
+            scene.name
+        );
+        let frame = |entity: String, pose: &Pose, label: &str| -> rerun::RecordingStreamResult<()> {
+            rec.log(entity.as_str(), &transform(pose))?;
+            rec.log(entity.as_str(), &rerun::TransformAxes3D::new(0.3))?;
+            rec.log(
+                entity.as_str(),
+                &rerun::Points3D::new([[0.0f32; 3]])
+                    .with_labels([label])
+                    .with_radii([0.01]),
+            )
+        };
+        for robot in &scene.robots {
+            frame(
+                format!("world/frames/{}/true", robot.name),
+                &robot.world_from_base,
+                &format!("{} (true)", robot.name),
+            )?;
+        }
+        for (method, solution) in solutions {
+            match solution {
+                Ok(solution) => {
+                    for t in &solution.transforms {
+                        let pose = world_from_reference * t.reference_from_robot;
+                        frame(
+                            format!("world/frames/{}/{method}", t.robot),
+                            &pose,
+                            &format!("{} ({method})", t.robot),
+                        )?;
+                        if let Some(e) = &t.error {
+                            summary.push_str(&format!(
+                                "| {method} | {} | {} | {:.4} | {:.3e} | {:.3e} |\n",
+                                t.robot,
+                                t.dof.count(),
+                                e.tran_m * 1e3,
+                                e.rot_rad,
+                                e.rot_geodesic_rad
+                            ));
+                            rec.log(
+                                "log",
+                                &rerun::TextLog::new(format!(
+                                    "{method}: {}_from_{} e_tran {:.4} mm, e_rot {:.3e} rad",
+                                    t.reference,
+                                    t.robot,
+                                    e.tran_m * 1e3,
+                                    e.rot_rad
+                                ))
+                                .with_level(rerun::TextLogLevel::INFO),
+                            )?;
+                        }
+                    }
+                }
+                Err(message) => {
+                    summary.push_str(&format!("| {method} | not solved: {message} | | | | |\n"));
+                    rec.log(
+                        "log",
+                        &rerun::TextLog::new(format!("{method}: not solved: {message}"))
+                            .with_level(rerun::TextLogLevel::WARN),
+                    )?;
+                }
+            }
+        }
+        rec.log_static("summary", &rerun::TextDocument::from_markdown(summary))
+    }
+}
+
+impl Observer for Recorder {
+    fn on_step(&mut self, world: &TwinWorld, contact: usize, phase: Phase) {
+        if world.steps == 1 {
+            let result = self.log_shapes(world);
+            self.keep(result);
+        }
+        if self.last_phase != Some((contact, phase)) {
+            self.last_phase = Some((contact, phase));
+            self.rec.set_duration_secs("sim_time", world.time_s);
+            self.rec.set_time_sequence("step", world.steps as i64);
+            let result = self.rec.log(
+                "log",
+                &rerun::TextLog::new(format!("contact {contact}: {}", phase.name()))
+                    .with_level(rerun::TextLogLevel::DEBUG),
+            );
+            self.keep(result);
+        }
+        // The path of the robot working on this contact, while it approaches and presses.
+        if matches!(phase, Phase::Approach | Phase::Descend | Phase::Settle)
+            && world.steps.is_multiple_of(self.frame_steps / 2 + 1)
+            && let Some(&robot) = self.contact_robots.get(contact)
+        {
+            let tip = world.tip_pose(robot).translation.vector;
+            self.paths[robot].push(f32x3(&tip));
+        }
+        if world.steps.is_multiple_of(self.frame_steps) {
+            let result = self.log_frame(world);
+            self.keep(result);
+        }
+    }
+
+    fn on_contact(&mut self, world: &TwinWorld, outcome: &ContactOutcome) {
+        let robot = &self.scene_robots[outcome.robot];
+        let path = std::mem::take(&mut self.paths[outcome.robot]);
+        let rec = &self.rec;
+        rec.set_duration_secs("sim_time", world.time_s);
+        rec.set_time_sequence("step", world.steps as i64);
+        let i = outcome.index;
+        let result = rec
+            .log(
+                format!("world/{robot}/path/contact_{i}"),
+                &rerun::LineStrips3D::new([path]).with_radii([0.0015]),
+            )
+            .and_then(|()| {
+                rec.log(
+                    format!("world/contacts/contact_{i}"),
+                    &rerun::Points3D::new([f32x3(&outcome.seat_world_m), f32x3(&outcome.tip_world_m)])
+                        .with_labels([format!("seat {i}"), format!("tip {i}")])
+                        .with_colors([rerun::Color::from_rgb(40, 200, 80), rerun::Color::from_rgb(230, 60, 40)])
+                        .with_radii([0.003, 0.002]),
+                )
+            })
+            .and_then(|()| {
+                rec.log(
+                    "log",
+                    &rerun::TextLog::new(format!(
+                        "contact {i} ({robot}): seating error {:.4} mm, force {:.2} N, settled in {:.3} s",
+                        outcome.seating_error_m() * 1e3,
+                        outcome.contact_force_n,
+                        outcome.settle_time_s
+                    ))
+                    .with_level(rerun::TextLogLevel::INFO),
+                )
+            });
+        self.keep(result);
+    }
+}
+
+/// The layout a recording opens with: the 3-D view, the plots per robot and
+/// of the stand, the log and the summary.
+fn blueprint(scene: &Scene) -> Blueprint {
+    let mut plots: Vec<rerun::blueprint::ContainerLike> = scene
+        .robots
+        .iter()
+        .map(|robot| {
+            TimeSeriesView::new(robot.name.as_str())
+                .with_origin(format!("/plots/{}", robot.name))
+                .into()
+        })
+        .collect();
+    plots.push(TimeSeriesView::new("stand").with_origin("/plots/stand").into());
+    Blueprint::new(Horizontal::new([
+        Spatial3DView::new("3D").with_origin("/world").into(),
+        Vertical::new([
+            Vertical::new(plots).into(),
+            Tabs::new([
+                TextLogView::new("log").with_origin("/log").into(),
+                TextDocumentView::new("summary").with_origin("/summary").into(),
+            ])
+            .into(),
+        ])
+        .with_row_shares([3.0, 1.0])
+        .into(),
+    ]))
+}

@@ -1,0 +1,175 @@
+//! Rerun recordings: an episode logged into memory has the documented
+//! entity layout (checked as a sorted summary of entity paths, archetypes
+//! and timelines against `tests/golden/paper-exp1-recording.txt`, not raw
+//! bytes, which change across Rerun versions); an `.rrd` written by `basecal
+//! run --rrd` decodes with Rerun's own decoder and holds the robots, the
+//! stand, the contacts and the final frames; output files are never
+//! overwritten without `--force`, and an unwritable path is a clear error.
+//!
+//! Re-mint the golden summary after a deliberate layout change with
+//! `BASECAL_BLESS=1 cargo test --test recording`.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::Command;
+
+use basecal::readings::Readings;
+use basecal::record::Recorder;
+use basecal::scene::load_scene;
+use basecal::solve::{Method, SolveOptions, solve};
+use basecal::twin::run_episode;
+use common::*;
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+
+/// Sorted lines `entity  archetype` and `timeline  name` of a recording's data store.
+fn summarize(messages: impl IntoIterator<Item = LogMsg>) -> BTreeSet<String> {
+    let mut lines = BTreeSet::new();
+    for message in messages {
+        let LogMsg::ArrowMsg(store_id, arrow) = message else {
+            continue;
+        };
+        if store_id.kind() != rerun::StoreKind::Recording {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+        // Per-contact and per-shape entities are summarised by their pattern.
+        let entity = chunk.entity_path().to_string();
+        let entity = entity
+            .split('/')
+            .map(|part| {
+                if let Some(rest) = part.strip_prefix("contact_")
+                    && rest.chars().all(|c| c.is_ascii_digit())
+                {
+                    "contact_N".to_string()
+                } else if let Some(rest) = part.strip_prefix("shape_")
+                    && rest.chars().all(|c| c.is_ascii_digit())
+                {
+                    "shape_K".to_string()
+                } else {
+                    part.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("/");
+        for timeline in chunk.timelines().keys() {
+            lines.insert(format!("timeline  {}", timeline.as_str()));
+        }
+        for descriptor in chunk.component_descriptors() {
+            if let Some(archetype) = descriptor.archetype {
+                lines.insert(format!("{entity}  {}", archetype.short_name()));
+            }
+        }
+    }
+    lines
+}
+
+#[test]
+fn in_memory_recording_has_the_documented_layout() {
+    let scene = load_scene(&repo().join("scenes/paper-exp1.toml")).unwrap();
+    let (mut recorder, storage) = Recorder::in_memory(&scene).unwrap();
+    let episode = run_episode(&scene, scene.seed, &mut recorder).unwrap();
+    let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
+    let solutions: Vec<_> = Method::ALL
+        .iter()
+        .map(|m| {
+            (
+                m.name().to_string(),
+                solve(&readings, *m, &SolveOptions::default()).map_err(|e| e.to_string()),
+            )
+        })
+        .collect();
+    recorder.finish(&scene, &solutions).unwrap();
+    let summary: Vec<String> = summarize(storage.take()).into_iter().collect();
+    let text = summary.join("\n") + "\n";
+    let golden = repo().join("tests/golden/paper-exp1-recording.txt");
+    if std::env::var_os("BASECAL_BLESS").is_some() {
+        std::fs::write(&golden, &text).unwrap();
+    }
+    let expected = std::fs::read_to_string(&golden).unwrap();
+    assert_eq!(
+        text, expected,
+        "recording layout changed; re-mint with BASECAL_BLESS=1 if deliberate"
+    );
+    for line in [
+        "timeline  sim_time",
+        "timeline  step",
+        "/world/arm6/link_2  Transform3D",
+        "/log  TextLog",
+    ] {
+        assert!(summary.iter().any(|l| l == line), "{line} missing");
+    }
+}
+
+#[test]
+fn rrd_file_decodes_with_robots_stand_contacts_and_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("exp1.rrd");
+    let output = Command::new(env!("CARGO_BIN_EXE_basecal"))
+        .args(["run", "scenes/paper-exp1.toml", "--rrd", path.to_str().unwrap()])
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("recording written to"));
+    let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
+    let messages: Vec<LogMsg> = DecoderApp::decode_eager(file)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    let summary = summarize(messages);
+    for line in [
+        "/world/arm6/link_2  Transform3D",
+        "/world/scara/arm_1  Transform3D",
+        "/world/stand/rod  Transform3D",
+        "/world/stand/rod/shape_K  Mesh3D",
+        "/world/contacts/contact_N  Points3D",
+        "/world/frames/scara/true  TransformAxes3D",
+        "/world/frames/scara/ml  TransformAxes3D",
+        "/plots/stand/rod_angle_rad  Scalars",
+        "/summary  TextDocument",
+    ] {
+        assert!(summary.contains(line), "{line} missing from {summary:#?}");
+    }
+}
+
+#[test]
+fn recordings_are_not_overwritten_and_bad_paths_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("kept.rrd");
+    std::fs::write(&path, b"user data").unwrap();
+    let run = |target: &str, force: bool| {
+        let mut args = vec!["run", "scenes/paper-exp1.toml", "--method", "ml", "--rrd", target];
+        if force {
+            args.push("--force");
+        }
+        Command::new(env!("CARGO_BIN_EXE_basecal"))
+            .args(&args)
+            .current_dir(repo())
+            .output()
+            .unwrap()
+    };
+    let refused = run(path.to_str().unwrap(), false);
+    assert_eq!(refused.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(stderr.contains("kept.rrd") && stderr.contains("--force"), "{stderr}");
+    assert_eq!(std::fs::read(&path).unwrap(), b"user data");
+
+    let missing_folder = dir.path().join("no/such/folder/out.rrd");
+    let failed = run(missing_folder.to_str().unwrap(), false);
+    assert_eq!(failed.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&failed.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("out.rrd") && stderr.contains("No such file or directory"),
+        "{stderr}"
+    );
+
+    let forced = run(path.to_str().unwrap(), true);
+    assert!(forced.status.success(), "{}", String::from_utf8_lossy(&forced.stderr));
+    assert_ne!(std::fs::read(&path).unwrap(), b"user data");
+}
