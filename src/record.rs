@@ -16,6 +16,7 @@
 //! | `plots/<robot>/<joint>` | Scalars | joint coordinates, rad or m |
 //! | `plots/<robot>/contact_force_n` | Scalars | normal force on the needle, N |
 //! | `plots/stand/{slide_m,rod_angle_rad,rod_length_m}` | Scalars | stand coordinates |
+//! | `plots/<robot>/readings/<joint>`, `plots/stand/readings/<name>` | Scalars, SeriesPoints | what the sensors reported at each contact (sensor models applied) |
 //! | `log` | TextLog | controller phases, contacts, results |
 //! | `summary` | TextDocument | errors per method (end) |
 
@@ -368,17 +369,44 @@ impl Observer for Recorder {
     }
 
     fn on_contact(&mut self, world: &TwinWorld, outcome: &ContactOutcome) {
-        let robot = &self.scene_robots[outcome.robot];
+        let robot = self.scene_robots[outcome.robot].clone();
         let path = std::mem::take(&mut self.paths[outcome.robot]);
         let rec = &self.rec;
         rec.set_duration_secs("sim_time", world.time_s);
         rec.set_time_sequence("step", world.steps as i64);
         let i = outcome.index;
-        let result = rec
-            .log(
-                format!("world/{robot}/path/contact_{i}"),
-                &rerun::LineStrips3D::new([path]).with_radii([0.0015]),
-            )
+        // What the sensors reported at this contact (through their models).
+        let mut readings: Vec<(String, f64)> = self.joint_names[outcome.robot]
+            .iter()
+            .zip(&outcome.joints_read)
+            .map(|(joint, value)| (format!("plots/{robot}/readings/{joint}"), *value))
+            .collect();
+        for (name, value) in ["slide_m", "rod_angle_rad", "rod_length_m"]
+            .iter()
+            .zip(outcome.stand_read)
+        {
+            readings.push((format!("plots/stand/readings/{name}"), value));
+        }
+        let mut first_error = None;
+        for (entity, value) in &readings {
+            let result = rec
+                .log(
+                    entity.as_str(),
+                    &rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]),
+                )
+                .and_then(|()| rec.log(entity.as_str(), &rerun::Scalars::single(*value)));
+            if let Err(error) = result {
+                first_error.get_or_insert(error);
+            }
+        }
+        let result = first_error
+            .map_or(Ok(()), Err)
+            .and_then(|()| {
+                rec.log(
+                    format!("world/{robot}/path/contact_{i}"),
+                    &rerun::LineStrips3D::new([path]).with_radii([0.0015]),
+                )
+            })
             .and_then(|()| {
                 rec.log(
                     format!("world/contacts/contact_{i}"),
