@@ -125,6 +125,31 @@ pub struct ContactEntry {
     pub meta: Option<serde_json::Value>,
 }
 
+impl ContactEntry {
+    /// The entry of a contact with its stand readings and one measurement
+    /// (`joints` or `tip_m`; the other `None`).
+    pub fn from_reading(robot: &str, reading: &CupReading, joints: Option<Vec<f64>>, tip_m: Option<[f64; 3]>) -> Self {
+        let (cup, slide_m, rod_angle_rad, rod_length_m) = match *reading {
+            CupReading::Slide { slide_m } => (CupName::Slide, slide_m, None, None),
+            CupReading::Rod {
+                slide_m,
+                rod_angle_rad,
+                rod_length_m,
+            } => (CupName::Rod, slide_m, Some(rod_angle_rad), Some(rod_length_m)),
+        };
+        ContactEntry {
+            robot: robot.to_string(),
+            cup,
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+            joints,
+            tip_m,
+            meta: None,
+        }
+    }
+}
+
 /// The 1σ values used by the `ml` solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sigma {

@@ -12,7 +12,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::Result;
 use crate::pose::{Pose, PoseRecord, pose_from_xyz_rpy, rotation_from_rpy};
-use crate::readings::{ContactEntry, CupName, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma};
+use crate::readings::{ContactEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma};
 use crate::robot::urdf::load_chain;
 use crate::robot::{Chain, IkOptions};
 use crate::stand::{CupReading, StandGeometry};
@@ -173,24 +173,7 @@ impl SyntheticSetup {
 
 /// A contact entry with joint readings.
 pub fn contact_entry(robot: &str, reading: &CupReading, joints: Vec<f64>) -> ContactEntry {
-    let (cup, slide_m, rod_angle_rad, rod_length_m) = match *reading {
-        CupReading::Slide { slide_m } => (CupName::Slide, slide_m, None, None),
-        CupReading::Rod {
-            slide_m,
-            rod_angle_rad,
-            rod_length_m,
-        } => (CupName::Rod, slide_m, Some(rod_angle_rad), Some(rod_length_m)),
-    };
-    ContactEntry {
-        robot: robot.to_string(),
-        cup,
-        slide_m,
-        rod_angle_rad,
-        rod_length_m,
-        joints: Some(joints),
-        tip_m: None,
-        meta: None,
-    }
+    ContactEntry::from_reading(robot, reading, Some(joints), None)
 }
 
 /// A UR5e (reference) and a 0.65 m SCARA about 3 m apart on a stand tilted

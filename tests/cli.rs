@@ -5,18 +5,8 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
 use common::*;
 use serde_json::Value;
-
-fn basecal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_basecal"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .unwrap()
-}
 
 fn stdout_of(args: &[&str]) -> String {
     let output = basecal(args);

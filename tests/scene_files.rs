@@ -9,17 +9,8 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
 
 use common::*;
-
-fn basecal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_basecal"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .unwrap()
-}
 
 /// The shipped paper-exp1 scene with absolute URDF paths, edited by `edit`.
 fn scene_text(edit: impl FnOnce(String) -> String) -> String {

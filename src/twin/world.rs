@@ -504,42 +504,22 @@ impl TwinWorld {
         let world_from_stand = to_pose(&scene.world_from_stand);
         let rail = self.bodies.insert(RigidBodyBuilder::fixed().pose(world_from_stand));
         let pivot_offset: Vector = na::Vector3::from(stand.rod_pivot_m).into();
-        let table = self.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(world_from_stand * Pose::from_translation(Vector::new(slide, 0.0, 0.0)))
-                .additional_mass_properties(MassProperties::new(
-                    Vector::new(0.0, 0.0, -0.05),
-                    8.0,
-                    Vector::splat(0.05),
-                )),
-        );
-        let pivot = self.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(
-                    world_from_stand
-                        * Pose::from_translation(Vector::new(slide, 0.0, 0.0) + pivot_offset)
-                        * Pose::from_rotation(Rotation::from_rotation_z(angle)),
-                )
-                .additional_mass_properties(MassProperties::new(
-                    Vector::new(0.3, 0.0, 0.0),
-                    2.0,
-                    Vector::splat(0.05),
-                )),
-        );
-        let rod = self.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(
-                    world_from_stand
-                        * Pose::from_translation(Vector::new(slide, 0.0, 0.0) + pivot_offset)
-                        * Pose::from_rotation(Rotation::from_rotation_z(angle))
-                        * Pose::from_translation(Vector::new(length, 0.0, 0.0)),
-                )
-                .additional_mass_properties(MassProperties::new(
-                    Vector::new(-0.2, 0.0, 0.0),
-                    1.0,
-                    Vector::splat(0.02),
-                )),
-        );
+        // Each stand body's pose follows from the one before it.
+        let world_from_table = world_from_stand * Pose::from_translation(Vector::new(slide, 0.0, 0.0));
+        let world_from_pivot = world_from_table
+            * Pose::from_translation(pivot_offset)
+            * Pose::from_rotation(Rotation::from_rotation_z(angle));
+        let world_from_rod = world_from_pivot * Pose::from_translation(Vector::new(length, 0.0, 0.0));
+        let mut stand_body = |pose: Pose, com: Vector, mass: f64, inertia: f64| {
+            self.bodies.insert(
+                RigidBodyBuilder::dynamic()
+                    .pose(pose)
+                    .additional_mass_properties(MassProperties::new(com, mass, Vector::splat(inertia))),
+            )
+        };
+        let table = stand_body(world_from_table, Vector::new(0.0, 0.0, -0.05), 8.0, 0.05);
+        let pivot = stand_body(world_from_pivot, Vector::new(0.3, 0.0, 0.0), 2.0, 0.05);
+        let rod = stand_body(world_from_rod, Vector::new(-0.2, 0.0, 0.0), 1.0, 0.02);
         let ranges = [scene.rail_travel_m, scene.rod_angle_range_rad, scene.rod_length_range_m];
         let motor = |locked: JointAxesMask, axis: JointAxis, frame1: Pose, target: f64, range: [f64; 2]| {
             GenericJointBuilder::new(locked)

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use basecal::pose::{Pose, PoseRecord, pose_from_xyz_rpy};
-use basecal::readings::{ContactEntry, CupName, READINGS_FORMAT, Readings, ReadingsFile, RobotEntry, SigmaEntry};
+use basecal::readings::{ContactEntry, READINGS_FORMAT, Readings, ReadingsFile, RobotEntry, SigmaEntry};
 use basecal::stand::{CupReading, StandGeometry};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -100,24 +100,7 @@ pub fn contact_entry(
     joints: Option<Vec<f64>>,
     tip_m: Option<[f64; 3]>,
 ) -> ContactEntry {
-    let (cup, slide_m, rod_angle_rad, rod_length_m) = match *reading {
-        CupReading::Slide { slide_m } => (CupName::Slide, slide_m, None, None),
-        CupReading::Rod {
-            slide_m,
-            rod_angle_rad,
-            rod_length_m,
-        } => (CupName::Rod, slide_m, Some(rod_angle_rad), Some(rod_length_m)),
-    };
-    ContactEntry {
-        robot: robot.to_string(),
-        cup,
-        slide_m,
-        rod_angle_rad,
-        rod_length_m,
-        joints,
-        tip_m,
-        meta: None,
-    }
+    ContactEntry::from_reading(robot, reading, joints, tip_m)
 }
 
 /// Validates an in-memory readings file (URDF paths resolve against the repository root).
@@ -152,4 +135,13 @@ pub fn random_stand(rng: &mut ChaCha8Rng) -> StandGeometry {
         rod_pivot_m: [v(), v(), v()],
         rod_cup_rise_m: v(),
     }
+}
+
+/// Runs the `basecal` binary from the repository root.
+pub fn basecal(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_basecal"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .unwrap()
 }
