@@ -16,6 +16,7 @@ pub mod robot;
 pub mod scene;
 pub mod solve;
 pub mod stand;
+pub mod study;
 pub mod synthetic;
 pub mod twin;
 

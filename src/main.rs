@@ -10,6 +10,8 @@ use basecal::readings::Readings;
 use basecal::report;
 use basecal::robot::urdf::load_chain;
 use basecal::solve::{Method, SolveOptions, solve};
+use basecal::study::overrides::{Override, Vary};
+use basecal::study::sweep::{Mode, Outputs, Shard, SweepSpec, merge_command, sweep_command};
 
 /// Locate one robot's base in another's from calibration-stand readings.
 #[derive(Debug, Parser)]
@@ -54,6 +56,56 @@ enum Command {
         /// Write a Rerun recording of the episode here (open with `rerun FILE`).
         #[arg(long)]
         rrd: Option<PathBuf>,
+        /// Replace existing output files.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Monte Carlo sweep of a scene: N trials per varied value, one CSV row per trial, a summary per value.
+    Sweep {
+        /// The scene file.
+        scene: PathBuf,
+        /// Trials per varied value.
+        #[arg(long, default_value_t = 100)]
+        trials: usize,
+        /// Change a scene key for every trial, e.g. `stand.cup.friction=0.3` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+        set: Vec<Override>,
+        /// Step a scene key through values, e.g. `sensors.joint.lambda=0.1,0.5` (repeatable: every combination).
+        #[arg(long, value_name = "KEY=V1,V2,...", value_parser = Vary::parse)]
+        vary: Vec<Vary>,
+        /// Worker threads (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// No physics: readings from the stand model and nominal FK, seating drawn from `design.seating_sigma_m`.
+        #[arg(long)]
+        fast: bool,
+        /// Run only part K of N of the trials (merge the parts with `basecal merge`).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<Shard>,
+        /// Solve with this method only (default: every method).
+        #[arg(long, value_enum)]
+        method: Option<Method>,
+        /// Write one row per trial to this CSV file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write box plots of the errors per varied value to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Replace existing output files.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Merge the CSV files of a sharded sweep into one (checks that every trial is there once).
+    Merge {
+        /// The shards' CSV files.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Write the merged CSV here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write box plots of the errors to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
         /// Replace existing output files.
         #[arg(long)]
         force: bool,
@@ -119,6 +171,50 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 methods: &methods,
             };
             print!("{}", basecal::episode::run_and_solve(&scene, &options)?);
+        }
+        Command::Sweep {
+            scene,
+            trials,
+            set,
+            vary,
+            jobs,
+            fast,
+            shard,
+            method,
+            out,
+            plot,
+            force,
+        } => {
+            let spec = SweepSpec {
+                scene_path: scene,
+                overrides: set,
+                varies: vary,
+                trials,
+                mode: if fast { Mode::Fast } else { Mode::Physics },
+                methods: method.map_or(Method::ALL.to_vec(), |m| vec![m]),
+                shard,
+                jobs: jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)),
+                progress: true,
+            };
+            let outputs = Outputs {
+                csv: out.as_deref(),
+                plot: plot.as_deref(),
+                overwrite: force,
+            };
+            print!("{}", sweep_command(&spec, &outputs)?);
+        }
+        Command::Merge {
+            inputs,
+            out,
+            plot,
+            force,
+        } => {
+            let outputs = Outputs {
+                csv: out.as_deref(),
+                plot: plot.as_deref(),
+                overwrite: force,
+            };
+            print!("{}", merge_command(&inputs, &outputs)?);
         }
         Command::Fk { urdf, tip, joints } => {
             let model = load_chain(&urdf, &tip)?;

@@ -86,6 +86,10 @@ pub struct SigmaEntry {
     /// Seating repeatability of the needle in a cup, per axis, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seat_m: Option<f64>,
+    /// A basecal extension: joint noise proportional to the reading (the
+    /// paper's Eq. 12), 1σ per unit of the joint value; default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_relative: Option<f64>,
 }
 
 /// The cup a contact touched.
@@ -163,6 +167,9 @@ pub struct Sigma {
     pub stand: StandSigma,
     /// Seating repeatability, per axis, m (default 2e-5).
     pub seat_m: f64,
+    /// Joint noise proportional to the reading, 1σ per unit of the joint
+    /// value (default 0): joint `j` has `σ² = joint(kind)² + (joint_relative·q_j)²`.
+    pub joint_relative: f64,
 }
 
 impl Default for Sigma {
@@ -177,17 +184,23 @@ impl Default for Sigma {
                 rod_length_m: 1e-5,
             },
             seat_m: 2e-5,
+            joint_relative: 0.0,
         }
     }
 }
 
 impl Sigma {
-    /// The 1σ of one joint reading of the given kind.
+    /// The 1σ of one joint reading of the given kind (without the relative term).
     pub fn joint(&self, kind: JointKind) -> f64 {
         match kind {
             JointKind::Revolute => self.joint_rad,
             JointKind::Prismatic => self.joint_m,
         }
+    }
+
+    /// The 1σ of the joint reading `value` of the given kind, relative term included.
+    pub fn joint_at(&self, kind: JointKind, value: f64) -> f64 {
+        self.joint(kind).hypot(self.joint_relative * value)
     }
 
     /// The entry that writes these values.
@@ -200,6 +213,7 @@ impl Sigma {
             rod_angle_rad: Some(self.stand.rod_angle_rad),
             rod_length_m: Some(self.stand.rod_length_m),
             seat_m: Some(self.seat_m),
+            joint_relative: (self.joint_relative > 0.0).then_some(self.joint_relative),
         }
     }
 }
@@ -488,6 +502,13 @@ impl Validator<'_> {
                 rod_length_m: pick("rod_length_m", entry.rod_length_m, defaults.stand.rod_length_m)?,
             },
             seat_m: pick("seat_m", entry.seat_m, defaults.seat_m)?,
+            joint_relative: match entry.joint_relative {
+                None => 0.0,
+                Some(value) if value.is_finite() && value >= 0.0 => value,
+                Some(value) => {
+                    return Err(self.err("sigma.joint_relative", format!("{value} must be zero or positive")));
+                }
+            },
         })
     }
 

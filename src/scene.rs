@@ -262,7 +262,22 @@ impl Default for SensorFile {
 }
 
 impl SensorFile {
-    /// The 1σ this model adds, for weighting the solver (quantisation counted as uniform).
+    /// The 1σ of the noise that does not scale with the value: Gaussian,
+    /// uniform and quantisation (counted as uniform).
+    pub fn absolute_sigma(&self) -> f64 {
+        self.sigma_of(0.0)
+    }
+
+    /// The 1σ per unit of the value of the noise that scales with it (Eq. 12: `λ·1e-3/√12`; else 0).
+    pub fn relative_sigma(&self) -> f64 {
+        match self.model {
+            SensorKind::Eq12 => self.lambda * 1e-3 / 12f64.sqrt(),
+            _ => 0.0,
+        }
+    }
+
+    /// The 1σ this model adds to a reading near `typical_value`, for
+    /// weighting the solver (quantisation counted as uniform).
     pub fn sigma_of(&self, typical_value: f64) -> f64 {
         let noise = match self.model {
             SensorKind::None => 0.0,
@@ -307,6 +322,39 @@ pub struct ContactFile {
     pub rod_length_m: Option<f64>,
 }
 
+/// `[design]`: what the no-physics predictions assume (`--fast` sweeps,
+/// `basecal budget`, `basecal design`) and the targets `basecal design` checks.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DesignFile {
+    /// Seating error of the needle in the cup, 1σ per axis, m (default 2e-5,
+    /// the solver's default seating repeatability). Fast sweeps draw it from
+    /// a Gaussian; the solver weights use it.
+    pub seating_sigma_m: f64,
+    /// Accuracy target: predicted RMS `e_tran` at most this, m (default: none).
+    pub target_e_tran_m: Option<f64>,
+    /// Accuracy target: predicted RMS `e_rot` at most this, rad (default: none).
+    pub target_e_rot_rad: Option<f64>,
+    /// Smallest allowed singular value of the tip position Jacobian at a
+    /// contact pose, m/rad (m/m for prismatic joints) (default 0.05).
+    pub min_singular_value_m: f64,
+    /// Smallest allowed distance of every joint from its limits at a contact
+    /// pose, rad or m (default 0.02).
+    pub min_joint_margin: f64,
+}
+
+impl Default for DesignFile {
+    fn default() -> Self {
+        DesignFile {
+            seating_sigma_m: 2e-5,
+            target_e_tran_m: None,
+            target_e_rot_rad: None,
+            min_singular_value_m: 0.05,
+            min_joint_margin: 0.02,
+        }
+    }
+}
+
 /// A scene file as written.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -337,6 +385,9 @@ pub struct SceneFile {
     pub sensors: SensorsFile,
     /// The contact plan, in order.
     pub contacts: Vec<ContactFile>,
+    /// Design-study assumptions and targets.
+    #[serde(default)]
+    pub design: DesignFile,
 }
 
 fn default_seed() -> u64 {
@@ -408,6 +459,8 @@ pub struct Scene {
     pub sensors: SensorsFile,
     /// The plan.
     pub contacts: Vec<PlannedContact>,
+    /// Design-study assumptions and targets.
+    pub design: DesignFile,
 }
 
 struct Located<'a> {
@@ -524,6 +577,21 @@ fn adjust_chain(chain: &Chain, as_built: &AsBuiltFile) -> Chain {
 
 /// Validates a parsed scene (URDF paths resolve against the scene's folder).
 pub fn validate(file: &SceneFile, path: &Path) -> Result<Scene> {
+    validate_with(file, path, PlanRanges::Check)
+}
+
+/// Whether validation rejects planned contacts outside the stand's ranges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanRanges {
+    /// A contact outside the rail travel, rod angle or rod length range is an error.
+    Check,
+    /// Accept them (`basecal design` reports them as a failed check; the twin still refuses them).
+    Accept,
+}
+
+/// [`validate`], optionally accepting planned contacts outside the stand's ranges.
+pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Result<Scene> {
+    let strict = ranges == PlanRanges::Check;
     let at = Located { path };
     let folder = path.parent().unwrap_or(Path::new("."));
     let sim = &file.simulation;
@@ -659,6 +727,17 @@ pub fn validate(file: &SceneFile, path: &Path) -> Result<Scene> {
         }
     }
 
+    let design = &file.design;
+    at.non_negative("design.seating_sigma_m", design.seating_sigma_m)?;
+    at.non_negative("design.min_singular_value_m", design.min_singular_value_m)?;
+    at.non_negative("design.min_joint_margin", design.min_joint_margin)?;
+    if let Some(target) = design.target_e_tran_m {
+        at.positive("design.target_e_tran_m", target)?;
+    }
+    if let Some(target) = design.target_e_rot_rad {
+        at.positive("design.target_e_rot_rad", target)?;
+    }
+
     let mut contacts = Vec::with_capacity(file.contacts.len());
     for (i, contact) in file.contacts.iter().enumerate() {
         let key = |k: &str| format!("contacts[{i}].{k}");
@@ -669,7 +748,7 @@ pub fn validate(file: &SceneFile, path: &Path) -> Result<Scene> {
             .ok_or_else(|| at.err(key("robot"), format!("unknown robot '{name}'")))?;
         let slide_m = contact.slide_m;
         let in_range = |value: f64, range: [f64; 2]| value >= range[0] && value <= range[1];
-        if !in_range(slide_m, stand_file.rail_travel_m) {
+        if strict && !in_range(slide_m, stand_file.rail_travel_m) {
             return Err(at.err(
                 key("slide_m"),
                 format!(
@@ -700,13 +779,13 @@ pub fn validate(file: &SceneFile, path: &Path) -> Result<Scene> {
                 let rod_length_m = contact
                     .rod_length_m
                     .ok_or_else(|| at.err(key("rod_length_m"), "required for the rod cup"))?;
-                if !in_range(rod_angle_rad, rod_angle_range_rad) {
+                if strict && !in_range(rod_angle_rad, rod_angle_range_rad) {
                     return Err(at.err(
                         key("rod_angle_rad"),
                         format!("{rod_angle_rad} rad is outside the rod angle range"),
                     ));
                 }
-                if !in_range(rod_length_m, stand_file.rod_length_range_m) {
+                if strict && !in_range(rod_length_m, stand_file.rod_length_range_m) {
                     return Err(at.err(
                         key("rod_length_m"),
                         format!(
@@ -756,5 +835,6 @@ pub fn validate(file: &SceneFile, path: &Path) -> Result<Scene> {
         needle: file.needle,
         sensors: file.sensors,
         contacts,
+        design: file.design,
     })
 }

@@ -30,6 +30,7 @@ fn ml_sigma_matches_monte_carlo_scatter() {
             rod_length_m: 5e-5,
         },
         seat_m: 3e-5,
+        joint_relative: 0.0,
     };
     let mut r = rng(2024);
     let trials = 200;

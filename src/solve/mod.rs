@@ -101,9 +101,9 @@ pub fn observations(readings: &Readings, robot: &str) -> Result<Vec<Observation>
                     let chain = &model.chain;
                     let (tip, jacobian) = chain.position_jacobian(q)?;
                     let mut covariance = Matrix3::zeros();
-                    for (column, joint) in chain.joints.iter().enumerate() {
+                    for (column, (joint, value)) in chain.joints.iter().zip(q).enumerate() {
                         let j = jacobian.column(column);
-                        covariance += j * j.transpose() * sigma.joint(joint.kind).powi(2);
+                        covariance += j * j.transpose() * sigma.joint_at(joint.kind, *value).powi(2);
                     }
                     (tip, covariance)
                 }

@@ -335,8 +335,7 @@ impl Runner<'_> {
         Ok(())
     }
 
-    /// Joint targets (nominal model) that put the needle tip at `base_point`
-    /// with the needle along `-axis_base` (6+ axis arms) or anywhere (SCARA).
+    /// Joint targets (nominal model) for the needle tip at `base_point`, as a contact error.
     fn ik(
         &self,
         contact: usize,
@@ -345,20 +344,7 @@ impl Runner<'_> {
         axis_base: &Vector3<f64>,
         start: &[f64],
     ) -> Result<Vec<f64>> {
-        let chain = &self.scene.robots[robot].nominal.chain;
-        let full_pose = chain.dof() >= 6;
-        // The needle (the tip frame's z) along the cup axis, into the cup; spin about it is free.
-        let rotation = UnitQuaternion::rotation_between(&Vector3::z(), &(-axis_base))
-            .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
-        let target = Pose::from_parts((*base_point).into(), rotation);
-        let options = IkOptions {
-            position_only: !full_pose,
-            free_spin_about_tip_z: true,
-            tolerance_m: 1e-9,
-            tolerance_rad: 1e-9,
-            ..IkOptions::default()
-        };
-        chain.inverse_kinematics(&target, start, &options).map_err(|e| {
+        needle_joints(&self.scene.robots[robot].nominal.chain, base_point, axis_base, start).map_err(|e| {
             contact_error(
                 contact,
                 self.scene,
@@ -541,13 +527,40 @@ impl Runner<'_> {
     }
 }
 
-/// The solver weights of a scene's sensor models.
+/// Joint values that put the needle tip at `base_point` (base frame, m)
+/// with the needle along `-axis_base` (into the cup; spin about it free)
+/// for arms of 6 or more axes, or anywhere (position only) for fewer: the
+/// controllers' IK on the nominal model, to 1e-9 m and 1e-9 rad.
+pub fn needle_joints(
+    chain: &crate::robot::Chain,
+    base_point: &Vector3<f64>,
+    axis_base: &Vector3<f64>,
+    start: &[f64],
+) -> Result<Vec<f64>> {
+    let full_pose = chain.dof() >= 6;
+    let rotation = UnitQuaternion::rotation_between(&Vector3::z(), &(-axis_base))
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let target = Pose::from_parts((*base_point).into(), rotation);
+    let options = IkOptions {
+        position_only: !full_pose,
+        free_spin_about_tip_z: true,
+        tolerance_m: 1e-9,
+        tolerance_rad: 1e-9,
+        ..IkOptions::default()
+    };
+    chain.inverse_kinematics(&target, start, &options)
+}
+
+/// The solver weights of a scene's sensor models: each joint's 1σ has an
+/// absolute part and, for Eq. 12, a part proportional to its reading; the
+/// stand sensors' Eq. 12 noise is weighted as at a 1 m (1 rad) reading.
 pub fn solver_sigma(scene: &Scene) -> Sigma {
     let floor = |value: f64| value.max(1e-9);
     let defaults = Sigma::default();
     Sigma {
-        joint_rad: floor(scene.sensors.joint.sigma_of(std::f64::consts::FRAC_PI_2)),
-        joint_m: floor(scene.sensors.joint.sigma_of(0.1)),
+        joint_rad: floor(scene.sensors.joint.absolute_sigma()),
+        joint_m: floor(scene.sensors.joint.absolute_sigma()),
+        joint_relative: scene.sensors.joint.relative_sigma(),
         tip_m: defaults.tip_m,
         stand: crate::stand::StandSigma {
             slide_m: floor(scene.sensors.laser.sigma_of(1.0)),

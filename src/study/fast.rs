@@ -1,0 +1,212 @@
+//! Readings without physics (`--fast`): the needle tip is put on the cup's
+//! seat point plus a seating error drawn from the scene's stated
+//! distribution (`design.seating_sigma_m`, Gaussian per axis), the nominal
+//! model's IK gives the true joints, and every reading goes through the
+//! scene's sensor models. Not simulated: no contact, servo, friction,
+//! teaching error or as-built model error. Everything in a trial is drawn
+//! from one seeded generator, so a trial depends only on its seed.
+
+use std::collections::BTreeMap;
+
+use nalgebra::Vector3;
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::error::{Error, Result};
+use crate::pose::Pose;
+use crate::readings::{Contact, Measurement, Readings, Sigma};
+use crate::scene::Scene;
+use crate::stand::CupReading;
+use crate::twin::{needle_joints, sensors, solver_sigma};
+
+/// The label every fast-mode output carries.
+pub const FAST_LABEL: &str = "fast (not simulated)";
+
+/// One planned contact, prepared once.
+#[derive(Debug, Clone)]
+struct PreparedContact {
+    robot: usize,
+    reading: CupReading,
+    /// Seat point in the robot's base frame, m.
+    seat_base_m: Vector3<f64>,
+    /// Cup axis (out of the cup) in the robot's base frame.
+    axis_base: Vector3<f64>,
+    /// Joints with the tip exactly on the seat point.
+    nominal_joints: Vec<f64>,
+}
+
+/// A scene prepared for fast trials.
+#[derive(Debug, Clone)]
+pub struct FastModel {
+    contacts: Vec<PreparedContact>,
+    template: Readings,
+    seating_sigma_m: f64,
+    joint_model: crate::scene::SensorFile,
+    stand_models: [crate::scene::SensorFile; 3],
+}
+
+/// The solver weights of fast readings: the scene's sensor models and the
+/// stated seating σ.
+pub fn fast_sigma(scene: &Scene) -> Sigma {
+    Sigma {
+        seat_m: scene.design.seating_sigma_m.max(1e-9),
+        ..solver_sigma(scene)
+    }
+}
+
+/// The seat point of a reading and the cup axis, in `robot`'s base frame.
+pub fn seat_in_base(scene: &Scene, robot: usize, reading: &CupReading) -> (Vector3<f64>, Vector3<f64>) {
+    let base_from_stand = scene.robots[robot].world_from_base.inverse() * scene.world_from_stand;
+    let seat = base_from_stand
+        .transform_point(&scene.stand.seat_point(reading).into())
+        .coords;
+    (seat, base_from_stand.rotation * Vector3::z())
+}
+
+/// The true `reference_from_robot` of every robot but the reference, by name.
+pub fn truths(scene: &Scene) -> BTreeMap<String, Pose> {
+    let reference = &scene.robots[scene.reference];
+    scene
+        .robots
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != scene.reference)
+        .map(|(_, robot)| {
+            (
+                robot.name.clone(),
+                reference.world_from_base.inverse() * robot.world_from_base,
+            )
+        })
+        .collect()
+}
+
+/// Joint values with the needle on every planned seat point (nominal model),
+/// each robot's IK starting from its home joints, then from its previous contact.
+pub fn nominal_contact_joints(scene: &Scene) -> Result<Vec<Vec<f64>>> {
+    let mut last: Vec<Vec<f64>> = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
+    let mut joints = Vec::with_capacity(scene.contacts.len());
+    for (index, planned) in scene.contacts.iter().enumerate() {
+        let robot = &scene.robots[planned.robot];
+        let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
+        let q = needle_joints(&robot.nominal.chain, &seat, &axis, &last[planned.robot]).map_err(|e| {
+            Error::invalid(
+                &scene.path,
+                format!("contacts[{index}]"),
+                format!("robot '{}' cannot reach the seat point: {e}", robot.name),
+            )
+        })?;
+        last[planned.robot] = q.clone();
+        joints.push(q);
+    }
+    Ok(joints)
+}
+
+fn gaussian<R: Rng>(rng: &mut R, sigma: f64) -> f64 {
+    let unit: f64 = StandardNormal.sample(rng);
+    sigma * unit
+}
+
+impl FastModel {
+    /// Prepares a scene: IK to every exact seat point, the readings template.
+    pub fn new(scene: &Scene) -> Result<FastModel> {
+        let nominal = nominal_contact_joints(scene)?;
+        let contacts = scene
+            .contacts
+            .iter()
+            .zip(nominal)
+            .map(|(planned, nominal_joints)| {
+                let (seat_base_m, axis_base) = seat_in_base(scene, planned.robot, &planned.reading);
+                PreparedContact {
+                    robot: planned.robot,
+                    reading: planned.reading,
+                    seat_base_m,
+                    axis_base,
+                    nominal_joints,
+                }
+            })
+            .collect();
+        let template = Readings {
+            path: scene.path.clone(),
+            reference: scene.robots[scene.reference].name.clone(),
+            robots: scene
+                .robots
+                .iter()
+                .map(|r| (r.name.clone(), Some(r.nominal.clone())))
+                .collect(),
+            stand: scene.stand,
+            sigma: fast_sigma(scene),
+            contacts: Vec::new(),
+            truth: truths(scene),
+        };
+        Ok(FastModel {
+            contacts,
+            template,
+            seating_sigma_m: scene.design.seating_sigma_m,
+            joint_model: scene.sensors.joint,
+            stand_models: [scene.sensors.laser, scene.sensors.angle, scene.sensors.displacement],
+        })
+    }
+
+    /// An empty readings value to fill with [`Self::fill`] (robots, stand, σ and truth set).
+    pub fn template(&self) -> Readings {
+        self.template.clone()
+    }
+
+    /// Draws one trial's readings into `readings` (its contacts replaced);
+    /// returns the seating error of each contact, m.
+    pub fn fill<R: Rng>(&self, scene: &Scene, rng: &mut R, readings: &mut Readings) -> Result<Vec<f64>> {
+        readings.contacts.clear();
+        let mut seating = Vec::with_capacity(self.contacts.len());
+        for (index, contact) in self.contacts.iter().enumerate() {
+            let robot = &scene.robots[contact.robot];
+            let offset = Vector3::new(
+                gaussian(rng, self.seating_sigma_m),
+                gaussian(rng, self.seating_sigma_m),
+                gaussian(rng, self.seating_sigma_m),
+            );
+            seating.push(offset.norm());
+            let q_true = if offset.norm() > 0.0 {
+                needle_joints(
+                    &robot.nominal.chain,
+                    &(contact.seat_base_m + offset),
+                    &contact.axis_base,
+                    &contact.nominal_joints,
+                )
+                .map_err(|e| {
+                    Error::invalid(
+                        &scene.path,
+                        format!("contacts[{index}]"),
+                        format!("robot '{}' cannot reach the seated tip: {e}", robot.name),
+                    )
+                })?
+            } else {
+                contact.nominal_joints.clone()
+            };
+            let joints = q_true
+                .iter()
+                .map(|q| sensors::read(&self.joint_model, *q, rng))
+                .collect();
+            let [laser, angle, displacement] = &self.stand_models;
+            let reading = match contact.reading {
+                CupReading::Slide { slide_m } => CupReading::Slide {
+                    slide_m: sensors::read(laser, slide_m, rng),
+                },
+                CupReading::Rod {
+                    slide_m,
+                    rod_angle_rad,
+                    rod_length_m,
+                } => CupReading::Rod {
+                    slide_m: sensors::read(laser, slide_m, rng),
+                    rod_angle_rad: sensors::read(angle, rod_angle_rad, rng),
+                    rod_length_m: sensors::read(displacement, rod_length_m, rng),
+                },
+            };
+            readings.contacts.push(Contact {
+                robot: robot.name.clone(),
+                reading,
+                measurement: Measurement::Joints(joints),
+            });
+        }
+        Ok(seating)
+    }
+}

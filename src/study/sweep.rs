@@ -1,0 +1,1004 @@
+//! Monte Carlo sweeps: N trials per case (one case per combination of the
+//! `--vary` values), in physics episodes or in fast mode, in parallel, one
+//! row per trial, and a summary per case.
+//!
+//! Trial `k` of every case uses the seed [`trial_seed`]`(scene seed, k)`:
+//! results depend on neither `--jobs` nor `--shard`, and the cases see the
+//! same draws (common random numbers, so differences between cases are the
+//! varied value's, not the dice's). Shard `K/N` runs the trials whose index
+//! in the case-major list is `K−1 (mod N)`; [`merge`] puts shards back
+//! together and checks that none is missing or repeated.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use super::fast::{FAST_LABEL, FastModel};
+use super::overrides::{Override, Vary, load_scene_with};
+use crate::error::{Error, Result};
+use crate::readings::Readings;
+use crate::scene::{PlanRanges, Scene};
+use crate::solve::{Method, Solution, SolveOptions, solve};
+use crate::twin::{NoObserver, run_episode};
+
+/// Physics episodes or fast (not simulated) readings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Every trial is a rapier episode of the scene.
+    Physics,
+    /// Readings from the stand model and nominal FK (see [`super::fast`]).
+    Fast,
+}
+
+impl Mode {
+    /// The label in the `mode` column and in every summary.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Mode::Physics => "physics",
+            Mode::Fast => FAST_LABEL,
+        }
+    }
+
+    fn from_label(label: &str) -> Option<Mode> {
+        [Mode::Physics, Mode::Fast].into_iter().find(|m| m.label() == label)
+    }
+}
+
+/// `--shard K/N`: the K-th (1-based) of N interleaved parts of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// K, from 1 to `count`.
+    pub index: usize,
+    /// N.
+    pub count: usize,
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    fn from_str(text: &str) -> std::result::Result<Shard, String> {
+        let parsed = text
+            .split_once('/')
+            .and_then(|(k, n)| Some((k.trim().parse::<usize>().ok()?, n.trim().parse::<usize>().ok()?)));
+        match parsed {
+            Some((index, count)) if count >= 1 && (1..=count).contains(&index) => Ok(Shard { index, count }),
+            _ => Err(format!("'{text}' is not K/N with 1 ≤ K ≤ N (e.g. 2/3)")),
+        }
+    }
+}
+
+/// What to sweep.
+#[derive(Debug, Clone)]
+pub struct SweepSpec {
+    /// The scene file.
+    pub scene_path: PathBuf,
+    /// `--set` changes applied to every case.
+    pub overrides: Vec<Override>,
+    /// `--vary` keys; the cases are every combination of their values.
+    pub varies: Vec<Vary>,
+    /// Trials per case.
+    pub trials: usize,
+    /// Physics or fast.
+    pub mode: Mode,
+    /// Methods solved in each trial.
+    pub methods: Vec<Method>,
+    /// Only this part of the trials.
+    pub shard: Option<Shard>,
+    /// Worker threads.
+    pub jobs: usize,
+    /// Show a progress bar (on a terminal).
+    pub progress: bool,
+}
+
+/// One combination of varied values, with its validated scene.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Index in case-major order (the last `--vary` changes fastest).
+    pub index: usize,
+    /// The value of every varied key.
+    pub values: Vec<Override>,
+    /// The scene with `--set` and these values applied.
+    pub scene: Scene,
+}
+
+impl Case {
+    /// `key=value key=value`, or `(base scene)` when nothing is varied.
+    pub fn label(&self) -> String {
+        if self.values.is_empty() {
+            "(base scene)".to_string()
+        } else {
+            self.values
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(" ")
+        }
+    }
+}
+
+/// The cases of a sweep, each scene validated (errors name the `--set`/`--vary` value).
+pub fn cases(spec: &SweepSpec) -> Result<Vec<Case>> {
+    let mut combinations: Vec<Vec<Override>> = vec![Vec::new()];
+    for vary in &spec.varies {
+        combinations = combinations
+            .into_iter()
+            .flat_map(|prefix| {
+                vary.values.iter().map(move |value| {
+                    let mut next = prefix.clone();
+                    next.push(value.clone());
+                    next
+                })
+            })
+            .collect();
+    }
+    combinations
+        .into_iter()
+        .enumerate()
+        .map(|(index, values)| {
+            let mut all = spec.overrides.clone();
+            all.extend(values.iter().cloned());
+            let scene = load_scene_with(&spec.scene_path, &all, PlanRanges::Check)?;
+            Ok(Case { index, values, scene })
+        })
+        .collect()
+}
+
+/// SplitMix64: a well-mixed 64-bit hash step.
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The seed of trial `trial` of a sweep of a scene seeded `scene_seed`.
+pub fn trial_seed(scene_seed: u64, trial: usize) -> u64 {
+    splitmix64(splitmix64(scene_seed) ^ trial as u64)
+}
+
+/// One method's errors in one trial, in the CSV's units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MethodErrors {
+    /// `e_tran`, mm (the largest over the located robots).
+    pub e_tran_mm: f64,
+    /// `e_rot` (the paper's metric), mrad (the largest over the located robots).
+    pub e_rot_mrad: f64,
+}
+
+/// One trial: a row of the results file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialRow {
+    /// `physics` or `fast (not simulated)`.
+    pub mode: String,
+    /// Scene name.
+    pub scene: String,
+    /// Case index.
+    pub case: usize,
+    /// Trial index within the case.
+    pub trial: usize,
+    /// Trials per case in the whole sweep.
+    pub trials_per_case: usize,
+    /// The trial's seed.
+    pub seed: u64,
+    /// The varied values as typed, one per `--vary` key.
+    pub values: Vec<String>,
+    /// Per method of the table (None: the method failed; see `status`).
+    pub methods: Vec<Option<MethodErrors>>,
+    /// `ml`'s predicted RMS `e_tran` `sqrt(σx² + σy² + σz²)`, mm.
+    pub ml_pred_tran_mm: Option<f64>,
+    /// `ml`'s predicted RMS `e_rot` `sqrt(σroll² + σpitch² + σyaw²)`, mrad.
+    pub ml_pred_rot_mrad: Option<f64>,
+    /// `ml`'s χ²/dof.
+    pub ml_chi2_per_dof: Option<f64>,
+    /// Mean seating error over the contacts, mm.
+    pub seating_mean_mm: Option<f64>,
+    /// Largest seating error, mm.
+    pub seating_max_mm: Option<f64>,
+    /// `ok`, or what failed.
+    pub status: String,
+    /// Wall time of the trial, s (the one column that differs between runs).
+    pub wall_s: f64,
+}
+
+/// A sweep's rows and their columns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepTable {
+    /// The `--vary` keys, in column order.
+    pub vary_keys: Vec<String>,
+    /// The methods, in column order.
+    pub methods: Vec<Method>,
+    /// The rows, sorted by case and trial.
+    pub rows: Vec<TrialRow>,
+}
+
+/// What one trial produced before it becomes a row.
+struct TrialOutcome {
+    solutions: Vec<Result<Solution>>,
+    seating_m: Vec<f64>,
+}
+
+fn largest(solution: &Solution, f: impl Fn(&crate::solve::TransformEstimate) -> Option<f64>) -> Option<f64> {
+    solution
+        .transforms
+        .iter()
+        .map(f)
+        .try_fold(f64::NEG_INFINITY, |acc, v| v.map(|v| acc.max(v)))
+}
+
+fn row_of(
+    case: &Case,
+    spec: &SweepSpec,
+    trial: usize,
+    seed: u64,
+    outcome: Result<TrialOutcome>,
+    wall_s: f64,
+) -> TrialRow {
+    let mut row = TrialRow {
+        mode: spec.mode.label().to_string(),
+        scene: case.scene.name.clone(),
+        case: case.index,
+        trial,
+        trials_per_case: spec.trials,
+        seed,
+        values: case.values.iter().map(|v| v.raw.clone()).collect(),
+        methods: vec![None; spec.methods.len()],
+        ml_pred_tran_mm: None,
+        ml_pred_rot_mrad: None,
+        ml_chi2_per_dof: None,
+        seating_mean_mm: None,
+        seating_max_mm: None,
+        status: "ok".to_string(),
+        wall_s,
+    };
+    let outcome = match outcome {
+        Ok(outcome) => outcome,
+        Err(error) => {
+            row.status = format!("failed: {error}");
+            return row;
+        }
+    };
+    if !outcome.seating_m.is_empty() {
+        row.seating_mean_mm = Some(outcome.seating_m.iter().sum::<f64>() / outcome.seating_m.len() as f64 * 1e3);
+        row.seating_max_mm = Some(outcome.seating_m.iter().copied().fold(0.0, f64::max) * 1e3);
+    }
+    let mut problems = Vec::new();
+    for (slot, (method, solution)) in spec.methods.iter().zip(&outcome.solutions).enumerate() {
+        match solution {
+            Ok(solution) => {
+                let tran = largest(solution, |t| t.error.map(|e| e.tran_m * 1e3));
+                let rot = largest(solution, |t| t.error.map(|e| e.rot_rad * 1e3));
+                if let (Some(e_tran_mm), Some(e_rot_mrad)) = (tran, rot) {
+                    row.methods[slot] = Some(MethodErrors { e_tran_mm, e_rot_mrad });
+                }
+                if *method == Method::Ml {
+                    let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                    row.ml_pred_tran_mm = largest(solution, |t| t.std.map(|s| norm(s.xyz_m) * 1e3));
+                    row.ml_pred_rot_mrad = largest(solution, |t| t.std.map(|s| norm(s.rpy_rad) * 1e3));
+                    row.ml_chi2_per_dof = solution.chi2_per_dof;
+                }
+            }
+            Err(error) => problems.push(format!("{}: {error}", method.name())),
+        }
+    }
+    if !problems.is_empty() {
+        row.status = format!("ok; {}", problems.join("; "));
+    }
+    row
+}
+
+fn solve_all(readings: &Readings, methods: &[Method]) -> Vec<Result<Solution>> {
+    methods
+        .iter()
+        .map(|method| solve(readings, *method, &SolveOptions::default()))
+        .collect()
+}
+
+fn physics_trial(scene: &Scene, seed: u64, methods: &[Method]) -> Result<TrialOutcome> {
+    let episode = run_episode(scene, seed, &mut NoObserver)?;
+    let readings = Readings::from_file(&episode.readings, &scene.path, Path::new("."))?;
+    Ok(TrialOutcome {
+        solutions: solve_all(&readings, methods),
+        seating_m: episode.contacts.iter().map(|c| c.seating_error_m()).collect(),
+    })
+}
+
+fn fast_trial(
+    scene: &Scene,
+    model: &FastModel,
+    scratch: &mut Readings,
+    seed: u64,
+    methods: &[Method],
+) -> Result<TrialOutcome> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let seating_m = model.fill(scene, &mut rng, scratch)?;
+    Ok(TrialOutcome {
+        solutions: solve_all(scratch, methods),
+        seating_m,
+    })
+}
+
+/// Runs a sweep (or its shard); returns the table and the wall time, s.
+pub fn run_sweep(spec: &SweepSpec) -> Result<(SweepTable, f64)> {
+    if spec.trials == 0 {
+        return Err(Error::invalid(&spec.scene_path, "--trials", "must be at least 1"));
+    }
+    if spec.jobs == 0 {
+        return Err(Error::invalid(&spec.scene_path, "--jobs", "must be at least 1"));
+    }
+    let cases = cases(spec)?;
+    let fast_models = match spec.mode {
+        Mode::Fast => cases
+            .iter()
+            .map(|case| FastModel::new(&case.scene))
+            .collect::<Result<Vec<_>>>()?,
+        Mode::Physics => Vec::new(),
+    };
+    let work: Vec<(usize, usize)> = (0..cases.len())
+        .flat_map(|case| (0..spec.trials).map(move |trial| (case, trial)))
+        .enumerate()
+        .filter(|(job, _)| spec.shard.is_none_or(|s| job % s.count == s.index - 1))
+        .map(|(_, pair)| pair)
+        .collect();
+    let bar = if spec.progress {
+        ProgressBar::new(work.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} trials  {per_sec}  eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(spec.jobs)
+        .build()
+        .map_err(|e| {
+            Error::invalid(
+                &spec.scene_path,
+                "--jobs",
+                format!("cannot start {} threads: {e}", spec.jobs),
+            )
+        })?;
+    let started = Instant::now();
+    let rows: Vec<TrialRow> = pool.install(|| {
+        work.par_iter()
+            .map_init(
+                || fast_models.iter().map(FastModel::template).collect::<Vec<_>>(),
+                |scratch, &(case_index, trial)| {
+                    let case = &cases[case_index];
+                    let seed = trial_seed(case.scene.seed, trial);
+                    let trial_started = Instant::now();
+                    let outcome = match spec.mode {
+                        Mode::Physics => physics_trial(&case.scene, seed, &spec.methods),
+                        Mode::Fast => fast_trial(
+                            &case.scene,
+                            &fast_models[case_index],
+                            &mut scratch[case_index],
+                            seed,
+                            &spec.methods,
+                        ),
+                    };
+                    let row = row_of(case, spec, trial, seed, outcome, trial_started.elapsed().as_secs_f64());
+                    bar.inc(1);
+                    row
+                },
+            )
+            .collect()
+    });
+    bar.finish_and_clear();
+    let wall_s = started.elapsed().as_secs_f64();
+    Ok((
+        SweepTable {
+            vary_keys: spec.varies.iter().map(|v| v.key.clone()).collect(),
+            methods: spec.methods.clone(),
+            rows,
+        },
+        wall_s,
+    ))
+}
+
+const LEADING: [&str; 5] = ["mode", "scene", "case", "trial", "trials_per_case"];
+const TRAILING: [&str; 7] = [
+    "ml_pred_tran_mm",
+    "ml_pred_rot_mrad",
+    "ml_chi2_per_dof",
+    "seating_mean_mm",
+    "seating_max_mm",
+    "status",
+    "wall_s",
+];
+
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
+fn number(value: Option<f64>) -> String {
+    value.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// Splits one CSV line (RFC 4180 quoting; no newlines inside fields).
+fn split_csv_line(line: &str) -> std::result::Result<Vec<String>, String> {
+    let mut fields = Vec::new();
+    let mut field = String::new();
+    let mut chars = line.chars().peekable();
+    let mut quoted = false;
+    while let Some(c) = chars.next() {
+        match (quoted, c) {
+            (true, '"') if chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            (true, '"') => quoted = false,
+            (false, '"') if field.is_empty() => quoted = true,
+            (false, ',') => fields.push(std::mem::take(&mut field)),
+            (_, c) => field.push(c),
+        }
+    }
+    if quoted {
+        return Err("an unterminated quoted field".to_string());
+    }
+    fields.push(field);
+    Ok(fields)
+}
+
+impl SweepTable {
+    /// The header line's columns.
+    pub fn columns(&self) -> Vec<String> {
+        let mut columns: Vec<String> = LEADING.iter().map(|s| s.to_string()).collect();
+        columns.push("seed".to_string());
+        columns.extend(self.vary_keys.iter().cloned());
+        for method in &self.methods {
+            columns.push(format!("{}_e_tran_mm", method.name()));
+            columns.push(format!("{}_e_rot_mrad", method.name()));
+        }
+        columns.extend(TRAILING.iter().map(|s| s.to_string()));
+        columns
+    }
+
+    /// The results file: a header and one row per trial.
+    pub fn to_csv(&self) -> String {
+        let mut out = self
+            .columns()
+            .iter()
+            .map(|c| csv_field(c))
+            .collect::<Vec<_>>()
+            .join(",");
+        out.push('\n');
+        for row in &self.rows {
+            let mut fields = vec![
+                csv_field(&row.mode),
+                csv_field(&row.scene),
+                row.case.to_string(),
+                row.trial.to_string(),
+                row.trials_per_case.to_string(),
+                row.seed.to_string(),
+            ];
+            fields.extend(row.values.iter().map(|v| csv_field(v)));
+            for errors in &row.methods {
+                fields.push(number(errors.map(|e| e.e_tran_mm)));
+                fields.push(number(errors.map(|e| e.e_rot_mrad)));
+            }
+            fields.extend([
+                number(row.ml_pred_tran_mm),
+                number(row.ml_pred_rot_mrad),
+                number(row.ml_chi2_per_dof),
+                number(row.seating_mean_mm),
+                number(row.seating_max_mm),
+                csv_field(&row.status),
+                row.wall_s.to_string(),
+            ]);
+            out.push_str(&fields.join(","));
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Reads a results file written by [`Self::to_csv`]; errors name the file, line and column.
+    pub fn from_csv(text: &str, path: &Path) -> Result<SweepTable> {
+        let at = |line: usize, message: String| Error::invalid(path, format!("line {line}"), message);
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+        let Some((_, header)) = lines.next() else {
+            return Err(at(1, "empty file: not a basecal sweep results file".to_string()));
+        };
+        let columns = split_csv_line(header).map_err(|e| at(1, e))?;
+        let not_ours = || {
+            at(
+                1,
+                "the header is not a basecal sweep header (mode,scene,case,trial,...)".to_string(),
+            )
+        };
+        if columns.len() < LEADING.len() + 1 + TRAILING.len()
+            || columns[..LEADING.len()] != LEADING
+            || columns[columns.len() - TRAILING.len()..] != TRAILING
+        {
+            return Err(not_ours());
+        }
+        let first_method = columns
+            .iter()
+            .position(|c| c.ends_with("_e_tran_mm"))
+            .ok_or_else(not_ours)?;
+        let vary_keys = columns[LEADING.len() + 1..first_method].to_vec();
+        let mut methods = Vec::new();
+        for pair in columns[first_method..columns.len() - TRAILING.len()].chunks(2) {
+            let name = pair[0].trim_end_matches("_e_tran_mm");
+            let method = Method::ALL
+                .into_iter()
+                .find(|m| m.name() == name)
+                .filter(|m| pair.get(1).is_some_and(|c| *c == format!("{}_e_rot_mrad", m.name())))
+                .ok_or_else(|| at(1, format!("unexpected columns {pair:?}")))?;
+            methods.push(method);
+        }
+        let mut rows = Vec::new();
+        for (number_zero, line) in lines {
+            let line_number = number_zero + 1;
+            let fields = split_csv_line(line).map_err(|e| at(line_number, e))?;
+            if fields.len() != columns.len() {
+                return Err(at(
+                    line_number,
+                    format!("{} fields, the header has {}", fields.len(), columns.len()),
+                ));
+            }
+            let field = |i: usize| fields[i].as_str();
+            let parse_err = |i: usize| at(line_number, format!("{}: '{}' is not a number", columns[i], fields[i]));
+            let integer = |i: usize| field(i).parse::<usize>().map_err(|_| parse_err(i));
+            let optional = |i: usize| -> Result<Option<f64>> {
+                if field(i).is_empty() {
+                    Ok(None)
+                } else {
+                    field(i).parse::<f64>().map(Some).map_err(|_| parse_err(i))
+                }
+            };
+            if Mode::from_label(field(0)).is_none() {
+                return Err(at(
+                    line_number,
+                    format!("mode: '{}' is not physics or {FAST_LABEL}", field(0)),
+                ));
+            }
+            let mut row_methods = Vec::with_capacity(methods.len());
+            for m in 0..methods.len() {
+                let i = first_method + 2 * m;
+                row_methods.push(match (optional(i)?, optional(i + 1)?) {
+                    (Some(e_tran_mm), Some(e_rot_mrad)) => Some(MethodErrors { e_tran_mm, e_rot_mrad }),
+                    _ => None,
+                });
+            }
+            let t = columns.len() - TRAILING.len();
+            rows.push(TrialRow {
+                mode: field(0).to_string(),
+                scene: field(1).to_string(),
+                case: integer(2)?,
+                trial: integer(3)?,
+                trials_per_case: integer(4)?,
+                seed: field(5).parse::<u64>().map_err(|_| parse_err(5))?,
+                values: fields[LEADING.len() + 1..first_method].to_vec(),
+                methods: row_methods,
+                ml_pred_tran_mm: optional(t)?,
+                ml_pred_rot_mrad: optional(t + 1)?,
+                ml_chi2_per_dof: optional(t + 2)?,
+                seating_mean_mm: optional(t + 3)?,
+                seating_max_mm: optional(t + 4)?,
+                status: field(t + 5).to_string(),
+                wall_s: optional(t + 6)?.unwrap_or(0.0),
+            });
+        }
+        Ok(SweepTable {
+            vary_keys,
+            methods,
+            rows,
+        })
+    }
+
+    /// The rows of one case.
+    pub fn case_rows(&self, case: usize) -> impl Iterator<Item = &TrialRow> {
+        self.rows.iter().filter(move |r| r.case == case)
+    }
+
+    /// The case indices present, in order.
+    pub fn case_indices(&self) -> Vec<usize> {
+        let mut cases: Vec<usize> = self.rows.iter().map(|r| r.case).collect();
+        cases.dedup();
+        cases.sort_unstable();
+        cases.dedup();
+        cases
+    }
+
+    /// A case's label: `key=value ...` of its first row.
+    pub fn case_label(&self, case: usize) -> String {
+        match self.case_rows(case).next() {
+            Some(row) if !self.vary_keys.is_empty() => self
+                .vary_keys
+                .iter()
+                .zip(&row.values)
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+            _ => "(base scene)".to_string(),
+        }
+    }
+
+    /// A readable summary per case: per method mean, median, p95 and max of
+    /// `e_tran` and `e_rot`; `ml`'s predicted RMS against the Monte Carlo RMS;
+    /// seating; failures. Fast-mode tables say so on every case.
+    pub fn summary(&self) -> String {
+        let mut out = String::new();
+        let fast = self.rows.iter().any(|r| r.mode == FAST_LABEL);
+        if fast {
+            let _ = writeln!(
+                out,
+                "FAST MODE, NOT SIMULATED: readings from the stand model and nominal FK, seating error drawn from \
+                 N(0, design.seating_sigma_m²) per axis; no contact physics, servo, teaching or as-built model error."
+            );
+        }
+        for case in self.case_indices() {
+            let rows: Vec<&TrialRow> = self.case_rows(case).collect();
+            let failed = rows.iter().filter(|r| r.status.starts_with("failed")).count();
+            let mode = rows.first().map(|r| r.mode.as_str()).unwrap_or_default();
+            let _ = writeln!(
+                out,
+                "\ncase {case}: {} [{mode}]: {} trials, {failed} failed",
+                self.case_label(case),
+                rows.len()
+            );
+            let _ = writeln!(
+                out,
+                "  {:<7} {:>5}  {:>9} {:>9} {:>9} {:>9}   {:>9} {:>9} {:>9} {:>9}",
+                "method", "n", "e_tran mm", "median", "p95", "max", "e_rot mrad", "median", "p95", "max"
+            );
+            for (m, method) in self.methods.iter().enumerate() {
+                let tran: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_tran_mm)).collect();
+                let rot: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_rot_mrad)).collect();
+                let (Some(t), Some(r)) = (Stats::of(&tran), Stats::of(&rot)) else {
+                    let _ = writeln!(out, "  {:<7} {:>5}  (no solution)", method.name(), 0);
+                    continue;
+                };
+                let _ = writeln!(
+                    out,
+                    "  {:<7} {:>5}  {:>9.4} {:>9.4} {:>9.4} {:>9.4}   {:>9.5} {:>9.5} {:>9.5} {:>9.5}",
+                    method.name(),
+                    tran.len(),
+                    t.mean,
+                    t.median,
+                    t.p95,
+                    t.max,
+                    r.mean,
+                    r.median,
+                    r.p95,
+                    r.max
+                );
+            }
+            if let Some(check) = self.ml_check(case) {
+                let _ = writeln!(
+                    out,
+                    "  ml predicted vs Monte Carlo: RMS e_tran {:.4} mm predicted, {:.4} mm observed (ratio {:.3}); \
+                     RMS e_rot {:.5} mrad predicted, {:.5} mrad observed (ratio {:.3})",
+                    check.predicted_tran_mm,
+                    check.observed_tran_mm,
+                    check.observed_tran_mm / check.predicted_tran_mm,
+                    check.predicted_rot_mrad,
+                    check.observed_rot_mrad,
+                    check.observed_rot_mrad / check.predicted_rot_mrad
+                );
+            }
+            let seating: Vec<f64> = rows.iter().filter_map(|r| r.seating_mean_mm).collect();
+            if let Some(s) = Stats::of(&seating) {
+                let _ = writeln!(out, "  seating error: mean {:.4} mm over contacts and trials", s.mean);
+            }
+            let mut notes: Vec<(&str, usize)> = Vec::new();
+            for status in rows.iter().filter(|r| r.status != "ok").map(|r| r.status.as_str()) {
+                match notes.iter_mut().find(|(text, _)| *text == status) {
+                    Some((_, count)) => *count += 1,
+                    None => notes.push((status, 1)),
+                }
+            }
+            for (text, count) in notes.iter().take(5) {
+                let _ = writeln!(out, "  {count} × {text}");
+            }
+            if notes.len() > 5 {
+                let _ = writeln!(
+                    out,
+                    "  … and {} other messages (see the status column)",
+                    notes.len() - 5
+                );
+            }
+        }
+        out
+    }
+
+    /// `ml`'s predicted RMS errors (root mean of the predicted variances)
+    /// against the RMS of the observed errors, for one case.
+    pub fn ml_check(&self, case: usize) -> Option<MlCheck> {
+        let slot = self.methods.iter().position(|m| *m == Method::Ml)?;
+        // (observed e_tran, predicted e_tran, observed e_rot, predicted e_rot)
+        let quads: Vec<[f64; 4]> = self
+            .case_rows(case)
+            .filter_map(|r| {
+                let e = r.methods[slot]?;
+                Some([e.e_tran_mm, r.ml_pred_tran_mm?, e.e_rot_mrad, r.ml_pred_rot_mrad?])
+            })
+            .collect();
+        if quads.is_empty() {
+            return None;
+        }
+        let rms = |i: usize| (quads.iter().map(|q| q[i].powi(2)).sum::<f64>() / quads.len() as f64).sqrt();
+        Some(MlCheck {
+            trials: quads.len(),
+            observed_tran_mm: rms(0),
+            predicted_tran_mm: rms(1),
+            observed_rot_mrad: rms(2),
+            predicted_rot_mrad: rms(3),
+        })
+    }
+}
+
+/// `ml`'s prediction against the Monte Carlo scatter of one case.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MlCheck {
+    /// Trials with an `ml` solution.
+    pub trials: usize,
+    /// RMS of the observed `e_tran`, mm.
+    pub observed_tran_mm: f64,
+    /// Root mean of the predicted `e_tran` variances, mm.
+    pub predicted_tran_mm: f64,
+    /// RMS of the observed `e_rot`, mrad.
+    pub observed_rot_mrad: f64,
+    /// Root mean of the predicted `e_rot` variances, mrad.
+    pub predicted_rot_mrad: f64,
+}
+
+/// Mean, median, 95th percentile and maximum of samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stats {
+    /// Mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// 95th percentile (linear interpolation between ranks).
+    pub p95: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl Stats {
+    /// Of the finite samples (None when there are none).
+    pub fn of(values: &[f64]) -> Option<Stats> {
+        let stats = super::plot::box_stats(values)?;
+        Some(Stats {
+            mean: stats.mean,
+            median: stats.median,
+            p95: stats.p95,
+            max: stats.max,
+        })
+    }
+}
+
+/// Merges shard tables (with the files they came from) into the table of the
+/// whole sweep: same columns, no trial twice, every trial present.
+pub fn merge(tables: &[(PathBuf, SweepTable)]) -> Result<SweepTable> {
+    let Some((first_path, first)) = tables.first() else {
+        return Err(Error::invalid("", "merge", "no results files given"));
+    };
+    let mut rows: Vec<(TrialRow, &Path)> = Vec::new();
+    for (path, table) in tables {
+        if table.columns() != first.columns() {
+            return Err(Error::invalid(
+                path,
+                "header",
+                format!(
+                    "its columns differ from {}'s: not shards of one sweep",
+                    first_path.display()
+                ),
+            ));
+        }
+        rows.extend(table.rows.iter().cloned().map(|r| (r, path.as_path())));
+    }
+    rows.sort_by_key(|(r, _)| (r.case, r.trial));
+    for pair in rows.windows(2) {
+        let ((a, a_path), (b, b_path)) = (&pair[0], &pair[1]);
+        if (a.case, a.trial) == (b.case, b.trial) {
+            return Err(Error::invalid(
+                b_path,
+                format!("case {} trial {}", b.case, b.trial),
+                format!(
+                    "also in {}: a shard was given twice or shards overlap",
+                    a_path.display()
+                ),
+            ));
+        }
+        if a.case == b.case && (a.values != b.values || a.mode != b.mode || a.scene != b.scene) {
+            return Err(Error::invalid(
+                b_path,
+                format!("case {}", b.case),
+                format!("its scene, mode or varied values differ from {}'s", a_path.display()),
+            ));
+        }
+    }
+    let table = SweepTable {
+        vary_keys: first.vary_keys.clone(),
+        methods: first.methods.clone(),
+        rows: rows.into_iter().map(|(r, _)| r).collect(),
+    };
+    let cases = table.case_indices();
+    if let Some(gap) = (0..cases.len()).find(|i| cases[*i] != *i) {
+        return Err(Error::invalid(
+            first_path,
+            format!("case {gap}"),
+            "no trial of this case in any file: a shard is missing",
+        ));
+    }
+    for case in cases {
+        let present: Vec<usize> = table.case_rows(case).map(|r| r.trial).collect();
+        let expected = table.case_rows(case).map(|r| r.trials_per_case).max().unwrap_or(0);
+        if present.len() != expected {
+            let missing: Vec<String> = (0..expected)
+                .filter(|t| !present.contains(t))
+                .take(5)
+                .map(|t| t.to_string())
+                .collect();
+            return Err(Error::invalid(
+                first_path,
+                format!("case {case}"),
+                format!(
+                    "{} of {expected} trials present (missing trials {}…): a shard is missing",
+                    present.len(),
+                    missing.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(table)
+}
+
+/// Box plots of `e_tran` and `e_rot` per case and method, as an SVG document.
+pub fn plot_svg(table: &SweepTable) -> String {
+    use super::plot::{BoxGroup, BoxSeries, Panel, box_plots_svg};
+    let panel = |title: &str, y_label: &str, value: &dyn Fn(&MethodErrors) -> f64| Panel {
+        title: title.to_string(),
+        y_label: y_label.to_string(),
+        groups: table
+            .case_indices()
+            .into_iter()
+            .map(|case| BoxGroup {
+                label: table.case_label(case),
+                series: table
+                    .methods
+                    .iter()
+                    .enumerate()
+                    .map(|(m, method)| BoxSeries {
+                        label: method.name().to_string(),
+                        values: table
+                            .case_rows(case)
+                            .filter_map(|r| r.methods[m].as_ref().map(value))
+                            .collect(),
+                    })
+                    .collect(),
+                markers: Vec::new(),
+            })
+            .collect(),
+    };
+    let scene = table.rows.first().map(|r| r.scene.as_str()).unwrap_or_default();
+    let mode = table.rows.first().map(|r| r.mode.as_str()).unwrap_or_default();
+    let subtitle = if mode == FAST_LABEL {
+        "FAST MODE, NOT SIMULATED: stand model + nominal FK, seating drawn from N(0, σ²); boxes q1–q3, whiskers p5–p95"
+            .to_string()
+    } else {
+        "physics episodes (rapier); boxes q1–q3, whiskers p5–p95, ◇ mean, ○ max".to_string()
+    };
+    box_plots_svg(
+        &format!("basecal sweep of {scene} [{mode}], {} trials", table.rows.len()),
+        &subtitle,
+        &[
+            panel("translation error e_tran", "e_tran (mm)", &|e| e.e_tran_mm),
+            panel("rotation error e_rot (the paper's metric)", "e_rot (mrad)", &|e| {
+                e.e_rot_mrad
+            }),
+        ],
+    )
+}
+
+/// Output files of a sweep or a merge.
+#[derive(Debug, Clone, Copy)]
+pub struct Outputs<'a> {
+    /// The results CSV.
+    pub csv: Option<&'a Path>,
+    /// The SVG box plots.
+    pub plot: Option<&'a Path>,
+    /// Replace existing files.
+    pub overwrite: bool,
+}
+
+impl Outputs<'_> {
+    /// Refuses, before any work, paths that exist (without `overwrite`) or sit in a missing folder.
+    pub fn check(&self) -> Result<()> {
+        for path in [self.csv, self.plot].into_iter().flatten() {
+            if path.exists() && !self.overwrite {
+                return Err(Error::invalid(
+                    path,
+                    "",
+                    "file exists; not overwriting it (pass --force to replace it)",
+                ));
+            }
+            let folder = path
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            if !folder.is_dir() {
+                return Err(Error::invalid(
+                    path,
+                    "",
+                    format!("the folder {} does not exist", folder.display()),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the table and its plot; returns lines saying where.
+    pub fn write(&self, table: &SweepTable) -> Result<String> {
+        let mut out = String::new();
+        if let Some(path) = self.csv {
+            crate::readings::write_new_file(path, &table.to_csv(), self.overwrite)?;
+            let _ = writeln!(out, "results written to {} ({} rows)", path.display(), table.rows.len());
+        }
+        if let Some(path) = self.plot {
+            crate::readings::write_new_file(path, &plot_svg(table), self.overwrite)?;
+            let _ = writeln!(out, "plot written to {}", path.display());
+        }
+        Ok(out)
+    }
+}
+
+/// `basecal sweep`: runs the sweep, writes its outputs, returns the summary.
+pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
+    outputs.check()?;
+    let (table, wall_s) = run_sweep(spec)?;
+    let mut out = String::new();
+    let shard = spec
+        .shard
+        .map(|s| format!(", shard {}/{}", s.index, s.count))
+        .unwrap_or_default();
+    let _ = writeln!(
+        out,
+        "sweep of {} [{}]: {} trials{shard} in {:.2} s wall with {} jobs ({:.1} trials/s)",
+        spec.scene_path.display(),
+        spec.mode.label(),
+        table.rows.len(),
+        wall_s,
+        spec.jobs,
+        table.rows.len() as f64 / wall_s.max(1e-9)
+    );
+    out.push_str(&table.summary());
+    out.push('\n');
+    out.push_str(&outputs.write(&table)?);
+    Ok(out)
+}
+
+/// `basecal merge`: reads shard results files, merges them, writes the
+/// outputs, returns the summary.
+pub fn merge_command(inputs: &[PathBuf], outputs: &Outputs) -> Result<String> {
+    outputs.check()?;
+    let tables = inputs
+        .iter()
+        .map(|path| {
+            let text = std::fs::read_to_string(path).map_err(|error| Error::Io {
+                path: path.clone(),
+                error,
+            })?;
+            Ok((path.clone(), SweepTable::from_csv(&text, path)?))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let table = merge(&tables)?;
+    let mut out = format!("merged {} files: {} trials\n", inputs.len(), table.rows.len());
+    out.push_str(&table.summary());
+    out.push('\n');
+    out.push_str(&outputs.write(&table)?);
+    Ok(out)
+}
