@@ -110,6 +110,28 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// The error budget of a scene: each source's contribution to e_tran and e_rot, largest first.
+    Budget {
+        /// The scene file.
+        scene: PathBuf,
+        /// Change a scene key, e.g. `sensors.angle.sigma=1e-5` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+        set: Vec<Override>,
+        /// Also run N physics episodes per source with only that source on.
+        #[arg(long, value_name = "N")]
+        physics: Option<usize>,
+        /// Worker threads for the physics episodes (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Check a stand design: stand ranges, reach, singularity, collisions, predicted accuracy; exit 1 if one fails.
+    Design {
+        /// The scene file.
+        scene: PathBuf,
+        /// Change a scene key, e.g. `contacts.*.rod_length_m=0.3` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+        set: Vec<Override>,
+    },
     /// Print the tip pose of a URDF chain at the given joint values (rad, m).
     Fk {
         /// The URDF file.
@@ -193,7 +215,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 mode: if fast { Mode::Fast } else { Mode::Physics },
                 methods: method.map_or(Method::ALL.to_vec(), |m| vec![m]),
                 shard,
-                jobs: jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from)),
+                jobs: jobs.unwrap_or_else(default_jobs),
                 progress: true,
             };
             let outputs = Outputs {
@@ -216,6 +238,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             print!("{}", merge_command(&inputs, &outputs)?);
         }
+        Command::Budget {
+            scene,
+            set,
+            physics,
+            jobs,
+        } => {
+            let jobs = jobs.unwrap_or_else(default_jobs);
+            print!("{}", basecal::study::budget::budget_command(&scene, &set, physics, jobs)?);
+        }
+        Command::Design { scene, set } => {
+            let (text, failed) = basecal::study::design::design_command(&scene, &set)?;
+            print!("{text}");
+            if failed > 0 {
+                anyhow::bail!("{}: {failed} design checks failed", scene.display());
+            }
+        }
         Command::Fk { urdf, tip, joints } => {
             let model = load_chain(&urdf, &tip)?;
             let pose = model
@@ -226,6 +264,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// Every core this process may use.
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, usize::from)
 }
 
 fn main() -> ExitCode {

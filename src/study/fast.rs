@@ -24,15 +24,17 @@ pub const FAST_LABEL: &str = "fast (not simulated)";
 
 /// One planned contact, prepared once.
 #[derive(Debug, Clone)]
-struct PreparedContact {
-    robot: usize,
-    reading: CupReading,
+pub struct PreparedContact {
+    /// Robot index in the scene.
+    pub robot: usize,
+    /// The planned (true) stand readings.
+    pub reading: CupReading,
     /// Seat point in the robot's base frame, m.
-    seat_base_m: Vector3<f64>,
+    pub seat_base_m: Vector3<f64>,
     /// Cup axis (out of the cup) in the robot's base frame.
-    axis_base: Vector3<f64>,
-    /// Joints with the tip exactly on the seat point.
-    nominal_joints: Vec<f64>,
+    pub axis_base: Vector3<f64>,
+    /// Joints (nominal model) with the tip exactly on the seat point.
+    pub nominal_joints: Vec<f64>,
 }
 
 /// A scene prepared for fast trials.
@@ -145,6 +147,26 @@ impl FastModel {
             joint_model: scene.sensors.joint,
             stand_models: [scene.sensors.laser, scene.sensors.angle, scene.sensors.displacement],
         })
+    }
+
+    /// The prepared contacts, in plan order.
+    pub fn contacts(&self) -> &[PreparedContact] {
+        &self.contacts
+    }
+
+    /// Noise-free readings: the planned stand readings and the joints with the tip on each seat point.
+    pub fn exact_readings(&self, scene: &Scene) -> Readings {
+        let mut readings = self.template.clone();
+        readings.contacts = self
+            .contacts
+            .iter()
+            .map(|c| Contact {
+                robot: scene.robots[c.robot].name.clone(),
+                reading: c.reading,
+                measurement: Measurement::Joints(c.nominal_joints.clone()),
+            })
+            .collect();
+        readings
     }
 
     /// An empty readings value to fill with [`Self::fill`] (robots, stand, σ and truth set).

@@ -5,3 +5,5 @@ pub mod fast;
 pub mod overrides;
 pub mod plot;
 pub mod sweep;
+pub mod budget;
+pub mod design;

@@ -101,25 +101,12 @@ pub struct SweepSpec {
 pub struct Case {
     /// Index in case-major order (the last `--vary` changes fastest).
     pub index: usize,
-    /// The value of every varied key.
-    pub values: Vec<Override>,
+    /// The value of every varied key, as typed.
+    pub values: Vec<String>,
     /// The scene with `--set` and these values applied.
     pub scene: Scene,
-}
-
-impl Case {
-    /// `key=value key=value`, or `(base scene)` when nothing is varied.
-    pub fn label(&self) -> String {
-        if self.values.is_empty() {
-            "(base scene)".to_string()
-        } else {
-            self.values
-                .iter()
-                .map(ToString::to_string)
-                .collect::<Vec<_>>()
-                .join(" ")
-        }
-    }
+    /// Solver weights to use instead of the scene's (physics trials; the budget pins them).
+    pub solver_sigma: Option<crate::readings::Sigma>,
 }
 
 /// The cases of a sweep, each scene validated (errors name the `--set`/`--vary` value).
@@ -144,7 +131,12 @@ pub fn cases(spec: &SweepSpec) -> Result<Vec<Case>> {
             let mut all = spec.overrides.clone();
             all.extend(values.iter().cloned());
             let scene = load_scene_with(&spec.scene_path, &all, PlanRanges::Check)?;
-            Ok(Case { index, values, scene })
+            Ok(Case {
+                index,
+                values: values.iter().map(|v| v.raw.clone()).collect(),
+                scene,
+                solver_sigma: None,
+            })
         })
         .collect()
 }
@@ -246,7 +238,7 @@ fn row_of(
         trial,
         trials_per_case: spec.trials,
         seed,
-        values: case.values.iter().map(|v| v.raw.clone()).collect(),
+        values: case.values.clone(),
         methods: vec![None; spec.methods.len()],
         ml_pred_tran_mm: None,
         ml_pred_rot_mrad: None,
@@ -299,8 +291,12 @@ fn solve_all(readings: &Readings, methods: &[Method]) -> Vec<Result<Solution>> {
         .collect()
 }
 
-fn physics_trial(scene: &Scene, seed: u64, methods: &[Method]) -> Result<TrialOutcome> {
-    let episode = run_episode(scene, seed, &mut NoObserver)?;
+fn physics_trial(case: &Case, seed: u64, methods: &[Method]) -> Result<TrialOutcome> {
+    let scene = &case.scene;
+    let mut episode = run_episode(scene, seed, &mut NoObserver)?;
+    if let Some(sigma) = case.solver_sigma {
+        episode.readings.sigma = sigma.to_entry();
+    }
     let readings = Readings::from_file(&episode.readings, &scene.path, Path::new("."))?;
     Ok(TrialOutcome {
         solutions: solve_all(&readings, methods),
@@ -325,13 +321,19 @@ fn fast_trial(
 
 /// Runs a sweep (or its shard); returns the table and the wall time, s.
 pub fn run_sweep(spec: &SweepSpec) -> Result<(SweepTable, f64)> {
+    let cases = cases(spec)?;
+    let vary_keys = spec.varies.iter().map(|v| v.key.clone()).collect();
+    run_cases(spec, &cases, vary_keys)
+}
+
+/// Runs given cases (the trial count, mode, methods, shard and jobs of `spec`).
+pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Result<(SweepTable, f64)> {
     if spec.trials == 0 {
         return Err(Error::invalid(&spec.scene_path, "--trials", "must be at least 1"));
     }
     if spec.jobs == 0 {
         return Err(Error::invalid(&spec.scene_path, "--jobs", "must be at least 1"));
     }
-    let cases = cases(spec)?;
     let fast_models = match spec.mode {
         Mode::Fast => cases
             .iter()
@@ -374,7 +376,7 @@ pub fn run_sweep(spec: &SweepSpec) -> Result<(SweepTable, f64)> {
                     let seed = trial_seed(case.scene.seed, trial);
                     let trial_started = Instant::now();
                     let outcome = match spec.mode {
-                        Mode::Physics => physics_trial(&case.scene, seed, &spec.methods),
+                        Mode::Physics => physics_trial(case, seed, &spec.methods),
                         Mode::Fast => fast_trial(
                             &case.scene,
                             &fast_models[case_index],
@@ -394,7 +396,7 @@ pub fn run_sweep(spec: &SweepSpec) -> Result<(SweepTable, f64)> {
     let wall_s = started.elapsed().as_secs_f64();
     Ok((
         SweepTable {
-            vary_keys: spec.varies.iter().map(|v| v.key.clone()).collect(),
+            vary_keys,
             methods: spec.methods.clone(),
             rows,
         },

@@ -95,7 +95,8 @@ pub struct ContactOutcome {
     pub seat_world_m: Vector3<f64>,
     /// The point the robot was taught (world, m).
     pub taught_world_m: Vector3<f64>,
-    /// Normal force of the cup on the needle, N.
+    /// Normal force of the cup on the needle, N (mean over the last
+    /// settle window of steps: the force chatters from step to step).
     pub contact_force_n: f64,
     /// Time from the start of the descent to the reading, s.
     pub settle_time_s: f64,
@@ -431,14 +432,19 @@ impl Runner<'_> {
         let needed = self.steps_for(sim.settle_time_s);
         let limit = self.steps_for(sim.watchdog_s);
         let mut history = std::collections::VecDeque::with_capacity(SETTLE_WINDOW_STEPS + 1);
+        // The contact force chatters from step to step (a ball in a faceted
+        // cone): the reading is its mean over the settle window.
+        let mut forces = std::collections::VecDeque::with_capacity(SETTLE_WINDOW_STEPS + 1);
         let mut still = 0;
         let mut settled = false;
         let mut speed = f64::INFINITY;
         for _ in 0..limit {
             self.step(index, Phase::Settle)?;
             history.push_back(self.world.tip_pose(robot).translation.vector);
+            forces.push_back(self.world.needle_force_n(robot));
             if history.len() > SETTLE_WINDOW_STEPS {
                 history.pop_front();
+                forces.pop_front();
             }
             if let (Some(first), Some(last)) = (history.front(), history.back())
                 && history.len() == SETTLE_WINDOW_STEPS
@@ -465,7 +471,7 @@ impl Runner<'_> {
                 ),
             ));
         }
-        let contact_force_n = self.world.needle_force_n(robot);
+        let contact_force_n = forces.iter().sum::<f64>() / forces.len().max(1) as f64;
         if contact_force_n <= 0.0 {
             return Err(contact_error(
                 index,

@@ -178,8 +178,9 @@ fn mass_properties(description: &LinkDescription, body_from_link: &NaPose) -> Ma
         .transform_by(&to_pose(body_from_link))
 }
 
-/// Moves a multibody whose coordinates are all zero to `q` (its moving
-/// joints in order), after settling its root type (fixed roots add no DOF).
+/// Adds `q` to a multibody's coordinates (its moving joints in order; from
+/// all zero, this moves it to `q`), after settling its root type (fixed
+/// roots add no DOF).
 fn set_coordinates(multibody: &mut Multibody, bodies: &RigidBodySet, q: &[f64]) {
     multibody.forward_kinematics(bodies, true);
     let root_dofs = multibody.ndofs().saturating_sub(q.len());
@@ -758,6 +759,21 @@ impl TwinWorld {
     /// Changes an arm's servo stiffness and damping (targets unchanged until the next command).
     pub fn set_arm_gains(&mut self, arm: usize, gains: (f64, f64)) {
         self.arms[arm].gains = gains;
+    }
+
+    /// Moves an arm to joint coordinates `q` at once (no dynamics) and sets
+    /// its servo targets there, for static checks of a pose.
+    pub fn teleport_arm(&mut self, arm: usize, q: &[f64]) {
+        let current = self.arm_joints(arm);
+        let delta: Vec<f64> = q.iter().zip(&current).map(|(a, b)| a - b).collect();
+        if let Some(&first) = self.arms[arm].joints.first()
+            && let Some(link_id) = self.multibody_joints.rigid_body_link(self.bodies_of_joint(first))
+            && let Some(multibody) = self.multibody_joints.get_multibody_mut(link_id.multibody)
+        {
+            set_coordinates(multibody, &self.bodies, &delta);
+            multibody.update_rigid_bodies(&mut self.bodies, true);
+        }
+        self.set_arm_targets(arm, q);
     }
 
     /// The world pose of an arm's needle tip centre.

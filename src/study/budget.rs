@@ -1,0 +1,512 @@
+//! The error budget: how much each error source contributes to `e_tran`
+//! and `e_rot` of the `ml` answer.
+//!
+//! From the covariance (always): the `ml` estimate is linearised at the
+//! noise-free readings of the planned contacts, `∂p/∂u` by central
+//! differences of full `ml` solves (`p` = x, y, z, roll, pitch, yaw of
+//! `reference_from_robot`, `u` every reading and the seated tip), with the
+//! weights the solver uses (the scene's sensor models, `design.seating_sigma_m`).
+//! A random source contributes `sqrt(Σᵢ σᵢ²·|∂p_xyz/∂uᵢ|²)` to the RMS
+//! `e_tran` (and likewise `e_rot`); the sources' squares add up to `ml`'s own
+//! predicted variance. The robot model error (the scene's as-built
+//! deviations) is systematic: its row is the error of the answer from the
+//! as-built robots' exact readings.
+//!
+//! From physics (`--physics N`): N episodes per source with only that source
+//! on (every other sensor exact, no teaching error, robots as nominal),
+//! solved with the same weights, next to a floor with every source off.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::Vector6;
+
+use super::fast::{FastModel, fast_sigma};
+use super::overrides::{Override, load_scene_with};
+use super::sweep::{Case, Mode, SweepSpec, run_cases};
+use crate::error::{Error, Result};
+use crate::pose::{rpy_from_rotation, wrap_angle_rad};
+use crate::readings::{Measurement, Readings};
+use crate::scene::{PlanRanges, Scene, SensorFile};
+use crate::solve::{Method, SolveOptions, solve};
+use crate::stand::CupReading;
+use crate::twin::needle_joints;
+
+/// An error source of the budget.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// Every robot's joint encoders (`sensors.joint`).
+    Encoders,
+    /// The laser range finder on the rail (`sensors.laser`).
+    Laser,
+    /// The pivot's angle sensor (`sensors.angle`).
+    AngleSensor,
+    /// The rod's displacement sensor (`sensors.displacement`).
+    DisplacementSensor,
+    /// Where the needle seats in the cup (fast: `design.seating_sigma_m`; physics: `teaching_error_m` through the cup).
+    Seating,
+    /// The robots as built against their nominal URDF (`robots.as_built`).
+    RobotModel,
+}
+
+impl Source {
+    /// Every source, in the order of the issue that asked for them.
+    pub const ALL: [Source; 6] = [
+        Source::Encoders,
+        Source::Laser,
+        Source::AngleSensor,
+        Source::DisplacementSensor,
+        Source::Seating,
+        Source::RobotModel,
+    ];
+
+    /// A readable name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Source::Encoders => "joint encoders",
+            Source::Laser => "laser (rail)",
+            Source::AngleSensor => "angle sensor",
+            Source::DisplacementSensor => "displacement sensor",
+            Source::Seating => "teaching/seating",
+            Source::RobotModel => "robot model error",
+        }
+    }
+}
+
+/// Physics trials of one source (or of none, or of all).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicsContribution {
+    /// RMS `e_tran` over the episodes, mm.
+    pub tran_rms_mm: f64,
+    /// RMS `e_rot` over the episodes, mrad.
+    pub rot_rms_mrad: f64,
+    /// Episodes solved.
+    pub trials: usize,
+    /// Episodes that failed (not in the RMS).
+    pub failed: usize,
+}
+
+/// One source's row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contribution {
+    /// The source.
+    pub source: Source,
+    /// Its contribution to the RMS `e_tran` (systematic: the error itself), mm.
+    pub tran_mm: f64,
+    /// Its contribution to the RMS `e_rot`, mrad.
+    pub rot_mrad: f64,
+    /// A fixed error rather than a spread.
+    pub systematic: bool,
+    /// With `--physics`: the episodes with only this source on.
+    pub physics: Option<PhysicsContribution>,
+}
+
+/// The budget of one located robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Budget {
+    /// Scene name.
+    pub scene: String,
+    /// The reference robot.
+    pub reference: String,
+    /// The located robot.
+    pub robot: String,
+    /// The seating σ the covariance assumes, m.
+    pub seating_sigma_m: f64,
+    /// One row per source, largest first.
+    pub rows: Vec<Contribution>,
+    /// `ml`'s own predicted RMS `e_tran` at the exact readings, mm (equals the random rows' root sum of squares).
+    pub ml_predicted_tran_mm: f64,
+    /// `ml`'s own predicted RMS `e_rot`, mrad.
+    pub ml_predicted_rot_mrad: f64,
+    /// With `--physics`: every source off.
+    pub physics_floor: Option<PhysicsContribution>,
+    /// With `--physics`: the scene as it is.
+    pub physics_all: Option<PhysicsContribution>,
+}
+
+impl Budget {
+    /// Root sum of squares of every row (random and systematic), mm and mrad.
+    pub fn total(&self) -> (f64, f64) {
+        let tran = self.rows.iter().map(|r| r.tran_mm.powi(2)).sum::<f64>().sqrt();
+        let rot = self.rows.iter().map(|r| r.rot_mrad.powi(2)).sum::<f64>().sqrt();
+        (tran, rot)
+    }
+}
+
+/// `[x, y, z, roll, pitch, yaw]` of `ml`'s `reference_from_robot`, and its predicted RMS (mm, mrad).
+fn estimate(readings: &Readings, robot: &str) -> Result<(Vector6<f64>, f64, f64)> {
+    let solution = solve(readings, Method::Ml, &SolveOptions::default())?;
+    let transform = solution
+        .transforms
+        .iter()
+        .find(|t| t.robot == robot)
+        .ok_or_else(|| Error::invalid(&readings.path, "robots", format!("'{robot}' was not located")))?;
+    let pose = transform.reference_from_robot;
+    let t = pose.translation.vector;
+    let rpy = rpy_from_rotation(&pose.rotation);
+    let (tran, rot) = transform.std.map_or((0.0, 0.0), |s| {
+        let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        (norm(s.xyz_m) * 1e3, norm(s.rpy_rad) * 1e3)
+    });
+    Ok((Vector6::new(t.x, t.y, t.z, rpy[0], rpy[1], rpy[2]), tran, rot))
+}
+
+/// `a − b` with the angles wrapped.
+fn difference(a: &Vector6<f64>, b: &Vector6<f64>) -> Vector6<f64> {
+    let mut d = a - b;
+    for i in 3..6 {
+        d[i] = wrap_angle_rad(d[i]);
+    }
+    d
+}
+
+/// `∂p/∂u` of one reading element by central differences.
+fn response(
+    base: &Readings,
+    robot: &str,
+    step: f64,
+    perturb: &dyn Fn(&mut Readings, f64) -> Result<()>,
+) -> Result<Vector6<f64>> {
+    let mut plus = base.clone();
+    perturb(&mut plus, step)?;
+    let mut minus = base.clone();
+    perturb(&mut minus, -step)?;
+    let (p_plus, _, _) = estimate(&plus, robot)?;
+    let (p_minus, _, _) = estimate(&minus, robot)?;
+    Ok(difference(&p_plus, &p_minus) / (2.0 * step))
+}
+
+fn joints_of(readings: &mut Readings, contact: usize) -> Option<&mut Vec<f64>> {
+    match &mut readings.contacts[contact].measurement {
+        Measurement::Joints(q) => Some(q),
+        Measurement::Tip(_) => None,
+    }
+}
+
+/// The covariance part of the budget, for every located robot.
+pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
+    let model = FastModel::new(scene)?;
+    let base = model.exact_readings(scene);
+    let sigma = base.sigma;
+    let mut budgets = Vec::new();
+    for (robot_index, located) in scene.robots.iter().enumerate() {
+        if robot_index == scene.reference {
+            continue;
+        }
+        let robot = located.name.as_str();
+        let (truth_p, predicted_tran, predicted_rot) = estimate(&base, robot)?;
+        // Σ σᵢ²·|∂p/∂uᵢ|² split into translation and rotation, per source.
+        let mut sums = [[0.0f64; 2]; 6];
+        let mut add = |source: Source, sigma_i: f64, r: &Vector6<f64>| {
+            let slot = &mut sums[source as usize];
+            slot[0] += (sigma_i * r.fixed_rows::<3>(0).norm()).powi(2);
+            slot[1] += (sigma_i * r.fixed_rows::<3>(3).norm()).powi(2);
+        };
+        for (i, contact) in model.contacts().iter().enumerate() {
+            let chain = &scene.robots[contact.robot].nominal.chain;
+            for (j, (joint, value)) in chain.joints.iter().zip(&contact.nominal_joints).enumerate() {
+                let perturb = |r: &mut Readings, h: f64| {
+                    if let Some(q) = joints_of(r, i) {
+                        q[j] += h;
+                    }
+                    Ok(())
+                };
+                let r = response(&base, robot, 1e-6, &perturb)?;
+                add(Source::Encoders, sigma.joint_at(joint.kind, *value), &r);
+            }
+            let stand_elements: &[(Source, f64, usize)] = match contact.reading {
+                CupReading::Slide { .. } => &[(Source::Laser, sigma.stand.slide_m, 0)],
+                CupReading::Rod { .. } => &[
+                    (Source::Laser, sigma.stand.slide_m, 0),
+                    (Source::AngleSensor, sigma.stand.rod_angle_rad, 1),
+                    (Source::DisplacementSensor, sigma.stand.rod_length_m, 2),
+                ],
+            };
+            for &(source, sigma_i, element) in stand_elements {
+                let perturb = |r: &mut Readings, h: f64| {
+                    r.contacts[i].reading = match r.contacts[i].reading {
+                        CupReading::Slide { slide_m } => CupReading::Slide { slide_m: slide_m + h },
+                        CupReading::Rod {
+                            slide_m,
+                            rod_angle_rad,
+                            rod_length_m,
+                        } => {
+                            let mut v = [slide_m, rod_angle_rad, rod_length_m];
+                            v[element] += h;
+                            CupReading::Rod {
+                                slide_m: v[0],
+                                rod_angle_rad: v[1],
+                                rod_length_m: v[2],
+                            }
+                        }
+                    };
+                    Ok(())
+                };
+                let r = response(&base, robot, 1e-6, &perturb)?;
+                add(source, sigma_i, &r);
+            }
+            for axis in 0..3 {
+                let perturb = |r: &mut Readings, h: f64| {
+                    let mut target = contact.seat_base_m;
+                    target[axis] += h;
+                    let q = needle_joints(chain, &target, &contact.axis_base, &contact.nominal_joints)?;
+                    if let Some(joints) = joints_of(r, i) {
+                        *joints = q;
+                    }
+                    Ok(())
+                };
+                let r = response(&base, robot, 1e-5, &perturb)?;
+                add(Source::Seating, sigma.seat_m, &r);
+            }
+        }
+        // The robot model error: the answer from the as-built robots' exact readings.
+        let mut as_built = base.clone();
+        for (i, contact) in model.contacts().iter().enumerate() {
+            let scene_robot = &scene.robots[contact.robot];
+            let q = needle_joints(
+                &scene_robot.as_built,
+                &contact.seat_base_m,
+                &contact.axis_base,
+                &contact.nominal_joints,
+            )
+            .map_err(|e| {
+                Error::invalid(
+                    &scene.path,
+                    format!("contacts[{i}]"),
+                    format!("the as-built '{}' cannot reach the seat point: {e}", scene_robot.name),
+                )
+            })?;
+            if let Some(joints) = joints_of(&mut as_built, i) {
+                *joints = q;
+            }
+        }
+        let (as_built_p, _, _) = estimate(&as_built, robot)?;
+        let bias = difference(&as_built_p, &truth_p);
+        sums[Source::RobotModel as usize] = [
+            bias.fixed_rows::<3>(0).norm_squared(),
+            bias.fixed_rows::<3>(3).norm_squared(),
+        ];
+        let rows = Source::ALL
+            .into_iter()
+            .map(|source| Contribution {
+                source,
+                tran_mm: sums[source as usize][0].sqrt() * 1e3,
+                rot_mrad: sums[source as usize][1].sqrt() * 1e3,
+                systematic: source == Source::RobotModel,
+                physics: None,
+            })
+            .collect();
+        budgets.push(Budget {
+            scene: scene.name.clone(),
+            reference: scene.robots[scene.reference].name.clone(),
+            robot: robot.to_string(),
+            seating_sigma_m: sigma.seat_m,
+            rows,
+            ml_predicted_tran_mm: predicted_tran,
+            ml_predicted_rot_mrad: predicted_rot,
+            physics_floor: None,
+            physics_all: None,
+        });
+    }
+    for budget in &mut budgets {
+        sort_rows(budget);
+    }
+    Ok(budgets)
+}
+
+fn sort_rows(budget: &mut Budget) {
+    let key = |c: &Contribution| c.physics.map_or(c.tran_mm, |p| p.tran_rms_mm);
+    budget.rows.sort_by(|a, b| key(b).total_cmp(&key(a)));
+}
+
+/// The scene with every source off (exact sensors, no teaching error, robots as nominal).
+pub fn all_sources_off(scene: &Scene) -> Scene {
+    let mut quiet = scene.clone();
+    quiet.sensors.joint = SensorFile::default();
+    quiet.sensors.laser = SensorFile::default();
+    quiet.sensors.angle = SensorFile::default();
+    quiet.sensors.displacement = SensorFile::default();
+    quiet.teaching_error_m = 0.0;
+    for robot in &mut quiet.robots {
+        robot.as_built = robot.nominal.chain.clone();
+    }
+    quiet
+}
+
+/// The scene with only `source` on, as in `scene`.
+pub fn only_source(scene: &Scene, source: Source) -> Scene {
+    let mut only = all_sources_off(scene);
+    match source {
+        Source::Encoders => only.sensors.joint = scene.sensors.joint,
+        Source::Laser => only.sensors.laser = scene.sensors.laser,
+        Source::AngleSensor => only.sensors.angle = scene.sensors.angle,
+        Source::DisplacementSensor => only.sensors.displacement = scene.sensors.displacement,
+        Source::Seating => only.teaching_error_m = scene.teaching_error_m,
+        Source::RobotModel => {
+            for (robot, original) in only.robots.iter_mut().zip(&scene.robots) {
+                robot.as_built = original.as_built.clone();
+            }
+        }
+    }
+    only
+}
+
+/// Adds the physics columns: `trials` episodes per source, with only that
+/// source on, plus every source off and the scene as it is.
+pub fn add_physics(scene: &Scene, budgets: &mut [Budget], trials: usize, jobs: usize, progress: bool) -> Result<()> {
+    let weights = fast_sigma(scene);
+    let mut cases = vec![
+        ("none".to_string(), all_sources_off(scene)),
+        ("all".to_string(), scene.clone()),
+    ];
+    cases.extend(
+        Source::ALL
+            .into_iter()
+            .map(|source| (source.name().to_string(), only_source(scene, source))),
+    );
+    let cases: Vec<Case> = cases
+        .into_iter()
+        .enumerate()
+        .map(|(index, (label, scene))| Case {
+            index,
+            values: vec![label],
+            scene,
+            solver_sigma: Some(weights),
+        })
+        .collect();
+    let spec = SweepSpec {
+        scene_path: scene.path.clone(),
+        overrides: Vec::new(),
+        varies: Vec::new(),
+        trials,
+        mode: Mode::Physics,
+        methods: vec![Method::Ml],
+        shard: None,
+        jobs,
+        progress,
+    };
+    let (table, _) = run_cases(&spec, &cases, vec!["source".to_string()])?;
+    let contribution = |case: usize| {
+        let rows: Vec<_> = table.case_rows(case).collect();
+        let solved: Vec<_> = rows.iter().filter_map(|r| r.methods[0]).collect();
+        let rms = |f: &dyn Fn(&super::sweep::MethodErrors) -> f64| {
+            (solved.iter().map(|e| f(e).powi(2)).sum::<f64>() / solved.len().max(1) as f64).sqrt()
+        };
+        PhysicsContribution {
+            tran_rms_mm: rms(&|e| e.e_tran_mm),
+            rot_rms_mrad: rms(&|e| e.e_rot_mrad),
+            trials: solved.len(),
+            failed: rows.len() - solved.len(),
+        }
+    };
+    for budget in budgets.iter_mut() {
+        budget.physics_floor = Some(contribution(0));
+        budget.physics_all = Some(contribution(1));
+        for row in &mut budget.rows {
+            let case = 2 + Source::ALL.iter().position(|s| *s == row.source).unwrap_or(0);
+            row.physics = Some(contribution(case));
+        }
+        sort_rows(budget);
+    }
+    Ok(())
+}
+
+/// The budget as a Markdown table with the dominant source named.
+pub fn to_text(budget: &Budget) -> String {
+    let mut out = String::new();
+    let physics = budget.physics_floor.is_some();
+    let _ = writeln!(
+        out,
+        "error budget of {}: {} in {}'s frame, ml linearised at the planned contacts \
+         (weights: the scene's sensor models, seating σ {:.4} mm per axis)\n",
+        budget.scene,
+        budget.robot,
+        budget.reference,
+        budget.seating_sigma_m * 1e3
+    );
+    if physics {
+        let n = budget.physics_all.map_or(0, |p| p.trials + p.failed);
+        let _ = writeln!(
+            out,
+            "| source | e_tran mm (covariance) | e_rot mrad (covariance) | e_tran mm RMS (physics, {n} episodes, only this source) | e_rot mrad RMS (physics) |"
+        );
+        let _ = writeln!(out, "|---|---:|---:|---:|---:|");
+    } else {
+        let _ = writeln!(out, "| source | e_tran mm | e_rot mrad |");
+        let _ = writeln!(out, "|---|---:|---:|");
+    }
+    let physics_cells = |p: Option<PhysicsContribution>| match p {
+        Some(p) if p.trials == 0 => format!(" – | – ({} failed) |", p.failed),
+        Some(p) if p.failed > 0 => format!(
+            " {:.4} | {:.5} ({} failed) |",
+            p.tran_rms_mm, p.rot_rms_mrad, p.failed
+        ),
+        Some(p) => format!(" {:.4} | {:.5} |", p.tran_rms_mm, p.rot_rms_mrad),
+        None => String::new(),
+    };
+    for row in &budget.rows {
+        let kind = if row.systematic { " (systematic)" } else { "" };
+        let _ = writeln!(
+            out,
+            "| {}{kind} | {:.4} | {:.5} |{}",
+            row.source.name(),
+            row.tran_mm,
+            row.rot_mrad,
+            physics_cells(row.physics)
+        );
+    }
+    let (tran, rot) = budget.total();
+    let _ = writeln!(
+        out,
+        "| total (root sum of squares) | {tran:.4} | {rot:.5} |{}",
+        physics_cells(budget.physics_all).replace(" |", " (the scene as is) |")
+    );
+    if physics {
+        let _ = writeln!(
+            out,
+            "| physics floor (every source off) | | |{}",
+            physics_cells(budget.physics_floor)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nml's own prediction at these readings: RMS e_tran {:.4} mm, RMS e_rot {:.5} mrad (the random rows' root sum of squares).",
+        budget.ml_predicted_tran_mm, budget.ml_predicted_rot_mrad
+    );
+    if let Some(top) = budget.rows.first() {
+        let share = if physics {
+            let p = top.physics.map_or(0.0, |p| p.tran_rms_mm.powi(2));
+            let all: f64 = budget
+                .rows
+                .iter()
+                .filter_map(|r| r.physics.map(|p| p.tran_rms_mm.powi(2)))
+                .sum();
+            p / all.max(1e-300)
+        } else {
+            top.tran_mm.powi(2) / tran.powi(2).max(1e-300)
+        };
+        let _ = writeln!(
+            out,
+            "dominant source of e_tran: {} ({:.0}% of the sum of squares{})",
+            top.source.name(),
+            share * 100.0,
+            if physics { ", physics" } else { ", covariance" }
+        );
+    }
+    out
+}
+
+/// `basecal budget`: the budget of a scene (with `--set` changes), optionally with physics.
+pub fn budget_command(
+    scene_path: &Path,
+    overrides: &[Override],
+    physics_trials: Option<usize>,
+    jobs: usize,
+) -> Result<String> {
+    let scene = load_scene_with(scene_path, overrides, PlanRanges::Check)?;
+    let mut budgets = linear_budget(&scene)?;
+    if let Some(trials) = physics_trials {
+        add_physics(&scene, &mut budgets, trials, jobs, true)?;
+    }
+    Ok(budgets.iter().map(to_text).collect::<Vec<_>>().join("\n"))
+}

@@ -1,0 +1,279 @@
+//! `basecal design`: checks a stand design before it is built.
+//!
+//! Per planned contact: the stand pose lies within the rail travel and the
+//! rod's angle and length ranges; the robot reaches the seat point and the
+//! approach point above it (nominal IK, the controllers' needle
+//! orientation) with every joint at least `design.min_joint_margin` inside
+//! its limits; the tip position Jacobian's smallest singular value is at
+//! least `design.min_singular_value_m` (distance from a singularity); no arm
+//! link overlaps the stand or a cup at the contact and approach poses (the
+//! twin's rapier world, posed without dynamics). Then the predicted accuracy
+//! (the budget's root sum of squares, random and systematic) against
+//! `design.target_e_tran_m` and `design.target_e_rot_rad`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use super::budget::linear_budget;
+use super::fast::seat_in_base;
+use super::overrides::{Override, load_scene_with};
+use crate::error::Result;
+use crate::scene::{PlanRanges, Scene};
+use crate::stand::CupReading;
+use crate::twin::needle_joints;
+use crate::twin::world::TwinWorld;
+
+/// The outcome of one check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Verdict {
+    /// Passed.
+    Pass,
+    /// Failed: the design needs a change.
+    Fail,
+    /// Not checked (no target, or an earlier check failed).
+    Skip,
+}
+
+impl Verdict {
+    fn tag(&self) -> &'static str {
+        match self {
+            Verdict::Pass => "PASS",
+            Verdict::Fail => "FAIL",
+            Verdict::Skip => "SKIP",
+        }
+    }
+}
+
+/// One check and what it found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Check {
+    /// What is checked, e.g. `contacts[2] scara rod: reach`.
+    pub subject: String,
+    /// Pass, fail or skip.
+    pub verdict: Verdict,
+    /// The numbers behind it.
+    pub detail: String,
+}
+
+fn check(subject: &str, pass: bool, detail: String) -> Check {
+    Check {
+        subject: subject.to_string(),
+        verdict: if pass { Verdict::Pass } else { Verdict::Fail },
+        detail,
+    }
+}
+
+/// The joint closest to its limits: (joint index, margin in rad or m).
+fn joint_margin(scene: &Scene, robot: usize, q: &[f64]) -> (usize, f64) {
+    scene.robots[robot]
+        .nominal
+        .chain
+        .joints
+        .iter()
+        .zip(q)
+        .map(|(joint, value)| (value - joint.lower).min(joint.upper - value))
+        .enumerate()
+        .fold((0, f64::INFINITY), |best, (i, m)| if m < best.1 { (i, m) } else { best })
+}
+
+/// Runs every check of a scene's design.
+pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
+    let design = scene.design;
+    let mut checks = Vec::new();
+    let mut last: Vec<Vec<f64>> = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
+    let mut all_reachable = true;
+    for (index, planned) in scene.contacts.iter().enumerate() {
+        let robot = &scene.robots[planned.robot];
+        let subject = format!(
+            "contacts[{index}] {} {} cup",
+            robot.name,
+            planned.reading.cup_name()
+        );
+
+        // Stand ranges.
+        let mut problems = Vec::new();
+        let within = |v: f64, r: [f64; 2]| v >= r[0] && v <= r[1];
+        let slide = planned.reading.slide_m();
+        if !within(slide, scene.rail_travel_m) {
+            problems.push(format!(
+                "slide {slide} m outside the rail travel [{}, {}]",
+                scene.rail_travel_m[0], scene.rail_travel_m[1]
+            ));
+        }
+        if let CupReading::Rod {
+            rod_angle_rad,
+            rod_length_m,
+            ..
+        } = planned.reading
+        {
+            if !within(rod_angle_rad, scene.rod_angle_range_rad) {
+                problems.push(format!(
+                    "rod angle {rod_angle_rad} rad outside [{}, {}]",
+                    scene.rod_angle_range_rad[0], scene.rod_angle_range_rad[1]
+                ));
+            }
+            if !within(rod_length_m, scene.rod_length_range_m) {
+                problems.push(format!(
+                    "rod length {rod_length_m} m outside [{}, {}]",
+                    scene.rod_length_range_m[0], scene.rod_length_range_m[1]
+                ));
+            }
+        }
+        let in_range = problems.is_empty();
+        checks.push(check(
+            &format!("{subject}: stand ranges"),
+            in_range,
+            if in_range {
+                "slide, rod angle and rod length within the stand's ranges".to_string()
+            } else {
+                problems.join("; ")
+            },
+        ));
+
+        // Reach: the seat point and the approach point above it.
+        let chain = &robot.nominal.chain;
+        let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
+        let above = seat + axis * scene.simulation.approach_height_m;
+        let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &axis, start);
+        let (q_seat, q_above) = match reach(&above, &last[planned.robot])
+            .and_then(|q_above| Ok((reach(&seat, &q_above)?, q_above)))
+        {
+            Ok(pair) => pair,
+            Err(error) => {
+                all_reachable = false;
+                checks.push(check(&format!("{subject}: reach"), false, format!("IK: {error}")));
+                continue;
+            }
+        };
+        last[planned.robot] = q_seat.clone();
+        let (joint, margin) = joint_margin(scene, planned.robot, &q_seat);
+        let (joint_above, margin_above) = joint_margin(scene, planned.robot, &q_above);
+        let (joint, margin) = if margin_above < margin {
+            (joint_above, margin_above)
+        } else {
+            (joint, margin)
+        };
+        let reach_ok = margin >= design.min_joint_margin;
+        all_reachable &= reach_ok;
+        checks.push(check(
+            &format!("{subject}: reach"),
+            reach_ok,
+            format!(
+                "IK reaches the seat and the approach point; smallest joint margin {margin:.4} (joint {joint}) \
+                 {} design.min_joint_margin {}",
+                if reach_ok { "≥" } else { "<" },
+                design.min_joint_margin
+            ),
+        ));
+
+        // Distance from singularity.
+        let (_, jacobian) = chain.position_jacobian(&q_seat)?;
+        let sigma_min = jacobian.svd(false, false).singular_values.min();
+        let far = sigma_min >= design.min_singular_value_m;
+        checks.push(check(
+            &format!("{subject}: singularity"),
+            far,
+            format!(
+                "smallest singular value of the tip position Jacobian {sigma_min:.4} m/rad {} design.min_singular_value_m {}",
+                if far { "≥" } else { "<" },
+                design.min_singular_value_m
+            ),
+        ));
+
+        // Arm–stand collisions at the approach and contact poses.
+        if in_range {
+            let mut one = scene.clone();
+            one.contacts = vec![*planned];
+            let mut world = TwinWorld::build(&one)?;
+            let mut found = None;
+            for (pose_name, q) in [("approach", &q_above), ("contact", &q_seat)] {
+                world.teleport_arm(planned.robot, q);
+                world.step();
+                world.step();
+                if let Some((arm, link, part)) = world.arm_stand_overlap() {
+                    found = Some(format!(
+                        "at the {pose_name} pose robot '{}' link '{link}' overlaps {part}",
+                        scene.robots[arm].name
+                    ));
+                    break;
+                }
+            }
+            checks.push(check(
+                &format!("{subject}: collisions"),
+                found.is_none(),
+                found.unwrap_or_else(|| "no arm link overlaps the stand at the approach and contact poses".to_string()),
+            ));
+        }
+    }
+
+    // Predicted accuracy.
+    let targets = [("e_tran", design.target_e_tran_m, 1e3, "mm"), ("e_rot", design.target_e_rot_rad, 1e3, "mrad")];
+    if !all_reachable {
+        for (name, _, _, _) in targets {
+            checks.push(Check {
+                subject: format!("accuracy {name}"),
+                verdict: Verdict::Skip,
+                detail: "not predicted: a contact is not reachable".to_string(),
+            });
+        }
+        return Ok(checks);
+    }
+    let budgets = linear_budget(scene)?;
+    for budget in &budgets {
+        let (tran_mm, rot_mrad) = budget.total();
+        for (name, target, scale, unit) in targets {
+            let predicted = if name == "e_tran" { tran_mm } else { rot_mrad };
+            let subject = format!("accuracy {name} of {} in {}'s frame", budget.robot, budget.reference);
+            match target {
+                None => checks.push(Check {
+                    subject,
+                    verdict: Verdict::Skip,
+                    detail: format!(
+                        "predicted RMS {predicted:.4} {unit}; no target (set design.target_{name}_{})",
+                        if name == "e_tran" { "m" } else { "rad" }
+                    ),
+                }),
+                Some(target) => {
+                    let target_scaled = target * scale;
+                    let pass = predicted <= target_scaled;
+                    checks.push(check(
+                        &subject,
+                        pass,
+                        format!(
+                            "predicted RMS {predicted:.4} {unit} (random and systematic, see `basecal budget`) {} target {target_scaled:.4} {unit}",
+                            if pass { "≤" } else { ">" }
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(checks)
+}
+
+/// The checks as text, one line each, and a final verdict line.
+pub fn to_text(scene: &Scene, checks: &[Check]) -> String {
+    let mut out = format!("design check of {} ({})\n", scene.name, scene.path.display());
+    for c in checks {
+        let _ = writeln!(out, "{}  {}: {}", c.verdict.tag(), c.subject, c.detail);
+    }
+    let failed = checks.iter().filter(|c| c.verdict == Verdict::Fail).count();
+    let _ = writeln!(
+        out,
+        "\n{}: {} checks, {failed} failed, {} skipped",
+        if failed == 0 { "DESIGN OK" } else { "DESIGN FAILS" },
+        checks.len(),
+        checks.iter().filter(|c| c.verdict == Verdict::Skip).count()
+    );
+    out
+}
+
+/// `basecal design`: the report and how many checks failed.
+pub fn design_command(scene_path: &Path, overrides: &[Override]) -> Result<(String, usize)> {
+    let scene = load_scene_with(scene_path, overrides, PlanRanges::Accept)?;
+    let checks = check_design(&scene)?;
+    let failed = checks.iter().filter(|c| c.verdict == Verdict::Fail).count();
+    Ok((to_text(&scene, &checks), failed))
+}
