@@ -245,7 +245,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jobs,
         } => {
             let jobs = jobs.unwrap_or_else(default_jobs);
-            print!("{}", basecal::study::budget::budget_command(&scene, &set, physics, jobs)?);
+            print!(
+                "{}",
+                basecal::study::budget::budget_command(&scene, &set, physics, jobs)?
+            );
         }
         Command::Design { scene, set } => {
             let (text, failed) = basecal::study::design::design_command(&scene, &set)?;

@@ -437,10 +437,7 @@ pub fn to_text(budget: &Budget) -> String {
     }
     let physics_cells = |p: Option<PhysicsContribution>| match p {
         Some(p) if p.trials == 0 => format!(" – | – ({} failed) |", p.failed),
-        Some(p) if p.failed > 0 => format!(
-            " {:.4} | {:.5} ({} failed) |",
-            p.tran_rms_mm, p.rot_rms_mrad, p.failed
-        ),
+        Some(p) if p.failed > 0 => format!(" {:.4} | {:.5} ({} failed) |", p.tran_rms_mm, p.rot_rms_mrad, p.failed),
         Some(p) => format!(" {:.4} | {:.5} |", p.tran_rms_mm, p.rot_rms_mrad),
         None => String::new(),
     };

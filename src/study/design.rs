@@ -75,7 +75,10 @@ fn joint_margin(scene: &Scene, robot: usize, q: &[f64]) -> (usize, f64) {
         .zip(q)
         .map(|(joint, value)| (value - joint.lower).min(joint.upper - value))
         .enumerate()
-        .fold((0, f64::INFINITY), |best, (i, m)| if m < best.1 { (i, m) } else { best })
+        .fold(
+            (0, f64::INFINITY),
+            |best, (i, m)| if m < best.1 { (i, m) } else { best },
+        )
 }
 
 /// Runs every check of a scene's design.
@@ -86,11 +89,7 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
     let mut all_reachable = true;
     for (index, planned) in scene.contacts.iter().enumerate() {
         let robot = &scene.robots[planned.robot];
-        let subject = format!(
-            "contacts[{index}] {} {} cup",
-            robot.name,
-            planned.reading.cup_name()
-        );
+        let subject = format!("contacts[{index}] {} {} cup", robot.name, planned.reading.cup_name());
 
         // Stand ranges.
         let mut problems = Vec::new();
@@ -137,16 +136,15 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
         let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
         let above = seat + axis * scene.simulation.approach_height_m;
         let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &axis, start);
-        let (q_seat, q_above) = match reach(&above, &last[planned.robot])
-            .and_then(|q_above| Ok((reach(&seat, &q_above)?, q_above)))
-        {
-            Ok(pair) => pair,
-            Err(error) => {
-                all_reachable = false;
-                checks.push(check(&format!("{subject}: reach"), false, format!("IK: {error}")));
-                continue;
-            }
-        };
+        let (q_seat, q_above) =
+            match reach(&above, &last[planned.robot]).and_then(|q_above| Ok((reach(&seat, &q_above)?, q_above))) {
+                Ok(pair) => pair,
+                Err(error) => {
+                    all_reachable = false;
+                    checks.push(check(&format!("{subject}: reach"), false, format!("IK: {error}")));
+                    continue;
+                }
+            };
         last[planned.robot] = q_seat.clone();
         let (joint, margin) = joint_margin(scene, planned.robot, &q_seat);
         let (joint_above, margin_above) = joint_margin(scene, planned.robot, &q_above);
@@ -209,7 +207,10 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
     }
 
     // Predicted accuracy.
-    let targets = [("e_tran", design.target_e_tran_m, 1e3, "mm"), ("e_rot", design.target_e_rot_rad, 1e3, "mrad")];
+    let targets = [
+        ("e_tran", design.target_e_tran_m, 1e3, "mm"),
+        ("e_rot", design.target_e_rot_rad, 1e3, "mrad"),
+    ];
     if !all_reachable {
         for (name, _, _, _) in targets {
             checks.push(Check {

@@ -800,6 +800,27 @@ pub fn merge(tables: &[(PathBuf, SweepTable)]) -> Result<SweepTable> {
                 ),
             ));
         }
+        let (Some(expected), Some(row)) = (first.rows.first(), table.rows.first()) else {
+            return Err(Error::invalid(path, "", "no trials in this file"));
+        };
+        if let Some(other) = table.rows.iter().find(|r| {
+            (&r.scene, &r.mode, r.trials_per_case) != (&expected.scene, &expected.mode, expected.trials_per_case)
+        }) {
+            return Err(Error::invalid(
+                path,
+                format!("case {} trial {}", other.case, other.trial),
+                format!(
+                    "scene '{}' [{}] of {} trials per case, but {} has scene '{}' [{}] of {}: not shards of one sweep",
+                    row.scene,
+                    row.mode,
+                    row.trials_per_case,
+                    first_path.display(),
+                    expected.scene,
+                    expected.mode,
+                    expected.trials_per_case
+                ),
+            ));
+        }
         rows.extend(table.rows.iter().cloned().map(|r| (r, path.as_path())));
     }
     rows.sort_by_key(|(r, _)| (r.case, r.trial));

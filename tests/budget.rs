@@ -1,0 +1,136 @@
+//! `basecal budget`: each source's share adds up to ml's own prediction, a
+//! single source's row matches a Monte Carlo of that source alone, the
+//! robot model error appears only when the scene has as-built errors, and
+//! the physics columns run.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use basecal::scene::PlanRanges;
+use basecal::solve::Method;
+use basecal::solve::{SolveOptions, solve};
+use basecal::study::budget::{Source, linear_budget};
+use basecal::study::fast::{FastModel, fast_sigma};
+use basecal::study::overrides::{Override, load_scene_with};
+use common::*;
+
+fn scene(name: &str, sets: &[&str]) -> basecal::scene::Scene {
+    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    load_scene_with(&repo().join("scenes").join(name), &overrides, PlanRanges::Check).unwrap()
+}
+
+#[test]
+fn random_sources_add_up_to_the_ml_prediction() {
+    for name in ["paper-exp1.toml", "paper-exp2.toml", "ur5e-scara-6m.toml"] {
+        let budgets = linear_budget(&scene(name, &[])).unwrap();
+        assert_eq!(budgets.len(), 1);
+        let b = &budgets[0];
+        let random = |f: &dyn Fn(&basecal::study::budget::Contribution) -> f64| {
+            b.rows
+                .iter()
+                .filter(|r| !r.systematic)
+                .map(|r| f(r).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let tran = random(&|r| r.tran_mm);
+        let rot = random(&|r| r.rot_mrad);
+        assert!(
+            (tran / b.ml_predicted_tran_mm - 1.0).abs() < 1e-3,
+            "{name}: {tran} vs {}",
+            b.ml_predicted_tran_mm
+        );
+        assert!(
+            (rot / b.ml_predicted_rot_mrad - 1.0).abs() < 1e-3,
+            "{name}: {rot} vs {}",
+            b.ml_predicted_rot_mrad
+        );
+        // Sorted, largest first.
+        assert!(
+            b.rows.windows(2).all(|w| w[0].tran_mm >= w[1].tran_mm),
+            "{name}: {:?}",
+            b.rows
+        );
+        let model = b.rows.iter().find(|r| r.source == Source::RobotModel).unwrap();
+        if name.starts_with("paper") {
+            // No as-built errors in the paper scenes; exact stand sensors.
+            assert!(model.tran_mm < 1e-9, "{name}: {model:?}");
+            let laser = b.rows.iter().find(|r| r.source == Source::Laser).unwrap();
+            assert!(laser.tran_mm < 1e-4, "{name}: {laser:?}");
+        } else {
+            assert!(model.tran_mm > 0.1 && model.systematic, "{name}: {model:?}");
+        }
+    }
+}
+
+#[test]
+fn one_source_row_matches_a_monte_carlo_of_that_source() {
+    // The budget's row of a source is the scatter of the full scene's
+    // estimator (its weights) when only that source is noisy.
+    let full = scene("ur5e-scara-6m.toml", &[]);
+    let b = &linear_budget(&full).unwrap()[0];
+    let quiet = ["sensors.joint.resolution=0", "design.seating_sigma_m=0"];
+    for (source, off) in [
+        (
+            Source::AngleSensor,
+            ["sensors.laser.model=none", "sensors.displacement.model=none"],
+        ),
+        (
+            Source::Laser,
+            ["sensors.angle.model=none", "sensors.displacement.model=none"],
+        ),
+    ] {
+        let sets: Vec<&str> = quiet.iter().chain(&off).copied().collect();
+        let only = scene("ur5e-scara-6m.toml", &sets);
+        let model = FastModel::new(&only).unwrap();
+        let mut readings = model.template();
+        readings.sigma = fast_sigma(&full);
+        let trials = 2000;
+        let (mut tran, mut rot) = (0.0, 0.0);
+        for trial in 0..trials {
+            let mut r = rng(trial);
+            model.fill(&only, &mut r, &mut readings).unwrap();
+            let solution = solve(&readings, Method::Ml, &SolveOptions::default()).unwrap();
+            let e = solution.transforms[0].error.unwrap();
+            tran += e.tran_m.powi(2);
+            rot += e.rot_rad.powi(2);
+        }
+        let row = b.rows.iter().find(|r| r.source == source).unwrap();
+        let tran = (tran / trials as f64).sqrt() * 1e3 / row.tran_mm;
+        let rot = (rot / trials as f64).sqrt() * 1e3 / row.rot_mrad;
+        eprintln!(
+            "{} alone: Monte Carlo RMS / budget row: e_tran {tran:.3}, e_rot {rot:.3}",
+            source.name()
+        );
+        assert!(
+            (tran - 1.0).abs() < 0.1 && (rot - 1.0).abs() < 0.1,
+            "{}: {tran} {rot}",
+            source.name()
+        );
+    }
+}
+
+#[test]
+fn budget_command_prints_the_table_and_the_physics_columns() {
+    let output = basecal(&["budget", "scenes/paper-exp1.toml", "--physics", "1", "--jobs", "2"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = String::from_utf8(output.stdout).unwrap();
+    for expected in [
+        "error budget of paper-exp1: scara in arm6's frame",
+        "| joint encoders |",
+        "| robot model error (systematic) |",
+        "physics, 1 episodes, only this source",
+        "| physics floor (every source off) |",
+        "dominant source of e_tran:",
+    ] {
+        assert!(text.contains(expected), "{expected}: {text}");
+    }
+    let bad = basecal(&["budget", "scenes/paper-exp1.toml", "--set", "sensors.joint.lamda=0.5"]);
+    assert!(!bad.status.success());
+    let stderr = String::from_utf8(bad.stderr).unwrap();
+    assert!(
+        stderr.contains("sensors.joint.lamda: unknown field `lamda`"),
+        "{stderr}"
+    );
+}

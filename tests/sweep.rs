@@ -1,0 +1,294 @@
+//! `basecal sweep` and `basecal merge`: identical results for any --jobs and
+//! any shard split, fast mode labelled and agreeing with ml's prediction,
+//! and one clear error line for bad flags and bad shard sets.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use basecal::solve::Method;
+use basecal::study::overrides::{Override, Vary};
+use basecal::study::sweep::{Mode, SweepSpec, SweepTable, run_sweep};
+use common::*;
+
+fn spec(scene: &str, mode: Mode, trials: usize, varies: &[&str], sets: &[&str]) -> SweepSpec {
+    SweepSpec {
+        scene_path: repo().join("scenes").join(scene),
+        overrides: sets.iter().map(|s| Override::parse(s).unwrap()).collect(),
+        varies: varies.iter().map(|v| Vary::parse(v).unwrap()).collect(),
+        trials,
+        mode,
+        methods: Method::ALL.to_vec(),
+        shard: None,
+        jobs: 1,
+        progress: false,
+    }
+}
+
+/// The CSV without its wall-time column (the one column that differs between runs).
+fn without_wall_time(csv: &str) -> String {
+    csv.lines()
+        .map(|line| line.rsplit_once(',').map_or(line, |(rest, _)| rest))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn stderr_line(args: &[&str]) -> String {
+    let output = basecal(args);
+    assert!(!output.status.success(), "{args:?} should fail");
+    let stderr = String::from_utf8(output.stderr).unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // One error line; flags clap rejects also get clap's "try '--help'" hint.
+    let first = stderr.lines().next().unwrap_or_default().to_string();
+    assert!(first.starts_with("error: "), "{stderr}");
+    let rest: Vec<&str> = stderr.lines().skip(1).filter(|l| !l.trim().is_empty()).collect();
+    assert!(
+        rest.is_empty() || rest == ["For more information, try '--help'."],
+        "{stderr}"
+    );
+    first
+}
+
+#[test]
+fn physics_results_do_not_depend_on_jobs_or_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = |name: &str| dir.path().join(name).display().to_string();
+    let common = [
+        "sweep",
+        "scenes/paper-exp1.toml",
+        "--trials",
+        "3",
+        "--vary",
+        "stand.cup.friction=0.15,0.5",
+        "--set",
+        "teaching_error_m=0.0005",
+    ];
+    let run = |extra: &[&str]| {
+        let mut args = common.to_vec();
+        args.extend_from_slice(extra);
+        let output = basecal(&args);
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        String::from_utf8(output.stdout).unwrap()
+    };
+    let one = out("jobs1.csv");
+    let two = out("jobs2.csv");
+    run(&["--jobs", "1", "--out", &one]);
+    let text = run(&["--jobs", "2", "--out", &two]);
+    assert!(
+        text.contains("[physics]: 6 trials") && text.contains("with 2 jobs"),
+        "{text}"
+    );
+    let shards: Vec<String> = (1..=3).map(|k| out(&format!("shard{k}.csv"))).collect();
+    for (k, path) in shards.iter().enumerate() {
+        let shard = format!("{}/3", k + 1);
+        let text = run(&["--jobs", "1", "--shard", &shard, "--out", path]);
+        assert!(text.contains(&format!("2 trials, shard {shard}")), "{text}");
+    }
+    let merged = out("merged.csv");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(String::as_str));
+    args.extend(["--out", &merged]);
+    let output = basecal(&args);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let read = |p: &str| without_wall_time(&std::fs::read_to_string(p).unwrap());
+    assert_eq!(read(&one), read(&two), "--jobs 1 and --jobs 2 differ");
+    assert_eq!(
+        read(&one),
+        read(&merged),
+        "the merged shards differ from the single run"
+    );
+    // The runs are physics, not copies of one trial: seeds and errors differ between trials.
+    let table = SweepTable::from_csv(&std::fs::read_to_string(&one).unwrap(), Path::new(&one)).unwrap();
+    assert_eq!(table.rows.len(), 6);
+    assert!(
+        table.rows.iter().all(|r| r.status == "ok" && r.mode == "physics"),
+        "{:?}",
+        table.rows
+    );
+    let ml = |r: &basecal::study::sweep::TrialRow| r.methods[2].unwrap().e_tran_mm;
+    assert_ne!(ml(&table.rows[0]), ml(&table.rows[1]));
+    assert_ne!(table.rows[0].seed, table.rows[1].seed);
+    // Common random numbers: trial k has the same seed in every case.
+    assert_eq!(table.rows[0].seed, table.rows[3].seed);
+}
+
+#[test]
+fn fast_ml_prediction_matches_monte_carlo_within_20_percent() {
+    for (scene, varies) in [
+        ("paper-exp1.toml", vec!["sensors.joint.lambda=0.1,0.5"]),
+        ("paper-exp2.toml", vec!["sensors.joint.lambda=0.1,0.5"]),
+        ("ur5e-scara-6m.toml", vec!["design.seating_sigma_m=2e-5,1e-4"]),
+    ] {
+        let mut s = spec(scene, Mode::Fast, 1000, &varies, &[]);
+        s.jobs = 2;
+        let (table, _) = run_sweep(&s).unwrap();
+        for case in table.case_indices() {
+            let check = table.ml_check(case).unwrap();
+            assert_eq!(check.trials, 1000, "{scene} case {case}");
+            let tran = check.observed_tran_mm / check.predicted_tran_mm;
+            let rot = check.observed_rot_mrad / check.predicted_rot_mrad;
+            eprintln!(
+                "{scene} {}: RMS observed/predicted e_tran {tran:.3}, e_rot {rot:.3}",
+                table.case_label(case)
+            );
+            assert!((tran - 1.0).abs() < 0.2, "{scene} case {case}: e_tran ratio {tran}");
+            assert!((rot - 1.0).abs() < 0.2, "{scene} case {case}: e_rot ratio {rot}");
+        }
+    }
+}
+
+#[test]
+fn fast_mode_is_labelled_in_every_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("fast.csv");
+    let svg = dir.path().join("fast.svg");
+    let output = basecal(&[
+        "sweep",
+        "scenes/paper-exp1.toml",
+        "--fast",
+        "--trials",
+        "50",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = String::from_utf8(output.stdout).unwrap();
+    assert!(text.contains("FAST MODE, NOT SIMULATED"), "{text}");
+    assert!(text.contains("[fast (not simulated)]"), "{text}");
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(rows.lines().count(), 51);
+    assert!(
+        rows.lines()
+            .skip(1)
+            .all(|l| l.starts_with("fast (not simulated),paper-exp1,"))
+    );
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        plot.contains("FAST MODE, NOT SIMULATED") && plot.contains("<svg"),
+        "{plot}"
+    );
+    // Nothing is overwritten without --force, and the check comes before the work.
+    let again = stderr_line(&[
+        "sweep",
+        "scenes/paper-exp1.toml",
+        "--fast",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(again.contains("file exists; not overwriting it"), "{again}");
+}
+
+#[test]
+fn fast_results_do_not_depend_on_jobs() {
+    let mut s = spec(
+        "ur5e-scara-6m.toml",
+        Mode::Fast,
+        300,
+        &["sensors.angle.sigma=1e-5,1e-4"],
+        &[],
+    );
+    let (one, _) = run_sweep(&s).unwrap();
+    s.jobs = 2;
+    let (two, _) = run_sweep(&s).unwrap();
+    assert_eq!(without_wall_time(&one.to_csv()), without_wall_time(&two.to_csv()));
+    // A better angle sensor gives a smaller error: the varied value reaches the trials.
+    let rms = |case: usize| one.ml_check(case).unwrap().observed_tran_mm;
+    assert!(rms(0) < rms(1), "{} !< {}", rms(0), rms(1));
+}
+
+#[test]
+fn merge_refuses_missing_repeated_and_foreign_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, shard: &str, trials: &str, scene: &str| -> PathBuf {
+        let path = dir.path().join(name);
+        let output = basecal(&[
+            "sweep",
+            scene,
+            "--fast",
+            "--trials",
+            trials,
+            "--shard",
+            shard,
+            "--out",
+            path.to_str().unwrap(),
+        ]);
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        path
+    };
+    let a = write("a.csv", "1/3", "10", "scenes/paper-exp1.toml");
+    let b = write("b.csv", "2/3", "10", "scenes/paper-exp1.toml");
+    let c = write("c.csv", "3/3", "10", "scenes/paper-exp1.toml");
+    let other = write("other.csv", "1/1", "10", "scenes/ur5e-scara-6m.toml");
+    let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let missing = stderr_line(&["merge", &s(&a), &s(&b)]);
+    assert!(
+        missing.contains("case 0: 7 of 10 trials present (missing trials 2, 5, 8"),
+        "{missing}"
+    );
+    let repeated = stderr_line(&["merge", &s(&a), &s(&b), &s(&c), &s(&a)]);
+    assert!(
+        repeated.contains("case 0 trial 0") && repeated.contains("a shard was given twice"),
+        "{repeated}"
+    );
+    let foreign = stderr_line(&["merge", &s(&a), &s(&b), &s(&c), &s(&other)]);
+    assert!(
+        foreign.contains("other.csv: case 0 trial 0: scene 'ur5e-scara-6m'"),
+        "{foreign}"
+    );
+    assert!(
+        foreign.contains("has scene 'paper-exp1'") && foreign.contains("not shards of one sweep"),
+        "{foreign}"
+    );
+    let not_csv = stderr_line(&["merge", "scenes/paper-exp1.toml"]);
+    assert!(
+        not_csv.contains("paper-exp1.toml: line 1: the header is not a basecal sweep header"),
+        "{not_csv}"
+    );
+}
+
+#[test]
+fn bad_sweep_flags_give_one_error_line() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--set", "stand.cup.fiction=0.3"],
+            "--set stand.cup.fiction=0.3: stand.cup.fiction: unknown field `fiction`",
+        ),
+        (
+            &["--set", "stand.cup.friction=-1"],
+            "stand.cup.friction: -1 must be zero or positive (after --set stand.cup.friction=-1)",
+        ),
+        (&["--set", "robots.kuka.servo.stiffness=1"], "no element named 'kuka'"),
+        (
+            &["--set", "teaching_error_m"],
+            "--set teaching_error_m: expected KEY=VALUE",
+        ),
+        (
+            &["--vary", "sensors.joint.lambda=0.1,,0.5"],
+            "an empty value in the list",
+        ),
+        (&["--shard", "4/3"], "'4/3' is not K/N with 1 ≤ K ≤ N"),
+        (&["--trials", "0"], "--trials: must be at least 1"),
+        (&["--jobs", "0"], "--jobs: must be at least 1"),
+        (
+            &["--out", "/no/such/folder/x.csv"],
+            "the folder /no/such/folder does not exist",
+        ),
+        (
+            &["--set", "contacts[9].slide_m=1"],
+            "contacts[9]: the scene has 4 contacts",
+        ),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["sweep", "scenes/paper-exp1.toml", "--fast"];
+        args.extend_from_slice(extra);
+        if !extra.contains(&"--trials") {
+            args.extend(["--trials", "5"]);
+        }
+        let line = stderr_line(&args);
+        assert!(line.contains(expected), "{extra:?}: {line}");
+    }
+}
