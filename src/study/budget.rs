@@ -74,7 +74,7 @@ impl Source {
 }
 
 /// Physics trials of one source (or of none, or of all).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PhysicsContribution {
     /// RMS `e_tran` over the episodes, mm.
     pub tran_rms_mm: f64,
@@ -84,10 +84,12 @@ pub struct PhysicsContribution {
     pub trials: usize,
     /// Episodes that failed (not in the RMS).
     pub failed: usize,
+    /// The first failure's message.
+    pub first_failure: Option<String>,
 }
 
 /// One source's row.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Contribution {
     /// The source.
     pub source: Source,
@@ -315,7 +317,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
 }
 
 fn sort_rows(budget: &mut Budget) {
-    let key = |c: &Contribution| c.physics.map_or(c.tran_mm, |p| p.tran_rms_mm);
+    let key = |c: &Contribution| c.physics.as_ref().map_or(c.tran_mm, |p| p.tran_rms_mm);
     budget.rows.sort_by(|a, b| key(b).total_cmp(&key(a)));
 }
 
@@ -397,6 +399,7 @@ pub fn add_physics(scene: &Scene, budgets: &mut [Budget], trials: usize, jobs: u
             rot_rms_mrad: rms(&|e| e.e_rot_mrad),
             trials: solved.len(),
             failed: rows.len() - solved.len(),
+            first_failure: rows.iter().find(|r| r.methods[0].is_none()).map(|r| r.status.clone()),
         }
     };
     for budget in budgets.iter_mut() {
@@ -425,7 +428,7 @@ pub fn to_text(budget: &Budget) -> String {
         budget.seating_sigma_m * 1e3
     );
     if physics {
-        let n = budget.physics_all.map_or(0, |p| p.trials + p.failed);
+        let n = budget.physics_all.as_ref().map_or(0, |p| p.trials + p.failed);
         let _ = writeln!(
             out,
             "| source | e_tran mm (covariance) | e_rot mrad (covariance) | e_tran mm RMS (physics, {n} episodes, only this source) | e_rot mrad RMS (physics) |"
@@ -435,7 +438,7 @@ pub fn to_text(budget: &Budget) -> String {
         let _ = writeln!(out, "| source | e_tran mm | e_rot mrad |");
         let _ = writeln!(out, "|---|---:|---:|");
     }
-    let physics_cells = |p: Option<PhysicsContribution>| match p {
+    let physics_cells = |p: Option<&PhysicsContribution>| match p {
         Some(p) if p.trials == 0 => format!(" – | – ({} failed) |", p.failed),
         Some(p) if p.failed > 0 => format!(" {:.4} | {:.5} ({} failed) |", p.tran_rms_mm, p.rot_rms_mrad, p.failed),
         Some(p) => format!(" {:.4} | {:.5} |", p.tran_rms_mm, p.rot_rms_mrad),
@@ -449,20 +452,20 @@ pub fn to_text(budget: &Budget) -> String {
             row.source.name(),
             row.tran_mm,
             row.rot_mrad,
-            physics_cells(row.physics)
+            physics_cells(row.physics.as_ref())
         );
     }
     let (tran, rot) = budget.total();
     let _ = writeln!(
         out,
         "| total (root sum of squares) | {tran:.4} | {rot:.5} |{}",
-        physics_cells(budget.physics_all).replace(" |", " (the scene as is) |")
+        physics_cells(budget.physics_all.as_ref()).replace(" |", " (the scene as is) |")
     );
     if physics {
         let _ = writeln!(
             out,
             "| physics floor (every source off) | | |{}",
-            physics_cells(budget.physics_floor)
+            physics_cells(budget.physics_floor.as_ref())
         );
     }
     let _ = writeln!(
@@ -470,13 +473,24 @@ pub fn to_text(budget: &Budget) -> String {
         "\nml's own prediction at these readings: RMS e_tran {:.4} mm, RMS e_rot {:.5} mrad (the random rows' root sum of squares).",
         budget.ml_predicted_tran_mm, budget.ml_predicted_rot_mrad
     );
+    let failures = budget
+        .rows
+        .iter()
+        .filter_map(|r| r.physics.as_ref().map(|p| (r.source.name(), p)))
+        .chain(budget.physics_all.as_ref().map(|p| ("the scene as is", p)))
+        .chain(budget.physics_floor.as_ref().map(|p| ("every source off", p)));
+    for (name, p) in failures {
+        if let Some(message) = &p.first_failure {
+            let _ = writeln!(out, "{name}: {} of {} episodes failed, e.g. {message}", p.failed, p.trials + p.failed);
+        }
+    }
     if let Some(top) = budget.rows.first() {
         let share = if physics {
-            let p = top.physics.map_or(0.0, |p| p.tran_rms_mm.powi(2));
+            let p = top.physics.as_ref().map_or(0.0, |p| p.tran_rms_mm.powi(2));
             let all: f64 = budget
                 .rows
                 .iter()
-                .filter_map(|r| r.physics.map(|p| p.tran_rms_mm.powi(2)))
+                .filter_map(|r| r.physics.as_ref().map(|p| p.tran_rms_mm.powi(2)))
                 .sum();
             p / all.max(1e-300)
         } else {

@@ -211,7 +211,8 @@ fn has_path(value: &toml::Value, path: &[Selector]) -> bool {
 
 /// Applies the overrides, in order, to a parsed scene file's TOML.
 pub fn apply(table: &mut toml::Table, overrides: &[Override], path: &Path) -> Result<()> {
-    let mut root = toml::Value::Table(std::mem::take(table));
+    // Work on a copy: a failed override leaves the table as it was.
+    let mut root = toml::Value::Table(table.clone());
     for item in overrides {
         let at = |message: String| Error::invalid(path, format!("--set {item}"), message);
         let selectors = segments(&item.key).map_err(at)?;

@@ -114,10 +114,10 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
     })
 }
 
-/// Percentile p in [0,100] of sorted samples, linear interpolation between closest ranks
+/// Percentile p in `[0, 100]` of sorted samples, linear interpolation between closest ranks
 /// (the "type 7" definition used by numpy's default).
 ///
-/// `sorted` must be ascending and finite. `p` outside [0,100] is clamped; an empty slice or a NaN `p` gives NaN.
+/// `sorted` must be ascending and finite. `p` outside `[0, 100]` is clamped; an empty slice or a NaN `p` gives NaN.
 pub fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() || p.is_nan() {
         return f64::NAN;

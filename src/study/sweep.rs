@@ -910,10 +910,9 @@ pub fn plot_svg(table: &SweepTable) -> String {
     let scene = table.rows.first().map(|r| r.scene.as_str()).unwrap_or_default();
     let mode = table.rows.first().map(|r| r.mode.as_str()).unwrap_or_default();
     let subtitle = if mode == FAST_LABEL {
-        "FAST MODE, NOT SIMULATED: stand model + nominal FK, seating drawn from N(0, σ²); boxes q1–q3, whiskers p5–p95"
-            .to_string()
+        "FAST MODE, NOT SIMULATED: stand model + nominal FK, seating drawn from N(0, σ²)".to_string()
     } else {
-        "physics episodes (rapier); boxes q1–q3, whiskers p5–p95, ◇ mean, ○ max".to_string()
+        "physics episodes (rapier): readings from the simulated contacts".to_string()
     };
     box_plots_svg(
         &format!("basecal sweep of {scene} [{mode}], {} trials", table.rows.len()),
