@@ -481,7 +481,12 @@ pub fn to_text(budget: &Budget) -> String {
         .chain(budget.physics_floor.as_ref().map(|p| ("every source off", p)));
     for (name, p) in failures {
         if let Some(message) = &p.first_failure {
-            let _ = writeln!(out, "{name}: {} of {} episodes failed, e.g. {message}", p.failed, p.trials + p.failed);
+            let _ = writeln!(
+                out,
+                "{name}: {} of {} episodes failed, e.g. {message}",
+                p.failed,
+                p.trials + p.failed
+            );
         }
     }
     if let Some(top) = budget.rows.first() {
