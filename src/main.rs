@@ -91,6 +91,9 @@ enum Command {
         /// Write box plots of the errors per varied value to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Write a Rerun recording (one point per trial on a `trial` timeline) here.
+        #[arg(long)]
+        rrd: Option<PathBuf>,
         /// Replace existing output files.
         #[arg(long)]
         force: bool,
@@ -106,6 +109,9 @@ enum Command {
         /// Write box plots of the errors to this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Write a Rerun recording (one point per trial on a `trial` timeline) here.
+        #[arg(long)]
+        rrd: Option<PathBuf>,
         /// Replace existing output files.
         #[arg(long)]
         force: bool,
@@ -205,6 +211,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             method,
             out,
             plot,
+            rrd,
             force,
         } => {
             let spec = SweepSpec {
@@ -221,6 +228,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let outputs = Outputs {
                 csv: out.as_deref(),
                 plot: plot.as_deref(),
+                rrd: rrd.as_deref(),
                 overwrite: force,
             };
             print!("{}", sweep_command(&spec, &outputs)?);
@@ -229,11 +237,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             inputs,
             out,
             plot,
+            rrd,
             force,
         } => {
             let outputs = Outputs {
                 csv: out.as_deref(),
                 plot: plot.as_deref(),
+                rrd: rrd.as_deref(),
                 overwrite: force,
             };
             print!("{}", merge_command(&inputs, &outputs)?);

@@ -459,3 +459,86 @@ fn blueprint(scene: &Scene) -> Blueprint {
         .into(),
     ]))
 }
+
+/// Writes a sweep to a Rerun recording: per case and method, `e_tran_mm`,
+/// `e_rot_mrad` (and `ml`'s predicted RMS errors, the mean seating error)
+/// as points on the `trial` timeline, one per trial, under
+/// `sweep/<case>/<method>/`; the summary as a text document. An existing
+/// file is an error unless `overwrite`.
+pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwrite: bool) -> Result<()> {
+    use rerun::{EntityPath, EntityPathPart};
+    if path.exists() && !overwrite {
+        return Err(Error::invalid(
+            path,
+            "",
+            "file exists; not overwriting it (pass --force to replace it)",
+        ));
+    }
+    std::fs::File::create(path).map_err(|error| Error::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let rec = rerun::RecordingStreamBuilder::new("basecal-sweep")
+        .send_properties(false)
+        .save(path)
+        .map_err(|e| rerun_error(path, e))?;
+    rec.set_log_time_enabled(false);
+    let series = |case: &str, parts: &[&str]| {
+        let mut all = vec![EntityPathPart::new("sweep"), EntityPathPart::new(case)];
+        all.extend(parts.iter().map(|p| EntityPathPart::new(*p)));
+        EntityPath::new(all)
+    };
+    let points = rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]);
+    let labels: Vec<String> = (0..=table.case_indices().last().copied().unwrap_or(0))
+        .map(|case| table.case_label(case))
+        .collect();
+    let log = |e: rerun::RecordingStreamError| rerun_error(path, e);
+    for (case, label) in labels.iter().enumerate() {
+        if table.case_rows(case).next().is_none() {
+            continue;
+        }
+        for method in &table.methods {
+            for quantity in ["e_tran_mm", "e_rot_mrad"] {
+                rec.log_static(series(label, &[method.name(), quantity]), &points)
+                    .map_err(log)?;
+            }
+        }
+        for quantity in ["ml_pred_tran_mm", "ml_pred_rot_mrad", "seating_mean_mm"] {
+            rec.log_static(series(label, &[quantity]), &points).map_err(log)?;
+        }
+    }
+    for row in &table.rows {
+        let label = &labels[row.case];
+        rec.set_time_sequence("trial", row.trial as i64);
+        for (method, errors) in table.methods.iter().zip(&row.methods) {
+            if let Some(e) = errors {
+                rec.log(
+                    series(label, &[method.name(), "e_tran_mm"]),
+                    &rerun::Scalars::single(e.e_tran_mm),
+                )
+                .map_err(log)?;
+                rec.log(
+                    series(label, &[method.name(), "e_rot_mrad"]),
+                    &rerun::Scalars::single(e.e_rot_mrad),
+                )
+                .map_err(log)?;
+            }
+        }
+        for (quantity, value) in [
+            ("ml_pred_tran_mm", row.ml_pred_tran_mm),
+            ("ml_pred_rot_mrad", row.ml_pred_rot_mrad),
+            ("seating_mean_mm", row.seating_mean_mm),
+        ] {
+            if let Some(value) = value {
+                rec.log(series(label, &[quantity]), &rerun::Scalars::single(value))
+                    .map_err(log)?;
+            }
+        }
+    }
+    rec.log_static(
+        "summary",
+        &rerun::TextDocument::from_markdown(format!("```text\n{}\n```", table.summary())),
+    )
+    .map_err(log)?;
+    rec.flush_blocking().map_err(|e| rerun_error(path, e))
+}

@@ -173,3 +173,52 @@ fn recordings_are_not_overwritten_and_bad_paths_are_errors() {
     assert!(forced.status.success(), "{}", String::from_utf8_lossy(&forced.stderr));
     assert_ne!(std::fs::read(&path).unwrap(), b"user data");
 }
+
+#[test]
+fn sweep_recording_has_one_point_per_trial_on_the_trial_timeline() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sweep.rrd");
+    let output = Command::new(env!("CARGO_BIN_EXE_basecal"))
+        .args([
+            "sweep",
+            "scenes/paper-exp1.toml",
+            "--fast",
+            "--trials",
+            "30",
+            "--vary",
+            "sensors.joint.lambda=0.1,0.5",
+            "--rrd",
+            path.to_str().unwrap(),
+        ])
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
+    let messages: Vec<LogMsg> = DecoderApp::decode_eager(file)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    // Count the e_tran points (`=` in an entity path part is escaped) of one case and method on the trial timeline.
+    let mut points = 0;
+    for message in &messages {
+        let LogMsg::ArrowMsg(_, arrow) = message else { continue };
+        let chunk = Chunk::from_arrow_msg(arrow).unwrap();
+        if chunk.entity_path().to_string() == "/sweep/sensors.joint.lambda\\=0.5/ml/e_tran_mm"
+            && chunk.timelines().keys().any(|t| t.as_str() == "trial")
+        {
+            points += chunk.num_rows();
+        }
+    }
+    assert_eq!(points, 30);
+    let summary = summarize(messages);
+    for line in [
+        "timeline  trial",
+        "/sweep/sensors.joint.lambda\\=0.1/paper/e_rot_mrad  Scalars",
+        "/sweep/sensors.joint.lambda\\=0.1/paper/e_rot_mrad  SeriesPoints",
+        "/sweep/sensors.joint.lambda\\=0.5/ml_pred_tran_mm  Scalars",
+        "/summary  TextDocument",
+    ] {
+        assert!(summary.contains(line), "{line} missing from {summary:#?}");
+    }
+}

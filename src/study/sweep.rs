@@ -933,6 +933,8 @@ pub struct Outputs<'a> {
     pub csv: Option<&'a Path>,
     /// The SVG box plots.
     pub plot: Option<&'a Path>,
+    /// A Rerun recording: one point per trial on the `trial` timeline.
+    pub rrd: Option<&'a Path>,
     /// Replace existing files.
     pub overwrite: bool,
 }
@@ -940,7 +942,7 @@ pub struct Outputs<'a> {
 impl Outputs<'_> {
     /// Refuses, before any work, paths that exist (without `overwrite`) or sit in a missing folder.
     pub fn check(&self) -> Result<()> {
-        for path in [self.csv, self.plot].into_iter().flatten() {
+        for path in [self.csv, self.plot, self.rrd].into_iter().flatten() {
             if path.exists() && !self.overwrite {
                 return Err(Error::invalid(
                     path,
@@ -973,6 +975,15 @@ impl Outputs<'_> {
         if let Some(path) = self.plot {
             crate::readings::write_new_file(path, &plot_svg(table), self.overwrite)?;
             let _ = writeln!(out, "plot written to {}", path.display());
+        }
+        if let Some(path) = self.rrd {
+            crate::record::write_sweep(table, path, self.overwrite)?;
+            let _ = writeln!(
+                out,
+                "recording written to {}; open it with `rerun {}`",
+                path.display(),
+                path.display()
+            );
         }
         Ok(out)
     }

@@ -433,7 +433,7 @@ impl Runner<'_> {
         let limit = self.steps_for(sim.watchdog_s);
         let mut history = std::collections::VecDeque::with_capacity(SETTLE_WINDOW_STEPS + 1);
         // The contact force chatters from step to step (a ball in a faceted
-        // cone): the reading is its mean over the settle window.
+        // cone): the reading is its mean over the last window of awake steps.
         let mut forces = std::collections::VecDeque::with_capacity(SETTLE_WINDOW_STEPS + 1);
         let mut still = 0;
         let mut settled = false;
@@ -441,10 +441,16 @@ impl Runner<'_> {
         for _ in 0..limit {
             self.step(index, Phase::Settle)?;
             history.push_back(self.world.tip_pose(robot).translation.vector);
-            forces.push_back(self.world.needle_force_n(robot));
             if history.len() > SETTLE_WINDOW_STEPS {
                 history.pop_front();
-                forces.pop_front();
+            }
+            // A resting arm may fall asleep; rapier then drops its contact
+            // impulses, so the force is the mean of its last awake steps.
+            if !self.world.arm_is_sleeping(robot) {
+                forces.push_back(self.world.needle_force_n(robot));
+                if forces.len() > SETTLE_WINDOW_STEPS {
+                    forces.pop_front();
+                }
             }
             if let (Some(first), Some(last)) = (history.front(), history.back())
                 && history.len() == SETTLE_WINDOW_STEPS

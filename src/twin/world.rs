@@ -750,6 +750,18 @@ impl TwinWorld {
             }
         }
         // An idle arm may sleep (rapier skips it); a command wakes it.
+        self.wake_arm(arm);
+    }
+
+    /// Whether rapier has put an arm to sleep (at rest; its contacts are not solved).
+    pub fn arm_is_sleeping(&self, arm: usize) -> bool {
+        self.bodies
+            .get(self.arms[arm].tip_body)
+            .is_some_and(|body| body.is_sleeping())
+    }
+
+    /// Wakes an arm (and its island) up.
+    pub fn wake_arm(&mut self, arm: usize) {
         let tip_body = self.arms[arm].tip_body;
         if let Some(body) = self.bodies.get_mut(tip_body) {
             body.wake_up(true);
