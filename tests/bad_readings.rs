@@ -107,6 +107,12 @@ fn schema_errors_name_the_field() {
     );
     case(
         d,
+        "sigma-relative.json",
+        |v| v["sigma"] = json!({"joint_relative": -1e-5}),
+        &["sigma.joint_relative", "-0.00001 must be zero or positive"],
+    );
+    case(
+        d,
         "big-number.json",
         |v| v["contacts"][0]["slide_m"] = json!(1e300),
         &["contacts[0].slide_m", "millimetres"],

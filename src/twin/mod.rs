@@ -95,8 +95,8 @@ pub struct ContactOutcome {
     pub seat_world_m: Vector3<f64>,
     /// The point the robot was taught (world, m).
     pub taught_world_m: Vector3<f64>,
-    /// Normal force of the cup on the needle, N (mean over the last
-    /// settle window of steps: the force chatters from step to step).
+    /// Normal force of the cup on the needle, N (mean over the last settle
+    /// window of awake steps: the force chatters from step to step).
     pub contact_force_n: f64,
     /// Time from the start of the descent to the reading, s.
     pub settle_time_s: f64,
