@@ -95,11 +95,7 @@ pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
         && path.exists()
         && !options.overwrite
     {
-        return Err(crate::error::Error::invalid(
-            path,
-            "",
-            "file exists; not overwriting it (pass --force to replace it)",
-        ));
+        return Err(crate::error::Error::file_exists(path));
     }
     let mut recorder = match options.rrd_out {
         Some(path) => Some(Recorder::to_file(scene, path, options.overwrite)?),

@@ -91,6 +91,11 @@ pub enum Error {
 }
 
 impl Error {
+    /// The error for an output file that exists and may not be replaced.
+    pub fn file_exists(path: impl Into<PathBuf>) -> Self {
+        Error::invalid(path, "", "file exists; not overwriting it (pass --force to replace it)")
+    }
+
     /// Shorthand for [`Error::Invalid`].
     pub fn invalid(path: impl Into<PathBuf>, field: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid {

@@ -85,36 +85,16 @@ enum Command {
         /// Solve with this method only (default: every method).
         #[arg(long, value_enum)]
         method: Option<Method>,
-        /// Write one row per trial to this CSV file.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Write box plots of the errors per varied value to this SVG file.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Write a Rerun recording (one point per trial on a `trial` timeline) here.
-        #[arg(long)]
-        rrd: Option<PathBuf>,
-        /// Replace existing output files.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        outputs: SweepOutputs,
     },
     /// Merge the CSV files of a sharded sweep into one (checks that every trial is there once).
     Merge {
         /// The shards' CSV files.
         #[arg(required = true)]
         inputs: Vec<PathBuf>,
-        /// Write the merged CSV here.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Write box plots of the errors to this SVG file.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Write a Rerun recording (one point per trial on a `trial` timeline) here.
-        #[arg(long)]
-        rrd: Option<PathBuf>,
-        /// Replace existing output files.
-        #[arg(long)]
-        force: bool,
+        #[command(flatten)]
+        outputs: SweepOutputs,
     },
     /// The error budget of a scene: each source's contribution to e_tran and e_rot, largest first.
     Budget {
@@ -149,6 +129,34 @@ enum Command {
         #[arg(allow_negative_numbers = true)]
         joints: Vec<f64>,
     },
+}
+
+/// The output files of `sweep` and `merge`.
+#[derive(Debug, clap::Args)]
+struct SweepOutputs {
+    /// Write one row per trial to this CSV file.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write box plots of the errors per varied value to this SVG file.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Write a Rerun recording (one point per trial on a `trial` timeline) here.
+    #[arg(long)]
+    rrd: Option<PathBuf>,
+    /// Replace existing output files.
+    #[arg(long)]
+    force: bool,
+}
+
+impl SweepOutputs {
+    fn as_outputs(&self) -> Outputs<'_> {
+        Outputs {
+            csv: self.out.as_deref(),
+            plot: self.plot.as_deref(),
+            rrd: self.rrd.as_deref(),
+            overwrite: self.force,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -209,10 +217,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             fast,
             shard,
             method,
-            out,
-            plot,
-            rrd,
-            force,
+            outputs,
         } => {
             let spec = SweepSpec {
                 scene_path: scene,
@@ -225,28 +230,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 jobs: jobs.unwrap_or_else(default_jobs),
                 progress: true,
             };
-            let outputs = Outputs {
-                csv: out.as_deref(),
-                plot: plot.as_deref(),
-                rrd: rrd.as_deref(),
-                overwrite: force,
-            };
-            print!("{}", sweep_command(&spec, &outputs)?);
+            print!("{}", sweep_command(&spec, &outputs.as_outputs())?);
         }
-        Command::Merge {
-            inputs,
-            out,
-            plot,
-            rrd,
-            force,
-        } => {
-            let outputs = Outputs {
-                csv: out.as_deref(),
-                plot: plot.as_deref(),
-                rrd: rrd.as_deref(),
-                overwrite: force,
-            };
-            print!("{}", merge_command(&inputs, &outputs)?);
+        Command::Merge { inputs, outputs } => {
+            print!("{}", merge_command(&inputs, &outputs.as_outputs())?);
         }
         Command::Budget {
             scene,

@@ -352,7 +352,7 @@ pub fn write_new_file(path: &Path, text: &str, overwrite: bool) -> Result<()> {
     }
     let mut handle = options.open(path).map_err(|source| {
         if source.kind() == std::io::ErrorKind::AlreadyExists {
-            Error::invalid(path, "", "file exists; not overwriting it (pass --force to replace it)")
+            Error::file_exists(path)
         } else {
             io_error(source)
         }

@@ -68,6 +68,18 @@ fn rerun_error(path: &Path, error: impl std::fmt::Display) -> Error {
     }
 }
 
+/// Creates the `.rrd` file `path` (an existing file only with `overwrite`),
+/// so that a path that cannot be written fails early with the system's reason.
+fn create_rrd_file(path: &Path, overwrite: bool) -> Result<()> {
+    if path.exists() && !overwrite {
+        return Err(Error::file_exists(path));
+    }
+    std::fs::File::create(path).map(drop).map_err(|error| Error::Io {
+        path: path.to_path_buf(),
+        error,
+    })
+}
+
 /// Logs an episode to a Rerun recording as it runs.
 pub struct Recorder {
     rec: RecordingStream,
@@ -85,18 +97,7 @@ impl Recorder {
     /// A recorder writing the `.rrd` file `path`; an existing file is an
     /// error unless `overwrite`.
     pub fn to_file(scene: &Scene, path: &Path, overwrite: bool) -> Result<Recorder> {
-        if path.exists() && !overwrite {
-            return Err(Error::invalid(
-                path,
-                "",
-                "file exists; not overwriting it (pass --force to replace it)",
-            ));
-        }
-        // Fail early, with the operating system's reason, if the file cannot be created.
-        std::fs::File::create(path).map_err(|error| Error::Io {
-            path: path.to_path_buf(),
-            error,
-        })?;
+        create_rrd_file(path, overwrite)?;
         let rec = rerun::RecordingStreamBuilder::new("basecal")
             .send_properties(false)
             .with_blueprint(blueprint(scene))
@@ -467,17 +468,7 @@ fn blueprint(scene: &Scene) -> Blueprint {
 /// file is an error unless `overwrite`.
 pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwrite: bool) -> Result<()> {
     use rerun::{EntityPath, EntityPathPart};
-    if path.exists() && !overwrite {
-        return Err(Error::invalid(
-            path,
-            "",
-            "file exists; not overwriting it (pass --force to replace it)",
-        ));
-    }
-    std::fs::File::create(path).map_err(|error| Error::Io {
-        path: path.to_path_buf(),
-        error,
-    })?;
+    create_rrd_file(path, overwrite)?;
     let rec = rerun::RecordingStreamBuilder::new("basecal-sweep")
         .send_properties(false)
         .save(path)

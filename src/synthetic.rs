@@ -48,7 +48,8 @@ pub struct SyntheticSetup {
     pub plan: Vec<(usize, CupReading)>,
 }
 
-fn gaussian<R: Rng>(rng: &mut R, sigma: f64) -> f64 {
+/// A zero-mean Gaussian draw with standard deviation `sigma`.
+pub(crate) fn gaussian<R: Rng>(rng: &mut R, sigma: f64) -> f64 {
     let unit: f64 = StandardNormal.sample(rng);
     sigma * unit
 }

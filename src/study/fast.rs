@@ -10,13 +10,13 @@ use std::collections::BTreeMap;
 
 use nalgebra::Vector3;
 use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::{Error, Result};
 use crate::pose::Pose;
 use crate::readings::{Contact, Measurement, Readings, Sigma};
 use crate::scene::Scene;
 use crate::stand::CupReading;
+use crate::synthetic::gaussian;
 use crate::twin::{needle_joints, sensors, solver_sigma};
 
 /// The label every fast-mode output carries.
@@ -101,11 +101,6 @@ pub fn nominal_contact_joints(scene: &Scene) -> Result<Vec<Vec<f64>>> {
         joints.push(q);
     }
     Ok(joints)
-}
-
-fn gaussian<R: Rng>(rng: &mut R, sigma: f64) -> f64 {
-    let unit: f64 = StandardNormal.sample(rng);
-    sigma * unit
 }
 
 impl FastModel {

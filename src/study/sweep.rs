@@ -21,6 +21,7 @@ use rayon::prelude::*;
 
 use super::fast::{FAST_LABEL, FastModel};
 use super::overrides::{Override, Vary, load_scene_with};
+use super::plot::box_stats;
 use crate::error::{Error, Result};
 use crate::readings::Readings;
 use crate::scene::{PlanRanges, Scene};
@@ -658,7 +659,7 @@ impl SweepTable {
             for (m, method) in self.methods.iter().enumerate() {
                 let tran: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_tran_mm)).collect();
                 let rot: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_rot_mrad)).collect();
-                let (Some(t), Some(r)) = (Stats::of(&tran), Stats::of(&rot)) else {
+                let (Some(t), Some(r)) = (box_stats(&tran), box_stats(&rot)) else {
                     let _ = writeln!(out, "  {:<7} {:>5}  (no solution)", method.name(), 0);
                     continue;
                 };
@@ -691,7 +692,7 @@ impl SweepTable {
                 );
             }
             let seating: Vec<f64> = rows.iter().filter_map(|r| r.seating_mean_mm).collect();
-            if let Some(s) = Stats::of(&seating) {
+            if let Some(s) = box_stats(&seating) {
                 let _ = writeln!(out, "  seating error: mean {:.4} mm over contacts and trials", s.mean);
             }
             let mut notes: Vec<(&str, usize)> = Vec::new();
@@ -754,32 +755,6 @@ pub struct MlCheck {
     pub observed_rot_mrad: f64,
     /// Root mean of the predicted `e_rot` variances, mrad.
     pub predicted_rot_mrad: f64,
-}
-
-/// Mean, median, 95th percentile and maximum of samples.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Stats {
-    /// Mean.
-    pub mean: f64,
-    /// Median.
-    pub median: f64,
-    /// 95th percentile (linear interpolation between ranks).
-    pub p95: f64,
-    /// Maximum.
-    pub max: f64,
-}
-
-impl Stats {
-    /// Of the finite samples (None when there are none).
-    pub fn of(values: &[f64]) -> Option<Stats> {
-        let stats = super::plot::box_stats(values)?;
-        Some(Stats {
-            mean: stats.mean,
-            median: stats.median,
-            p95: stats.p95,
-            max: stats.max,
-        })
-    }
 }
 
 /// Merges shard tables (with the files they came from) into the table of the
@@ -944,11 +919,7 @@ impl Outputs<'_> {
     pub fn check(&self) -> Result<()> {
         for path in [self.csv, self.plot, self.rrd].into_iter().flatten() {
             if path.exists() && !self.overwrite {
-                return Err(Error::invalid(
-                    path,
-                    "",
-                    "file exists; not overwriting it (pass --force to replace it)",
-                ));
+                return Err(Error::file_exists(path));
             }
             let folder = path
                 .parent()
