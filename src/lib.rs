@@ -10,6 +10,11 @@ pub mod error;
 pub mod paper;
 pub mod pose;
 pub mod readings;
+#[cfg(feature = "rerun")]
+pub mod record;
+/// Rerun recordings: not in this build (cargo feature `rerun` off); requests are refused.
+#[cfg(not(feature = "rerun"))]
+#[path = "record_off.rs"]
 pub mod record;
 pub mod report;
 pub mod robot;

@@ -22,6 +22,21 @@
 
 use std::path::Path;
 
+/// The names this module uses from the Rerun SDK crates, under the paths of
+/// the `rerun` facade crate (which basecal does not depend on: see Cargo.toml).
+mod rerun {
+    pub use re_sdk::*;
+    pub use re_sdk_types::archetypes::*;
+    pub use re_sdk_types::components;
+    pub use re_sdk_types::components::{Color, TextLogLevel};
+    pub use re_sdk_types::datatypes::Quaternion;
+}
+
+/// Whether this build can write Rerun recordings (it can: the `rerun` feature is on).
+pub fn check_available(_path: &Path) -> Result<()> {
+    Ok(())
+}
+
 use rerun::RecordingStream;
 use rerun::blueprint::{
     Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,

@@ -917,6 +917,9 @@ pub struct Outputs<'a> {
 impl Outputs<'_> {
     /// Refuses, before any work, paths that exist (without `overwrite`) or sit in a missing folder.
     pub fn check(&self) -> Result<()> {
+        if let Some(path) = self.rrd {
+            crate::record::check_available(path)?;
+        }
         for path in [self.csv, self.plot, self.rrd].into_iter().flatten() {
             if path.exists() && !self.overwrite {
                 return Err(Error::file_exists(path));

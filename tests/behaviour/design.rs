@@ -3,9 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
 
-use common::*;
+use crate::common::*;
 
 fn design(scene: &str, sets: &[&str]) -> (bool, String, String) {
     let mut args = vec!["design", scene];

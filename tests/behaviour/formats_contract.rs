@@ -4,7 +4,6 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
 
 use basecal::readings::parse_readings;
 use serde_json::Value;
@@ -80,7 +79,7 @@ fn solution_output_has_the_example_fields() {
     // A tilted 6-DOF case so that every field of the example is present.
     let output = std::process::Command::new(env!("CARGO_BIN_EXE_basecal"))
         .args(["solve", "scenes/readings/paper-exp1-lambda0.1.json", "--json"])
-        .current_dir(common::repo())
+        .current_dir(crate::common::repo())
         .output()
         .unwrap();
     assert!(output.status.success());

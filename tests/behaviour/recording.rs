@@ -1,17 +1,16 @@
 //! Rerun recordings: an episode logged into memory has the documented
 //! entity layout (checked as a sorted summary of entity paths, archetypes
-//! and timelines against `tests/golden/paper-exp1-recording.txt`, not raw
+//! and timelines against `tests/behaviour/golden/paper-exp1-recording.txt`, not raw
 //! bytes, which change across Rerun versions); an `.rrd` written by `basecal
 //! run --rrd` decodes with Rerun's own decoder and holds the robots, the
 //! stand, the contacts and the final frames; output files are never
 //! overwritten without `--force`, and an unwritable path is a clear error.
 //!
 //! Re-mint the golden summary after a deliberate layout change with
-//! `BASECAL_BLESS=1 cargo test --test recording`.
+//! `BASECAL_BLESS=1 cargo test --test behaviour recording`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -22,9 +21,9 @@ use basecal::record::Recorder;
 use basecal::scene::load_scene;
 use basecal::solve::{Method, SolveOptions, solve};
 use basecal::twin::run_episode;
-use common::*;
-use rerun::external::re_log_encoding::DecoderApp;
-use rerun::log::{Chunk, LogMsg};
+use crate::common::*;
+use re_log_encoding::DecoderApp;
+use re_sdk::log::{Chunk, LogMsg};
 
 /// Sorted lines `entity  archetype` and `timeline  name` of a recording's data store.
 fn summarize(messages: impl IntoIterator<Item = LogMsg>) -> BTreeSet<String> {
@@ -33,7 +32,7 @@ fn summarize(messages: impl IntoIterator<Item = LogMsg>) -> BTreeSet<String> {
         let LogMsg::ArrowMsg(store_id, arrow) = message else {
             continue;
         };
-        if store_id.kind() != rerun::StoreKind::Recording {
+        if store_id.kind() != re_sdk::StoreKind::Recording {
             continue;
         }
         let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
@@ -86,7 +85,7 @@ fn in_memory_recording_has_the_documented_layout() {
     recorder.finish(&scene, &solutions).unwrap();
     let summary: Vec<String> = summarize(storage.take()).into_iter().collect();
     let text = summary.join("\n") + "\n";
-    let golden = repo().join("tests/golden/paper-exp1-recording.txt");
+    let golden = repo().join("tests/behaviour/golden/paper-exp1-recording.txt");
     if std::env::var_os("BASECAL_BLESS").is_some() {
         std::fs::write(&golden, &text).unwrap();
     }

@@ -5,7 +5,6 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
 
 use basecal::scene::PlanRanges;
 use basecal::solve::Method;
@@ -13,7 +12,7 @@ use basecal::solve::{SolveOptions, solve};
 use basecal::study::budget::{Source, linear_budget};
 use basecal::study::fast::{FastModel, fast_sigma};
 use basecal::study::overrides::{Override, load_scene_with};
-use common::*;
+use crate::common::*;
 
 fn scene(name: &str, sets: &[&str]) -> basecal::scene::Scene {
     let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();

@@ -6,11 +6,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
 
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 /// The shipped paper-exp1 scene with absolute URDF paths, edited by `edit`.
 fn scene_text(edit: impl FnOnce(String) -> String) -> String {

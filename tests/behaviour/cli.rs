@@ -3,9 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
 
-use common::*;
+use crate::common::*;
 use serde_json::Value;
 
 fn stdout_of(args: &[&str]) -> String {

@@ -4,14 +4,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
 
 use std::path::{Path, PathBuf};
 
 use basecal::solve::Method;
 use basecal::study::overrides::{Override, Vary};
 use basecal::study::sweep::{Mode, SweepSpec, SweepTable, run_sweep};
-use common::*;
+use crate::common::*;
 
 fn spec(scene: &str, mode: Mode, trials: usize, varies: &[&str], sets: &[&str]) -> SweepSpec {
     SweepSpec {

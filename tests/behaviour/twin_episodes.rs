@@ -7,13 +7,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
 
 use basecal::readings::Readings;
 use basecal::scene::{Scene, SensorFile, load_scene};
 use basecal::solve::{Method, SolveOptions, solve};
 use basecal::twin::{Episode, NoObserver, run_episode};
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 fn scene(name: &str) -> Scene {

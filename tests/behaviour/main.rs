@@ -1,0 +1,26 @@
+//! basecal's behaviour tests: one module per behaviour, linked into one test
+//! binary (each binary links the whole dependency tree, Rerun included, so
+//! sixteen binaries cost minutes of linking). Run one behaviour with
+//! `cargo test --test behaviour <module>::`.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+mod bad_readings;
+mod budget;
+mod cli;
+mod design;
+mod formats_contract;
+mod kinematics;
+mod ml_uncertainty;
+mod paper_golden;
+mod paper_readings_files;
+#[cfg(feature = "rerun")]
+mod recording;
+mod scene_files;
+mod slurm_script;
+mod solver_recovery;
+mod sweep;
+mod twin_episodes;
+mod urdf_errors;
