@@ -91,6 +91,10 @@ pub struct RunOptions<'a> {
 /// the readings with the chosen methods, and returns the report.
 pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
     let seed = options.seed.unwrap_or(scene.seed);
+    let mut inputs: Vec<&Path> = vec![scene.path.as_path()];
+    inputs.extend(scene.robots.iter().map(|r| r.nominal.urdf_path.as_path()));
+    let outputs: Vec<&Path> = [options.readings_out, options.rrd_out].into_iter().flatten().collect();
+    crate::readings::check_outputs(&inputs, &outputs)?;
     if let Some(path) = options.readings_out
         && path.exists()
         && !options.overwrite

@@ -7,6 +7,7 @@
 
 pub mod episode;
 pub mod error;
+pub mod names;
 pub mod paper;
 pub mod pose;
 pub mod readings;

@@ -64,8 +64,8 @@ enum Command {
     Sweep {
         /// The scene file.
         scene: PathBuf,
-        /// Trials per varied value.
-        #[arg(long, default_value_t = 100)]
+        /// Trials per varied value (1 to 1 000 000).
+        #[arg(long, default_value_t = 100, value_parser = count_in(1, basecal::study::sweep::MAX_TRIALS))]
         trials: usize,
         /// Change a scene key for every trial, e.g. `stand.cup.friction=0.3` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
@@ -73,8 +73,8 @@ enum Command {
         /// Step a scene key through values, e.g. `sensors.joint.lambda=0.1,0.5` (repeatable: every combination).
         #[arg(long, value_name = "KEY=V1,V2,...", value_parser = Vary::parse)]
         vary: Vec<Vary>,
-        /// Worker threads (default: every core).
-        #[arg(long)]
+        /// Worker threads, 1 to 256 (default: every core).
+        #[arg(long, value_parser = count_in(1, basecal::study::sweep::MAX_JOBS))]
         jobs: Option<usize>,
         /// No physics: readings from the stand model and nominal FK, seating drawn from `design.seating_sigma_m`.
         #[arg(long)]
@@ -103,11 +103,11 @@ enum Command {
         /// Change a scene key, e.g. `sensors.angle.sigma=1e-5` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
         set: Vec<Override>,
-        /// Also run N physics episodes per source with only that source on.
-        #[arg(long, value_name = "N")]
+        /// Also run N physics episodes per source with only that source on (1 to 1 000 000).
+        #[arg(long, value_name = "N", value_parser = count_in(1, basecal::study::sweep::MAX_TRIALS))]
         physics: Option<usize>,
-        /// Worker threads for the physics episodes (default: every core).
-        #[arg(long)]
+        /// Worker threads for the physics episodes, 1 to 256 (default: every core).
+        #[arg(long, value_parser = count_in(1, basecal::study::sweep::MAX_JOBS))]
         jobs: Option<usize>,
     },
     /// Check a stand design: stand ranges, reach, singularity, collisions, predicted accuracy; exit 1 if one fails.
@@ -125,9 +125,10 @@ enum Command {
         /// The tip link.
         #[arg(long)]
         tip: String,
-        /// Joint values from base to tip.
-        #[arg(allow_negative_numbers = true)]
-        joints: Vec<f64>,
+        /// Joint values from base to tip (finite, within the URDF limits); put
+        /// options before them, as a value may start with '-' (`-1e-3`, `-.5`).
+        #[arg(allow_hyphen_values = true, value_name = "JOINT")]
+        joints: Vec<String>,
     },
 }
 
@@ -187,7 +188,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 (false, OutputFormat::Urdf) => report::to_urdf(&solution, &readings),
                 (false, OutputFormat::Ros2) => report::to_ros2(&solution, &readings),
             };
-            print!("{text}");
+            emit(&text)?;
         }
         Command::Run {
             scene,
@@ -206,7 +207,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 overwrite: force,
                 methods: &methods,
             };
-            print!("{}", basecal::episode::run_and_solve(&scene, &options)?);
+            emit(&basecal::episode::run_and_solve(&scene, &options)?)?;
         }
         Command::Sweep {
             scene,
@@ -230,10 +231,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 jobs: jobs.unwrap_or_else(default_jobs),
                 progress: true,
             };
-            print!("{}", sweep_command(&spec, &outputs.as_outputs())?);
+            emit(&sweep_command(&spec, &outputs.as_outputs())?)?;
         }
         Command::Merge { inputs, outputs } => {
-            print!("{}", merge_command(&inputs, &outputs.as_outputs())?);
+            emit(&merge_command(&inputs, &outputs.as_outputs())?)?;
         }
         Command::Budget {
             scene,
@@ -242,40 +243,62 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jobs,
         } => {
             let jobs = jobs.unwrap_or_else(default_jobs);
-            print!(
-                "{}",
-                basecal::study::budget::budget_command(&scene, &set, physics, jobs)?
-            );
+            emit(&basecal::study::budget::budget_command(&scene, &set, physics, jobs)?)?;
         }
         Command::Design { scene, set } => {
             let (text, failed) = basecal::study::design::design_command(&scene, &set)?;
-            print!("{text}");
+            emit(&text)?;
             if failed > 0 {
                 anyhow::bail!("{}: {failed} design checks failed", scene.display());
             }
         }
         Command::Fk { urdf, tip, joints } => {
+            let joints = report::parse_fk_joints(&joints).unwrap_or_else(|message| {
+                clap::Error::raw(clap::error::ErrorKind::InvalidValue, message + "\n").exit()
+            });
             let model = load_chain(&urdf, &tip)?;
             let pose = model
                 .chain
                 .forward(&joints)
                 .with_context(|| format!("{}", urdf.display()))?;
-            print!("{}", report::fk_text(&model.chain, &joints, &pose));
+            report::check_fk_limits(&model.chain, &joints)
+                .map_err(anyhow::Error::msg)
+                .with_context(|| format!("{}", urdf.display()))?;
+            emit(&report::fk_text(&model.chain, &joints, &pose))?;
         }
     }
     Ok(())
 }
 
-/// Every core this process may use.
+/// Every core this process may use (at most the `--jobs` bound).
 fn default_jobs() -> usize {
-    std::thread::available_parallelism().map_or(1, usize::from)
+    std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .min(basecal::study::sweep::MAX_JOBS)
+}
+
+/// A clap parser for a count in `[low, high]` (a usage error otherwise).
+fn count_in(low: usize, high: usize) -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(low as u64..=high as u64)
+}
+
+/// Writes a result to stdout; a closed pipe or a full disk is an error, not a panic.
+fn emit(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .context("writing to standard output")
 }
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            use std::io::Write as _;
+            // Nothing is left to tell if stderr is closed too.
+            let _ = writeln!(std::io::stderr(), "error: {error:#}");
             ExitCode::FAILURE
         }
     }

@@ -15,10 +15,37 @@ pub fn rotation_from_rpy(rpy_rad: [f64; 3]) -> UnitQuaternion<f64> {
     UnitQuaternion::from_euler_angles(rpy_rad[0], rpy_rad[1], rpy_rad[2])
 }
 
-/// The `[roll, pitch, yaw]` (rad) of a rotation, `R = Rz·Ry·Rx`; pitch in [-π/2, π/2].
+/// The `[roll, pitch, yaw]` (rad) of a rotation, `R = Rz·Ry·Rx`: pitch in
+/// [-π/2, π/2], roll and yaw in (-π, π], and `rotation_from_rpy` of the result
+/// gives `R` back to rounding, at gimbal lock (pitch ±π/2) too.
+///
+/// `pitch = atan2(−r20, hypot(r00, r10))`, `yaw = atan2(r10, r00)`, and roll
+/// from the remainder `M = Ry(pitch)ᵀ·Rz(yaw)ᵀ·R` as `atan2(M21, M11)`, which
+/// absorbs any error of yaw near the lock. At exact lock (`r00 = r10 = 0`) the
+/// split is arbitrary: all of it goes in yaw (`atan2(−r01, r11)`), roll is 0.
 pub fn rpy_from_rotation(rotation: &UnitQuaternion<f64>) -> [f64; 3] {
-    let (roll, pitch, yaw) = rotation.euler_angles();
-    [roll, pitch, yaw]
+    let r = matrix_of(rotation);
+    let cos_pitch = r[(0, 0)].hypot(r[(1, 0)]);
+    let pitch = (-r[(2, 0)]).atan2(cos_pitch);
+    if cos_pitch == 0.0 {
+        return [0.0, pitch, (-r[(0, 1)]).atan2(r[(1, 1)])].map(canonical_angle);
+    }
+    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+    let remainder = Rotation3::from_axis_angle(&Vector3::y_axis(), -pitch)
+        * Rotation3::from_axis_angle(&Vector3::z_axis(), -yaw)
+        * Rotation3::from_matrix_unchecked(r);
+    let m = remainder.matrix();
+    let roll = m[(2, 1)].atan2(m[(1, 1)]);
+    [roll, pitch, yaw].map(canonical_angle)
+}
+
+/// An angle from `atan2` in (-π, π]: −π becomes π, −0 becomes 0.
+fn canonical_angle(angle_rad: f64) -> f64 {
+    if angle_rad == -std::f64::consts::PI {
+        std::f64::consts::PI
+    } else {
+        angle_rad + 0.0
+    }
 }
 
 /// Builds a pose from a translation (m) and `[roll, pitch, yaw]` (rad).

@@ -23,6 +23,16 @@ pub const READINGS_FORMAT: &str = "basecal/readings@1";
 /// Larger values are taken for a unit mistake (millimetres).
 pub const MAX_PLAUSIBLE_DISTANCE_M: f64 = 100.0;
 
+/// Smallest 1σ a readings file may state, m or rad: a smaller one squares
+/// below what the solvers can weigh (1 nm, 1 nrad).
+pub const MIN_SIGMA: f64 = 1e-9;
+/// Largest 1σ a readings file may state, m or rad.
+pub const MAX_SIGMA: f64 = 0.1;
+/// Most robots a readings file may name.
+pub const MAX_ROBOTS: usize = 16;
+/// Most contacts a readings file may hold.
+pub const MAX_CONTACTS: usize = 100_000;
+
 /// A readings file as written on disk.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -294,7 +304,32 @@ pub fn parse_readings(text: &str, path: &Path) -> Result<ReadingsFile> {
 }
 
 /// Parses JSON into `T` with errors naming file, field path, line and column.
+/// Strict: a key repeated in one object is an error naming the key and line
+/// (serde would silently keep the last value).
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
+    {
+        let mut deserializer = serde_json::Deserializer::from_str(text);
+        let checked: std::result::Result<NoDuplicateKeys, _> = serde_path_to_error::deserialize(&mut deserializer);
+        if let Err(e) = checked {
+            let field = e.path().to_string();
+            let inner = e.into_inner();
+            // Syntax errors are reported by the typed pass below, with its field path.
+            if inner.is_data() {
+                let message = strip_position(&inner.to_string());
+                let message = if field.is_empty() || field == "." {
+                    message
+                } else {
+                    format!("{field}: {message}")
+                };
+                return Err(Error::Json {
+                    path: path.to_path_buf(),
+                    line: inner.line(),
+                    column: inner.column(),
+                    message,
+                });
+            }
+        }
+    }
     let mut deserializer = serde_json::Deserializer::from_str(text);
     let parsed: std::result::Result<T, _> = serde_path_to_error::deserialize(&mut deserializer);
     let value = parsed.map_err(|e| {
@@ -322,6 +357,60 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Re
     Ok(value)
 }
 
+/// Any JSON value, refused when an object repeats a key.
+struct NoDuplicateKeys;
+
+impl<'de> Deserialize<'de> for NoDuplicateKeys {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        deserializer.deserialize_any(NoDuplicateKeysVisitor)
+    }
+}
+
+struct NoDuplicateKeysVisitor;
+
+impl<'de> serde::de::Visitor<'de> for NoDuplicateKeysVisitor {
+    type Value = NoDuplicateKeys;
+
+    fn expecting(&self, formatter: &mut std::fmt::Formatter) -> std::fmt::Result {
+        formatter.write_str("a JSON value")
+    }
+
+    fn visit_bool<E>(self, _: bool) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_i64<E>(self, _: i64) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_u64<E>(self, _: u64) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_f64<E>(self, _: f64) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_str<E>(self, _: &str) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_unit<E>(self) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Self::Value, A::Error> {
+        while seq.next_element::<NoDuplicateKeys>()?.is_some() {}
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> std::result::Result<Self::Value, A::Error> {
+        let mut seen = std::collections::BTreeSet::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if !seen.insert(key.clone()) {
+                return Err(serde::de::Error::custom(format!(
+                    "duplicate key '{key}' (a key may appear once per object)"
+                )));
+            }
+            map.next_value::<NoDuplicateKeys>()?;
+        }
+        Ok(NoDuplicateKeys)
+    }
+}
+
 /// serde_json appends " at line L column C"; we print the position ourselves.
 fn strip_position(message: &str) -> String {
     match message.rfind(" at line ") {
@@ -334,6 +423,52 @@ fn strip_position(message: &str) -> String {
 pub fn write_readings(file: &ReadingsFile, path: &Path, overwrite: bool) -> Result<()> {
     let text = serde_json::to_string_pretty(file).map_err(|e| Error::invalid(path, "", e.to_string()))?;
     write_new_file(path, &(text + "\n"), overwrite)
+}
+
+/// Where a path points once resolved (symbolic links and `..` followed);
+/// for a file that does not exist yet, its resolved folder and its name.
+fn resolved(path: &Path) -> PathBuf {
+    if let Ok(real) = std::fs::canonicalize(path) {
+        return real;
+    }
+    let folder = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    match (std::fs::canonicalize(folder), path.file_name()) {
+        (Ok(folder), Some(name)) => folder.join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Refuses, before any work, an output that is one of the inputs or that
+/// two outputs share (`--force` or not): a command never writes over what it
+/// reads, nor loses one output under another.
+pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<()> {
+    let inputs: Vec<PathBuf> = inputs.iter().map(|p| resolved(p)).collect();
+    let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
+    for output in outputs {
+        let real = resolved(output);
+        if inputs.contains(&real) {
+            return Err(Error::invalid(
+                output,
+                "",
+                "this output is also an input of the command: refusing to overwrite it",
+            ));
+        }
+        if let Some((_, first)) = seen.iter().find(|(other, _)| *other == real) {
+            return Err(Error::invalid(
+                output,
+                "",
+                format!(
+                    "given for two outputs (also as {}): each output needs its own file",
+                    first.display()
+                ),
+            ));
+        }
+        seen.push((real, output));
+    }
+    Ok(())
 }
 
 /// Writes `text` to `path`; an existing file is an error unless `overwrite`.
@@ -406,6 +541,18 @@ impl Validator<'_> {
         if file.robots.len() < 2 {
             return Err(self.err("robots", "at least two robots are needed (the reference and one more)"));
         }
+        for name in file.robots.keys() {
+            crate::names::check_frame_name(name).map_err(|e| self.err("robots", e))?;
+        }
+        if file.robots.len() > MAX_ROBOTS {
+            return Err(self.err("robots", format!("{} robots; at most {MAX_ROBOTS}", file.robots.len())));
+        }
+        if file.contacts.len() > MAX_CONTACTS {
+            return Err(self.err(
+                "contacts",
+                format!("{} contacts; at most {MAX_CONTACTS}", file.contacts.len()),
+            ));
+        }
         let sigma = self.sigma(&file.sigma)?;
         self.stand(&file.stand)?;
 
@@ -466,8 +613,17 @@ impl Validator<'_> {
                         ),
                     )
                 })?;
-            for (i, value) in record.xyz_m.iter().chain(&record.rpy_rad).enumerate() {
-                self.finite(&format!("{field}[{i}]"), *value)?;
+            for (i, value) in record.xyz_m.iter().enumerate() {
+                self.distance(&format!("{field}.xyz_m[{i}]"), *value)?;
+            }
+            for (i, value) in record.rpy_rad.iter().enumerate() {
+                self.finite(&format!("{field}.rpy_rad[{i}]"), *value)?;
+                if value.abs() > 2.0 * std::f64::consts::TAU {
+                    return Err(self.err(
+                        format!("{field}.rpy_rad[{i}]"),
+                        format!("{value} rad is more than two full turns: is it in degrees? values are in radians"),
+                    ));
+                }
             }
             truth.insert(robot.to_string(), record.to_pose());
         }
@@ -487,8 +643,11 @@ impl Validator<'_> {
         let defaults = Sigma::default();
         let pick = |name: &str, value: Option<f64>, default: f64| -> Result<f64> {
             let value = value.unwrap_or(default);
-            if !(value.is_finite() && value > 0.0) {
-                return Err(self.err(format!("sigma.{name}"), format!("{value} must be a positive finite 1σ")));
+            if !(value.is_finite() && (MIN_SIGMA..=MAX_SIGMA).contains(&value)) {
+                return Err(self.err(
+                    format!("sigma.{name}"),
+                    format!("{value} is not a plausible 1σ: give one in [{MIN_SIGMA}, {MAX_SIGMA}] (m or rad)"),
+                ));
             }
             Ok(value)
         };
@@ -504,9 +663,9 @@ impl Validator<'_> {
             seat_m: pick("seat_m", entry.seat_m, defaults.seat_m)?,
             joint_relative: match entry.joint_relative {
                 None => 0.0,
-                Some(value) if value.is_finite() && value >= 0.0 => value,
+                Some(value) if value.is_finite() && (0.0..=MAX_SIGMA).contains(&value) => value,
                 Some(value) => {
-                    return Err(self.err("sigma.joint_relative", format!("{value} must be zero or positive")));
+                    return Err(self.err("sigma.joint_relative", format!("{value} must be in [0, {MAX_SIGMA}]")));
                 }
             },
         })

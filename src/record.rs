@@ -173,7 +173,10 @@ impl Recorder {
         }
         rec.log_static(
             "summary",
-            &rerun::TextDocument::from_markdown(format!("# {}\n\nEpisode running…", scene.name)),
+            &rerun::TextDocument::from_markdown(format!(
+                "# {}\n\nEpisode running…",
+                crate::names::markdown_escape(&scene.name)
+            )),
         )?;
         Ok(())
     }
@@ -287,7 +290,7 @@ impl Recorder {
         let world_from_reference = reference.world_from_base;
         let mut summary = format!(
             "# {}\n\n| method | robot | DOF | e_tran mm | e_rot rad | geodesic rad |\n|---|---|---|---|---|---|\n",
-            scene.name
+            crate::names::markdown_escape(&scene.name)
         );
         let frame = |entity: String, pose: &Pose, label: &str| -> rerun::RecordingStreamResult<()> {
             rec.log(entity.as_str(), &transform(pose))?;
@@ -340,7 +343,10 @@ impl Recorder {
                     }
                 }
                 Err(message) => {
-                    summary.push_str(&format!("| {method} | not solved: {message} | | | | |\n"));
+                    summary.push_str(&format!(
+                        "| {method} | not solved: {} | | | | |\n",
+                        crate::names::markdown_escape(message)
+                    ));
                     rec.log(
                         "log",
                         &rerun::TextLog::new(format!("{method}: not solved: {message}"))

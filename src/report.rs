@@ -1,13 +1,18 @@
 //! Writing a [`Solution`]: the `basecal/solution@1` JSON (FORMATS.md), a
 //! readable table, a URDF `<joint>` snippet and ROS 2
-//! `static_transform_publisher` arguments.
+//! `static_transform_publisher` arguments; the `fk` printout and its checks.
+//!
+//! Every name and text from the inputs is escaped for the syntax it goes
+//! into ([`crate::names`]), even though names are validated at load.
 
 use std::fmt::Write as _;
 
 use serde::Serialize;
 
+use crate::names::{shell_quote, text_escape, xml_attr_escape, xml_comment_escape};
 use crate::pose::{PoseError, PoseOutput, rpy_from_rotation};
 use crate::readings::Readings;
+use crate::robot::{Chain, JointKind};
 use crate::solve::{PoseStd, Solution, SuspectContact};
 
 /// The `format` value of a solution file.
@@ -91,7 +96,13 @@ pub fn to_text(solution: &Solution) -> String {
     for t in &solution.transforms {
         let p = t.reference_from_robot.translation.vector;
         let rpy = rpy_from_rotation(&t.reference_from_robot.rotation);
-        let _ = writeln!(out, "\n{}_from_{}  ({} DOF)", t.reference, t.robot, t.dof.count());
+        let _ = writeln!(
+            out,
+            "\n{}_from_{}  ({} DOF)",
+            text_escape(&t.reference),
+            text_escape(&t.robot),
+            t.dof.count()
+        );
         let _ = writeln!(out, "  {:<6} {:>14} {:>12}", "axis", "value", "1σ");
         let names = ["x m", "y m", "z m", "roll rad", "pitch rad", "yaw rad"];
         let values = [p.x, p.y, p.z, rpy[0], rpy[1], rpy[2]];
@@ -121,7 +132,7 @@ pub fn to_text(solution: &Solution) -> String {
         let _ = writeln!(out, "χ²/dof {chi2:.3}");
     }
     for note in &solution.notes {
-        let _ = writeln!(out, "note: {note}");
+        let _ = writeln!(out, "note: {}", text_escape(note));
     }
     out
 }
@@ -136,6 +147,7 @@ fn fixed9(value: f64) -> String {
     }
 }
 
+/// The frame of a robot's base, unescaped: `<robot>_<base link>`.
 fn frame_name(readings: &Readings, robot: &str) -> String {
     match readings.robots.get(robot).and_then(Option::as_ref) {
         Some(model) => format!("{robot}_{}", model.chain.base_link),
@@ -151,15 +163,26 @@ pub fn to_urdf(solution: &Solution, readings: &Readings) -> String {
         let rpy = rpy_from_rotation(&t.reference_from_robot.rotation);
         let _ = writeln!(
             out,
-            "<!-- basecal {} solution, {} DOF: {}_from_{} -->",
+            "<!-- basecal {} solution, {} DOF: {} -->",
             solution.method.name(),
             t.dof.count(),
-            t.reference,
-            t.robot
+            xml_comment_escape(&format!("{}_from_{}", t.reference, t.robot))
         );
-        let _ = writeln!(out, "<joint name=\"{}_to_{}\" type=\"fixed\">", t.reference, t.robot);
-        let _ = writeln!(out, "  <parent link=\"{}\"/>", frame_name(readings, &t.reference));
-        let _ = writeln!(out, "  <child link=\"{}\"/>", frame_name(readings, &t.robot));
+        let _ = writeln!(
+            out,
+            "<joint name=\"{}\" type=\"fixed\">",
+            xml_attr_escape(&format!("{}_to_{}", t.reference, t.robot))
+        );
+        let _ = writeln!(
+            out,
+            "  <parent link=\"{}\"/>",
+            xml_attr_escape(&frame_name(readings, &t.reference))
+        );
+        let _ = writeln!(
+            out,
+            "  <child link=\"{}\"/>",
+            xml_attr_escape(&frame_name(readings, &t.robot))
+        );
         let _ = writeln!(
             out,
             "  <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
@@ -175,7 +198,9 @@ pub fn to_urdf(solution: &Solution, readings: &Readings) -> String {
     out
 }
 
-/// One `ros2 run tf2_ros static_transform_publisher` command per transform.
+/// One `ros2 run tf2_ros static_transform_publisher` command per transform,
+/// frame names quoted for a POSIX shell ([`shell_quote`]): one line each
+/// unless a name holds a line break, which stays inside its quotes.
 pub fn to_ros2(solution: &Solution, readings: &Readings) -> String {
     let mut out = String::new();
     for t in &solution.transforms {
@@ -190,25 +215,86 @@ pub fn to_ros2(solution: &Solution, readings: &Readings) -> String {
             fixed9(rpy[0]),
             fixed9(rpy[1]),
             fixed9(rpy[2]),
-            frame_name(readings, &t.reference),
-            frame_name(readings, &t.robot)
+            shell_quote(&frame_name(readings, &t.reference)),
+            shell_quote(&frame_name(readings, &t.robot))
         );
     }
     out
 }
 
+/// The joint values of `basecal fk` from their command-line texts (rad, m),
+/// a `--` separator among them skipped. Each must be a finite number; the
+/// error names the first that is not by its index and text, e.g.
+/// `joints[1] = 'nan' is not a finite number: joint values are in rad or m`.
+pub fn parse_fk_joints(texts: &[String]) -> Result<Vec<f64>, String> {
+    texts
+        .iter()
+        .filter(|text| *text != "--")
+        .enumerate()
+        .map(|(i, text)| match text.parse::<f64>() {
+            Ok(value) if value.is_finite() => Ok(value),
+            Ok(_) => Err(format!(
+                "joints[{i}] = '{}' is not a finite number: joint values are in rad or m",
+                text_escape(text)
+            )),
+            Err(_) if looks_like_option(text) => Err(format!(
+                "joints[{i}] = '{}' is not a number: put options such as --tip before the joint values",
+                text_escape(text)
+            )),
+            Err(_) => Err(format!("joints[{i}] = '{}' is not a number", text_escape(text))),
+        })
+        .collect()
+}
+
+/// Whether a text that is not a number looks like an option: `-x…` or `--…`.
+fn looks_like_option(text: &str) -> bool {
+    text.strip_prefix('-')
+        .is_some_and(|rest| rest.starts_with(|c: char| c == '-' || c.is_ascii_alphabetic()))
+}
+
+/// Checks joint values against their URDF limits by the rule `solve` applies
+/// to readings ([`Chain::first_out_of_limits`]); the error names the first
+/// joint outside, its value and its limits.
+pub fn check_fk_limits(chain: &Chain, joints: &[f64]) -> Result<(), String> {
+    let Some((i, value)) = chain.first_out_of_limits(joints) else {
+        return Ok(());
+    };
+    let Some(joint) = chain.joints.get(i) else {
+        return Ok(());
+    };
+    let (unit, hint) = match joint.kind {
+        JointKind::Revolute if value.abs() > std::f64::consts::TAU => {
+            ("rad", ": is it in degrees? values are in radians")
+        }
+        JointKind::Revolute => ("rad", ""),
+        JointKind::Prismatic if value.abs() > 10.0 => ("m", ": is it in millimetres? values are in metres"),
+        JointKind::Prismatic => ("m", ""),
+    };
+    Err(format!(
+        "joints[{i}] = {value} {unit} is outside the limits [{}, {}] of joint '{}'{hint}",
+        joint.lower,
+        joint.upper,
+        text_escape(&joint.name)
+    ))
+}
+
 /// The tip pose of a chain as printed by `basecal fk`: joints, xyz, rpy, matrix.
-pub fn fk_text(chain: &crate::robot::Chain, joints: &[f64], base_from_tip: &crate::pose::Pose) -> String {
+pub fn fk_text(chain: &Chain, joints: &[f64], base_from_tip: &crate::pose::Pose) -> String {
     let mut out = String::new();
     let p = base_from_tip.translation.vector;
     let rpy = rpy_from_rotation(&base_from_tip.rotation);
-    let _ = writeln!(out, "{}_from_{}", chain.base_link, chain.tip_link);
+    let _ = writeln!(
+        out,
+        "{}_from_{}",
+        text_escape(&chain.base_link),
+        text_escape(&chain.tip_link)
+    );
     for (joint, value) in chain.joints.iter().zip(joints) {
         let unit = match joint.kind {
-            crate::robot::JointKind::Revolute => "rad",
-            crate::robot::JointKind::Prismatic => "m",
+            JointKind::Revolute => "rad",
+            JointKind::Prismatic => "m",
         };
-        let _ = writeln!(out, "  joint {:<24} {value:>12.6} {unit}", joint.name);
+        let _ = writeln!(out, "  joint {:<24} {value:>12.6} {unit}", text_escape(&joint.name));
     }
     let _ = writeln!(out, "xyz_m   {:>12.6} {:>12.6} {:>12.6}", p.x, p.y, p.z);
     let _ = writeln!(out, "rpy_rad {:>12.6} {:>12.6} {:>12.6}", rpy[0], rpy[1], rpy[2]);

@@ -472,19 +472,38 @@ impl Located<'_> {
         Error::invalid(self.path, key, message)
     }
 
-    fn positive(&self, key: &str, value: f64) -> Result<()> {
-        if value.is_finite() && value > 0.0 {
+    /// `value` is finite and in `[low, high]` (`unit` names the unit in the message).
+    fn within(&self, key: &str, value: f64, low: f64, high: f64, unit: &str) -> Result<()> {
+        if value.is_finite() && value >= low && value <= high {
             Ok(())
         } else {
-            Err(self.err(key, format!("{value} must be positive")))
+            Err(self.err(key, format!("{value} is outside [{low}, {high}]{unit}")))
         }
     }
 
-    fn non_negative(&self, key: &str, value: f64) -> Result<()> {
-        if value.is_finite() && value >= 0.0 {
+    /// `value` is finite, above 0 and at most `high`.
+    fn positive_up_to(&self, key: &str, value: f64, high: f64, unit: &str) -> Result<()> {
+        if value.is_finite() && value > 0.0 && value <= high {
             Ok(())
         } else {
-            Err(self.err(key, format!("{value} must be zero or positive")))
+            Err(self.err(key, format!("{value} is outside (0, {high}]{unit}")))
+        }
+    }
+
+    /// Every element within `[-bound, bound]`.
+    fn all_within(&self, key: &str, values: &[f64], bound: f64, unit: &str) -> Result<()> {
+        for (i, value) in values.iter().enumerate() {
+            self.within(&format!("{key}[{i}]"), *value, -bound, bound, unit)?;
+        }
+        Ok(())
+    }
+
+    /// `count` in `[low, high]`.
+    fn count(&self, key: &str, count: usize, low: usize, high: usize) -> Result<()> {
+        if (low..=high).contains(&count) {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("{count} is outside [{low}, {high}]")))
         }
     }
 
@@ -495,23 +514,29 @@ impl Located<'_> {
             (None, Some(deg)) => deg.map(f64::to_radians),
             (None, None) => [0.0; 3],
         };
-        if pose.xyz_m.iter().chain(&rpy).any(|v| !v.is_finite()) {
-            return Err(self.err(key, "values must be finite"));
-        }
+        self.all_within(&format!("{key}.xyz_m"), &pose.xyz_m, MAX_DISTANCE_M, " m")?;
+        self.all_within(&format!("{key}.rpy"), &rpy, MAX_ANGLE_RAD, " rad")?;
         Ok(pose_from_xyz_rpy(pose.xyz_m, rpy))
     }
 
-    fn range(&self, key: &str, range: [f64; 2]) -> Result<()> {
-        if range.iter().all(|v| v.is_finite()) && range[0] < range[1] {
+    fn range(&self, key: &str, range: [f64; 2], bound: f64, unit: &str) -> Result<()> {
+        self.all_within(key, &range, bound, unit)?;
+        if range[0] < range[1] {
             Ok(())
         } else {
-            Err(self.err(
-                key,
-                format!("[{}, {}] must be finite with min < max", range[0], range[1]),
-            ))
+            Err(self.err(key, format!("[{}, {}] must have min < max", range[0], range[1])))
         }
     }
 }
+
+/// Largest distance a scene may state (poses, stand travel), m.
+pub const MAX_DISTANCE_M: f64 = 1000.0;
+/// Largest angle a scene may state, rad.
+pub const MAX_ANGLE_RAD: f64 = 4.0 * std::f64::consts::PI;
+/// Largest stand offset or as-built length error, m.
+pub const MAX_OFFSET_M: f64 = 10.0;
+/// Largest as-built joint zero or link length error, rad or m.
+pub const MAX_AS_BUILT_ERROR: f64 = 0.1;
 
 /// Reads, parses and validates a scene file.
 pub fn load_scene(path: &Path) -> Result<Scene> {
@@ -590,219 +615,43 @@ pub enum PlanRanges {
 }
 
 /// [`validate`], optionally accepting planned contacts outside the stand's ranges.
+///
+/// Every number is finite and within the range scenes/README.md states, or
+/// an error naming the key and the range.
 pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Result<Scene> {
-    let strict = ranges == PlanRanges::Check;
     let at = Located { path };
-    let folder = path.parent().unwrap_or(Path::new("."));
-    let sim = &file.simulation;
-    at.positive("simulation.dt_s", sim.dt_s)?;
-    if sim.dt_s > 0.01 {
-        return Err(at.err(
-            "simulation.dt_s",
-            format!("{} s is too coarse for contact work (at most 0.01 s)", sim.dt_s),
-        ));
-    }
-    if sim.solver_iterations == 0 {
-        return Err(at.err("simulation.solver_iterations", "must be at least 1"));
-    }
-    for (key, value) in [
-        ("simulation.contact_frequency_hz", sim.contact_frequency_hz),
-        ("simulation.contact_damping_ratio", sim.contact_damping_ratio),
-        ("simulation.settle_speed_m_per_s", sim.settle_speed_m_per_s),
-        ("simulation.settle_time_s", sim.settle_time_s),
-        ("simulation.watchdog_s", sim.watchdog_s),
-        ("simulation.approach_height_m", sim.approach_height_m),
-        ("simulation.descent_speed_m_per_s", sim.descent_speed_m_per_s),
-        ("simulation.move_time_s", sim.move_time_s),
-    ] {
-        at.positive(key, value)?;
-    }
-    at.non_negative("simulation.press_force_n", sim.press_force_n)?;
-    at.non_negative("teaching_error_m", file.teaching_error_m)?;
-
+    validate_simulation(&at, &file.simulation)?;
+    at.within("teaching_error_m", file.teaching_error_m, 0.0, 0.1, " m")?;
     if file.robots.len() < 2 {
         return Err(at.err("robots", "at least two robots are needed"));
     }
-    let mut robots = Vec::with_capacity(file.robots.len());
+    at.count("robots", file.robots.len(), 2, MAX_ROBOTS)?;
+    let folder = path.parent().unwrap_or(Path::new("."));
+    let mut robots: Vec<SceneRobot> = Vec::with_capacity(file.robots.len());
     for (i, robot) in file.robots.iter().enumerate() {
-        let key = |k: &str| format!("robots[{i}].{k}");
-        if robots.iter().any(|r: &SceneRobot| r.name == robot.name) {
-            return Err(at.err(key("name"), format!("'{}' is used twice", robot.name)));
+        if robots.iter().any(|r| r.name == robot.name) {
+            return Err(at.err(format!("robots[{i}].name"), format!("'{}' is used twice", robot.name)));
         }
-        let nominal =
-            load_chain(&folder.join(&robot.urdf), &robot.tip_link).map_err(|e| at.err(key("urdf"), e.to_string()))?;
-        let dof = nominal.chain.dof();
-        let home_joints = if robot.home_joints.is_empty() {
-            vec![0.0; dof]
-        } else {
-            robot.home_joints.clone()
-        };
-        for (name, values) in [
-            ("home_joints", &home_joints),
-            ("as_built.joint_zero_error", &robot.as_built.joint_zero_error),
-            ("as_built.link_length_error_m", &robot.as_built.link_length_error_m),
-        ] {
-            if !(values.is_empty() || values.len() == dof) {
-                return Err(at.err(
-                    key(name),
-                    format!("{} values, but the chain has {dof} joints", values.len()),
-                ));
-            }
-        }
-        if let Some((j, value)) = nominal.chain.first_out_of_limits(&home_joints) {
-            return Err(at.err(
-                format!("robots[{i}].home_joints[{j}]"),
-                format!("{value} is outside the joint limits"),
-            ));
-        }
-        at.positive(&key("servo.stiffness"), robot.servo.stiffness)?;
-        at.non_negative(&key("servo.damping"), robot.servo.damping)?;
-        at.positive(&key("servo.max_force"), robot.servo.max_force)?;
-        at.non_negative(&key("servo.armature"), robot.servo.armature)?;
-        if let Some(soft) = robot.servo.soft_stiffness {
-            at.positive(&key("servo.soft_stiffness"), soft)?;
-        }
-        let as_built = adjust_chain(&nominal.chain, &robot.as_built);
-        robots.push(SceneRobot {
-            name: robot.name.clone(),
-            world_from_base: at.pose(&key("world_from_base"), &robot.world_from_base)?,
-            nominal,
-            as_built,
-            home_joints,
-            servo: robot.servo,
-            urdf_in_scene: robot.urdf.clone(),
-        });
+        robots.push(validate_robot(&at, i, robot, folder)?);
     }
     let reference = robots
         .iter()
         .position(|r| r.name == file.reference)
         .ok_or_else(|| at.err("reference", format!("'{}' is not one of the robots", file.reference)))?;
-
-    let stand_file = &file.stand;
-    let world_from_stand = at.pose("stand.world_from_stand", &stand_file.world_from_stand)?;
-    at.range("stand.rail_travel_m", stand_file.rail_travel_m)?;
-    at.range("stand.rod_length_range_m", stand_file.rod_length_range_m)?;
-    if stand_file.rod_length_range_m[0] <= 0.0 {
-        return Err(at.err("stand.rod_length_range_m", "the shortest rod must be longer than 0"));
-    }
-    let rod_angle_range_rad = match (stand_file.rod_angle_range_rad, stand_file.rod_angle_range_deg) {
-        (Some(_), Some(_)) => return Err(at.err("stand.rod_angle_range_rad", "give _rad or _deg, not both")),
-        (Some(rad), None) => rad,
-        (None, Some(deg)) => deg.map(f64::to_radians),
-        (None, None) => [-std::f64::consts::PI, std::f64::consts::PI],
-    };
-    at.range("stand.rod_angle_range_rad", rod_angle_range_rad)?;
-    let cup = stand_file.cup;
-    if !(cup.half_angle_deg > 5.0 && cup.half_angle_deg < 85.0) {
-        return Err(at.err(
-            "stand.cup.half_angle_deg",
-            format!("{} must be between 5 and 85 degrees", cup.half_angle_deg),
-        ));
-    }
-    at.positive("stand.cup.rim_radius_m", cup.rim_radius_m)?;
-    at.non_negative("stand.cup.friction", cup.friction)?;
-    if cup.segments < 8 {
-        return Err(at.err("stand.cup.segments", "at least 8"));
-    }
-    at.positive("needle.tip_radius_m", file.needle.tip_radius_m)?;
-    if file.needle.tip_radius_m >= cup.rim_radius_m {
+    let stand = validate_stand(&at, &file.stand)?;
+    at.positive_up_to("needle.tip_radius_m", file.needle.tip_radius_m, 0.05, " m")?;
+    if file.needle.tip_radius_m >= stand.cup.rim_radius_m {
         return Err(at.err("needle.tip_radius_m", "the needle tip must be smaller than the cup rim"));
     }
-    for (name, sensor) in [
-        ("joint", &file.sensors.joint),
-        ("laser", &file.sensors.laser),
-        ("angle", &file.sensors.angle),
-        ("displacement", &file.sensors.displacement),
-    ] {
-        for (field, value) in [
-            ("sigma", sensor.sigma),
-            ("half_width", sensor.half_width),
-            ("lambda", sensor.lambda),
-            ("resolution", sensor.resolution),
-        ] {
-            at.non_negative(&format!("sensors.{name}.{field}"), value)?;
-        }
-        if !sensor.bias.is_finite() {
-            return Err(at.err(format!("sensors.{name}.bias"), "must be finite"));
-        }
-    }
-
-    let design = &file.design;
-    at.non_negative("design.seating_sigma_m", design.seating_sigma_m)?;
-    at.non_negative("design.min_singular_value_m", design.min_singular_value_m)?;
-    at.non_negative("design.min_joint_margin", design.min_joint_margin)?;
-    if let Some(target) = design.target_e_tran_m {
-        at.positive("design.target_e_tran_m", target)?;
-    }
-    if let Some(target) = design.target_e_rot_rad {
-        at.positive("design.target_e_rot_rad", target)?;
-    }
-
-    let mut contacts = Vec::with_capacity(file.contacts.len());
-    for (i, contact) in file.contacts.iter().enumerate() {
-        let key = |k: &str| format!("contacts[{i}].{k}");
-        let name = contact.robot.as_str();
-        let robot = robots
-            .iter()
-            .position(|r| r.name == name)
-            .ok_or_else(|| at.err(key("robot"), format!("unknown robot '{name}'")))?;
-        let slide_m = contact.slide_m;
-        let in_range = |value: f64, range: [f64; 2]| value >= range[0] && value <= range[1];
-        if strict && !in_range(slide_m, stand_file.rail_travel_m) {
-            return Err(at.err(
-                key("slide_m"),
-                format!(
-                    "{slide_m} m is outside the rail travel [{}, {}]",
-                    stand_file.rail_travel_m[0], stand_file.rail_travel_m[1]
-                ),
-            ));
-        }
-        let reading = match contact.cup {
-            crate::readings::CupName::Slide => {
-                if contact.rod_angle_rad.is_some() || contact.rod_angle_deg.is_some() || contact.rod_length_m.is_some()
-                {
-                    return Err(at.err(key("cup"), "the slide cup takes no rod angle or length"));
-                }
-                CupReading::Slide { slide_m }
-            }
-            crate::readings::CupName::Rod => {
-                let rod_angle_rad = match (contact.rod_angle_rad, contact.rod_angle_deg) {
-                    (Some(rad), None) => rad,
-                    (None, Some(deg)) => deg.to_radians(),
-                    _ => {
-                        return Err(at.err(
-                            key("rod_angle_rad"),
-                            "the rod cup needs exactly one of rod_angle_rad, rod_angle_deg",
-                        ));
-                    }
-                };
-                let rod_length_m = contact
-                    .rod_length_m
-                    .ok_or_else(|| at.err(key("rod_length_m"), "required for the rod cup"))?;
-                if strict && !in_range(rod_angle_rad, rod_angle_range_rad) {
-                    return Err(at.err(
-                        key("rod_angle_rad"),
-                        format!("{rod_angle_rad} rad is outside the rod angle range"),
-                    ));
-                }
-                if strict && !in_range(rod_length_m, stand_file.rod_length_range_m) {
-                    return Err(at.err(
-                        key("rod_length_m"),
-                        format!(
-                            "{rod_length_m} m is outside the rod length range [{}, {}]",
-                            stand_file.rod_length_range_m[0], stand_file.rod_length_range_m[1]
-                        ),
-                    ));
-                }
-                CupReading::Rod {
-                    slide_m,
-                    rod_angle_rad,
-                    rod_length_m,
-                }
-            }
-        };
-        contacts.push(PlannedContact { robot, reading });
-    }
+    validate_sensors(&at, &file.sensors)?;
+    validate_design(&at, &file.design)?;
+    at.count("contacts", file.contacts.len(), 0, MAX_CONTACTS)?;
+    let contacts = file
+        .contacts
+        .iter()
+        .enumerate()
+        .map(|(i, contact)| validate_contact(&at, i, contact, &robots, &stand, ranges))
+        .collect::<Result<Vec<_>>>()?;
     for (index, robot) in robots.iter().enumerate() {
         if contacts.iter().filter(|c| c.robot == index).count() < 2 {
             return Err(at.err("contacts", format!("robot '{}' needs at least 2 contacts", robot.name)));
@@ -821,20 +670,321 @@ pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Resul
         teaching_error_m: file.teaching_error_m,
         simulation: file.simulation,
         robots,
-        stand: StandGeometry {
-            slide_cup_m: stand_file.slide_cup_m,
-            rod_pivot_m: stand_file.rod_pivot_m,
-            rod_cup_rise_m: stand_file.rod_cup_rise_m,
-        },
-        world_from_stand,
-        rail_travel_m: stand_file.rail_travel_m,
-        rod_length_range_m: stand_file.rod_length_range_m,
-        rod_angle_range_rad,
-        cup,
-        cup_half_angle_rad: cup.half_angle_deg.to_radians(),
+        stand: stand.geometry,
+        world_from_stand: stand.world_from_stand,
+        rail_travel_m: file.stand.rail_travel_m,
+        rod_length_range_m: file.stand.rod_length_range_m,
+        rod_angle_range_rad: stand.rod_angle_range_rad,
+        cup: stand.cup,
+        cup_half_angle_rad: stand.cup.half_angle_deg.to_radians(),
         needle: file.needle,
         sensors: file.sensors,
         contacts,
         design: file.design,
     })
+}
+
+/// Most robots a scene may hold.
+pub const MAX_ROBOTS: usize = 16;
+/// Most contacts a scene may plan.
+pub const MAX_CONTACTS: usize = 1000;
+/// Most solver iterations per step.
+pub const MAX_SOLVER_ITERATIONS: usize = 64;
+/// Most triangles around a cup's cone.
+pub const MAX_CUP_SEGMENTS: usize = 512;
+
+fn validate_simulation(at: &Located, sim: &SimulationFile) -> Result<()> {
+    at.within("simulation.dt_s", sim.dt_s, 1e-5, 0.01, " s")?;
+    at.count(
+        "simulation.solver_iterations",
+        sim.solver_iterations,
+        1,
+        MAX_SOLVER_ITERATIONS,
+    )?;
+    at.within(
+        "simulation.contact_frequency_hz",
+        sim.contact_frequency_hz,
+        1.0,
+        1e5,
+        " Hz",
+    )?;
+    at.positive_up_to("simulation.contact_damping_ratio", sim.contact_damping_ratio, 100.0, "")?;
+    at.positive_up_to("simulation.settle_speed_m_per_s", sim.settle_speed_m_per_s, 1.0, " m/s")?;
+    at.positive_up_to("simulation.watchdog_s", sim.watchdog_s, 60.0, " s")?;
+    at.positive_up_to(
+        "simulation.settle_time_s",
+        sim.settle_time_s,
+        sim.watchdog_s,
+        " s (watchdog_s)",
+    )?;
+    at.positive_up_to(
+        "simulation.move_time_s",
+        sim.move_time_s,
+        sim.watchdog_s,
+        " s (watchdog_s)",
+    )?;
+    at.positive_up_to("simulation.approach_height_m", sim.approach_height_m, 1.0, " m")?;
+    at.within(
+        "simulation.descent_speed_m_per_s",
+        sim.descent_speed_m_per_s,
+        1e-4,
+        1.0,
+        " m/s",
+    )?;
+    at.within("simulation.press_force_n", sim.press_force_n, 0.0, 1e4, " N")
+}
+
+fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> Result<SceneRobot> {
+    let key = |k: &str| format!("robots[{i}].{k}");
+    crate::names::check_frame_name(&robot.name).map_err(|e| at.err(key("name"), e))?;
+    let nominal =
+        load_chain(&folder.join(&robot.urdf), &robot.tip_link).map_err(|e| at.err(key("urdf"), e.to_string()))?;
+    let dof = nominal.chain.dof();
+    let home_joints = if robot.home_joints.is_empty() {
+        vec![0.0; dof]
+    } else {
+        robot.home_joints.clone()
+    };
+    for (name, values) in [
+        ("home_joints", &home_joints),
+        ("as_built.joint_zero_error", &robot.as_built.joint_zero_error),
+        ("as_built.link_length_error_m", &robot.as_built.link_length_error_m),
+    ] {
+        if !(values.is_empty() || values.len() == dof) {
+            return Err(at.err(
+                key(name),
+                format!("{} values, but the chain has {dof} joints", values.len()),
+            ));
+        }
+    }
+    at.all_within(&key("home_joints"), &home_joints, MAX_DISTANCE_M, "")?;
+    at.all_within(
+        &key("as_built.joint_zero_error"),
+        &robot.as_built.joint_zero_error,
+        MAX_AS_BUILT_ERROR,
+        " rad or m",
+    )?;
+    at.all_within(
+        &key("as_built.link_length_error_m"),
+        &robot.as_built.link_length_error_m,
+        MAX_AS_BUILT_ERROR,
+        " m",
+    )?;
+    if let Some((j, value)) = nominal.chain.first_out_of_limits(&home_joints) {
+        let joint = &nominal.chain.joints[j];
+        return Err(at.err(
+            format!("robots[{i}].home_joints[{j}]"),
+            format!(
+                "{value} is outside the limits [{}, {}] of joint '{}'",
+                joint.lower, joint.upper, joint.name
+            ),
+        ));
+    }
+    let servo = &robot.servo;
+    at.positive_up_to(&key("servo.stiffness"), servo.stiffness, 1e9, " N·m/rad or N/m")?;
+    at.within(&key("servo.damping"), servo.damping, 0.0, 1e9, " N·m·s/rad or N·s/m")?;
+    at.positive_up_to(&key("servo.max_force"), servo.max_force, 1e7, " N·m or N")?;
+    at.within(&key("servo.armature"), servo.armature, 0.0, 1e4, " kg·m² or kg")?;
+    if let Some(soft) = servo.soft_stiffness {
+        at.positive_up_to(&key("servo.soft_stiffness"), soft, 1e9, " N·m/rad or N/m")?;
+    }
+    let as_built = adjust_chain(&nominal.chain, &robot.as_built);
+    Ok(SceneRobot {
+        name: robot.name.clone(),
+        world_from_base: at.pose(&key("world_from_base"), &robot.world_from_base)?,
+        nominal,
+        as_built,
+        home_joints,
+        servo: robot.servo,
+        urdf_in_scene: robot.urdf.clone(),
+    })
+}
+
+/// The stand of a validated scene.
+struct ValidStand {
+    geometry: StandGeometry,
+    world_from_stand: Pose,
+    rod_angle_range_rad: [f64; 2],
+    rail_travel_m: [f64; 2],
+    rod_length_range_m: [f64; 2],
+    cup: CupFile,
+}
+
+fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
+    let world_from_stand = at.pose("stand.world_from_stand", &stand.world_from_stand)?;
+    at.all_within("stand.slide_cup_m", &stand.slide_cup_m, MAX_OFFSET_M, " m")?;
+    at.all_within("stand.rod_pivot_m", &stand.rod_pivot_m, MAX_OFFSET_M, " m")?;
+    at.within(
+        "stand.rod_cup_rise_m",
+        stand.rod_cup_rise_m,
+        -MAX_OFFSET_M,
+        MAX_OFFSET_M,
+        " m",
+    )?;
+    at.range("stand.rail_travel_m", stand.rail_travel_m, MAX_DISTANCE_M, " m")?;
+    at.range("stand.rod_length_range_m", stand.rod_length_range_m, 100.0, " m")?;
+    if stand.rod_length_range_m[0] <= 0.0 {
+        return Err(at.err("stand.rod_length_range_m", "the shortest rod must be longer than 0"));
+    }
+    let rod_angle_range_rad = match (stand.rod_angle_range_rad, stand.rod_angle_range_deg) {
+        (Some(_), Some(_)) => return Err(at.err("stand.rod_angle_range_rad", "give _rad or _deg, not both")),
+        (Some(rad), None) => rad,
+        (None, Some(deg)) => deg.map(f64::to_radians),
+        (None, None) => [-std::f64::consts::PI, std::f64::consts::PI],
+    };
+    at.range("stand.rod_angle_range_rad", rod_angle_range_rad, MAX_ANGLE_RAD, " rad")?;
+    let cup = stand.cup;
+    if !(cup.half_angle_deg > 5.0 && cup.half_angle_deg < 85.0) {
+        return Err(at.err(
+            "stand.cup.half_angle_deg",
+            format!("{} must be between 5 and 85 degrees", cup.half_angle_deg),
+        ));
+    }
+    at.positive_up_to("stand.cup.rim_radius_m", cup.rim_radius_m, 0.1, " m")?;
+    at.within("stand.cup.friction", cup.friction, 0.0, 2.0, "")?;
+    at.count("stand.cup.segments", cup.segments, 8, MAX_CUP_SEGMENTS)?;
+    Ok(ValidStand {
+        geometry: StandGeometry {
+            slide_cup_m: stand.slide_cup_m,
+            rod_pivot_m: stand.rod_pivot_m,
+            rod_cup_rise_m: stand.rod_cup_rise_m,
+        },
+        world_from_stand,
+        rod_angle_range_rad,
+        rail_travel_m: stand.rail_travel_m,
+        rod_length_range_m: stand.rod_length_range_m,
+        cup,
+    })
+}
+
+fn validate_sensors(at: &Located, sensors: &SensorsFile) -> Result<()> {
+    for (name, sensor, bound) in [
+        ("joint", &sensors.joint, 0.1),
+        ("laser", &sensors.laser, 0.1),
+        ("angle", &sensors.angle, 0.1),
+        ("displacement", &sensors.displacement, 0.1),
+    ] {
+        for (field, value) in [
+            ("sigma", sensor.sigma),
+            ("half_width", sensor.half_width),
+            ("resolution", sensor.resolution),
+        ] {
+            at.within(&format!("sensors.{name}.{field}"), value, 0.0, bound, " (rad or m)")?;
+        }
+        at.within(&format!("sensors.{name}.lambda"), sensor.lambda, 0.0, 100.0, "")?;
+        at.within(
+            &format!("sensors.{name}.bias"),
+            sensor.bias,
+            -bound,
+            bound,
+            " (rad or m)",
+        )?;
+    }
+    Ok(())
+}
+
+fn validate_design(at: &Located, design: &DesignFile) -> Result<()> {
+    at.within("design.seating_sigma_m", design.seating_sigma_m, 0.0, 0.01, " m")?;
+    at.within(
+        "design.min_singular_value_m",
+        design.min_singular_value_m,
+        0.0,
+        10.0,
+        " m/rad",
+    )?;
+    at.within(
+        "design.min_joint_margin",
+        design.min_joint_margin,
+        0.0,
+        1.0,
+        " rad or m",
+    )?;
+    if let Some(target) = design.target_e_tran_m {
+        at.positive_up_to("design.target_e_tran_m", target, 1.0, " m")?;
+    }
+    if let Some(target) = design.target_e_rot_rad {
+        at.positive_up_to("design.target_e_rot_rad", target, 1.0, " rad")?;
+    }
+    Ok(())
+}
+
+fn validate_contact(
+    at: &Located,
+    i: usize,
+    contact: &ContactFile,
+    robots: &[SceneRobot],
+    stand: &ValidStand,
+    ranges: PlanRanges,
+) -> Result<PlannedContact> {
+    let strict = ranges == PlanRanges::Check;
+    let key = |k: &str| format!("contacts[{i}].{k}");
+    let name = contact.robot.as_str();
+    let robot = robots
+        .iter()
+        .position(|r| r.name == name)
+        .ok_or_else(|| at.err(key("robot"), format!("unknown robot '{name}'")))?;
+    let slide_m = contact.slide_m;
+    at.within(&key("slide_m"), slide_m, -MAX_DISTANCE_M, MAX_DISTANCE_M, " m")?;
+    let in_range = |value: f64, range: [f64; 2]| value >= range[0] && value <= range[1];
+    if strict && !in_range(slide_m, stand.rail_travel_m) {
+        return Err(at.err(
+            key("slide_m"),
+            format!(
+                "{slide_m} m is outside the rail travel [{}, {}]",
+                stand.rail_travel_m[0], stand.rail_travel_m[1]
+            ),
+        ));
+    }
+    let reading = match contact.cup {
+        crate::readings::CupName::Slide => {
+            if contact.rod_angle_rad.is_some() || contact.rod_angle_deg.is_some() || contact.rod_length_m.is_some() {
+                return Err(at.err(key("cup"), "the slide cup takes no rod angle or length"));
+            }
+            CupReading::Slide { slide_m }
+        }
+        crate::readings::CupName::Rod => {
+            let rod_angle_rad = match (contact.rod_angle_rad, contact.rod_angle_deg) {
+                (Some(rad), None) => rad,
+                (None, Some(deg)) => deg.to_radians(),
+                _ => {
+                    return Err(at.err(
+                        key("rod_angle_rad"),
+                        "the rod cup needs exactly one of rod_angle_rad, rod_angle_deg",
+                    ));
+                }
+            };
+            let rod_length_m = contact
+                .rod_length_m
+                .ok_or_else(|| at.err(key("rod_length_m"), "required for the rod cup"))?;
+            at.within(
+                &key("rod_angle_rad"),
+                rod_angle_rad,
+                -MAX_ANGLE_RAD,
+                MAX_ANGLE_RAD,
+                " rad",
+            )?;
+            at.within(&key("rod_length_m"), rod_length_m, 0.0, 100.0, " m")?;
+            if strict && !in_range(rod_angle_rad, stand.rod_angle_range_rad) {
+                return Err(at.err(
+                    key("rod_angle_rad"),
+                    format!("{rod_angle_rad} rad is outside the rod angle range"),
+                ));
+            }
+            if strict && !in_range(rod_length_m, stand.rod_length_range_m) {
+                return Err(at.err(
+                    key("rod_length_m"),
+                    format!(
+                        "{rod_length_m} m is outside the rod length range [{}, {}]",
+                        stand.rod_length_range_m[0], stand.rod_length_range_m[1]
+                    ),
+                ));
+            }
+            CupReading::Rod {
+                slide_m,
+                rod_angle_rad,
+                rod_length_m,
+            }
+        }
+    };
+    Ok(PlannedContact { robot, reading })
 }

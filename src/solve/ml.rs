@@ -12,17 +12,15 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::stats::chi2_survival;
 use super::{
-    Dof, Method, Observation, PoseStd, Solution, SolveOptions, SuspectContact, TransformEstimate, levelled_note,
-    observations, parameter_jacobian, perturb, residual, rigid,
+    Dof, Method, Observation, PoseStd, Solution, SolveOptions, TransformEstimate, levelled_note, observations,
+    parameter_jacobian, perturb, residual, rigid,
 };
 use crate::error::{Error, Result};
 use crate::pose::{Pose, skew};
 use crate::readings::Readings;
 
-/// A χ² whose survival probability is below this is implausible.
-pub const IMPLAUSIBLE_P: f64 = 1e-3;
+pub use super::IMPLAUSIBLE_P;
 
 const MAX_ITERATIONS: usize = 50;
 /// A Gauss-Newton step shorter than this (m and rad mixed) ends the iteration.
@@ -70,7 +68,8 @@ pub fn residual_jacobian(robot_from_stand: &Pose, dof: Dof, observation: &Observ
     jacobian
 }
 
-fn weight(robot_from_stand: &Pose, observation: &Observation) -> Option<Matrix3<f64>> {
+/// The inverse of a residual's covariance under `robot_from_stand` (`None`: not positive definite).
+pub fn weight(robot_from_stand: &Pose, observation: &Observation) -> Option<Matrix3<f64>> {
     let rotation = robot_from_stand.rotation.to_rotation_matrix();
     let r = rotation.matrix();
     let covariance = r * observation.seat_point_covariance * r.transpose() + observation.tip_covariance;
@@ -120,6 +119,7 @@ pub fn fit_robot(robot: &str, observations: &[Observation], options: &SolveOptio
         message: "the normal equations are singular: the contacts do not fix the pose".to_string(),
     };
     let mut normal = normal_equations(robot, &pose, dof, observations)?;
+    let mut converged = false;
     for _ in 0..MAX_ITERATIONS {
         let step = normal
             .hessian
@@ -140,6 +140,8 @@ pub fn fit_robot(robot: &str, observations: &[Observation], options: &SolveOptio
             scale *= 0.5;
         }
         let Some((candidate, candidate_normal)) = accepted else {
+            // No step lowers χ²: the optimum to machine precision.
+            converged = true;
             break;
         };
         let improvement = normal.chi2 - candidate_normal.chi2;
@@ -147,8 +149,18 @@ pub fn fit_robot(robot: &str, observations: &[Observation], options: &SolveOptio
         normal = candidate_normal;
         // Converged: the step is below a picometre / picoradian, or χ² no longer falls.
         if step.norm() * scale < STEP_TOLERANCE || improvement <= CHI2_TOLERANCE * (1.0 + normal.chi2) {
+            converged = true;
             break;
         }
+    }
+    if !converged || !normal.chi2.is_finite() {
+        return Err(Error::Degenerate {
+            robot: robot.to_string(),
+            message: format!(
+                "the maximum-likelihood fit did not converge in {MAX_ITERATIONS} iterations (χ² = {:.3e})",
+                normal.chi2
+            ),
+        });
     }
     let covariance = normal.hessian.clone().cholesky().ok_or_else(singular)?.inverse();
     let mut contact_residuals = Vec::with_capacity(observations.len());
@@ -224,40 +236,17 @@ pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
         })
         .collect();
 
-    let mut suspects = Vec::new();
-    for fit in &fits {
-        let p = chi2_survival(fit.chi2, fit.residual_dof);
-        if fit.residual_dof > 0 && p < IMPLAUSIBLE_P {
-            let Some(&(contact_index, residual_sigma)) =
-                fit.contact_residuals.iter().max_by(|a, b| a.1.total_cmp(&b.1))
-            else {
-                continue;
-            };
-            let mut note = format!(
-                "implausible residuals for {}: χ²/dof = {:.3} over {} dof (p = {:.1e}); largest residual: contacts[{}], {:.1}σ \
-                 (a mistyped or misread value, a needle not seated, or a robot model error?)",
-                fit.robot,
-                fit.chi2 / fit.residual_dof as f64,
-                fit.residual_dof,
-                p,
-                contact_index,
-                residual_sigma
-            );
-            if fit.contact_residuals.len() == 2 {
-                note.push_str(&format!(
-                    "; with 2 contacts the fit cannot tell which is wrong: check contacts[{}] and contacts[{}]",
-                    fit.contact_residuals[0].0, fit.contact_residuals[1].0
-                ));
-            }
-            notes.push(note);
-            suspects.push(SuspectContact {
-                contact_index,
-                robot: fit.robot.clone(),
-                residual_sigma,
-            });
-        }
-    }
-    suspects.sort_by(|a, b| b.residual_sigma.total_cmp(&a.residual_sigma));
+    let checks: Vec<super::Plausibility> = fits
+        .iter()
+        .map(|fit| super::Plausibility {
+            robot: fit.robot.clone(),
+            chi2: fit.chi2,
+            residual_dof: fit.residual_dof,
+            contact_residuals: fit.contact_residuals.clone(),
+        })
+        .collect();
+    let (plausibility, suspects) = super::plausibility_notes(&checks);
+    notes.extend(plausibility);
 
     let chi2: f64 = fits.iter().map(|f| f.chi2).sum();
     let residual_dof: usize = fits.iter().map(|f| f.residual_dof).sum();

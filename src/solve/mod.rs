@@ -196,9 +196,11 @@ pub fn solve(readings: &Readings, method: Method, options: &SolveOptions) -> Res
     Ok(solution)
 }
 
-/// Which fit a robot's contacts allow: 6 DOF when 3+ seat points are not
-/// collinear (and levelling is not forced), else the levelled 4 DOF, which
-/// needs the seat points to spread horizontally.
+/// Which fit a robot's contacts allow, judged against their noise: 6 DOF
+/// when 3+ contacts fix every rotation to [`MAX_ROTATION_SIGMA_RAD`] (and
+/// levelling is not forced); the levelled 4 DOF for 2 contacts or when
+/// forced, when the contacts fix the yaw to that bound. Contacts that fix
+/// neither are an error that says which contact to add.
 pub fn choose_dof(robot: &str, observations: &[Observation], options: &SolveOptions) -> Result<Dof> {
     let points: Vec<Vector3<f64>> = observations.iter().map(|o| o.seat_point_stand_m).collect();
     if points.len() < 2 {
@@ -207,49 +209,164 @@ pub fn choose_dof(robot: &str, observations: &[Observation], options: &SolveOpti
             message: format!("{} contact(s); at least 2 are needed", points.len()),
         });
     }
-    let centroid = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
-    let scatter: Matrix3<f64> = points.iter().map(|p| (p - centroid) * (p - centroid).transpose()).sum();
-    let mut spreads = scatter.symmetric_eigenvalues().map(|v| v.max(0.0).sqrt());
-    spreads.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
-    let horizontal = points.iter().map(|p| (p - centroid).xy().norm()).fold(0.0, f64::max);
     let contacts = observations
         .iter()
         .map(|o| o.contact_index.to_string())
         .collect::<Vec<_>>()
         .join(", ");
-    if spreads[0] < MIN_SPREAD_M {
+    let sigma_m = noise_scale_m(observations);
+    let centroid = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
+    let scatter: Matrix3<f64> = points.iter().map(|p| (p - centroid) * (p - centroid).transpose()).sum();
+    let mut spreads = nalgebra::SymmetricEigen::try_new(scatter, f64::EPSILON, MAX_EIGEN_ITERATIONS)
+        .map(|eigen| eigen.eigenvalues.map(|v| v.max(0.0)))
+        .ok_or_else(|| Error::Degenerate {
+            robot: robot.to_string(),
+            message: "the spread of the seat points could not be computed".to_string(),
+        })?;
+    spreads.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
+    if spreads[0].sqrt() < MIN_SPREAD_M {
         return Err(Error::Degenerate {
             robot: robot.to_string(),
             message: format!("contacts {contacts} touch the same stand point: the pose is not observable"),
         });
     }
-    if !options.assume_levelled && points.len() >= 3 && spreads[1] > COLLINEAR_RATIO * spreads[0] {
-        return Ok(Dof::Full6);
-    }
-    if horizontal < MIN_SPREAD_M {
+    if !options.assume_levelled && points.len() >= 3 {
+        // Rotation about the worst axis (the line the points nearly lie on):
+        // information Σ|d⊥|²/σ² with d⊥ the offsets across that axis.
+        let rotation_sigma_rad = sigma_m / (spreads[1] + spreads[2]).sqrt();
+        if rotation_sigma_rad <= MAX_ROTATION_SIGMA_RAD {
+            return Ok(Dof::Full6);
+        }
         return Err(Error::Degenerate {
             robot: robot.to_string(),
-            message: format!("contacts {contacts} are collinear along the pivot axis: the yaw is not observable"),
+            message: format!(
+                "contacts {contacts} lie (nearly) on one line: against their noise ({:.1e} m) the rotation about it \
+                 would be known to {rotation_sigma_rad:.1e} rad only; add a contact off that line (the other cup, or \
+                 another rod angle or length), or pass --assume-levelled to fix roll and pitch at 0",
+                sigma_m
+            ),
+        });
+    }
+    let horizontal: f64 = points.iter().map(|p| (p - centroid).xy().norm_squared()).sum();
+    let yaw_sigma_rad = sigma_m / horizontal.sqrt().max(f64::MIN_POSITIVE);
+    if horizontal.sqrt() < MIN_SPREAD_M || yaw_sigma_rad > MAX_ROTATION_SIGMA_RAD {
+        return Err(Error::Degenerate {
+            robot: robot.to_string(),
+            message: format!(
+                "contacts {contacts} are too close together across the vertical ({:.1e} m against a noise of {sigma_m:.1e} m): \
+                 the yaw would be known to {yaw_sigma_rad:.1e} rad only; touch stand points further apart",
+                horizontal.sqrt()
+            ),
         });
     }
     Ok(Dof::Levelled4)
 }
 
-/// Seat points closer than this are the same point, m.
-pub const MIN_SPREAD_M: f64 = 1e-6;
-/// Seat points whose second principal spread is below this fraction of the first are collinear.
-pub const COLLINEAR_RATIO: f64 = 1e-3;
+/// RMS over contacts of the per-axis 1σ of the residual (seat point and tip), m.
+pub fn noise_scale_m(observations: &[Observation]) -> f64 {
+    let sum: f64 = observations
+        .iter()
+        .map(|o| (o.seat_point_covariance.trace() + o.tip_covariance.trace()) / 3.0)
+        .sum();
+    (sum / observations.len().max(1) as f64).sqrt()
+}
+
+/// Seat points closer than this are the same point whatever the noise, m.
+pub const MIN_SPREAD_M: f64 = 1e-9;
+/// A fit whose rotation the contacts fix less well than this (1σ) is refused, rad.
+pub const MAX_ROTATION_SIGMA_RAD: f64 = 0.02;
+/// Iteration cap of the symmetric eigen-decomposition (converges in a few for 3×3).
+const MAX_EIGEN_ITERATIONS: usize = 1000;
+
+/// One robot's residuals against the stated σ, for the plausibility check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plausibility {
+    /// The robot.
+    pub robot: String,
+    /// Sum of squared Mahalanobis residuals.
+    pub chi2: f64,
+    /// Degrees of freedom of the residuals.
+    pub residual_dof: usize,
+    /// Per contact: (index in the file, Mahalanobis distance); empty where the
+    /// check is not per contact.
+    pub contact_residuals: Vec<(usize, f64)>,
+}
+
+/// A χ² whose survival probability is below this is implausible.
+pub const IMPLAUSIBLE_P: f64 = 1e-3;
+
+/// Notes and suspects for the robots whose residuals are implausible
+/// (χ² survival probability below [`IMPLAUSIBLE_P`]), worst suspect first.
+pub fn plausibility_notes(checks: &[Plausibility]) -> (Vec<String>, Vec<SuspectContact>) {
+    let mut notes = Vec::new();
+    let mut suspects = Vec::new();
+    for check in checks {
+        if check.residual_dof == 0 {
+            continue;
+        }
+        let p = stats::chi2_survival(check.chi2, check.residual_dof);
+        if p >= IMPLAUSIBLE_P {
+            continue;
+        }
+        let mut note = format!(
+            "implausible residuals for {}: χ²/dof = {:.3} over {} dof (p = {:.1e}) against the stated σ",
+            check.robot,
+            check.chi2 / check.residual_dof as f64,
+            check.residual_dof,
+            p,
+        );
+        if let Some(&(contact_index, residual_sigma)) =
+            check.contact_residuals.iter().max_by(|a, b| a.1.total_cmp(&b.1))
+        {
+            note.push_str(&format!(
+                "; largest residual: contacts[{contact_index}], {residual_sigma:.1}σ"
+            ));
+            suspects.push(SuspectContact {
+                contact_index,
+                robot: check.robot.clone(),
+                residual_sigma,
+            });
+        }
+        note.push_str(" (a mistyped or misread value, a needle not seated, or a robot model error?)");
+        if check.contact_residuals.len() == 2 {
+            note.push_str(&format!(
+                "; with 2 contacts the fit cannot tell which is wrong: check contacts[{}] and contacts[{}]",
+                check.contact_residuals[0].0, check.contact_residuals[1].0
+            ));
+        }
+        notes.push(note);
+    }
+    suspects.sort_by(|a, b| b.residual_sigma.total_cmp(&a.residual_sigma));
+    (notes, suspects)
+}
+
+/// The plausibility of `robot_from_stand` against one robot's observations:
+/// χ² of the residuals under their covariances.
+pub fn pose_plausibility(robot: &str, robot_from_stand: &Pose, dof: Dof, observations: &[Observation]) -> Plausibility {
+    let mut chi2 = 0.0;
+    let mut contact_residuals = Vec::with_capacity(observations.len());
+    for observation in observations {
+        let r = residual(robot_from_stand, observation);
+        let distance_squared = ml::weight(robot_from_stand, observation)
+            .map(|w| (r.transpose() * w * r)[(0, 0)].max(0.0))
+            .unwrap_or(f64::INFINITY);
+        chi2 += distance_squared;
+        contact_residuals.push((observation.contact_index, distance_squared.sqrt()));
+    }
+    Plausibility {
+        robot: robot.to_string(),
+        chi2,
+        residual_dof: (3 * observations.len()).saturating_sub(dof.count()),
+        contact_residuals,
+    }
+}
 
 /// The note a levelled fit adds.
 pub fn levelled_note(robot: &str, contacts: usize, forced: bool) -> String {
     if forced {
         format!("levelled stand assumed for {robot} (--assume-levelled): roll and pitch fixed at 0")
-    } else if contacts >= 3 {
-        format!(
-            "levelled stand assumed for {robot}: its {contacts} contacts are collinear, so roll and pitch are fixed at 0"
-        )
     } else {
-        format!("levelled stand assumed for {robot}: 2 contacts, so roll and pitch are fixed at 0")
+        format!("levelled stand assumed for {robot}: {contacts} contacts, so roll and pitch are fixed at 0")
     }
 }
 

@@ -269,12 +269,52 @@ pub fn solve(readings: &Readings) -> Result<Solution> {
             error: None,
         });
     }
+    let mut checks = Vec::new();
+    for robot in readings.robots.keys() {
+        checks.push(distance_plausibility(robot, &observations(readings, robot)?));
+    }
+    let (plausibility, suspects) = super::plausibility_notes(&checks);
+    notes.extend(plausibility);
+    let chi2: f64 = checks.iter().map(|c| c.chi2).sum();
+    let residual_dof: usize = checks.iter().map(|c| c.residual_dof).sum();
     Ok(Solution {
         method: Method::Paper,
         transforms,
         residual_rms_m: None,
-        chi2_per_dof: None,
-        suspects: Vec::new(),
+        chi2_per_dof: (residual_dof > 0).then(|| chi2 / residual_dof as f64),
+        suspects,
         notes,
     })
+}
+
+/// The one check the projection method leaves: the distance between a
+/// robot's two tips against the distance between the two seat points it
+/// touched (a rigid motion keeps it), in units of its propagated σ.
+pub fn distance_plausibility(robot: &str, observations: &[super::Observation]) -> super::Plausibility {
+    let mut chi2 = 0.0;
+    let mut contact_residuals = Vec::new();
+    let mut residual_dof = 0;
+    for pair in observations.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let tips = b.tip_base_m - a.tip_base_m;
+        let seats = b.seat_point_stand_m - a.seat_point_stand_m;
+        let (Some(u), Some(v)) = (tips.try_normalize(1e-12), seats.try_normalize(1e-12)) else {
+            continue;
+        };
+        let variance = (u.transpose() * (a.tip_covariance + b.tip_covariance) * u)[(0, 0)]
+            + (v.transpose() * (a.seat_point_covariance + b.seat_point_covariance) * v)[(0, 0)];
+        let misfit = tips.norm() - seats.norm();
+        let squared = misfit * misfit / variance.max(f64::MIN_POSITIVE);
+        chi2 += squared;
+        residual_dof += 1;
+        contact_residuals.push((a.contact_index, squared.sqrt()));
+        contact_residuals.push((b.contact_index, squared.sqrt()));
+    }
+    contact_residuals.dedup_by_key(|c| c.0);
+    super::Plausibility {
+        robot: robot.to_string(),
+        chi2,
+        residual_dof,
+        contact_residuals,
+    }
 }

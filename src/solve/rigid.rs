@@ -5,12 +5,15 @@
 //! Levelled 4 DOF: yaw from the 2-D Procrustes angle of the horizontal
 //! components, translation from the centroids.
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use super::{Dof, Observation, Solution, SolveOptions, TransformEstimate, choose_dof, levelled_note, observations};
 use crate::error::{Error, Result};
 use crate::pose::{Pose, rot_z};
 use crate::readings::Readings;
+
+/// Iteration cap of the 3×3 SVD (it converges in a handful).
+const MAX_SVD_ITERATIONS: usize = 1000;
 
 /// Least-squares `robot_from_stand` in 6 DOF: minimises `Σ|R·q + t − p|²`.
 pub fn fit_full(observations: &[Observation]) -> Option<Pose> {
@@ -21,7 +24,7 @@ pub fn fit_full(observations: &[Observation]) -> Option<Pose> {
         .iter()
         .map(|o| (o.seat_point_stand_m - q_mean) * (o.tip_base_m - p_mean).transpose())
         .sum();
-    let svd = cross.svd(true, true);
+    let svd = cross.try_svd(true, true, f64::EPSILON, MAX_SVD_ITERATIONS)?;
     let u = svd.u?;
     let v = svd.v_t?.transpose();
     let mut correction = Matrix3::identity();
@@ -29,7 +32,11 @@ pub fn fit_full(observations: &[Observation]) -> Option<Pose> {
         correction[(2, 2)] = -1.0;
     }
     let rotation_matrix = v * correction * u.transpose();
-    let rotation = UnitQuaternion::from_matrix(&rotation_matrix);
+    // Closed form (no iteration): the SVD's product is orthonormal.
+    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rotation_matrix));
+    if !rotation.coords.iter().all(|c| c.is_finite()) {
+        return None;
+    }
     let translation = p_mean - rotation * q_mean;
     Some(Pose::from_parts(translation.into(), rotation))
 }
@@ -68,12 +75,14 @@ pub fn fit_robot(robot: &str, observations: &[Observation], options: &SolveOptio
 pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
     let mut notes = Vec::new();
     let mut fitted = Vec::new();
+    let mut checks = Vec::new();
     for robot in readings.robots.keys() {
         let obs = observations(readings, robot)?;
         let (pose, dof) = fit_robot(robot, &obs, options)?;
         if dof == Dof::Levelled4 {
             notes.push(levelled_note(robot, obs.len(), options.assume_levelled));
         }
+        checks.push(super::pose_plausibility(robot, &pose, dof, &obs));
         fitted.push((robot.clone(), pose, dof, obs));
     }
     let Some((_, reference_from_stand, reference_dof, _)) =
@@ -99,12 +108,16 @@ pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
         .collect();
     let residuals: Vec<(&Pose, &[Observation])> =
         fitted.iter().map(|(_, pose, _, obs)| (pose, obs.as_slice())).collect();
+    let (plausibility, suspects) = super::plausibility_notes(&checks);
+    notes.extend(plausibility);
+    let chi2: f64 = checks.iter().map(|c| c.chi2).sum();
+    let residual_dof: usize = checks.iter().map(|c| c.residual_dof).sum();
     Ok(Solution {
         method: super::Method::Rigid,
         transforms,
         residual_rms_m: Some(super::residual_rms(&residuals)),
-        chi2_per_dof: None,
-        suspects: Vec::new(),
+        chi2_per_dof: (residual_dof > 0).then(|| chi2 / residual_dof as f64),
+        suspects,
         notes,
     })
 }

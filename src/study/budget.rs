@@ -512,6 +512,18 @@ pub fn to_text(budget: &Budget) -> String {
     out
 }
 
+/// An error of the prediction, located in the scene file it came from.
+pub fn located(scene_path: &Path, error: Error) -> Error {
+    match error {
+        Error::Degenerate { .. } | Error::NotApplicable { .. } => Error::invalid(
+            scene_path,
+            "contacts",
+            format!("predicting the accuracy of the planned contacts: {error}"),
+        ),
+        other => other,
+    }
+}
+
 /// `basecal budget`: the budget of a scene (with `--set` changes), optionally with physics.
 pub fn budget_command(
     scene_path: &Path,
@@ -520,7 +532,16 @@ pub fn budget_command(
     jobs: usize,
 ) -> Result<String> {
     let scene = load_scene_with(scene_path, overrides, PlanRanges::Check)?;
-    let mut budgets = linear_budget(&scene)?;
+    if let Some(trials) = physics_trials
+        && !(1..=super::sweep::MAX_TRIALS).contains(&trials)
+    {
+        return Err(Error::invalid(
+            scene_path,
+            "--physics",
+            format!("{trials} is outside [1, {}]", super::sweep::MAX_TRIALS),
+        ));
+    }
+    let mut budgets = linear_budget(&scene).map_err(|e| located(scene_path, e))?;
     if let Some(trials) = physics_trials {
         add_physics(&scene, &mut budgets, trials, jobs, true)?;
     }

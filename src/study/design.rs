@@ -168,7 +168,9 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
 
         // Distance from singularity.
         let (_, jacobian) = chain.position_jacobian(&q_seat)?;
-        let sigma_min = jacobian.svd(false, false).singular_values.min();
+        let sigma_min = jacobian
+            .try_svd(false, false, f64::EPSILON, 1000)
+            .map_or(0.0, |svd| svd.singular_values.min());
         let far = sigma_min >= design.min_singular_value_m;
         checks.push(check(
             &format!("{subject}: singularity"),
@@ -274,7 +276,7 @@ pub fn to_text(scene: &Scene, checks: &[Check]) -> String {
 /// `basecal design`: the report and how many checks failed.
 pub fn design_command(scene_path: &Path, overrides: &[Override]) -> Result<(String, usize)> {
     let scene = load_scene_with(scene_path, overrides, PlanRanges::Accept)?;
-    let checks = check_design(&scene)?;
+    let checks = check_design(&scene).map_err(|e| super::budget::located(scene_path, e))?;
     let failed = checks.iter().filter(|c| c.verdict == Verdict::Fail).count();
     Ok((to_text(&scene, &checks), failed))
 }

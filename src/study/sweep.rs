@@ -23,6 +23,7 @@ use super::fast::{FAST_LABEL, FastModel};
 use super::overrides::{Override, Vary, load_scene_with};
 use super::plot::box_stats;
 use crate::error::{Error, Result};
+use crate::names::csv_field;
 use crate::readings::Readings;
 use crate::scene::{PlanRanges, Scene};
 use crate::solve::{Method, Solution, SolveOptions, solve};
@@ -110,8 +111,27 @@ pub struct Case {
     pub solver_sigma: Option<crate::readings::Sigma>,
 }
 
+/// Most trials per case.
+pub const MAX_TRIALS: usize = 1_000_000;
+/// Most cases (combinations of `--vary` values) in one sweep.
+pub const MAX_CASES: usize = 10_000;
+/// Most worker threads.
+pub const MAX_JOBS: usize = 256;
+
 /// The cases of a sweep, each scene validated (errors name the `--set`/`--vary` value).
 pub fn cases(spec: &SweepSpec) -> Result<Vec<Case>> {
+    let count = spec
+        .varies
+        .iter()
+        .try_fold(1usize, |n, vary| n.checked_mul(vary.values.len()))
+        .unwrap_or(usize::MAX);
+    if count > MAX_CASES {
+        return Err(Error::invalid(
+            &spec.scene_path,
+            "--vary",
+            format!("{count} combinations of values; at most {MAX_CASES}"),
+        ));
+    }
     let mut combinations: Vec<Vec<Override>> = vec![Vec::new()];
     for vary in &spec.varies {
         combinations = combinations
@@ -329,11 +349,19 @@ pub fn run_sweep(spec: &SweepSpec) -> Result<(SweepTable, f64)> {
 
 /// Runs given cases (the trial count, mode, methods, shard and jobs of `spec`).
 pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Result<(SweepTable, f64)> {
-    if spec.trials == 0 {
-        return Err(Error::invalid(&spec.scene_path, "--trials", "must be at least 1"));
+    if !(1..=MAX_TRIALS).contains(&spec.trials) {
+        return Err(Error::invalid(
+            &spec.scene_path,
+            "--trials",
+            format!("{} is outside [1, {MAX_TRIALS}]", spec.trials),
+        ));
     }
-    if spec.jobs == 0 {
-        return Err(Error::invalid(&spec.scene_path, "--jobs", "must be at least 1"));
+    if !(1..=MAX_JOBS).contains(&spec.jobs) {
+        return Err(Error::invalid(
+            &spec.scene_path,
+            "--jobs",
+            format!("{} is outside [1, {MAX_JOBS}]", spec.jobs),
+        ));
     }
     let fast_models = match spec.mode {
         Mode::Fast => cases
@@ -415,14 +443,6 @@ const TRAILING: [&str; 7] = [
     "status",
     "wall_s",
 ];
-
-fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_string()
-    }
-}
 
 fn number(value: Option<f64>) -> String {
     value.map(|v| v.to_string()).unwrap_or_default()
@@ -557,7 +577,14 @@ impl SweepTable {
                 if field(i).is_empty() {
                     Ok(None)
                 } else {
-                    field(i).parse::<f64>().map(Some).map_err(|_| parse_err(i))
+                    match field(i).parse::<f64>() {
+                        Ok(value) if value.is_finite() => Ok(Some(value)),
+                        Ok(_) => Err(at(
+                            line_number,
+                            format!("{}: '{}' is not a finite number", columns[i], fields[i]),
+                        )),
+                        Err(_) => Err(parse_err(i)),
+                    }
                 }
             };
             if Mode::from_label(field(0)).is_none() {
@@ -575,12 +602,28 @@ impl SweepTable {
                 });
             }
             let t = columns.len() - TRAILING.len();
+            let (case, trial, trials_per_case) = (integer(2)?, integer(3)?, integer(4)?);
+            if !(1..=MAX_TRIALS).contains(&trials_per_case) {
+                return Err(at(
+                    line_number,
+                    format!("trials_per_case: {trials_per_case} is outside [1, {MAX_TRIALS}]"),
+                ));
+            }
+            if trial >= trials_per_case {
+                return Err(at(
+                    line_number,
+                    format!("trial: {trial} is not below trials_per_case {trials_per_case}"),
+                ));
+            }
+            if case >= MAX_CASES {
+                return Err(at(line_number, format!("case: {case} is not below {MAX_CASES}")));
+            }
             rows.push(TrialRow {
                 mode: field(0).to_string(),
                 scene: field(1).to_string(),
-                case: integer(2)?,
-                trial: integer(3)?,
-                trials_per_case: integer(4)?,
+                case,
+                trial,
+                trials_per_case,
                 seed: field(5).parse::<u64>().map_err(|_| parse_err(5))?,
                 values: fields[LEADING.len() + 1..first_method].to_vec(),
                 methods: row_methods,
@@ -915,8 +958,11 @@ pub struct Outputs<'a> {
 }
 
 impl Outputs<'_> {
-    /// Refuses, before any work, paths that exist (without `overwrite`) or sit in a missing folder.
-    pub fn check(&self) -> Result<()> {
+    /// Refuses, before any work, paths that exist (without `overwrite`), sit
+    /// in a missing folder, are one of `inputs` or are given twice.
+    pub fn check(&self, inputs: &[&Path]) -> Result<()> {
+        let outputs: Vec<&Path> = [self.csv, self.plot, self.rrd].into_iter().flatten().collect();
+        crate::readings::check_outputs(inputs, &outputs)?;
         if let Some(path) = self.rrd {
             crate::record::check_available(path)?;
         }
@@ -965,7 +1011,7 @@ impl Outputs<'_> {
 
 /// `basecal sweep`: runs the sweep, writes its outputs, returns the summary.
 pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
-    outputs.check()?;
+    outputs.check(&[spec.scene_path.as_path()])?;
     let (table, wall_s) = run_sweep(spec)?;
     let mut out = String::new();
     let shard = spec
@@ -991,7 +1037,8 @@ pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
 /// `basecal merge`: reads shard results files, merges them, writes the
 /// outputs, returns the summary.
 pub fn merge_command(inputs: &[PathBuf], outputs: &Outputs) -> Result<String> {
-    outputs.check()?;
+    let input_paths: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    outputs.check(&input_paths)?;
     let tables = inputs
         .iter()
         .map(|path| {

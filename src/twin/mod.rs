@@ -147,6 +147,7 @@ pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Res
         world: &mut world,
         observer,
         targets: Vec::new(),
+        episode_limit_s: episode_limit_s(scene),
     };
     runner.targets = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
     let mut outcomes = Vec::with_capacity(scene.contacts.len());
@@ -183,6 +184,14 @@ pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Res
     })
 }
 
+/// The longest an episode may simulate: `watchdog_s` for every phase it can
+/// run (per contact: the arms home, the stand move, approach, descent,
+/// settle, retract), s.
+pub fn episode_limit_s(scene: &Scene) -> f64 {
+    let phases_per_contact = scene.robots.len() as f64 + 5.0;
+    scene.simulation.watchdog_s * (phases_per_contact * scene.contacts.len() as f64 + 1.0)
+}
+
 /// The stand pose a contact needs; a slide-cup contact keeps the rod where it is.
 fn stand_goal(reading: &CupReading, current: Option<[f64; 3]>) -> [f64; 3] {
     match *reading {
@@ -204,6 +213,8 @@ struct Runner<'a> {
     observer: &'a mut dyn Observer,
     /// Current servo targets per robot.
     targets: Vec<Vec<f64>>,
+    /// The whole episode may not simulate longer than this, s.
+    episode_limit_s: f64,
 }
 
 /// Standard gravity, m/s² (the world's gravity is along −z).
@@ -217,6 +228,17 @@ const OVERLAP_CHECK_EVERY: u64 = 5;
 
 impl Runner<'_> {
     fn step(&mut self, contact: usize, phase: Phase) -> Result<()> {
+        if self.world.time_s > self.episode_limit_s {
+            return Err(contact_error(
+                contact,
+                self.scene,
+                format!(
+                    "watchdog: the episode ran past {:.1} s of simulated time (watchdog_s for each of its phases) during {}",
+                    self.episode_limit_s,
+                    phase.name()
+                ),
+            ));
+        }
         self.world.step();
         self.observer.on_step(self.world, contact, phase);
         if self.world.steps.is_multiple_of(OVERLAP_CHECK_EVERY)
@@ -417,7 +439,18 @@ impl Runner<'_> {
         let descent_start = self.world.time_s;
         let press_depth_m = sim.press_force_n / self.axis_stiffness(robot, &above, &axis_base)?;
         let travel = sim.approach_height_m + press_depth_m;
-        let steps = self.steps_for(travel / sim.descent_speed_m_per_s);
+        let descent_s = travel / sim.descent_speed_m_per_s;
+        if !descent_s.is_finite() || descent_s > sim.watchdog_s {
+            return Err(contact_error(
+                index,
+                scene,
+                format!(
+                    "watchdog: the descent of '{}' would take {descent_s:.3} s ({travel:.4} m at {} m/s), longer than watchdog_s = {} s",
+                    robot_scene.name, sim.descent_speed_m_per_s, sim.watchdog_s
+                ),
+            ));
+        }
+        let steps = self.steps_for(descent_s);
         let mut q = above;
         for k in 1..=steps {
             let height = sim.approach_height_m - travel * k as f64 / steps as f64;

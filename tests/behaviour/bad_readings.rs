@@ -4,7 +4,6 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
 use std::path::Path;
 use std::process::Command;
 
@@ -102,13 +101,13 @@ fn schema_errors_name_the_field() {
         d,
         "sigma.json",
         |v| v["sigma"] = json!({"joint_rad": 0.0}),
-        &["sigma.joint_rad", "positive"],
+        &["sigma.joint_rad", "not a plausible 1σ"],
     );
     case(
         d,
         "sigma-relative.json",
         |v| v["sigma"] = json!({"joint_relative": -1e-5}),
-        &["sigma.joint_relative", "-0.00001 must be zero or positive"],
+        &["sigma.joint_relative", "-0.00001 must be in [0, 0.1]"],
     );
     case(
         d,
@@ -238,7 +237,7 @@ fn too_few_and_collinear_contacts() {
     value["contacts"][0]["rod_length_m"] = json!(1e-9);
     let line = solve_error(d, "vertical.json", &serde_json::to_string(&value).unwrap(), "rigid");
     assert!(
-        line.contains("robot 'arm6'") && line.contains("collinear along the pivot axis"),
+        line.contains("robot 'arm6'") && line.contains("too close together across the vertical"),
         "{line}"
     );
 }

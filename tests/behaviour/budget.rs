@@ -5,14 +5,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
+use crate::common::*;
 use basecal::scene::PlanRanges;
 use basecal::solve::Method;
 use basecal::solve::{SolveOptions, solve};
 use basecal::study::budget::{Source, linear_budget};
 use basecal::study::fast::{FastModel, fast_sigma};
 use basecal::study::overrides::{Override, load_scene_with};
-use crate::common::*;
 
 fn scene(name: &str, sets: &[&str]) -> basecal::scene::Scene {
     let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();

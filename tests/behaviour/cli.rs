@@ -3,7 +3,6 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
 use crate::common::*;
 use serde_json::Value;
 
@@ -48,7 +47,10 @@ fn solve_json_is_a_solution_file() {
         assert!(t["error"]["tran_m"].as_f64().unwrap() < 1e-9);
         assert!(t["error"]["rot_geodesic_rad"].is_f64());
         assert_eq!(t["std"].is_object(), method == "ml");
-        assert_eq!(value["chi2_per_dof"].is_f64(), method == "ml");
+        assert!(
+            value["chi2_per_dof"].is_f64(),
+            "every method reports its χ² against the stated σ"
+        );
         assert!(value["notes"].is_array());
         assert!(!text.contains("NaN") && !text.contains("null"), "{text}");
     }

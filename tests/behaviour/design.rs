@@ -3,7 +3,6 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
 use crate::common::*;
 
 fn design(scene: &str, sets: &[&str]) -> (bool, String, String) {

@@ -4,7 +4,6 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
 use basecal::readings::parse_readings;
 use serde_json::Value;
 use std::path::Path;

@@ -5,11 +5,10 @@
 // Table 3 prints q1 = 1.0472 (π/3 rounded): data, not a constant.
 #![allow(clippy::approx_constant, clippy::unwrap_used, clippy::expect_used)]
 
-
+use crate::common::*;
 use basecal::pose::rpy_from_rotation;
 use basecal::robot::IkOptions;
 use basecal::robot::urdf::load_chain;
-use crate::common::*;
 use nalgebra::Vector3;
 use std::f64::consts::FRAC_PI_2;
 

@@ -11,9 +11,12 @@ mod bad_readings;
 mod budget;
 mod cli;
 mod design;
+mod euler_angles;
+mod fk_cli;
 mod formats_contract;
 mod kinematics;
 mod ml_uncertainty;
+mod names_and_escaping;
 mod paper_golden;
 mod paper_readings_files;
 #[cfg(feature = "rerun")]

@@ -5,13 +5,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
+use crate::common::*;
 use basecal::pose::wrap_angle_rad;
 use basecal::readings::Sigma;
 use basecal::solve::{Dof, Method, SolveOptions, pose_parameters, solve};
 use basecal::stand::StandSigma;
 use basecal::synthetic::ur5e_scara_setup;
-use crate::common::*;
 
 #[test]
 fn ml_sigma_matches_monte_carlo_scatter() {

@@ -6,10 +6,9 @@
 // Table 4 prints γz = 1.5708 (π/2 rounded): data, not a constant.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
-
+use crate::common::*;
 use basecal::readings::Readings;
 use basecal::solve::{Method, SolveOptions, paper, solve};
-use crate::common::*;
 
 fn load(name: &str) -> Readings {
     Readings::load(&shipped_readings(name)).unwrap()

@@ -11,17 +11,16 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::Command;
 
+use crate::common::*;
 use basecal::readings::Readings;
 use basecal::record::Recorder;
 use basecal::scene::load_scene;
 use basecal::solve::{Method, SolveOptions, solve};
 use basecal::twin::run_episode;
-use crate::common::*;
 use re_log_encoding::DecoderApp;
 use re_sdk::log::{Chunk, LogMsg};
 

@@ -4,11 +4,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
+use crate::common::*;
 use basecal::pose::PoseError;
 use basecal::solve::{Dof, Method, SolveOptions, solve};
 use basecal::stand::CupReading;
-use crate::common::*;
 use std::collections::BTreeMap;
 
 fn rod(slide_m: f64, rod_angle_rad: f64, rod_length_m: f64) -> CupReading {

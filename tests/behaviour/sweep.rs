@@ -4,13 +4,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
 use std::path::{Path, PathBuf};
 
+use crate::common::*;
 use basecal::solve::Method;
 use basecal::study::overrides::{Override, Vary};
 use basecal::study::sweep::{Mode, SweepSpec, SweepTable, run_sweep};
-use crate::common::*;
 
 fn spec(scene: &str, mode: Mode, trials: usize, varies: &[&str], sets: &[&str]) -> SweepSpec {
     SweepSpec {
@@ -258,7 +257,7 @@ fn bad_sweep_flags_give_one_error_line() {
         ),
         (
             &["--set", "stand.cup.friction=-1"],
-            "stand.cup.friction: -1 must be zero or positive (after --set stand.cup.friction=-1)",
+            "stand.cup.friction: -1 is outside [0, 2] (after --set stand.cup.friction=-1)",
         ),
         (&["--set", "robots.kuka.servo.stiffness=1"], "no element named 'kuka'"),
         (
@@ -270,8 +269,8 @@ fn bad_sweep_flags_give_one_error_line() {
             "an empty value in the list",
         ),
         (&["--shard", "4/3"], "'4/3' is not K/N with 1 ≤ K ≤ N"),
-        (&["--trials", "0"], "--trials: must be at least 1"),
-        (&["--jobs", "0"], "--jobs: must be at least 1"),
+        (&["--trials", "0"], "invalid value '0' for '--trials <TRIALS>'"),
+        (&["--jobs", "0"], "invalid value '0' for '--jobs <JOBS>'"),
         (
             &["--out", "/no/such/folder/x.csv"],
             "the folder /no/such/folder does not exist",

@@ -7,12 +7,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-
+use crate::common::*;
 use basecal::readings::Readings;
 use basecal::scene::{Scene, SensorFile, load_scene};
 use basecal::solve::{Method, SolveOptions, solve};
 use basecal::twin::{Episode, NoObserver, run_episode};
-use crate::common::*;
 use std::path::Path;
 
 fn scene(name: &str) -> Scene {
