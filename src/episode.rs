@@ -123,19 +123,21 @@ pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
     );
     let _ = writeln!(
         out,
-        "\n{:<8} {:<8} {:<6} {:>12} {:>10} {:>9}",
-        "contact", "robot", "cup", "seating mm", "force N", "settle s"
+        "\n{:<8} {:<8} {:<6} {:>12} {:>10} {:>9} {:>12} {:>14}",
+        "contact", "robot", "cup", "seating mm", "force N", "settle s", "lift-off N", "stand give µm"
     );
     for outcome in &episode.contacts {
         let _ = writeln!(
             out,
-            "{:<8} {:<8} {:<6} {:>12.4} {:>10.2} {:>9.3}",
+            "{:<8} {:<8} {:<6} {:>12.4} {:>10.2} {:>9.3} {:>12.2} {:>14.3}",
             outcome.index,
             scene.robots[outcome.robot].name,
             scene.contacts[outcome.index].reading.cup_name(),
             outcome.seating_error_m() * 1e3,
             outcome.contact_force_n,
-            outcome.settle_time_s
+            outcome.settle_time_s,
+            outcome.retract_peak_force_n,
+            outcome.stand_give * 1e6
         );
     }
     let mut solutions = Vec::with_capacity(options.methods.len());

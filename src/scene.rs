@@ -103,6 +103,51 @@ impl ServoFile {
     }
 }
 
+/// How a robot's controller seats the needle in a cup.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressMode {
+    /// Cartesian force mode (like a UR's `force_mode`): in the cup's frame,
+    /// compliant across the axis with `lateral_stiffness_n_per_m`, pressing
+    /// along it with `simulation.press_force_n`; an impedance law on top of
+    /// the joint servos, from the nominal model and the joint readings.
+    #[default]
+    Force,
+    /// Joint position servo driven `press_force_n / k_axis` past the taught
+    /// point (for robots without force control).
+    Position,
+}
+
+/// `[robots.press]`: how the controller presses the needle into a cup.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PressFile {
+    /// `force` (default) or `position`.
+    pub mode: PressMode,
+    /// Force mode: tip stiffness across the cup axis, N/m (default 2000).
+    pub lateral_stiffness_n_per_m: f64,
+    /// Force mode: damping across the cup axis, N·s/m (default 100).
+    pub lateral_damping_n_s_per_m: f64,
+    /// Force mode: stiffness holding the needle's orientation, N·m/rad (default 5000).
+    pub rotational_stiffness_nm_per_rad: f64,
+    /// Force mode: damping along the cup axis, N·s/m (default
+    /// `press_force_n / descent_speed_m_per_s`: the free descent runs at
+    /// `descent_speed_m_per_s`).
+    pub axial_damping_n_s_per_m: Option<f64>,
+}
+
+impl Default for PressFile {
+    fn default() -> Self {
+        PressFile {
+            mode: PressMode::Force,
+            lateral_stiffness_n_per_m: 2000.0,
+            lateral_damping_n_s_per_m: 100.0,
+            rotational_stiffness_nm_per_rad: 5000.0,
+            axial_damping_n_s_per_m: None,
+        }
+    }
+}
+
 /// `[robots.as_built]`: how the physical robot differs from its nominal URDF.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -133,6 +178,9 @@ pub struct RobotFile {
     pub home_joints: Vec<f64>,
     /// The servos.
     pub servo: ServoFile,
+    /// How the controller presses (default: force mode).
+    #[serde(default)]
+    pub press: PressFile,
     /// As-built deviations (default none).
     #[serde(default)]
     pub as_built: AsBuiltFile,
@@ -409,6 +457,8 @@ pub struct SceneRobot {
     pub home_joints: Vec<f64>,
     /// Servo gains.
     pub servo: ServoFile,
+    /// How the controller presses.
+    pub press: PressFile,
     /// The URDF path as written in the scene (for readings files).
     pub urdf_in_scene: String,
 }
@@ -788,6 +838,29 @@ fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> R
     if let Some(soft) = servo.soft_stiffness {
         at.positive_up_to(&key("servo.soft_stiffness"), soft, 1e9, " N·m/rad or N/m")?;
     }
+    let press = &robot.press;
+    at.positive_up_to(
+        &key("press.lateral_stiffness_n_per_m"),
+        press.lateral_stiffness_n_per_m,
+        1e6,
+        " N/m",
+    )?;
+    at.within(
+        &key("press.lateral_damping_n_s_per_m"),
+        press.lateral_damping_n_s_per_m,
+        0.0,
+        1e5,
+        " N·s/m",
+    )?;
+    at.positive_up_to(
+        &key("press.rotational_stiffness_nm_per_rad"),
+        press.rotational_stiffness_nm_per_rad,
+        1e5,
+        " N·m/rad",
+    )?;
+    if let Some(damping) = press.axial_damping_n_s_per_m {
+        at.positive_up_to(&key("press.axial_damping_n_s_per_m"), damping, 1e6, " N·s/m")?;
+    }
     let as_built = adjust_chain(&nominal.chain, &robot.as_built);
     Ok(SceneRobot {
         name: robot.name.clone(),
@@ -796,6 +869,7 @@ fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> R
         as_built,
         home_joints,
         servo: robot.servo,
+        press: robot.press,
         urdf_in_scene: robot.urdf.clone(),
     })
 }

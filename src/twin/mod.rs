@@ -31,7 +31,7 @@ use crate::error::{Error, Result};
 use crate::pose::{Pose, PoseRecord};
 use crate::readings::{READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma, SigmaEntry};
 use crate::robot::IkOptions;
-use crate::scene::Scene;
+use crate::scene::{PressMode, Scene};
 use crate::stand::CupReading;
 use crate::synthetic::contact_entry;
 use world::TwinWorld;
@@ -104,8 +104,13 @@ pub struct ContactOutcome {
     pub joints_true: Vec<f64>,
     /// Joint readings (through the sensor model).
     pub joints_read: Vec<f64>,
-    /// True stand coordinates (slide, angle, length).
+    /// True stand coordinates (slide, angle, length) at the reading.
     pub stand_true: [f64; 3],
+    /// Largest contact force on the needle while it lifts off, N.
+    pub retract_peak_force_n: f64,
+    /// Largest change of a stand coordinate from the start of the touch to
+    /// the end of the retract (m or rad): how far the locked stand gave.
+    pub stand_give: f64,
     /// Stand readings (through the sensor models).
     pub stand_read: [f64; 3],
 }
@@ -141,7 +146,7 @@ fn contact_error(index: usize, scene: &Scene, message: impl Into<String>) -> Err
 /// Runs the episode of `scene` with random draws seeded by `seed`.
 pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Result<Episode> {
     let mut world = TwinWorld::build(scene)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut streams = Streams::new(seed, scene.robots.len());
     let mut runner = Runner {
         scene,
         world: &mut world,
@@ -163,7 +168,7 @@ pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Res
             runner.move_stand(index, goal)?;
             stand_pose = Some(goal);
         }
-        let outcome = runner.touch(index, &mut rng)?;
+        let outcome = runner.touch(index, &mut streams)?;
         runner.observer.on_contact(runner.world, &outcome);
         outcomes.push(outcome);
         let next_same = scene
@@ -217,14 +222,53 @@ struct Runner<'a> {
     episode_limit_s: f64,
 }
 
+/// One seeded random stream per source, so that changing one source's
+/// model leaves every other source's draws as they were (common random
+/// numbers in sweeps): the teaching directions, each robot's encoders, and
+/// each stand sensor. All derive from the episode seed.
+struct Streams {
+    teaching: ChaCha8Rng,
+    joints: Vec<ChaCha8Rng>,
+    laser: ChaCha8Rng,
+    angle: ChaCha8Rng,
+    displacement: ChaCha8Rng,
+}
+
+impl Streams {
+    fn new(seed: u64, robots: usize) -> Streams {
+        let stream = |k: u64| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(k);
+            rng
+        };
+        Streams {
+            teaching: stream(0),
+            laser: stream(1),
+            angle: stream(2),
+            displacement: stream(3),
+            joints: (0..robots as u64).map(|r| stream(16 + r)).collect(),
+        }
+    }
+}
+
 /// Standard gravity, m/s² (the world's gravity is along −z).
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
 
 /// Steps over which the settling speed is measured from tip positions.
-const SETTLE_WINDOW_STEPS: usize = 25;
+const SETTLE_WINDOW_STEPS: usize = 50;
 
-/// How often (in steps) arm-stand overlaps are checked.
-const OVERLAP_CHECK_EVERY: u64 = 5;
+/// A settled needle's joints move slower than this, rad/s or m/s.
+pub const SETTLE_JOINT_SPEED: f64 = 2e-5;
+/// A settled contact force varies by less than this fraction of its mean over the window.
+pub const SETTLE_FORCE_TOLERANCE: f64 = 0.05;
+/// Force mode: the joint servos keep this fraction of their damping.
+pub const FORCE_MODE_JOINT_DAMPING_FRACTION: f64 = 0.05;
+/// Force mode: the needle is in contact once the cup pushes back with this fraction of the press force.
+const CONTACT_FRACTION: f64 = 0.5;
+
+/// How often (in steps) arm-stand overlaps are checked: every step, as a
+/// graze shorter than a few steps would otherwise go unseen.
+const OVERLAP_CHECK_EVERY: u64 = 1;
 
 impl Runner<'_> {
     fn step(&mut self, contact: usize, phase: Phase) -> Result<()> {
@@ -379,7 +423,252 @@ impl Runner<'_> {
         })
     }
 
-    fn touch(&mut self, index: usize, rng: &mut ChaCha8Rng) -> Result<ContactOutcome> {
+    /// Position mode: descend along the axis (soft servo, if any) with the
+    /// servo target driven `press_force_n / k_axis` past the taught point,
+    /// then settle. Returns the contact force, N.
+    fn press_in_position_mode(
+        &mut self,
+        index: usize,
+        robot: usize,
+        taught_base: &Vector3<f64>,
+        axis_base: &Vector3<f64>,
+        above: Vec<f64>,
+    ) -> Result<f64> {
+        let scene = self.scene;
+        let sim = scene.simulation;
+        let robot_scene = &scene.robots[robot];
+        self.world.set_arm_gains(robot, robot_scene.servo.gains(true));
+        let press_depth_m = sim.press_force_n / self.axis_stiffness(robot, &above, axis_base)?;
+        let travel = sim.approach_height_m + press_depth_m;
+        let descent_s = travel / sim.descent_speed_m_per_s;
+        if !descent_s.is_finite() || descent_s > sim.watchdog_s {
+            return Err(contact_error(
+                index,
+                scene,
+                format!(
+                    "watchdog: the descent of '{}' would take {descent_s:.3} s ({travel:.4} m at {} m/s), longer than watchdog_s = {} s",
+                    robot_scene.name, sim.descent_speed_m_per_s, sim.watchdog_s
+                ),
+            ));
+        }
+        let steps = self.steps_for(descent_s);
+        let mut q = above;
+        for k in 1..=steps {
+            let height = sim.approach_height_m - travel * k as f64 / steps as f64;
+            q = self.ik(index, robot, &(taught_base + axis_base * height), axis_base, &q)?;
+            self.command(robot, &q)?;
+            self.step(index, Phase::Descend)?;
+        }
+        self.targets[robot] = q.clone();
+        self.settle(index, robot, &mut |runner: &mut Runner| runner.command(robot, &q))
+    }
+
+    /// Force mode: the controller's impedance law in the cup frame, every
+    /// step, from the nominal model and the joint readings:
+    /// `τ = g(q) + Jᵀ·[k_lat·P⊥·(x_taught − x) − (F + d_ax·aᵀẋ)·a ; k_rot·log(R_ref·Rᵀ)]`,
+    /// applied through the joint servos (target `q + τ/k`). The needle
+    /// descends at `F/d_ax` until the cup pushes back, then settles.
+    /// Returns the contact force, N.
+    fn press_in_force_mode(
+        &mut self,
+        index: usize,
+        robot: usize,
+        taught_base: &Vector3<f64>,
+        axis_base: &Vector3<f64>,
+        reference: &[f64],
+    ) -> Result<f64> {
+        let scene = self.scene;
+        let sim = scene.simulation;
+        let robot_scene = &scene.robots[robot];
+        // The joint servos become torque sources (target `q + τ/k`) with a
+        // little joint damping of their own.
+        self.world.set_arm_gains(
+            robot,
+            (
+                robot_scene.servo.stiffness,
+                robot_scene.servo.damping * FORCE_MODE_JOINT_DAMPING_FRACTION,
+            ),
+        );
+        let lateral_damping = robot_scene.press.lateral_damping_n_s_per_m;
+        let chain = &robot_scene.nominal.chain;
+        let reference_rotation = chain.forward(reference)?.rotation;
+        let press = robot_scene.press;
+        let axial_damping = press
+            .axial_damping_n_s_per_m
+            .unwrap_or(sim.press_force_n / sim.descent_speed_m_per_s);
+        let axis = *axis_base;
+        let taught = *taught_base;
+        let mut law = move |runner: &mut Runner| -> Result<()> {
+            let q = runner.world.arm_joints(robot);
+            let q_dot = runner.world.arm_joint_velocities(robot);
+            let (pose, jacobian) = chain.forward_with_jacobian(&q)?;
+            let tip = pose.translation.vector;
+            let velocity = &jacobian * nalgebra::DVector::from_column_slice(&q_dot);
+            let linear_velocity = Vector3::new(velocity[0], velocity[1], velocity[2]);
+            let offset = taught - tip;
+            let lateral = offset - axis * axis.dot(&offset);
+            let lateral_velocity = linear_velocity - axis * axis.dot(&linear_velocity);
+            let force = lateral * press.lateral_stiffness_n_per_m
+                - lateral_velocity * lateral_damping
+                - axis * (sim.press_force_n + axial_damping * axis.dot(&linear_velocity));
+            let rotation_error = (reference_rotation * pose.rotation.inverse()).scaled_axis();
+            let moment = rotation_error * press.rotational_stiffness_nm_per_rad;
+            let wrench = nalgebra::Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
+            let task = jacobian.transpose() * wrench;
+            let gravity = runner.gravity_torques(robot, &q)?;
+            let (stiffness, _) = runner.world.arms[robot].gains;
+            let targets: Vec<f64> = (0..q.len())
+                .map(|j| q[j] + (gravity[j] + task[j]) / stiffness)
+                .collect();
+            runner.world.set_arm_targets(robot, &targets);
+            Ok(())
+        };
+        // Descend until the cup pushes back.
+        let limit = self.steps_for(sim.watchdog_s);
+        let mut touching = false;
+        for _ in 0..limit {
+            law(self)?;
+            self.step(index, Phase::Descend)?;
+            if self.world.needle_force_n(robot) > CONTACT_FRACTION * sim.press_force_n {
+                touching = true;
+                break;
+            }
+        }
+        if !touching {
+            return Err(contact_error(
+                index,
+                scene,
+                format!(
+                    "watchdog: the needle of '{}' descended for {} s in force mode without touching the cup \
+                     (teaching error {} m against a rim radius of {} m?)",
+                    robot_scene.name, sim.watchdog_s, scene.teaching_error_m, scene.cup.rim_radius_m
+                ),
+            ));
+        }
+        let force = self.settle(index, robot, &mut law)?;
+        self.targets[robot] = self.world.arm_joints(robot);
+        Ok(force)
+    }
+
+    /// Holds the servo targets until the arm is at rest (tip slower than
+    /// `settle_speed_m_per_s`), as a controller does before it switches
+    /// to force mode; bounded by the watchdog.
+    fn come_to_rest(&mut self, index: usize, robot: usize) -> Result<()> {
+        let sim = self.scene.simulation;
+        let limit = self.steps_for(sim.watchdog_s);
+        for _ in 0..limit {
+            if self.world.tip_speed(robot) < sim.settle_speed_m_per_s {
+                return Ok(());
+            }
+            self.step(index, Phase::Approach)?;
+        }
+        Err(contact_error(
+            index,
+            self.scene,
+            format!(
+                "watchdog: the arm '{}' did not come to rest above the cup within {} s",
+                self.scene.robots[robot].name, sim.watchdog_s
+            ),
+        ))
+    }
+
+    /// The nominal gravity torques of a robot at `q` (its controller's model).
+    fn gravity_torques(&self, robot: usize, q: &[f64]) -> Result<Vec<f64>> {
+        let robot_scene = &self.scene.robots[robot];
+        let model = &robot_scene.nominal;
+        let mass_of = |name: &str| {
+            model.links.get(name).map(|link| {
+                (
+                    link.inertial.link_from_inertial.translation.vector,
+                    link.inertial.mass_kg,
+                )
+            })
+        };
+        let gravity = robot_scene.world_from_base.rotation.inverse() * Vector3::new(0.0, 0.0, -GRAVITY_M_PER_S2);
+        model.chain.gravity_torques(q, &mass_of, &gravity)
+    }
+
+    /// Runs `control` every step until the needle has settled: the means of
+    /// the tip position, the joints and the contact force over a window of
+    /// [`SETTLE_WINDOW_STEPS`] differ from the previous window's by less
+    /// than `settle_speed_m_per_s`, [`SETTLE_JOINT_SPEED`] (both per unit
+    /// time) and [`SETTLE_FORCE_TOLERANCE`] of the force, for
+    /// `settle_time_s`. Means, not single steps: a ball in a faceted cone
+    /// chatters from step to step. The arm is kept awake (commands wake it),
+    /// so its contacts are solved to the end. Returns the mean contact force
+    /// over the last window, N.
+    fn settle(
+        &mut self,
+        index: usize,
+        robot: usize,
+        control: &mut dyn FnMut(&mut Runner) -> Result<()>,
+    ) -> Result<f64> {
+        let scene = self.scene;
+        let sim = scene.simulation;
+        let needed = self.steps_for(sim.settle_time_s);
+        let limit = self.steps_for(sim.watchdog_s);
+        let window = SETTLE_WINDOW_STEPS;
+        let window_s = self.world.dt_s() * window as f64;
+        // (tip, joints, force) of the last two windows.
+        let mut history: std::collections::VecDeque<(Vector3<f64>, Vec<f64>, f64)> =
+            std::collections::VecDeque::with_capacity(2 * window + 1);
+        let mean_of = |samples: &[(Vector3<f64>, Vec<f64>, f64)]| {
+            let n = samples.len() as f64;
+            let tip = samples.iter().map(|s| s.0).sum::<Vector3<f64>>() / n;
+            let dof = samples.first().map_or(0, |s| s.1.len());
+            let joints: Vec<f64> = (0..dof)
+                .map(|j| samples.iter().map(|s| s.1[j]).sum::<f64>() / n)
+                .collect();
+            let force = samples.iter().map(|s| s.2).sum::<f64>() / n;
+            (tip, joints, force)
+        };
+        let mut still = 0;
+        let mut drift = f64::INFINITY;
+        for _ in 0..limit {
+            control(self)?;
+            self.world.wake_arm(robot);
+            self.step(index, Phase::Settle)?;
+            history.push_back((
+                self.world.tip_pose(robot).translation.vector,
+                self.world.arm_joints(robot),
+                self.world.needle_force_n(robot),
+            ));
+            if history.len() > 2 * window {
+                history.pop_front();
+            }
+            if history.len() < 2 * window {
+                continue;
+            }
+            let samples = history.make_contiguous();
+            let (tip_before, joints_before, force_before) = mean_of(&samples[..window]);
+            let (tip_now, joints_now, force_now) = mean_of(&samples[window..]);
+            drift = (tip_now - tip_before).norm() / window_s;
+            let joint_drift = joints_now
+                .iter()
+                .zip(&joints_before)
+                .map(|(a, b)| (a - b).abs() / window_s)
+                .fold(0.0, f64::max);
+            let force_steady = (force_now - force_before).abs() <= SETTLE_FORCE_TOLERANCE * force_now.abs().max(1e-9);
+            if drift < sim.settle_speed_m_per_s && joint_drift < SETTLE_JOINT_SPEED && force_steady {
+                still += 1;
+                if still >= needed {
+                    return Ok(force_now);
+                }
+            } else {
+                still = 0;
+            }
+        }
+        Err(contact_error(
+            index,
+            scene,
+            format!(
+                "watchdog: the needle of '{}' did not settle within {} s (tip drift {drift:.2e} m/s)",
+                scene.robots[robot].name, sim.watchdog_s
+            ),
+        ))
+    }
+
+    fn touch(&mut self, index: usize, streams: &mut Streams) -> Result<ContactOutcome> {
         let scene = self.scene;
         let planned = scene.contacts[index];
         let robot = planned.robot;
@@ -408,13 +697,26 @@ impl Runner<'_> {
             .try_normalize(1e-9)
             .unwrap_or_else(|| axis_world.cross(&Vector3::y()).normalize());
         let across2 = axis_world.cross(&across);
-        let direction: f64 = rng.random::<f64>() * std::f64::consts::TAU;
+        let direction: f64 = streams.teaching.random::<f64>() * std::f64::consts::TAU;
         let taught_world = seat_world + scene.teaching_error_m * (across * direction.cos() + across2 * direction.sin());
 
+        // Teaching: the operator jogs the physical (as-built) robot until the
+        // needle is at the taught point and stores its joints; the controller
+        // plans from there in its nominal model, so the as-built error and the
+        // teaching offset are one physical offset, as on a real cell.
         let base_from_world = robot_scene.world_from_base.inverse();
-        let taught_base = base_from_world.transform_point(&taught_world.into()).coords;
+        let taught_true_base = base_from_world.transform_point(&taught_world.into()).coords;
         let axis_base = base_from_world.rotation * axis_world;
         let start = self.targets[robot].clone();
+        let taught_joints =
+            needle_joints(&robot_scene.as_built, &taught_true_base, &axis_base, &start).map_err(|e| {
+                contact_error(
+                    index,
+                    scene,
+                    format!("robot '{}' cannot reach its taught cup position: {e}", robot_scene.name),
+                )
+            })?;
+        let taught_base = robot_scene.nominal.chain.forward(&taught_joints)?.translation.vector;
         let above = self.ik(
             index,
             robot,
@@ -434,83 +736,16 @@ impl Runner<'_> {
         }
         self.move_joints(index, robot, &above, Phase::Approach)?;
 
-        // Descend along the axis (soft servo, if any) and press past the taught point.
-        self.world.set_arm_gains(robot, robot_scene.servo.gains(true));
+        // Press: force mode (impedance in the cup frame) or the position servo.
         let descent_start = self.world.time_s;
-        let press_depth_m = sim.press_force_n / self.axis_stiffness(robot, &above, &axis_base)?;
-        let travel = sim.approach_height_m + press_depth_m;
-        let descent_s = travel / sim.descent_speed_m_per_s;
-        if !descent_s.is_finite() || descent_s > sim.watchdog_s {
-            return Err(contact_error(
-                index,
-                scene,
-                format!(
-                    "watchdog: the descent of '{}' would take {descent_s:.3} s ({travel:.4} m at {} m/s), longer than watchdog_s = {} s",
-                    robot_scene.name, sim.descent_speed_m_per_s, sim.watchdog_s
-                ),
-            ));
-        }
-        let steps = self.steps_for(descent_s);
-        let mut q = above;
-        for k in 1..=steps {
-            let height = sim.approach_height_m - travel * k as f64 / steps as f64;
-            q = self.ik(index, robot, &(taught_base + axis_base * height), &axis_base, &q)?;
-            self.command(robot, &q)?;
-            self.step(index, Phase::Descend)?;
-        }
-        self.targets[robot] = q;
-
-        // Settle: the tip moves less than settle_speed · window over every
-        // window of SETTLE_WINDOW_STEPS, for settle_time_s.
-        let needed = self.steps_for(sim.settle_time_s);
-        let limit = self.steps_for(sim.watchdog_s);
-        let mut history = std::collections::VecDeque::with_capacity(SETTLE_WINDOW_STEPS + 1);
-        // The contact force chatters from step to step (a ball in a faceted
-        // cone): the reading is its mean over the last window of awake steps.
-        let mut forces = std::collections::VecDeque::with_capacity(SETTLE_WINDOW_STEPS + 1);
-        let mut still = 0;
-        let mut settled = false;
-        let mut speed = f64::INFINITY;
-        for _ in 0..limit {
-            self.step(index, Phase::Settle)?;
-            history.push_back(self.world.tip_pose(robot).translation.vector);
-            if history.len() > SETTLE_WINDOW_STEPS {
-                history.pop_front();
+        let contact_force_n = match robot_scene.press.mode {
+            PressMode::Force => {
+                let reference = self.ik(index, robot, &taught_base, &axis_base, &above)?;
+                self.come_to_rest(index, robot)?;
+                self.press_in_force_mode(index, robot, &taught_base, &axis_base, &reference)?
             }
-            // A resting arm may fall asleep; rapier then drops its contact
-            // impulses, so the force is the mean of its last awake steps.
-            if !self.world.arm_is_sleeping(robot) {
-                forces.push_back(self.world.needle_force_n(robot));
-                if forces.len() > SETTLE_WINDOW_STEPS {
-                    forces.pop_front();
-                }
-            }
-            if let (Some(first), Some(last)) = (history.front(), history.back())
-                && history.len() == SETTLE_WINDOW_STEPS
-            {
-                speed = (last - first).norm() / (self.world.dt_s() * (SETTLE_WINDOW_STEPS - 1) as f64);
-            }
-            if speed < sim.settle_speed_m_per_s {
-                still += 1;
-                if still >= needed {
-                    settled = true;
-                    break;
-                }
-            } else {
-                still = 0;
-            }
-        }
-        if !settled {
-            return Err(contact_error(
-                index,
-                scene,
-                format!(
-                    "watchdog: the needle of '{}' did not settle within {} s (tip speed {speed:.2e} m/s)",
-                    robot_scene.name, sim.watchdog_s
-                ),
-            ));
-        }
-        let contact_force_n = forces.iter().sum::<f64>() / forces.len().max(1) as f64;
+            PressMode::Position => self.press_in_position_mode(index, robot, &taught_base, &axis_base, above)?,
+        };
         if contact_force_n <= 0.0 {
             return Err(contact_error(
                 index,
@@ -527,14 +762,28 @@ impl Runner<'_> {
         let joints_true = self.world.arm_joints(robot);
         let joints_read = joints_true
             .iter()
-            .map(|q| sensors::read(&scene.sensors.joint, *q, rng))
+            .map(|q| sensors::read(&scene.sensors.joint, *q, &mut streams.joints[robot]))
             .collect();
         let stand_true = self.world.stand_coordinates();
         let stand_read = [
-            sensors::read(&scene.sensors.laser, stand_true[0], rng),
-            sensors::read(&scene.sensors.angle, stand_true[1], rng),
-            sensors::read(&scene.sensors.displacement, stand_true[2], rng),
+            sensors::read(&scene.sensors.laser, stand_true[0], &mut streams.laser),
+            sensors::read(&scene.sensors.angle, stand_true[1], &mut streams.angle),
+            sensors::read(&scene.sensors.displacement, stand_true[2], &mut streams.displacement),
         ];
+        // The seat point where the cup is now (the locked stand gives a
+        // little under the press).
+        let reading_after = match planned.reading {
+            CupReading::Slide { .. } => CupReading::Slide { slide_m: stand_true[0] },
+            CupReading::Rod { .. } => CupReading::Rod {
+                slide_m: stand_true[0],
+                rod_angle_rad: stand_true[1],
+                rod_length_m: stand_true[2],
+            },
+        };
+        let seat_world = scene
+            .world_from_stand
+            .transform_point(&scene.stand.seat_point(&reading_after).into())
+            .coords;
         let tip_world_m = self.world.tip_pose(robot).translation.vector;
         let outcome = ContactOutcome {
             index,
@@ -548,27 +797,41 @@ impl Runner<'_> {
             joints_read,
             stand_true,
             stand_read,
+            retract_peak_force_n: 0.0,
+            stand_give: 0.0,
         };
 
-        // Retract to above the cup, stiff again.
+        // Retract to above the cup, stiff again: from where the arm is (not
+        // from a press target below the cup, which would jerk it down), with
+        // the load taken over smoothly.
+        let joints_now = self.world.arm_joints(robot);
         self.world.set_arm_gains(robot, robot_scene.servo.gains(false));
+        self.targets[robot] = joints_now.clone();
         let q_above = self.ik(
             index,
             robot,
             &(taught_base + axis_base * sim.approach_height_m),
             &axis_base,
-            &self.targets[robot].clone(),
+            &joints_now,
         )?;
         let steps = self.steps_for(sim.approach_height_m / sim.descent_speed_m_per_s / 2.0);
-        let from = self.targets[robot].clone();
+        let from = joints_now;
+        let mut retract_peak_force_n: f64 = 0.0;
         for k in 1..=steps {
             let s = k as f64 / steps as f64;
             let q: Vec<f64> = from.iter().zip(&q_above).map(|(a, b)| a + (b - a) * s).collect();
             self.command(robot, &q)?;
             self.step(index, Phase::Retract)?;
+            retract_peak_force_n = retract_peak_force_n.max(self.world.needle_force_n(robot));
         }
         self.targets[robot] = q_above;
-        Ok(outcome)
+        let stand_end = self.world.stand_coordinates();
+        let stand_give = (0..3).map(|i| (stand_end[i] - stand_now[i]).abs()).fold(0.0, f64::max);
+        Ok(ContactOutcome {
+            retract_peak_force_n,
+            stand_give,
+            ..outcome
+        })
     }
 }
 
@@ -656,6 +919,8 @@ fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> Resul
                 "seating_error_m": outcome.seating_error_m(),
                 "contact_force_n": outcome.contact_force_n,
                 "settle_time_s": outcome.settle_time_s,
+                "retract_peak_force_n": outcome.retract_peak_force_n,
+                "stand_give": outcome.stand_give,
                 "true_joints": outcome.joints_true,
                 "true_stand": outcome.stand_true,
             }));

@@ -734,6 +734,21 @@ impl TwinWorld {
             .collect()
     }
 
+    /// The joint velocities of an arm (rad/s, m/s), in chain order.
+    pub fn arm_joint_velocities(&self, arm: usize) -> Vec<f64> {
+        self.arms[arm]
+            .joints
+            .iter()
+            .map(|handle| {
+                self.multibody_joints
+                    .get(*handle)
+                    .and_then(|(multibody, id)| multibody.link(id).map(|link| multibody.joint_velocity(link)))
+                    .and_then(|velocity| velocity.iter().next().copied())
+                    .unwrap_or(0.0)
+            })
+            .collect()
+    }
+
     /// Sets an arm's servo targets (rad, m).
     pub fn set_arm_targets(&mut self, arm: usize, targets: &[f64]) {
         let (stiffness, damping) = self.arms[arm].gains;
@@ -851,16 +866,20 @@ impl TwinWorld {
             .fold(0.0, f64::max)
     }
 
-    /// Normal force on an arm's needle ball from the cups, N.
+    /// The resultant normal force of the cups on an arm's needle ball (the
+    /// magnitude of the vector sum over its contact points), N: in a cone of
+    /// wall angle θ pressed with F along the axis this is F, while the
+    /// contact points' normal forces add up to F / sin θ.
     pub fn needle_force_n(&self, arm: usize) -> f64 {
         let collider = self.arms[arm].tip_collider;
-        let mut impulse = 0.0;
+        let mut impulse = na::Vector3::zeros();
         for pair in self.narrow_phase.contact_pairs_with(collider) {
             for manifold in pair.solver_manifolds() {
-                impulse += manifold.points.iter().map(|p| p.data.impulse).sum::<f64>();
+                let normal: na::Vector3<f64> = manifold.data.normal.into();
+                impulse += normal * manifold.points.iter().map(|p| p.data.impulse).sum::<f64>();
             }
         }
-        impulse / self.params.dt
+        impulse.norm() / self.params.dt
     }
 
     /// The first arm link overlapping a cup or a stand part: (arm, link, part).

@@ -8,12 +8,14 @@
 mod common;
 
 mod bad_readings;
+mod ball_in_cone;
 mod budget;
 mod cli;
 mod design;
 mod euler_angles;
 mod fk_cli;
 mod formats_contract;
+mod hostile_input;
 mod kinematics;
 mod ml_uncertainty;
 mod names_and_escaping;

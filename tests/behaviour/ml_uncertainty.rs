@@ -201,9 +201,18 @@ fn ml_sigma_holds_on_near_collinear_setups() {
         "{trials} set-ups: {accepted} solved ({poor_count} with spread < 1e-2 rad), {refused} refused; \
          RMS(error/σ) x y z roll pitch yaw: all {rms_all:.3?}, spread < 1e-2 rad {rms_poor:.3?}"
     );
-    assert!(refused > 0 && poor_count > 30, "the set must hold refused and poorly conditioned set-ups");
-    for (axis, (a, p)) in ["x", "y", "z", "roll", "pitch", "yaw"].iter().zip(rms_all.iter().zip(&rms_poor)) {
+    assert!(
+        refused > 0 && poor_count > 30,
+        "the set must hold refused and poorly conditioned set-ups"
+    );
+    for (axis, (a, p)) in ["x", "y", "z", "roll", "pitch", "yaw"]
+        .iter()
+        .zip(rms_all.iter().zip(&rms_poor))
+    {
         assert!((0.8..=1.25).contains(a), "{axis}: RMS(error/σ) = {a:.3} over all");
-        assert!((0.8..=1.25).contains(p), "{axis}: RMS(error/σ) = {p:.3} over the poorly conditioned");
+        assert!(
+            (0.8..=1.25).contains(p),
+            "{axis}: RMS(error/σ) = {p:.3} over the poorly conditioned"
+        );
     }
 }
