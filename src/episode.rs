@@ -114,7 +114,7 @@ pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
     let _ = writeln!(
         out,
         "episode {} (seed {seed}): {} contacts, {:.2} s simulated in {:.2} s wall ({:.1}× real time), {} steps",
-        scene.name,
+        crate::names::text_escape(&scene.name),
         episode.contacts.len(),
         episode.sim_time_s,
         wall_s,

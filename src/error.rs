@@ -30,7 +30,7 @@ pub enum Error {
         message: String,
     },
     /// A value in an input file is well formed but wrong (units, length, range, reference).
-    #[error("{}: {field}: {message}", path.display())]
+    #[error("{}{}: {message}", path.display(), field_part(field))]
     Invalid {
         /// The file.
         path: PathBuf,
@@ -96,12 +96,33 @@ impl Error {
         Error::invalid(path, "", "file exists; not overwriting it (pass --force to replace it)")
     }
 
-    /// Shorthand for [`Error::Invalid`].
+    /// Shorthand for [`Error::Invalid`] (an empty `field` is left out of the message).
     pub fn invalid(path: impl Into<PathBuf>, field: impl Into<String>, message: impl Into<String>) -> Self {
+        // Fields and messages quote what the user wrote: escaped, so that
+        // an error stays one line and cannot drive a terminal.
         Error::Invalid {
             path: path.into(),
-            field: field.into(),
-            message: message.into(),
+            field: crate::names::text_escape(&field.into()),
+            message: crate::names::text_escape(&message.into()),
         }
+    }
+}
+
+/// `": field"`, or nothing for an empty field.
+fn field_part(field: &str) -> String {
+    if field.is_empty() {
+        String::new()
+    } else {
+        format!(": {field}")
+    }
+}
+
+/// A number for a message: positional where that is short, else scientific
+/// (`1e-320`, not 320 zeros).
+pub fn show_number(value: f64) -> String {
+    if value != 0.0 && value.is_finite() && !(1e-4..1e7).contains(&value.abs()) {
+        format!("{value:e}")
+    } else {
+        format!("{value}")
     }
 }

@@ -298,7 +298,8 @@ fn main() -> ExitCode {
         Err(error) => {
             use std::io::Write as _;
             // Nothing is left to tell if stderr is closed too.
-            let _ = writeln!(std::io::stderr(), "error: {error:#}");
+            let line = basecal::names::text_escape(&format!("{error:#}"));
+            let _ = writeln!(std::io::stderr(), "error: {line}");
             ExitCode::FAILURE
         }
     }

@@ -315,7 +315,7 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Re
             let inner = e.into_inner();
             // Syntax errors are reported by the typed pass below, with its field path.
             if inner.is_data() {
-                let message = strip_position(&inner.to_string());
+                let message = crate::names::text_escape(&strip_position(&inner.to_string()));
                 let message = if field.is_empty() || field == "." {
                     message
                 } else {
@@ -335,7 +335,8 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Re
     let value = parsed.map_err(|e| {
         let field = e.path().to_string();
         let inner = e.into_inner();
-        let message = strip_position(&inner.to_string());
+        let message = crate::names::text_escape(&strip_position(&inner.to_string()));
+        let field = crate::names::text_escape(&field);
         let message = if field.is_empty() || field == "." {
             message
         } else {
@@ -352,7 +353,7 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Re
         path: path.to_path_buf(),
         line: e.line(),
         column: e.column(),
-        message: strip_position(&e.to_string()),
+        message: crate::names::text_escape(&strip_position(&e.to_string())),
     })?;
     Ok(value)
 }
@@ -518,7 +519,10 @@ impl Validator<'_> {
         if value.abs() > MAX_PLAUSIBLE_DISTANCE_M {
             return Err(self.err(
                 field,
-                format!("{value} m is beyond {MAX_PLAUSIBLE_DISTANCE_M} m: is it in millimetres? values are in metres"),
+                format!(
+                    "{} m is beyond {MAX_PLAUSIBLE_DISTANCE_M} m: is it in millimetres? values are in metres",
+                    crate::error::show_number(value)
+                ),
             ));
         }
         Ok(())

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, show_number};
 use crate::pose::{Pose, pose_from_xyz_rpy};
 use crate::robot::urdf::{RobotModel, load_chain};
 use crate::robot::{Chain, JointKind};
@@ -527,7 +527,15 @@ impl Located<'_> {
         if value.is_finite() && value >= low && value <= high {
             Ok(())
         } else {
-            Err(self.err(key, format!("{value} is outside [{low}, {high}]{unit}")))
+            Err(self.err(
+                key,
+                format!(
+                    "{} is outside [{}, {}]{unit}",
+                    show_number(value),
+                    show_number(low),
+                    show_number(high)
+                ),
+            ))
         }
     }
 
@@ -536,7 +544,10 @@ impl Located<'_> {
         if value.is_finite() && value > 0.0 && value <= high {
             Ok(())
         } else {
-            Err(self.err(key, format!("{value} is outside (0, {high}]{unit}")))
+            Err(self.err(
+                key,
+                format!("{} is outside (0, {}]{unit}", show_number(value), show_number(high)),
+            ))
         }
     }
 
@@ -609,11 +620,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<SceneFile> {
         } else {
             format!("{key}: ")
         };
-        Error::Invalid {
-            path: path.to_path_buf(),
-            field: format!("line {line}"),
-            message: format!("{key}{message}"),
-        }
+        Error::invalid(path, format!("line {line}"), format!("{key}{message}"))
     };
     let deserializer = toml::de::Deserializer::parse(text).map_err(|e| to_error(String::new(), &e))?;
     serde_path_to_error::deserialize(deserializer).map_err(|e| {
@@ -734,6 +741,8 @@ pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Resul
     })
 }
 
+/// Smallest non-zero sensor resolution, rad or m.
+pub const MIN_RESOLUTION: f64 = 1e-12;
 /// Most robots a scene may hold.
 pub const MAX_ROBOTS: usize = 16;
 /// Most contacts a scene may plan.
@@ -944,6 +953,17 @@ fn validate_sensors(at: &Located, sensors: &SensorsFile) -> Result<()> {
             ("resolution", sensor.resolution),
         ] {
             at.within(&format!("sensors.{name}.{field}"), value, 0.0, bound, " (rad or m)")?;
+        }
+        // A resolution is 0 (none) or a step a reading can be divided by.
+        if sensor.resolution != 0.0 && sensor.resolution < MIN_RESOLUTION {
+            return Err(at.err(
+                format!("sensors.{name}.resolution"),
+                format!(
+                    "{} is neither 0 (no quantisation) nor at least {}",
+                    show_number(sensor.resolution),
+                    show_number(MIN_RESOLUTION)
+                ),
+            ));
         }
         at.within(&format!("sensors.{name}.lambda"), sensor.lambda, 0.0, 100.0, "")?;
         at.within(

@@ -372,6 +372,9 @@ mod xml {
     /// Elements nested deeper than this are refused (urdf-rs recurses on the
     /// nesting and would overflow the stack; URDFs nest about 5 deep).
     pub(super) const MAX_DEPTH: usize = 64;
+    /// Most attributes one element may carry (URDF elements have a handful;
+    /// the duplicate check is linear in them).
+    pub(super) const MAX_ATTRIBUTES: usize = 64;
 
     /// An element of the document.
     #[derive(Debug)]
@@ -578,6 +581,11 @@ mod xml {
                     };
                     let value_end = find(bytes, at + 1, &[quote])
                         .ok_or_else(|| format!("<{name}>: the value of attribute {attribute} is never closed"))?;
+                    if element.attributes.len() >= MAX_ATTRIBUTES {
+                        return Err(format!(
+                            "<{name}>: more than {MAX_ATTRIBUTES} attributes: not a URDF element"
+                        ));
+                    }
                     if element.attribute(attribute).is_some() {
                         return Err(format!("<{name}>: attribute {attribute} appears twice"));
                     }

@@ -115,9 +115,21 @@ pub fn observations(readings: &Readings, robot: &str) -> Result<Vec<Observation>
                     ));
                 }
             };
+            let seat_point_stand_m = readings.stand.seat_point(&contact.reading);
+            if !(tip_base_m
+                .iter()
+                .chain(seat_point_stand_m.iter())
+                .all(|v| v.is_finite()))
+            {
+                return Err(Error::invalid(
+                    &readings.path,
+                    format!("contacts[{contact_index}]"),
+                    "its tip or seat point is not finite",
+                ));
+            }
             Ok(Observation {
                 contact_index,
-                seat_point_stand_m: readings.stand.seat_point(&contact.reading),
+                seat_point_stand_m,
                 seat_point_covariance: readings.stand.seat_point_covariance(&contact.reading, &sigma.stand),
                 tip_base_m,
                 tip_covariance: tip_covariance + seat,
@@ -187,6 +199,24 @@ pub fn solve(readings: &Readings, method: Method, options: &SolveOptions) -> Res
         Method::Rigid => rigid::solve(readings, options)?,
         Method::Ml => ml::solve(readings, options)?,
     };
+    for estimate in &solution.transforms {
+        let pose = &estimate.reference_from_robot;
+        let finite = pose
+            .translation
+            .vector
+            .iter()
+            .chain(pose.rotation.coords.iter())
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(Error::Degenerate {
+                robot: estimate.robot.clone(),
+                message: format!(
+                    "{}: the fit is not finite (a non-finite tip or seat point?)",
+                    method.name()
+                ),
+            });
+        }
+    }
     for estimate in &mut solution.transforms {
         estimate.error = readings
             .truth

@@ -299,7 +299,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
             })
             .collect();
         budgets.push(Budget {
-            scene: scene.name.clone(),
+            scene: crate::names::text_escape(&scene.name),
             reference: scene.robots[scene.reference].name.clone(),
             robot: robot.to_string(),
             seating_sigma_m: sigma.seat_m,

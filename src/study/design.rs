@@ -258,7 +258,11 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
 
 /// The checks as text, one line each, and a final verdict line.
 pub fn to_text(scene: &Scene, checks: &[Check]) -> String {
-    let mut out = format!("design check of {} ({})\n", scene.name, scene.path.display());
+    let mut out = format!(
+        "design check of {} ({})\n",
+        crate::names::text_escape(&scene.name),
+        scene.path.display()
+    );
     for c in checks {
         let _ = writeln!(out, "{}  {}: {}", c.verdict.tag(), c.subject, c.detail);
     }

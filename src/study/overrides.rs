@@ -257,7 +257,7 @@ pub fn load_scene_with(path: &Path, overrides: &[Override], ranges: PlanRanges) 
         Error::Invalid { path, field, message } => Error::Invalid {
             path,
             field,
-            message: format!("{message} (after --set {listed})"),
+            message: crate::names::text_escape(&format!("{message} (after --set {listed})")),
         },
         other => other,
     })

@@ -136,11 +136,7 @@ pub struct Episode {
 }
 
 fn contact_error(index: usize, scene: &Scene, message: impl Into<String>) -> Error {
-    Error::Invalid {
-        path: scene.path.clone(),
-        field: format!("contacts[{index}]"),
-        message: message.into(),
-    }
+    Error::invalid(&scene.path, format!("contacts[{index}]"), message)
 }
 
 /// Runs the episode of `scene` with random draws seeded by `seed`.

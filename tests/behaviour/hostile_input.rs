@@ -600,14 +600,14 @@ const SCENE_CASES: [SceneCase; 12] = [
         ("[simulation]", "dt_s", "1e-7"),
         "simulation.dt_s=1e-7",
         "simulation.dt_s",
-        &["0.0000001 is outside [0.00001, 0.01] s"],
+        &["1e-7 is outside [1e-5, 0.01] s"],
     ),
     (
         "dt-subnormal.toml",
         ("[simulation]", "dt_s", "1e-320"),
         "simulation.dt_s=1e-320",
         "simulation.dt_s",
-        &["is outside [0.00001, 0.01] s"],
+        &["is outside [1e-5, 0.01] s"],
     ),
     (
         "iterations.toml",
@@ -1266,7 +1266,6 @@ fn case9_design_on_valid_scenes_prints_no_nan() {
 // Found while writing the cases above: the refusals are right, their wording is not.
 
 #[test]
-#[ignore = "an error without a field prints an empty field: `FILE: : this output is also an input ...`"]
 fn refusals_without_a_field_have_no_empty_field() {
     let dir = tempfile::tempdir().unwrap();
     let scene = write(dir.path(), "scene.toml", &exp1_scene());
@@ -1289,7 +1288,6 @@ fn refusals_without_a_field_have_no_empty_field() {
 }
 
 #[test]
-#[ignore = "huge and tiny values are printed in full positional notation: dt_s = 1e-320 gives a 340-character number"]
 fn huge_and_tiny_values_are_shown_readably() {
     let cases = [
         ("simulation.dt_s=1e-320", "e-320"),

@@ -15,6 +15,7 @@ mod design;
 mod euler_angles;
 mod fk_cli;
 mod formats_contract;
+mod fuzz_inputs;
 mod hostile_input;
 mod kinematics;
 mod ml_uncertainty;

@@ -97,7 +97,7 @@ fn bad_scenes_are_located_errors() {
         (
             "dt.toml",
             Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.05")),
-            vec!["simulation.dt_s", "is outside [0.00001, 0.01] s"],
+            vec!["simulation.dt_s", "is outside [1e-5, 0.01] s"],
         ),
         (
             "cup.toml",
