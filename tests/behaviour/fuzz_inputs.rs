@@ -29,12 +29,13 @@
 //! (`BASECAL_FUZZ_SEED` picks another stream, `BASECAL_FUZZ_CLI_CASES` the
 //! CLI case count, by default `BASECAL_FUZZ_CASES / 20`).
 //!
-//! Bugs found are kept as `#[ignore]`d reproducers (`bug_*`) at the end of
-//! this file. Until they are fixed, the properties count the symptoms of two
-//! of them (an input string echoed verbatim, control characters included, in
-//! an error or report; a sensor resolution below 1e-300 giving non-finite
-//! readings) as `KNOWN BUG …` in their summary instead of failing, and only
-//! when the symptom is exactly that; `BASECAL_FUZZ_STRICT=1` fails on them.
+//! Bugs found are kept as minimised reproducers (`bug_*`) at the end of this
+//! file: regression tests once fixed, `#[ignore]`d while open. One open class
+//! (a library error that copies an input string verbatim, a bidi control or
+//! a line break included; the CLI escapes its error line as a whole) is
+//! counted as `KNOWN BUG …` in the properties' summaries instead of failing
+//! them, and only when every unsafe character of the message lies in such a
+//! copy; `BASECAL_FUZZ_STRICT=1` fails on it.
 
 use std::cell::RefCell;
 use std::collections::{BTreeMap, BTreeSet};
@@ -288,11 +289,11 @@ fn strict() -> bool {
     std::env::var("BASECAL_FUZZ_STRICT").is_ok_and(|v| v == "1")
 }
 
-/// The known bug (see the reproducers `bug_*` at the end of this file): an
-/// error message or report copies a string of the input verbatim, control
-/// characters included. True when every unsafe character of `text` lies in
-/// such a copy; the case is then counted under `label` instead of failing,
-/// unless [`strict`].
+/// The known bug (`bug_duplicate_key_error_prints_the_field_path_unescaped`,
+/// `bug_urdf_errors_keep_bidi_controls_of_link_names`): an error message or
+/// report copies a string of the input verbatim, unsafe characters included.
+/// True when every unsafe character of `text` lies in such a copy; the case
+/// is then counted under `label` instead of failing, unless [`strict`].
 fn known_echo(text: &str, label: &'static str, lines: bool) -> bool {
     if strict() {
         return false;
@@ -319,11 +320,6 @@ fn known_echo(text: &str, label: &'static str, lines: bool) -> bool {
     }
     known
 }
-
-/// The known bug `bug_subnormal_sensor_resolution_gives_infinite_readings`:
-/// a sensor `resolution` this small (valid: ≥ 0) rounds readings to ±inf or NaN.
-const TINY_RESOLUTION: f64 = 1e-300;
-const TINY_RESOLUTION_BUG: &str = "KNOWN BUG sensor resolution below 1e-300 gives non-finite readings";
 
 const ECHO_IN_ERROR: &str = "KNOWN BUG input echoed unescaped in an error";
 const ECHO_IN_REPORT: &str = "KNOWN BUG input echoed unescaped in a report";
@@ -2146,14 +2142,6 @@ fn scene_pipeline(bytes: &[u8], folder: &Path, seed: u64, tally: &'static Tally)
         stand.iter().chain(&measured).all(|v| v.is_finite())
     });
     if !finite {
-        let s = &scene.sensors;
-        let tiny = [s.joint, s.laser, s.angle, s.displacement]
-            .iter()
-            .any(|m| m.resolution > 0.0 && m.resolution < TINY_RESOLUTION);
-        if tiny && !strict() {
-            tally.add(TINY_RESOLUTION_BUG);
-            return Ok(());
-        }
         return Err(format!(
             "fast readings of a valid scene hold non-finite values: {:?}",
             readings.contacts
@@ -2597,6 +2585,7 @@ fn urdf_pipeline(path: &Path, tip: &str, tally: &'static Tally) -> Result<(), St
         .unwrap_or_default();
     let text = String::from_utf8_lossy(&std::fs::read(path).unwrap_or_default()).into_owned();
     let mut names = urdf_strings(&text);
+    names.insert(tip.to_string());
     note_inputs(tally, &names);
     stage("load_chain");
     let model = match basecal::robot::urdf::load_chain(path, tip) {
@@ -2609,11 +2598,19 @@ fn urdf_pipeline(path: &Path, tip: &str, tally: &'static Tally) -> Result<(), St
     tally.add("loaded URDFs");
     names.insert(model.name.clone());
     stage("model numbers");
+    // Every number finite, but joint limits: URDF 1.2 gives an omitted one
+    // (and a continuous joint) an infinite limit.
     check_text(
         "the loaded model (Debug)",
-        &format!("{:?}\n{:?}", model.chain, model.links).replace('\n', " "),
+        &format!("{:?}\n{:?}", model.chain.segments, model.links).replace('\n', " "),
         &names,
     )?;
+    for joint in &model.chain.joints {
+        let axis_ok = joint.axis.iter().all(|v| v.is_finite());
+        if !axis_ok || joint.lower.is_nan() || joint.upper.is_nan() || joint.lower > joint.upper {
+            return Err(format!("a loaded joint with a bad axis or limits: {joint:?}"));
+        }
+    }
     for fraction in [0.0, 0.5, 1.0, 0.3] {
         let q = joints_within(&model, fraction);
         stage("Chain::forward");
@@ -2923,7 +2920,7 @@ fn generated_urdfs() -> Vec<(String, Vec<u8>)> {
             )
             .into_bytes(),
         ),
-        // 5000, not more: the attribute scan is quadratic (`bug_urdf_attribute_scan_is_quadratic`).
+        // Refused (at most 64 attributes); 5000 kept the old quadratic scan under a second.
         ("5000 attributes".to_string(), many_attributes(5000)),
     ]
 }
@@ -3369,24 +3366,6 @@ struct Written {
     strings: BTreeSet<String>,
     /// A seed, or a mutated scene that does not validate: safe to run in physics.
     physics_safe: bool,
-    /// A sensor resolution the known bug turns into infinite readings.
-    tiny: bool,
-}
-
-/// Whether a scene text sets a sensor `resolution` in (0, [`TINY_RESOLUTION`]).
-fn tiny_resolution_in(text: &str) -> bool {
-    fn walk(value: &toml::Value) -> bool {
-        match value {
-            toml::Value::Table(map) => map.iter().any(|(k, v)| {
-                (k == "resolution" && v.as_float().is_some_and(|r| r > 0.0 && r < TINY_RESOLUTION)) || walk(v)
-            }),
-            toml::Value::Array(items) => items.iter().any(walk),
-            _ => false,
-        }
-    }
-    text.trim_start_matches('\u{feff}')
-        .parse::<toml::Table>()
-        .is_ok_and(|t| walk(&toml::Value::Table(t)))
 }
 
 fn write_input(dir: &Path, seed: &Seed, bytes: &[u8], extension: &str) -> Result<String, String> {
@@ -3417,7 +3396,6 @@ fn readings_arg(dir: &Path, arg: &FileArg<ReadingsMut>) -> Result<Written, Strin
         path,
         strings: json_strings(&String::from_utf8_lossy(&bytes)),
         physics_safe: true,
-        tiny: false,
     })
 }
 
@@ -3445,7 +3423,6 @@ fn scene_arg(dir: &Path, arg: &FileArg<SceneMut>) -> Result<Written, String> {
         path,
         strings: toml_strings(&text),
         physics_safe,
-        tiny: tiny_resolution_in(&text),
     })
 }
 
@@ -3474,15 +3451,13 @@ fn urdf_arg(dir: &Path, arg: &FileArg<UrdfMut>) -> Result<Written, String> {
         path,
         strings: urdf_strings(&String::from_utf8_lossy(&bytes)),
         physics_safe: true,
-        tiny: false,
     })
 }
 
-/// The arguments of a case, written into the sandbox `dir`, and the strings of its inputs.
-/// The words of a case, the strings of its inputs, the files it names, and
-/// whether it sets a tiny sensor resolution (a known bug).
-type Args = (Vec<OsString>, BTreeSet<String>, Vec<String>, bool);
+/// The words of a case, the strings of its inputs and the files it names.
+type Args = (Vec<OsString>, BTreeSet<String>, Vec<String>);
 
+/// The arguments of a case, its inputs written into the sandbox `dir`.
 fn cli_args(dir: &Path, case: &CliCase) -> Result<Args, String> {
     // A flag given twice is a usage error clap reports well; keep the first
     // of each but the repeatable `--set` and `--vary`, so cases get further.
@@ -3495,7 +3470,6 @@ fn cli_args(dir: &Path, case: &CliCase) -> Result<Args, String> {
         .collect();
     let mut strings = BTreeSet::new();
     let mut files = Vec::new();
-    let mut tiny = false;
     let (name, positional): (&str, Vec<String>) = match &case.command {
         CliCommand::Solve(arg) => {
             let w = readings_arg(dir, arg)?;
@@ -3527,14 +3501,12 @@ fn cli_args(dir: &Path, case: &CliCase) -> Result<Args, String> {
             }
             strings.extend(w.strings);
             files.push(w.path.clone());
-            tiny = w.tiny;
             ("run", vec![w.path])
         }
         CliCommand::Sweep(arg) => {
             let w = scene_arg(dir, arg)?;
             strings.extend(w.strings);
             files.push(w.path.clone());
-            tiny = w.tiny;
             flags.insert(0, vec!["--fast".into()]);
             ("sweep", vec![w.path])
         }
@@ -3542,7 +3514,6 @@ fn cli_args(dir: &Path, case: &CliCase) -> Result<Args, String> {
             let w = scene_arg(dir, arg)?;
             strings.extend(w.strings);
             files.push(w.path.clone());
-            tiny = w.tiny;
             match physics {
                 Physics::Off => {}
                 Physics::Value(v) => flags.push(vec!["--physics".into(), v.to_string()]),
@@ -3561,7 +3532,6 @@ fn cli_args(dir: &Path, case: &CliCase) -> Result<Args, String> {
             let w = scene_arg(dir, arg)?;
             strings.extend(w.strings);
             files.push(w.path.clone());
-            tiny = w.tiny;
             ("design", vec![w.path])
         }
         CliCommand::Merge(inputs) => {
@@ -3595,14 +3565,6 @@ fn cli_args(dir: &Path, case: &CliCase) -> Result<Args, String> {
         }
     };
     for f in &flags {
-        if matches!(f[0].as_str(), "--set" | "--vary")
-            && let Some((key, values)) = f.get(1).and_then(|v| v.split_once('='))
-            && key.ends_with("resolution")
-        {
-            tiny |= values
-                .split(',')
-                .any(|v| v.trim().parse::<f64>().is_ok_and(|r| r > 0.0 && r < TINY_RESOLUTION));
-        }
         strings.extend(f.iter().cloned());
         for a in f {
             strings.extend(a.split(['=', ',']).map(String::from));
@@ -3635,7 +3597,7 @@ fn cli_args(dir: &Path, case: &CliCase) -> Result<Args, String> {
         let i = 1 + at.index(words.len());
         words.insert(i.min(words.len()), word);
     }
-    Ok((words, strings, files, tiny))
+    Ok((words, strings, files))
 }
 
 #[cfg(unix)]
@@ -3849,7 +3811,7 @@ fn fuzz_command_line() {
         let io = tempfile::tempdir().map_err(|e| format!("temp dir: {e}"))?;
         INPUT_STRINGS.with(|s| s.borrow_mut().clear());
         CASE_TALLY.with(|t| *t.borrow_mut() = Some(&TALLY));
-        let (args, strings, files, tiny) = cli_args(dir.path(), case)?;
+        let (args, strings, files) = cli_args(dir.path(), case)?;
         let before = outputs_before(dir.path(), &args);
         INPUT_STRINGS.with(|s| s.borrow_mut().extend(strings));
         TALLY.add("runs");
@@ -3878,13 +3840,7 @@ fn fuzz_command_line() {
         {
             *s = (ran.wall, shown_args.clone());
         }
-        let result = match check_cli(case, dir.path(), &args, &files, &before, &ran) {
-            Err(e) if tiny && !strict() && (e.contains("non-finite") || e.contains("read back")) => {
-                TALLY.add_example(TINY_RESOLUTION_BUG, &e);
-                Ok(())
-            }
-            other => other,
-        };
+        let result = check_cli(case, dir.path(), &args, &files, &before, &ran);
         result.map_err(|e| {
             format!(
                 "{e}\n--- basecal {shown_args} (in a sandbox copy of the repository's inputs) ---\nexit {:?}\nstdout:\n{}\nstderr:\n{}",
@@ -3914,7 +3870,8 @@ fn many_attributes(n: usize) -> Vec<u8> {
 }
 
 // ---------------------------------------------------------------------------
-// Bugs found by this harness: minimised reproducers (run with --ignored)
+// Bugs found by this harness: minimised reproducers. Those fixed (in
+// a8a86e3) stay as regression tests; those still open are `#[ignore]`d.
 // ---------------------------------------------------------------------------
 
 /// paper-exp1.json with one change made by `edit`.
@@ -3925,12 +3882,11 @@ fn paper_readings(edit: impl FnOnce(&mut Value)) -> String {
     doc.to_string()
 }
 
-/// Readings errors copy an unknown field, an unknown variant, `format`,
-/// `reference` and `truth` keys verbatim: a key or value holding a line break
-/// or an escape sequence gives a multi-line error or drives the terminal
+/// Fixed in a8a86e3. Readings errors copied an unknown field, an unknown
+/// variant, `format`, `reference` and `truth` keys verbatim: a key or value holding a line break
+/// or an escape sequence gave a multi-line error or drove the terminal
 /// (`error: …: contacts[1].tips_m\nerror: forged: unknown field …`).
 #[test]
-
 fn bug_readings_errors_echo_input_strings_unescaped() {
     let path = repo().join("scenes/readings/case.json");
     let folder = repo().join("scenes/readings");
@@ -3952,10 +3908,9 @@ fn bug_readings_errors_echo_input_strings_unescaped() {
     }
 }
 
-/// Scene errors do the same (unknown key, unknown variant, `reference`, a
-/// robot name used twice, a `--set` value).
+/// Fixed in a8a86e3. Scene errors did the same (unknown key, unknown
+/// variant, `reference`, a robot name used twice, a `--set` value).
 #[test]
-
 fn bug_scene_errors_echo_input_strings_unescaped() {
     use basecal::study::overrides::{Override, load_scene_with};
     let base = std::fs::read_to_string(repo().join("scenes/paper-exp1.toml")).expect("paper-exp1.toml");
@@ -3984,11 +3939,10 @@ fn bug_scene_errors_echo_input_strings_unescaped() {
     assert!(!message.chars().any(is_unsafe_char), "not one plain line: {message:?}");
 }
 
-/// The scene `name` is free text, and `basecal design` and `basecal budget`
-/// print it verbatim in their first line: `name = "x\nPASS  forged"` adds a
-/// forged check line to the design report.
+/// Fixed in a8a86e3. The scene `name` is free text, and `basecal design`
+/// and `basecal budget` printed it verbatim in their first line:
+/// `name = "x\nPASS  forged"` added a forged check line to the design report.
 #[test]
-
 fn bug_design_and_budget_reports_print_the_scene_name_unescaped() {
     use basecal::study::{budget, design};
     let base = std::fs::read_to_string(repo().join("scenes/paper-exp1.toml")).expect("paper-exp1.toml");
@@ -4012,12 +3966,12 @@ fn bug_design_and_budget_reports_print_the_scene_name_unescaped() {
     }
 }
 
-/// A sensor `resolution` of 5e-324 (a scene accepts any value ≥ 0) rounds
-/// every reading to inf or NaN: `round(x / resolution) * resolution`
-/// overflows. `basecal run` then writes a readings file holding `null`s and
-/// fails; fast sweeps fail every trial with messages about `NaN m` of noise.
+/// Fixed in a8a86e3 (such a resolution is refused). A sensor `resolution` of
+/// 5e-324 (scenes accepted any value ≥ 0) rounded every reading to inf or
+/// NaN: `round(x / resolution) * resolution` overflows. `basecal run` then
+/// wrote a readings file holding `null`s and failed; fast sweeps failed every
+/// trial with messages about `NaN m` of noise.
 #[test]
-
 fn bug_subnormal_sensor_resolution_gives_infinite_readings() {
     use basecal::scene::{SensorFile, SensorKind};
     let model = SensorFile {
@@ -4042,12 +3996,11 @@ fn bug_subnormal_sensor_resolution_gives_infinite_readings() {
     );
 }
 
-/// Given non-finite joint readings (which a fast sweep's unvalidated
-/// readings can hold, see above), `rigid` returns a pose of NaNs as a
-/// success instead of an error (found through `assume_levelled` on the fast
+/// Fixed in a8a86e3. Given non-finite joint readings (which a fast sweep's
+/// unvalidated readings could hold, see above), `rigid` returned a pose of
+/// NaNs as a success instead of an error (found through `assume_levelled` on the fast
 /// readings of a scene with `resolution = 5e-324`).
 #[test]
-
 fn bug_rigid_levelled_returns_a_nan_pose_for_non_finite_readings() {
     let mut readings = Readings::load(&repo().join("scenes/readings/paper-exp1.json")).expect("readings");
     if let basecal::readings::Measurement::Joints(q) = &mut readings.contacts[2].measurement {
@@ -4068,12 +4021,12 @@ fn bug_rigid_levelled_returns_a_nan_pose_for_non_finite_readings() {
     }
 }
 
-/// The URDF reader checks each attribute against the element's earlier ones
-/// (`Element::attribute`, a linear search): one element with n attributes
-/// costs O(n²). 100 000 attributes (1 MB) take 18 s in the dev profile before
-/// the file is refused; a 64 MiB file (the size limit) would take hours.
+/// Fixed in a8a86e3 (at most 64 attributes per element). The URDF reader
+/// checked each attribute against the element's earlier ones (a linear
+/// search): one element with n attributes cost O(n²). 100 000 attributes
+/// (1 MB) took 18 s in the dev profile before the file was refused; a 64 MiB
+/// file (the size limit) would have taken hours.
 #[test]
-
 fn bug_urdf_attribute_scan_is_quadratic() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("attributes.urdf");
@@ -4086,4 +4039,43 @@ fn bug_urdf_attribute_scan_is_quadratic() {
         "a 1 MB URDF took {:.1} s",
         elapsed.as_secs_f64()
     );
+}
+
+/// Still open: the first, duplicate-key pass of `parse_readings` writes the
+/// field path unescaped, so `Error::to_string()` of a readings file whose
+/// robot `a\nb` repeats a key holds a line break (the CLI escapes its error
+/// line as a whole, so only library callers see it).
+#[test]
+#[ignore = "bug: the duplicate-key error of parse_readings prints the field path unescaped"]
+fn bug_duplicate_key_error_prints_the_field_path_unescaped() {
+    let path = repo().join("scenes/readings/case.json");
+    for name in ["a\nb", "a\u{1b}[2Jb", "a\u{202e}b"] {
+        let mut text = paper_readings(|d| d["robots"][name] = serde_json::json!({"urdf": "x", "tip_link": "y"}));
+        let at = text.rfind("\"tip_link\":\"y\"").expect("the entry");
+        text.insert_str(at, "\"tip_link\":\"z\",");
+        let message = parse_readings(&text, &path).expect_err("a duplicate key").to_string();
+        assert!(!message.chars().any(is_unsafe_char), "not one plain line: {message:?}");
+    }
+}
+
+/// Still open: URDF errors escape control characters of names but keep bidi
+/// controls (U+202A–U+202E, U+2066–U+2069) and line separators, of link
+/// names in the file and of the tip link asked for, so the text shown can be
+/// reordered (library callers; the CLI escapes its error line).
+#[test]
+#[ignore = "bug: URDF errors keep bidi controls of link names and of the tip link"]
+fn bug_urdf_errors_keep_bidi_controls_of_link_names() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let urdf = dir.path().join("robot.urdf");
+    let seed = std::fs::read_to_string(repo().join("assets/robots/paper-scara/robot.urdf")).expect("URDF");
+    std::fs::write(&urdf, seed.replace("\"arm_1\"", "\"arm\u{202e}1\"")).expect("write");
+    for tip in ["nowhere", "\u{202e}evil", "a\u{2028}b"] {
+        let message = basecal::robot::urdf::load_chain(&urdf, tip)
+            .expect_err("no such tip")
+            .to_string();
+        assert!(
+            !message.chars().any(is_unsafe_char),
+            "tip {tip:?}: not one plain line: {message:?}"
+        );
+    }
 }
