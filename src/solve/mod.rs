@@ -267,12 +267,17 @@ pub fn choose_dof(robot: &str, observations: &[Observation], options: &SolveOpti
         if rotation_sigma_rad <= MAX_ROTATION_SIGMA_RAD {
             return Ok(Dof::Full6);
         }
+        let shape = if spreads[1] < (COLLINEAR_FRACTION * COLLINEAR_FRACTION) * spreads[0] {
+            "lie (nearly) on one line"
+        } else {
+            "are too close together for their noise"
+        };
         return Err(Error::Degenerate {
             robot: robot.to_string(),
             message: format!(
-                "contacts {contacts} lie (nearly) on one line: against their noise ({:.1e} m) the rotation about it \
-                 would be known to {rotation_sigma_rad:.1e} rad only; add a contact off that line (the other cup, or \
-                 another rod angle or length), or pass --assume-levelled to fix roll and pitch at 0",
+                "contacts {contacts} {shape}: against their noise ({:.1e} m) the rotation about the line through \
+                 them would be known to {rotation_sigma_rad:.1e} rad only; add a contact off that line (the other \
+                 cup, or another rod angle or length), or pass --assume-levelled to fix roll and pitch at 0",
                 sigma_m
             ),
         });
@@ -305,6 +310,9 @@ pub fn noise_scale_m(observations: &[Observation]) -> f64 {
 pub const MIN_SPREAD_M: f64 = 1e-9;
 /// A fit whose rotation the contacts fix less well than this (1σ) is refused, rad.
 pub const MAX_ROTATION_SIGMA_RAD: f64 = 0.02;
+/// Seat points whose second principal spread is below this fraction of the
+/// first are called collinear in messages.
+const COLLINEAR_FRACTION: f64 = 0.05;
 /// Iteration cap of the symmetric eigen-decomposition (converges in a few for 3×3).
 const MAX_EIGEN_ITERATIONS: usize = 1000;
 
