@@ -12,6 +12,8 @@
 //! | `world/<robot>/needle_tip` | Points3D | needle tip centre over time |
 //! | `world/<robot>/path/contact_<i>` | LineStrips3D | the tip's path from approach to reading |
 //! | `world/contacts/contact_<i>` | Points3D | seat point (labelled) and the settled tip |
+//! | `world/contacts/contact_<i>/seated` | Points3D | the same two points at 2 µm radius (a 10 µm seating error shows when zoomed) |
+//! | `plots/<robot>/seating_error_um` | Scalars, SeriesPoints | seating error of each contact (tip against the cup after the settle), µm |
 //! | `world/frames/<robot>/true`, `.../<method>` | Transform3D, TransformAxes3D, Points3D (label) | true and recovered base frames, in the reference robot's frame placed at its true pose |
 //! | `plots/<robot>/<joint>` | Scalars | joint coordinates, rad or m |
 //! | `plots/<robot>/contact_force_n` | Scalars | normal force on the needle, N |
@@ -437,6 +439,23 @@ impl Observer for Recorder {
                         .with_colors([rerun::Color::from_rgb(40, 200, 80), rerun::Color::from_rgb(230, 60, 40)])
                         .with_radii([0.003, 0.002]),
                 )
+            })
+            .and_then(|()| {
+                // The same two points at 2 µm: a 10 µm seating error shows when zoomed in.
+                rec.log(
+                    format!("world/contacts/contact_{i}/seated"),
+                    &rerun::Points3D::new([f32x3(&outcome.seat_world_m), f32x3(&outcome.tip_world_m)])
+                        .with_colors([rerun::Color::from_rgb(40, 200, 80), rerun::Color::from_rgb(230, 60, 40)])
+                        .with_radii([2e-6, 2e-6]),
+                )
+            })
+            .and_then(|()| {
+                let entity = format!("plots/{robot}/seating_error_um");
+                rec.log(
+                    entity.as_str(),
+                    &rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]),
+                )
+                .and_then(|()| rec.log(entity.as_str(), &rerun::Scalars::single(outcome.seating_error_m() * 1e6)))
             })
             .and_then(|()| {
                 rec.log(
