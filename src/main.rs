@@ -47,6 +47,9 @@ enum Command {
         /// Seed of the episode's random draws (default: the scene's).
         #[arg(long)]
         seed: Option<u64>,
+        /// Change a scene key for this episode, e.g. `stand.cup.friction=0.3` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+        set: Vec<Override>,
         /// Write the readings file here.
         #[arg(long)]
         readings: Option<PathBuf>,
@@ -193,12 +196,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run {
             scene,
             seed,
+            set,
             readings,
             method,
             rrd,
             force,
         } => {
-            let scene = basecal::scene::load_scene(&scene)?;
+            let scene = basecal::study::overrides::load_scene_with(&scene, &set, basecal::scene::PlanRanges::Check)?;
             let methods: Vec<Method> = method.map_or(Method::ALL.to_vec(), |m| vec![m]);
             let options = basecal::episode::RunOptions {
                 seed,

@@ -109,3 +109,26 @@ fn fk_prints_the_tip_pose() {
         "{stderr}"
     );
 }
+
+#[test]
+fn run_takes_set_like_sweep() {
+    let output = basecal(&[
+        "run",
+        "scenes/paper-exp1.toml",
+        "--method",
+        "ml",
+        "--set",
+        "robots.*.press.mode=\"position\"",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(text.starts_with("episode paper-exp1"), "{text}");
+    let output = basecal(&["run", "scenes/paper-exp1.toml", "--set", "stand.cup.friction=-1"]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("stand.cup.friction: -1 is outside [0, 2] (after --set stand.cup.friction=-1)"),
+        "{stderr}"
+    );
+}
