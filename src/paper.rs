@@ -1,9 +1,9 @@
-//! The paper's two experiments (Zhong et al. 2022, section 4; DESIGN.md
-//! section 3) as readings files: the joint values of its Table 2, its truths,
+//! The paper's two experiments (Zhong et al. 2022, section 4; docs/model.md
+//! section 4) as readings files: the joint values of its Table 2, its truths,
 //! and stand readings derived from our stand model.
 //!
 //! Derivation of the stand readings (the paper's printed E, θ, L do not all
-//! reconstruct, see DESIGN.md):
+//! reconstruct, see docs/model.md section 4.3):
 //! 1. P1, P2 = FK of the reference arm at its noise-free joint values.
 //! 2. The stand frame in the reference frame: origin P2 (slide cup at
 //!    `slide_m = 0`, all offsets 0), x along P2→P1 (P1 is the rod cup at rod

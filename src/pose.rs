@@ -1,7 +1,7 @@
 //! Rigid poses: the RPY convention of the files, the JSON pose records, and
 //! the error metrics (the paper's RPY metric and the geodesic angle).
 //!
-//! Convention (DESIGN.md section 2): `rpy_rad = [roll, pitch, yaw]`, fixed
+//! Convention (docs/model.md section 2): `rpy_rad = [roll, pitch, yaw]`, fixed
 //! axes X then Y then Z, so `R = Rz(yaw)·Ry(pitch)·Rx(roll)` (URDF, REP-103).
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -130,7 +130,7 @@ impl PoseOutput {
     }
 }
 
-/// Errors of an estimated pose against the truth (DESIGN.md section 3).
+/// Errors of an estimated pose against the truth (docs/model.md section 4.5).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseError {

@@ -1,4 +1,4 @@
-//! The readings file `basecal/readings@1` (FORMATS.md): read, validate, write.
+//! The readings file `basecal/readings@1` (docs/formats.md): read, validate, write.
 //!
 //! [`ReadingsFile`] mirrors the JSON one to one (strict: unknown fields are
 //! errors, except inside `meta`). [`Readings`] is the validated form the

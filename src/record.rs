@@ -455,7 +455,12 @@ impl Observer for Recorder {
                     entity.as_str(),
                     &rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]),
                 )
-                .and_then(|()| rec.log(entity.as_str(), &rerun::Scalars::single(outcome.seating_error_m() * 1e6)))
+                .and_then(|()| {
+                    rec.log(
+                        entity.as_str(),
+                        &rerun::Scalars::single(outcome.seating_error_m() * 1e6),
+                    )
+                })
             })
             .and_then(|()| {
                 rec.log(

@@ -1,5 +1,5 @@
-//! Writing a [`Solution`]: the `basecal/solution@1` JSON (FORMATS.md), a
-//! readable table, a URDF `<joint>` snippet and ROS 2
+//! Writing a [`Solution`]: the `basecal/solution@1` JSON (docs/formats.md),
+//! a readable table, a URDF `<joint>` snippet and ROS 2
 //! `static_transform_publisher` arguments; the `fk` printout and its checks.
 //!
 //! Every name and text from the inputs is escaped for the syntax it goes

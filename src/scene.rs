@@ -221,7 +221,7 @@ impl Default for CupFile {
 pub struct StandFile {
     /// True pose of the stand frame S in the world.
     pub world_from_stand: ScenePose,
-    /// As-built offsets (DESIGN.md section 2; default 0).
+    /// As-built offsets (docs/model.md section 3.2; default 0).
     #[serde(default)]
     pub slide_cup_m: [f64; 3],
     /// Rod pivot offset, m (default 0).

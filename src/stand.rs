@@ -1,4 +1,4 @@
-//! The stand model (DESIGN.md section 2): the seat points of the two cups in
+//! The stand model (docs/model.md section 3): the seat points of the two cups in
 //! the stand frame S as functions of the stand's sensor readings, and their
 //! derivatives for uncertainty propagation.
 //!

@@ -1,4 +1,4 @@
-//! The solvers (DESIGN.md section 4): from validated [`Readings`] to a
+//! The solvers (docs/model.md section 5): from validated [`Readings`] to a
 //! [`Solution`] holding `reference_from_robot` for every other robot.
 //!
 //! Every method first turns each contact into an [`Observation`] (the seat

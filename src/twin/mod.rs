@@ -3,19 +3,24 @@
 //!
 //! An episode runs the scene's contact plan in order. For each contact:
 //! 1. the stand drives to the planned pose and locks;
-//! 2. the robot's controller, which knows only its nominal model, turns its
-//!    taught cup position (the true seat point in its base frame plus the
-//!    teaching error) into joint targets by IK, moves above the cup,
-//!    descends along the cup axis and presses with `press_force_n` (the
-//!    target goes past the taught point by force / nominal tip stiffness);
-//! 3. when the needle tip has been still for `settle_time_s` the recorder
-//!    reads every joint and stand coordinate through the sensor models;
-//! 4. the robot retracts (home, when the next contact is another robot's or
-//!    needs the stand to move).
+//! 2. teaching: the physical (as-built) robot is jogged until the needle is
+//!    at the true seat point plus the teaching offset, and its joints are
+//!    stored; the controller, which knows only its nominal model, plans from
+//!    them: it moves above the cup, comes to rest and presses in force mode
+//!    (an impedance law in the cup frame, compliant across the axis with a
+//!    force setpoint along it) or, for `mode = "position"`, drives its joint
+//!    servo target past the taught point by force / nominal tip stiffness;
+//! 3. when the windowed means of the tip, the joints and the contact force
+//!    have been steady for `settle_time_s` (the arm kept awake), the
+//!    recorder reads every joint and stand coordinate through the sensor
+//!    models, each source from its own random stream;
+//! 4. the robot lifts off from where it is and retracts (home, when the next
+//!    contact is another robot's or needs the stand to move).
 //!
-//! The needle ends wherever the physics puts it (servo stiffness, friction,
-//! press depth, as-built model); that is the seating error, reported per
-//! contact but never given to the solvers. A watchdog ends any phase that
+//! The needle ends wherever the physics puts it (press mode and stiffness,
+//! friction, cone, as-built model); that is the seating error, measured
+//! against the cup after the settle, reported per contact but never given
+//! to the solvers. A watchdog ends any phase that
 //! does not finish, and an arm link touching the stand is an error.
 
 pub mod sensors;

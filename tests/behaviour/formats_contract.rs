@@ -1,4 +1,4 @@
-//! The examples of FORMATS.md (the contract) are accepted as written: the
+//! The examples of docs/formats.md (the contract) are accepted as written: the
 //! readings example parses with the strict schema, and a solution file
 //! carries every field of the solution example with the same types.
 
@@ -48,7 +48,7 @@ const SOLUTION_EXAMPLE: &str = r#"{
 
 #[test]
 fn readings_example_parses() {
-    let file = parse_readings(READINGS_EXAMPLE, Path::new("FORMATS.md")).unwrap();
+    let file = parse_readings(READINGS_EXAMPLE, Path::new("docs/formats.md")).unwrap();
     assert_eq!(file.contacts.len(), 3);
     assert_eq!(file.contacts[2].tip_m, Some([0.6307, 0.3037, 0.3]));
     assert_eq!(file.sigma.seat_m, Some(2e-5));
