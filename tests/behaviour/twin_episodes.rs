@@ -249,3 +249,36 @@ fn a_three_times_longer_settle_changes_no_reading() {
         assert!(worst_joint < 2e-6, "{name}: a joint moved {worst_joint}");
     }
 }
+
+/// Common random numbers: each source draws from its own stream, so giving
+/// the laser a noise model leaves every encoder reading and every other
+/// stand reading of the episode exactly as it was.
+#[test]
+fn changing_one_sensor_keeps_every_other_draw() {
+    use basecal::scene::SensorKind;
+    let base = scene("paper-exp1.toml");
+    let mut noisy_laser = base.clone();
+    noisy_laser.sensors.laser = SensorFile {
+        model: SensorKind::Gaussian,
+        sigma: 1e-4,
+        ..SensorFile::default()
+    };
+    let (a, b) = (run(&base), run(&noisy_laser));
+    let mut laser_changed = false;
+    for (x, y) in a.contacts.iter().zip(&b.contacts) {
+        assert_eq!(x.joints_true, y.joints_true, "the physics is the same");
+        assert_eq!(
+            x.joints_read, y.joints_read,
+            "contact {}: encoder draws changed",
+            x.index
+        );
+        assert_eq!(
+            x.stand_read[1..],
+            y.stand_read[1..],
+            "contact {}: angle or length draws changed",
+            x.index
+        );
+        laser_changed |= x.stand_read[0] != y.stand_read[0];
+    }
+    assert!(laser_changed, "the laser's own readings change");
+}
