@@ -315,6 +315,7 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Re
             let inner = e.into_inner();
             // Syntax errors are reported by the typed pass below, with its field path.
             if inner.is_data() {
+                let field = crate::names::text_escape(&field);
                 let message = crate::names::text_escape(&strip_position(&inner.to_string()));
                 let message = if field.is_empty() || field == "." {
                     message
@@ -455,6 +456,17 @@ pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<()> {
                 output,
                 "",
                 "this output is also an input of the command: refusing to overwrite it",
+            ));
+        }
+        let folder = output
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !folder.is_dir() {
+            return Err(Error::invalid(
+                output,
+                "",
+                format!("the folder {} does not exist", folder.display()),
             ));
         }
         if let Some((_, first)) = seen.iter().find(|(other, _)| *other == real) {

@@ -241,6 +241,28 @@ pub struct StandFile {
     /// The cups.
     #[serde(default)]
     pub cup: CupFile,
+    /// How the built stand differs from this nominal geometry (default: not at all).
+    #[serde(default)]
+    pub as_built: StandAsBuiltFile,
+}
+
+/// `[stand.as_built]`: the stand as built. The readings carry the nominal
+/// geometry above; the physics builds this one, and its sensors read
+/// through these errors.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StandAsBuiltFile {
+    /// True slide-cup offset, m (default: the nominal `slide_cup_m`).
+    pub slide_cup_m: Option<[f64; 3]>,
+    /// True rod pivot offset, m (default: the nominal `rod_pivot_m`).
+    pub rod_pivot_m: Option<[f64; 3]>,
+    /// True rod cup rise, m (default: the nominal `rod_cup_rise_m`).
+    pub rod_cup_rise_m: Option<f64>,
+    /// The rod is this much longer than its displacement sensor reads, m (default 0).
+    pub rod_length_zero_m: f64,
+    /// Angle of the laser beam against the rail, rad: the laser reads
+    /// `slide · cos(angle)` (default 0).
+    pub laser_cosine_error_rad: f64,
 }
 
 /// `[needle]`.
@@ -489,8 +511,14 @@ pub struct Scene {
     pub simulation: SimulationFile,
     /// Robots.
     pub robots: Vec<SceneRobot>,
-    /// Stand geometry (offsets).
+    /// Stand geometry (offsets) as the readings give it: nominal.
     pub stand: StandGeometry,
+    /// The stand as built: what the physics builds.
+    pub stand_as_built: StandGeometry,
+    /// The rod is this much longer than its sensor reads, m.
+    pub rod_length_zero_m: f64,
+    /// The laser reads `slide · cos(laser_cosine_error_rad)`.
+    pub laser_cosine_error_rad: f64,
     /// True pose of the stand.
     pub world_from_stand: Pose,
     /// Rail travel, m.
@@ -728,6 +756,9 @@ pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Resul
         simulation: file.simulation,
         robots,
         stand: stand.geometry,
+        stand_as_built: stand.as_built,
+        rod_length_zero_m: file.stand.as_built.rod_length_zero_m,
+        laser_cosine_error_rad: file.stand.as_built.laser_cosine_error_rad,
         world_from_stand: stand.world_from_stand,
         rail_travel_m: file.stand.rail_travel_m,
         rod_length_range_m: file.stand.rod_length_range_m,
@@ -886,6 +917,7 @@ fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> R
 /// The stand of a validated scene.
 struct ValidStand {
     geometry: StandGeometry,
+    as_built: StandGeometry,
     world_from_stand: Pose,
     rod_angle_range_rad: [f64; 2],
     rail_travel_m: [f64; 2],
@@ -926,12 +958,42 @@ fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
     at.positive_up_to("stand.cup.rim_radius_m", cup.rim_radius_m, 0.1, " m")?;
     at.within("stand.cup.friction", cup.friction, 0.0, 2.0, "")?;
     at.count("stand.cup.segments", cup.segments, 8, MAX_CUP_SEGMENTS)?;
+    let built = &stand.as_built;
+    let as_built = StandGeometry {
+        slide_cup_m: built.slide_cup_m.unwrap_or(stand.slide_cup_m),
+        rod_pivot_m: built.rod_pivot_m.unwrap_or(stand.rod_pivot_m),
+        rod_cup_rise_m: built.rod_cup_rise_m.unwrap_or(stand.rod_cup_rise_m),
+    };
+    at.all_within("stand.as_built.slide_cup_m", &as_built.slide_cup_m, MAX_OFFSET_M, " m")?;
+    at.all_within("stand.as_built.rod_pivot_m", &as_built.rod_pivot_m, MAX_OFFSET_M, " m")?;
+    at.within(
+        "stand.as_built.rod_cup_rise_m",
+        as_built.rod_cup_rise_m,
+        -MAX_OFFSET_M,
+        MAX_OFFSET_M,
+        " m",
+    )?;
+    at.within(
+        "stand.as_built.rod_length_zero_m",
+        built.rod_length_zero_m,
+        -MAX_AS_BUILT_ERROR,
+        MAX_AS_BUILT_ERROR,
+        " m",
+    )?;
+    at.within(
+        "stand.as_built.laser_cosine_error_rad",
+        built.laser_cosine_error_rad,
+        0.0,
+        MAX_AS_BUILT_ERROR,
+        " rad",
+    )?;
     Ok(ValidStand {
         geometry: StandGeometry {
             slide_cup_m: stand.slide_cup_m,
             rod_pivot_m: stand.rod_pivot_m,
             rod_cup_rise_m: stand.rod_cup_rise_m,
         },
+        as_built,
         world_from_stand,
         rod_angle_range_rad,
         rail_travel_m: stand.rail_travel_m,

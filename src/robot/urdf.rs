@@ -336,19 +336,12 @@ fn fault_element(line: usize, owner: &str, path: &str, problem: impl std::fmt::D
     }
 }
 
-/// One line, at most [`MAX_MESSAGE_CHARS`]: control characters escaped.
+/// One line, at most [`MAX_MESSAGE_CHARS`]: control and bidi characters escaped.
 fn one_line(message: &str) -> String {
-    let mut out = String::with_capacity(message.len().min(MAX_MESSAGE_CHARS));
-    for (count, c) in message.chars().enumerate() {
-        if count == MAX_MESSAGE_CHARS {
-            out.push('…');
-            break;
-        }
-        if c.is_control() {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
+    let cut: String = message.chars().take(MAX_MESSAGE_CHARS).collect();
+    let mut out = crate::names::text_escape(&cut);
+    if message.chars().nth(MAX_MESSAGE_CHARS).is_some() {
+        out.push('…');
     }
     out
 }

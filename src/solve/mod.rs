@@ -267,6 +267,11 @@ pub fn choose_dof(robot: &str, observations: &[Observation], options: &SolveOpti
         if rotation_sigma_rad <= MAX_ROTATION_SIGMA_RAD {
             return Ok(Dof::Full6);
         }
+        let known = if rotation_sigma_rad.is_finite() {
+            format!("would be known to {rotation_sigma_rad:.1e} rad only")
+        } else {
+            "would not be known at all".to_string()
+        };
         let shape = if spreads[1] < (COLLINEAR_FRACTION * COLLINEAR_FRACTION) * spreads[0] {
             "lie (nearly) on one line"
         } else {
@@ -276,8 +281,8 @@ pub fn choose_dof(robot: &str, observations: &[Observation], options: &SolveOpti
             robot: robot.to_string(),
             message: format!(
                 "contacts {contacts} {shape}: against their noise ({:.1e} m) the rotation about the line through \
-                 them would be known to {rotation_sigma_rad:.1e} rad only; add a contact off that line (the other \
-                 cup, or another rod angle or length), or pass --assume-levelled to fix roll and pitch at 0",
+                 them {known}; add a contact off that line (the other cup, or another rod angle or length), or pass \
+                 --assume-levelled to fix roll and pitch at 0",
                 sigma_m
             ),
         });
@@ -289,8 +294,13 @@ pub fn choose_dof(robot: &str, observations: &[Observation], options: &SolveOpti
             robot: robot.to_string(),
             message: format!(
                 "contacts {contacts} are too close together across the vertical ({:.1e} m against a noise of {sigma_m:.1e} m): \
-                 the yaw would be known to {yaw_sigma_rad:.1e} rad only; touch stand points further apart",
-                horizontal.sqrt()
+                 the yaw would {}; touch stand points further apart",
+                horizontal.sqrt(),
+                if yaw_sigma_rad.is_finite() {
+                    format!("be known to {yaw_sigma_rad:.1e} rad only")
+                } else {
+                    "not be known at all".to_string()
+                }
             ),
         });
     }

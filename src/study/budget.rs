@@ -47,17 +47,20 @@ pub enum Source {
     Seating,
     /// The robots as built against their nominal URDF (`robots.as_built`).
     RobotModel,
+    /// The stand as built against its nominal geometry (`stand.as_built`).
+    StandGeometry,
 }
 
 impl Source {
     /// Every source, in the order of the issue that asked for them.
-    pub const ALL: [Source; 6] = [
+    pub const ALL: [Source; 7] = [
         Source::Encoders,
         Source::Laser,
         Source::AngleSensor,
         Source::DisplacementSensor,
         Source::Seating,
         Source::RobotModel,
+        Source::StandGeometry,
     ];
 
     /// A readable name.
@@ -69,6 +72,7 @@ impl Source {
             Source::DisplacementSensor => "displacement sensor",
             Source::Seating => "teaching/seating",
             Source::RobotModel => "robot model error",
+            Source::StandGeometry => "stand geometry error",
         }
     }
 }
@@ -198,7 +202,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
         let robot = located.name.as_str();
         let (truth_p, predicted_tran, predicted_rot) = estimate(&base, robot)?;
         // Σ σᵢ²·|∂p/∂uᵢ|² split into translation and rotation, per source.
-        let mut sums = [[0.0f64; 2]; 6];
+        let mut sums = [[0.0f64; 2]; Source::ALL.len()];
         let mut add = |source: Source, sigma_i: f64, r: &Vector6<f64>| {
             let slot = &mut sums[source as usize];
             slot[0] += (sigma_i * r.fixed_rows::<3>(0).norm()).powi(2);
@@ -288,13 +292,23 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
             bias.fixed_rows::<3>(0).norm_squared(),
             bias.fixed_rows::<3>(3).norm_squared(),
         ];
+        // The stand geometry error: the robots (exact) touch the cups where
+        // the built stand has them, at the physical coordinates that make
+        // the sensors read the plan; the readings carry the nominal geometry.
+        let stand_built = stand_readings(scene, &model, &base)?;
+        let (stand_p, _, _) = estimate(&stand_built, robot)?;
+        let bias = difference(&stand_p, &truth_p);
+        sums[Source::StandGeometry as usize] = [
+            bias.fixed_rows::<3>(0).norm_squared(),
+            bias.fixed_rows::<3>(3).norm_squared(),
+        ];
         let rows = Source::ALL
             .into_iter()
             .map(|source| Contribution {
                 source,
                 tran_mm: sums[source as usize][0].sqrt() * 1e3,
                 rot_mrad: sums[source as usize][1].sqrt() * 1e3,
-                systematic: source == Source::RobotModel,
+                systematic: matches!(source, Source::RobotModel | Source::StandGeometry),
                 physics: None,
             })
             .collect();
@@ -332,7 +346,132 @@ pub fn all_sources_off(scene: &Scene) -> Scene {
     for robot in &mut quiet.robots {
         robot.as_built = robot.nominal.chain.clone();
     }
+    quiet.stand_as_built = quiet.stand;
+    quiet.rod_length_zero_m = 0.0;
+    quiet.laser_cosine_error_rad = 0.0;
     quiet
+}
+
+/// Exact readings of the scene's plan taken on its as-built stand (robots
+/// exact, sensors reading the plan), carrying the nominal stand geometry.
+fn stand_readings(scene: &Scene, model: &FastModel, base: &Readings) -> Result<Readings> {
+    let mut built = base.clone();
+    for (i, contact) in model.contacts().iter().enumerate() {
+        let scene_robot = &scene.robots[contact.robot];
+        let physical = physical_reading(scene, &contact.reading);
+        let base_from_stand = scene_robot.world_from_base.inverse() * scene.world_from_stand;
+        let seat = base_from_stand
+            .transform_point(&scene.stand_as_built.seat_point(&physical).into())
+            .coords;
+        let q = needle_joints(
+            &scene_robot.nominal.chain,
+            &seat,
+            &contact.axis_base,
+            &contact.nominal_joints,
+        )
+        .map_err(|e| {
+            Error::invalid(
+                &scene.path,
+                format!("contacts[{i}]"),
+                format!("'{}' cannot reach the as-built seat point: {e}", scene_robot.name),
+            )
+        })?;
+        if let Some(joints) = joints_of(&mut built, i) {
+            *joints = q;
+        }
+    }
+    Ok(built)
+}
+
+/// One stand dimension's effect on the answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StandSensitivity {
+    /// The scene key of the dimension, under `stand.as_built`.
+    pub dimension: &'static str,
+    /// Robot whose transform is affected.
+    pub robot: String,
+    /// Largest `e_tran` per unit error of the dimension, m/m or m/rad.
+    pub tran_per_unit: f64,
+    /// Largest `e_rot` per unit error, rad/m or rad/rad.
+    pub rot_per_unit: f64,
+}
+
+/// The stand dimensions `design` gives tolerances for, with the step used to
+/// difference them (m or rad).
+const STAND_DIMENSIONS: [(&str, f64); 9] = [
+    ("slide_cup_m[0]", 1e-5),
+    ("slide_cup_m[1]", 1e-5),
+    ("slide_cup_m[2]", 1e-5),
+    ("rod_pivot_m[0]", 1e-5),
+    ("rod_pivot_m[1]", 1e-5),
+    ("rod_pivot_m[2]", 1e-5),
+    ("rod_cup_rise_m", 1e-5),
+    ("rod_length_zero_m", 1e-5),
+    ("laser_cosine_error_rad", 1e-3),
+];
+
+/// How much each stand dimension, built off its nominal value, moves each
+/// robot's answer (linear, from exact readings on a stand off in that
+/// dimension alone; the laser's cosine error is quadratic in the angle, so
+/// its figure is the effect at 1 mrad divided by 1 mrad).
+pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
+    let mut nominal = scene.clone();
+    nominal.stand_as_built = scene.stand;
+    nominal.rod_length_zero_m = 0.0;
+    nominal.laser_cosine_error_rad = 0.0;
+    let model = FastModel::new(&nominal)?;
+    let base = model.exact_readings(&nominal);
+    let mut out = Vec::new();
+    for (robot_index, robot_scene) in scene.robots.iter().enumerate() {
+        if robot_index == scene.reference {
+            continue;
+        }
+        let robot = robot_scene.name.as_str();
+        let (truth_p, _, _) = estimate(&base, robot)?;
+        for (dimension, step) in STAND_DIMENSIONS {
+            let mut off = nominal.clone();
+            match dimension {
+                "slide_cup_m[0]" => off.stand_as_built.slide_cup_m[0] += step,
+                "slide_cup_m[1]" => off.stand_as_built.slide_cup_m[1] += step,
+                "slide_cup_m[2]" => off.stand_as_built.slide_cup_m[2] += step,
+                "rod_pivot_m[0]" => off.stand_as_built.rod_pivot_m[0] += step,
+                "rod_pivot_m[1]" => off.stand_as_built.rod_pivot_m[1] += step,
+                "rod_pivot_m[2]" => off.stand_as_built.rod_pivot_m[2] += step,
+                "rod_cup_rise_m" => off.stand_as_built.rod_cup_rise_m += step,
+                "rod_length_zero_m" => off.rod_length_zero_m += step,
+                _ => off.laser_cosine_error_rad += step,
+            }
+            let readings = stand_readings(&off, &model, &base)?;
+            let (p, _, _) = estimate(&readings, robot)?;
+            let bias = difference(&p, &truth_p);
+            out.push(StandSensitivity {
+                dimension,
+                robot: robot.to_string(),
+                tran_per_unit: bias.fixed_rows::<3>(0).norm() / step,
+                rot_per_unit: bias.fixed_rows::<3>(3).norm() / step,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The physical stand coordinates at which the as-built stand's sensors read `reading`.
+pub fn physical_reading(scene: &Scene, reading: &CupReading) -> CupReading {
+    let slide = |s: f64| s / scene.laser_cosine_error_rad.cos();
+    match *reading {
+        CupReading::Slide { slide_m } => CupReading::Slide {
+            slide_m: slide(slide_m),
+        },
+        CupReading::Rod {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+        } => CupReading::Rod {
+            slide_m: slide(slide_m),
+            rod_angle_rad,
+            rod_length_m: rod_length_m + scene.rod_length_zero_m,
+        },
+    }
 }
 
 /// The scene with only `source` on, as in `scene`.
@@ -348,6 +487,11 @@ pub fn only_source(scene: &Scene, source: Source) -> Scene {
             for (robot, original) in only.robots.iter_mut().zip(&scene.robots) {
                 robot.as_built = original.as_built.clone();
             }
+        }
+        Source::StandGeometry => {
+            only.stand_as_built = scene.stand_as_built;
+            only.rod_length_zero_m = scene.rod_length_zero_m;
+            only.laser_cosine_error_rad = scene.laser_cosine_error_rad;
         }
     }
     only

@@ -277,10 +277,70 @@ pub fn to_text(scene: &Scene, checks: &[Check]) -> String {
     out
 }
 
+/// The stand tolerances as text: per stand dimension and robot, how much a
+/// unit of error moves the answer and, where the scene states accuracy
+/// targets, the largest error of that dimension alone that keeps them.
+pub fn stand_tolerances_text(scene: &Scene, sensitivities: &[super::budget::StandSensitivity]) -> String {
+    let mut out = String::from(
+        "\nstand tolerances (each dimension alone, from exact readings on a stand built off in it; the \
+         laser's cosine error at 1 mrad, quadratic in the angle, the others linear):\n\
+         | dimension (stand.as_built) | robot | e_tran per 10 µm (or mrad) mm | e_rot per 10 µm (or mrad) mrad | tolerance for the targets |\n\
+         |---|---|---:|---:|---:|\n",
+    );
+    for s in sensitivities {
+        let quadratic = s.dimension.ends_with("_rad");
+        let unit = if quadratic { 1e-3 } else { 1e-5 };
+        // Linear dimensions: target / slope. The laser's cosine error grows
+        // with the angle squared: the angle whose effect reaches the target.
+        let limit = |target: f64, per_unit: f64| {
+            if quadratic {
+                unit * (target / (per_unit * unit)).sqrt()
+            } else {
+                target / per_unit
+            }
+        };
+        let mut limits = Vec::new();
+        if let Some(target) = scene.design.target_e_tran_m
+            && s.tran_per_unit > 0.0
+        {
+            limits.push(limit(target, s.tran_per_unit));
+        }
+        if let Some(target) = scene.design.target_e_rot_rad
+            && s.rot_per_unit > 1e-12
+        {
+            limits.push(limit(target, s.rot_per_unit));
+        }
+        let tolerance = limits
+            .into_iter()
+            .reduce(f64::min)
+            .map_or("– (no target)".to_string(), |t| {
+                if s.dimension.ends_with("_rad") {
+                    format!("{:.3} mrad", t * 1e3)
+                } else {
+                    format!("{:.1} µm", t * 1e6)
+                }
+            });
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.4} | {:.5} | {tolerance} |",
+            s.dimension,
+            s.robot,
+            s.tran_per_unit * unit * 1e3,
+            s.rot_per_unit * unit * 1e3
+        );
+    }
+    out
+}
+
 /// `basecal design`: the report and how many checks failed.
 pub fn design_command(scene_path: &Path, overrides: &[Override]) -> Result<(String, usize)> {
     let scene = load_scene_with(scene_path, overrides, PlanRanges::Accept)?;
     let checks = check_design(&scene).map_err(|e| super::budget::located(scene_path, e))?;
     let failed = checks.iter().filter(|c| c.verdict == Verdict::Fail).count();
-    Ok((to_text(&scene, &checks), failed))
+    let mut text = to_text(&scene, &checks);
+    // Tolerances need the plan to be reachable; a failed check already says why not.
+    if let Ok(sensitivities) = super::budget::stand_sensitivities(&scene) {
+        text.push_str(&stand_tolerances_text(&scene, &sensitivities));
+    }
+    Ok((text, failed))
 }

@@ -339,8 +339,16 @@ impl Runner<'_> {
     }
 
     fn move_stand(&mut self, contact: usize, goal: [f64; 3]) -> Result<()> {
-        let mut goal = goal;
+        // The plan is in what the sensors read; the stand drives its physical
+        // joints to where they read it (as-built laser and rod zero). The
+        // readings are whatever the locked stand reads.
+        let mut goal = [
+            goal[0] / self.scene.laser_cosine_error_rad.cos(),
+            goal[1],
+            goal[2] + self.scene.rod_length_zero_m,
+        ];
         if goal[2].is_nan() {
+            // Keep the rod where it is.
             goal[2] = self.world.stand_coordinates()[2];
         }
         let ranges = [
@@ -360,7 +368,6 @@ impl Runner<'_> {
                 ));
             }
         }
-        // The plan is a target: the readings are whatever the locked stand reads.
         let tolerance = [1e-5, 1e-5, 1e-5];
         self.world.command_stand(goal, false);
         let limit = self.steps_for(self.scene.simulation.watchdog_s);
@@ -688,7 +695,7 @@ impl Runner<'_> {
         };
         let seat_world = scene
             .world_from_stand
-            .transform_point(&scene.stand.seat_point(&reading_now).into())
+            .transform_point(&scene.stand_as_built.seat_point(&reading_now).into())
             .coords;
         let axis_world = scene.world_from_stand.rotation * Vector3::z();
 
@@ -767,9 +774,17 @@ impl Runner<'_> {
             .collect();
         let stand_true = self.world.stand_coordinates();
         let stand_read = [
-            sensors::read(&scene.sensors.laser, stand_true[0], &mut streams.laser),
+            sensors::read(
+                &scene.sensors.laser,
+                stand_true[0] * scene.laser_cosine_error_rad.cos(),
+                &mut streams.laser,
+            ),
             sensors::read(&scene.sensors.angle, stand_true[1], &mut streams.angle),
-            sensors::read(&scene.sensors.displacement, stand_true[2], &mut streams.displacement),
+            sensors::read(
+                &scene.sensors.displacement,
+                stand_true[2] - scene.rod_length_zero_m,
+                &mut streams.displacement,
+            ),
         ];
         // The seat point where the cup is now (the locked stand gives a
         // little under the press).
@@ -783,7 +798,7 @@ impl Runner<'_> {
         };
         let seat_world = scene
             .world_from_stand
-            .transform_point(&scene.stand.seat_point(&reading_after).into())
+            .transform_point(&scene.stand_as_built.seat_point(&reading_after).into())
             .coords;
         let tip_world_m = self.world.tip_pose(robot).translation.vector;
         let outcome = ContactOutcome {

@@ -493,7 +493,8 @@ impl TwinWorld {
     }
 
     fn add_stand(&mut self, scene: &Scene, first: &CupReading) -> Result<Stand> {
-        let stand = &scene.stand;
+        // The physics builds the stand as built.
+        let stand = &scene.stand_as_built;
         let (slide, angle, length) = match *first {
             CupReading::Slide { slide_m } => (slide_m, 0.0, scene.rod_length_range_m[0]),
             CupReading::Rod {

@@ -132,3 +132,49 @@ fn budget_command_prints_the_table_and_the_physics_columns() {
         "{stderr}"
     );
 }
+
+/// The stand as built (`[stand.as_built]` of ur5e-scara-6m: offsets of
+/// 10-20 µm, a rod 10 µm longer than it reads, the laser 1 mrad off the
+/// rail): the budget's linear stand-geometry row against a physics episode
+/// with only that source on, whose readings carry the nominal stand.
+#[test]
+fn stand_geometry_row_matches_a_physics_episode() {
+    let scene = scene("ur5e-scara-6m.toml", &[]);
+    let budget = linear_budget(&scene).unwrap();
+    let row = budget[0]
+        .rows
+        .iter()
+        .find(|r| r.source == Source::StandGeometry)
+        .expect("a stand geometry row");
+    assert!(row.systematic && row.tran_mm > 0.1, "{row:?}");
+    let only = basecal::study::budget::only_source(&scene, Source::StandGeometry);
+    let episode = basecal::twin::run_episode(&only, only.seed, &mut basecal::twin::NoObserver).unwrap();
+    let mut readings =
+        basecal::readings::Readings::from_file(&episode.readings, &only.path, std::path::Path::new(".")).unwrap();
+    // The weights of the budget (a systematic error's effect depends on them).
+    readings.sigma = fast_sigma(&scene);
+    let solution = solve(&readings, Method::Ml, &SolveOptions::default()).unwrap();
+    let e_tran_mm = solution.transforms[0].error.unwrap().tran_m * 1e3;
+    eprintln!(
+        "stand geometry: linear {:.4} mm, physics {e_tran_mm:.4} mm",
+        row.tran_mm
+    );
+    assert!(
+        (e_tran_mm - row.tran_mm).abs() < 0.02 + 0.05 * row.tran_mm,
+        "linear {} mm, physics {e_tran_mm} mm",
+        row.tran_mm
+    );
+    // The same episode on the stand as drawn is exact to the physics floor.
+    let perfect = basecal::study::budget::all_sources_off(&scene);
+    let episode = basecal::twin::run_episode(&perfect, perfect.seed, &mut basecal::twin::NoObserver).unwrap();
+    let readings =
+        basecal::readings::Readings::from_file(&episode.readings, &perfect.path, std::path::Path::new(".")).unwrap();
+    let floor_mm = solve(&readings, Method::Ml, &SolveOptions::default())
+        .unwrap()
+        .transforms[0]
+        .error
+        .unwrap()
+        .tran_m
+        * 1e3;
+    assert!(floor_mm < 0.01, "physics floor {floor_mm} mm");
+}

@@ -57,7 +57,7 @@ fn each_flaw_fails_its_check() {
         ),
         (
             &["design.target_e_tran_m=0.001"],
-            "FAIL  accuracy e_tran of scara in ur5e's frame: predicted RMS 2.1578 mm",
+            "FAIL  accuracy e_tran of scara in ur5e's frame: predicted RMS 2.3560 mm",
         ),
     ];
     for (sets, expected) in cases {
@@ -77,7 +77,47 @@ fn each_flaw_fails_its_check() {
     );
     assert!(ok, "{text}");
     assert!(
-        text.contains("PASS  accuracy e_tran of scara in ur5e's frame: predicted RMS 2.1578 mm"),
+        text.contains("PASS  accuracy e_tran of scara in ur5e's frame: predicted RMS 2.3560 mm"),
         "{text}"
     );
+}
+
+/// The stand tolerances: the stand dimension that the 6 m answer is most
+/// sensitive to is the slide cup's height (the lever of the rod over the
+/// contacts' spread), and a tolerance built to it moves the answer by the target.
+#[test]
+fn design_reports_the_tolerance_of_each_stand_dimension() {
+    // (The scene's own predicted accuracy, 2.36 mm, fails a 2 mm target: the tolerances still show.)
+    let (_, text, _) = design(
+        "scenes/ur5e-scara-6m.toml",
+        &["design.target_e_tran_m=0.002", "design.target_e_rot_rad=0.0005"],
+    );
+    assert!(text.contains("stand tolerances"), "{text}");
+    for row in [
+        "| slide_cup_m[2] | scara | 0.4017 | 0.05690 | 49.8 µm |",
+        "| rod_length_zero_m | scara | 0.0149 | 0.01300 | 384.6 µm |",
+        "| laser_cosine_error_rad | scara | 0.0025 | 0.00000 | 28.286 mrad |",
+    ] {
+        assert!(text.contains(row), "{row} in\n{text}");
+    }
+    // Built off by that tolerance in that dimension, the linear budget's stand row meets the target.
+    let scene = basecal::study::overrides::load_scene_with(
+        std::path::Path::new("scenes/ur5e-scara-6m.toml"),
+        &[
+            basecal::study::overrides::Override::parse("stand.as_built.slide_cup_m=[0.0, 0.08, 0.0000498]").unwrap(),
+            basecal::study::overrides::Override::parse("stand.as_built.rod_pivot_m=[0.0, 0.0, 0.0]").unwrap(),
+            basecal::study::overrides::Override::parse("stand.as_built.rod_cup_rise_m=0.01").unwrap(),
+            basecal::study::overrides::Override::parse("stand.as_built.rod_length_zero_m=0.0").unwrap(),
+            basecal::study::overrides::Override::parse("stand.as_built.laser_cosine_error_rad=0.0").unwrap(),
+        ],
+        basecal::scene::PlanRanges::Check,
+    )
+    .unwrap();
+    let budget = basecal::study::budget::linear_budget(&scene).unwrap();
+    let row = budget[0]
+        .rows
+        .iter()
+        .find(|r| r.source == basecal::study::budget::Source::StandGeometry)
+        .unwrap();
+    assert!((row.tran_mm - 2.0).abs() < 0.01, "{row:?}");
 }

@@ -23,8 +23,8 @@
 //!   text output holds a control character; every robot name a validated
 //!   input holds is a frame name (`check_frame_name`).
 //!
-//! `cargo test` runs a few dozen cases per kind in seconds (deterministic,
-//! seed 0). A longer run (see docs/fuzzing.md):
+//! `cargo test` runs 128 cases per in-process kind and 40 CLI cases in
+//! seconds (deterministic, seed 0). A longer run (see docs/fuzzing.md):
 //! `BASECAL_FUZZ_CASES=20000 cargo test --release --test behaviour fuzz_inputs:: -- --nocapture`
 //! (`BASECAL_FUZZ_SEED` picks another stream, `BASECAL_FUZZ_CLI_CASES` the
 //! CLI case count, by default `BASECAL_FUZZ_CASES / 20`).
@@ -284,9 +284,10 @@ fn note_inputs(tally: &'static Tally, strings: &BTreeSet<String>) {
     INPUT_STRINGS.with(|s| s.borrow_mut().extend(strings.iter().cloned()));
 }
 
-/// `BASECAL_FUZZ_STRICT=1`: the known bugs below fail the properties too.
+/// Strict by default: the bugs the classifiers below describe are fixed, so
+/// their symptoms fail the properties; `BASECAL_FUZZ_STRICT=0` only counts them.
 fn strict() -> bool {
-    std::env::var("BASECAL_FUZZ_STRICT").is_ok_and(|v| v == "1")
+    std::env::var("BASECAL_FUZZ_STRICT").map_or(true, |v| v != "0")
 }
 
 /// The known bug (`bug_duplicate_key_error_prints_the_field_path_unescaped`,
@@ -321,6 +322,7 @@ fn known_echo(text: &str, label: &'static str, lines: bool) -> bool {
     known
 }
 
+const MISSING_FOLDER_BUG: &str = "KNOWN BUG run --readings in a missing folder names the folder";
 const ECHO_IN_ERROR: &str = "KNOWN BUG input echoed unescaped in an error";
 const ECHO_IN_REPORT: &str = "KNOWN BUG input echoed unescaped in a report";
 
@@ -370,7 +372,18 @@ fn check_text(what: &str, text: &str, names: &BTreeSet<String>) -> Result<(), St
             "{what}: line {line} of the output holds {c:?} (unescaped input?):\n{text}"
         ));
     }
-    for word in text.split(|c: char| !(c.is_alphanumeric() || "_.+-".contains(c))) {
+    // The known bug `bug_collinear_contacts_error_says_known_to_inf_rad`.
+    let checked = if text.contains(INF_RAD_PHRASE) && !strict() {
+        CASE_TALLY.with(|t| {
+            if let Some(tally) = *t.borrow() {
+                tally.add(INF_RAD_BUG);
+            }
+        });
+        text.replace(INF_RAD_PHRASE, "")
+    } else {
+        text.to_string()
+    };
+    for word in checked.split(|c: char| !(c.is_alphanumeric() || "_.+-".contains(c))) {
         if non_finite_word(word) && !names.contains(word) {
             return Err(format!(
                 "{what}: the output holds the non-finite number {word:?}:\n{text}"
@@ -379,6 +392,9 @@ fn check_text(what: &str, text: &str, names: &BTreeSet<String>) -> Result<(), St
     }
     Ok(())
 }
+
+const INF_RAD_PHRASE: &str = "would be known to inf rad only";
+const INF_RAD_BUG: &str = "KNOWN BUG a refusal says the rotation would be known to inf rad";
 
 fn finite_pose(pose: &Pose) -> bool {
     pose.translation.vector.iter().all(|v| v.is_finite()) && pose.rotation.coords.iter().all(|v| v.is_finite())
@@ -2541,9 +2557,14 @@ impl UrdfCase {
     }
 }
 
-/// Every attribute value of a URDF text (and its words), for the non-finite-word check.
+/// Every attribute value of a URDF text (and its words), and every word of
+/// the text (element and attribute names), for the non-finite-word check.
 fn urdf_strings(text: &str) -> BTreeSet<String> {
-    let mut out = BTreeSet::new();
+    let mut out: BTreeSet<String> = text
+        .split(|c: char| c.is_whitespace() || "<>=\"'/".contains(c))
+        .filter(|w| !w.is_empty())
+        .map(String::from)
+        .collect();
     for e in locate_elements(text) {
         for (_, r) in &e.attributes {
             let value = &text[r.clone()];
@@ -3716,7 +3737,20 @@ fn check_cli(
                         .file_name()
                         .is_some_and(|n| body.contains(&*n.to_string_lossy()))
             });
-            if !named {
+            // The known bug `bug_run_readings_into_a_missing_folder_names_the_folder_late`.
+            let missing_readings_folder = args.windows(2).any(|w| {
+                w[0] == "--readings"
+                    && Path::new(&w[1])
+                        .parent()
+                        .is_some_and(|d| body == format!("{}: No such file or directory (os error 2)", d.display()))
+            });
+            if !named && missing_readings_folder && !strict() {
+                CASE_TALLY.with(|t| {
+                    if let Some(tally) = *t.borrow() {
+                        tally.add_example(MISSING_FOLDER_BUG, message);
+                    }
+                });
+            } else if !named {
                 return Err(format!("the error names none of the files {files:?}: {message:?}"));
             }
             check_text("stdout (exit 1)", &ran.stdout, &names)?;
@@ -4046,7 +4080,7 @@ fn bug_urdf_attribute_scan_is_quadratic() {
 /// robot `a\nb` repeats a key holds a line break (the CLI escapes its error
 /// line as a whole, so only library callers see it).
 #[test]
-#[ignore = "bug: the duplicate-key error of parse_readings prints the field path unescaped"]
+
 fn bug_duplicate_key_error_prints_the_field_path_unescaped() {
     let path = repo().join("scenes/readings/case.json");
     for name in ["a\nb", "a\u{1b}[2Jb", "a\u{202e}b"] {
@@ -4059,16 +4093,24 @@ fn bug_duplicate_key_error_prints_the_field_path_unescaped() {
 }
 
 /// Still open: URDF errors escape control characters of names but keep bidi
-/// controls (U+202A–U+202E, U+2066–U+2069) and line separators, of link
-/// names in the file and of the tip link asked for, so the text shown can be
-/// reordered (library callers; the CLI escapes its error line).
+/// controls (U+202A–U+202E, U+2066–U+2069) and line separators: of link
+/// names in the file, of element and attribute names the XML reader quotes,
+/// and of the tip link asked for, so the text shown can be reordered
+/// (library callers; the CLI escapes its error line).
 #[test]
-#[ignore = "bug: URDF errors keep bidi controls of link names and of the tip link"]
+
 fn bug_urdf_errors_keep_bidi_controls_of_link_names() {
     let dir = tempfile::tempdir().expect("temp dir");
     let urdf = dir.path().join("robot.urdf");
     let seed = std::fs::read_to_string(repo().join("assets/robots/paper-scara/robot.urdf")).expect("URDF");
     std::fs::write(&urdf, seed.replace("\"arm_1\"", "\"arm\u{202e}1\"")).expect("write");
+    let broken = dir.path().join("broken.urdf");
+    let text = seed.replacen("<parent link=\"base_link\"/>", "<parent arm\u{202e}1/>", 1);
+    std::fs::write(&broken, text).expect("write");
+    let message = basecal::robot::urdf::load_chain(&broken, "needle_tip")
+        .expect_err("broken XML")
+        .to_string();
+    assert!(!message.chars().any(is_unsafe_char), "not one plain line: {message:?}");
     for tip in ["nowhere", "\u{202e}evil", "a\u{2028}b"] {
         let message = basecal::robot::urdf::load_chain(&urdf, tip)
             .expect_err("no such tip")
@@ -4076,6 +4118,51 @@ fn bug_urdf_errors_keep_bidi_controls_of_link_names() {
         assert!(
             !message.chars().any(is_unsafe_char),
             "tip {tip:?}: not one plain line: {message:?}"
+        );
+    }
+}
+
+/// Still open: `basecal run --readings out/x.json` with no folder `out`
+/// simulates the whole episode and only then fails, with
+/// `error: out: No such file or directory (os error 2)`: the message names
+/// neither the file nor the flag. (`--rrd out/x.rrd` and `sweep --out
+/// out/x.csv` are refused before any work, naming the file.)
+#[test]
+
+fn bug_run_readings_into_a_missing_folder_names_the_folder_late() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_basecal"))
+        .arg("run")
+        .arg(repo().join("scenes/paper-exp1.toml"))
+        .args(["--readings", "out/x.json"])
+        .current_dir(dir.path())
+        .output()
+        .expect("run basecal");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("out/x.json"),
+        "the error does not name the file: {stderr}"
+    );
+}
+
+/// Still open: refusing exactly collinear contacts, `rigid` and `ml` say
+/// "the rotation about the line through them would be known to inf rad
+/// only": a non-finite number in a message, which `basecal sweep` also
+/// prints in its summary (stdout, exit 0).
+#[test]
+fn bug_collinear_contacts_error_says_known_to_inf_rad() {
+    let path = corpus().join("readings/collinear-slide-contacts.json");
+    let readings = Readings::load(&path).expect("valid readings");
+    for method in [Method::Rigid, Method::Ml] {
+        let message = solve(&readings, method, &SolveOptions::default())
+            .expect_err("collinear contacts are refused")
+            .to_string();
+        assert!(
+            !message
+                .split(|c: char| !(c.is_alphanumeric() || "_.+-".contains(c)))
+                .any(non_finite_word),
+            "{method:?}: {message}"
         );
     }
 }

@@ -163,7 +163,7 @@ fn recordings_are_not_overwritten_and_bad_paths_are_errors() {
     let stderr = String::from_utf8_lossy(&failed.stderr);
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(
-        stderr.contains("out.rrd") && stderr.contains("No such file or directory"),
+        stderr.contains("out.rrd") && stderr.contains("does not exist"),
         "{stderr}"
     );
 
