@@ -719,6 +719,17 @@ pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Resul
         }
         robots.push(validate_robot(&at, i, robot, folder)?);
     }
+    if file.simulation.press_force_n <= 0.0
+        && let Some(i) = robots.iter().position(|r| r.press.mode == PressMode::Force)
+    {
+        return Err(at.err(
+            "simulation.press_force_n",
+            format!(
+                "0 N, but robots[{i}] presses in force mode, which needs a force to press with \
+                 (or set its press.mode = \"position\")"
+            ),
+        ));
+    }
     let reference = robots
         .iter()
         .position(|r| r.name == file.reference)

@@ -100,6 +100,11 @@ fn bad_scenes_are_located_errors() {
             vec!["simulation.dt_s", "is outside [1e-5, 0.01] s"],
         ),
         (
+            "no-force.toml",
+            Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\npress_force_n = 0.0")),
+            vec!["simulation.press_force_n", "presses in force mode, which needs a force"],
+        ),
+        (
             "cup.toml",
             Box::new(|t| t.replace("half_angle_deg = 45.0", "half_angle_deg = 89.0")),
             vec!["stand.cup.half_angle_deg", "between 5 and 85"],
