@@ -102,7 +102,7 @@ pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
         return Err(crate::error::Error::file_exists(path));
     }
     let mut recorder = match options.rrd_out {
-        Some(path) => Some(Recorder::to_file(scene, path, options.overwrite)?),
+        Some(path) => Some(Recorder::to_file(scene, seed, path, options.overwrite)?),
         None => None,
     };
     let (episode, wall_s) = run_timed(scene, seed, recorder.as_mut().map(|r| r as &mut dyn Observer))?;

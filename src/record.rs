@@ -41,7 +41,7 @@ pub fn check_available(_path: &Path) -> Result<()> {
 
 use rerun::RecordingStream;
 use rerun::blueprint::{
-    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,
+    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
 use crate::error::{Error, Result};
@@ -111,12 +111,13 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// A recorder writing the `.rrd` file `path`; an existing file is an
-    /// error unless `overwrite`.
-    pub fn to_file(scene: &Scene, path: &Path, overwrite: bool) -> Result<Recorder> {
+    /// A recorder writing the `.rrd` file `path`, named after the scene and
+    /// the episode's seed; an existing file is an error unless `overwrite`.
+    pub fn to_file(scene: &Scene, seed: u64, path: &Path, overwrite: bool) -> Result<Recorder> {
         create_rrd_file(path, overwrite)?;
         let rec = rerun::RecordingStreamBuilder::new("basecal")
-            .send_properties(false)
+            .recording_name(format!("{} seed {seed}", scene.name))
+            .send_properties(true)
             .with_blueprint(blueprint(scene))
             .save(path)
             .map_err(|e| rerun_error(path, e))?;
@@ -127,7 +128,8 @@ impl Recorder {
     pub fn in_memory(scene: &Scene) -> Result<(Recorder, rerun::sink::MemorySinkStorage)> {
         let path = Path::new("<memory>");
         let (rec, storage) = rerun::RecordingStreamBuilder::new("basecal")
-            .send_properties(false)
+            .recording_name(format!("{} seed {}", scene.name, scene.seed))
+            .send_properties(true)
             .with_blueprint(blueprint(scene))
             .memory()
             .map_err(|e| rerun_error(path, e))?;
@@ -504,6 +506,8 @@ fn blueprint(scene: &Scene) -> Blueprint {
         .with_row_shares([3.0, 1.0])
         .into(),
     ]))
+    // Open on simulated time (a 5 s episode plays for 5 s, not one frame per step).
+    .with_time_panel(TimePanel::new().with_timeline("sim_time"))
 }
 
 /// Writes a sweep to a Rerun recording: per case and method, `e_tran_mm`,

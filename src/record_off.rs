@@ -29,7 +29,7 @@ pub struct Recorder {
 
 impl Recorder {
     /// Refuses: this build cannot write Rerun recordings.
-    pub fn to_file(_scene: &Scene, path: &Path, _overwrite: bool) -> Result<Recorder> {
+    pub fn to_file(_scene: &Scene, _seed: u64, path: &Path, _overwrite: bool) -> Result<Recorder> {
         Err(unavailable(path))
     }
 

@@ -108,7 +108,14 @@ fn rrd_file_decodes_with_robots_stand_contacts_and_frames() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("exp1.rrd");
     let output = Command::new(env!("CARGO_BIN_EXE_basecal"))
-        .args(["run", "scenes/paper-exp1.toml", "--rrd", path.to_str().unwrap()])
+        .args([
+            "run",
+            "scenes/paper-exp1.toml",
+            "--seed",
+            "3",
+            "--rrd",
+            path.to_str().unwrap(),
+        ])
         .current_dir(repo())
         .output()
         .unwrap();
@@ -119,6 +126,30 @@ fn rrd_file_decodes_with_robots_stand_contacts_and_frames() {
         .unwrap()
         .collect::<Result<_, _>>()
         .unwrap();
+    // Named after the scene and the seed; the blueprint opens on simulated time.
+    let chunks = |kind: re_sdk::StoreKind| {
+        messages
+            .iter()
+            .filter_map(|message| match message {
+                LogMsg::ArrowMsg(store_id, arrow) if store_id.kind() == kind => {
+                    Some(Chunk::from_arrow_msg(arrow).unwrap().to_string())
+                }
+                _ => None,
+            })
+            .collect::<Vec<_>>()
+    };
+    assert!(
+        chunks(re_sdk::StoreKind::Recording)
+            .iter()
+            .any(|c| c.contains("RecordingInfo") && c.contains("paper-exp1 seed 3")),
+        "no recording name"
+    );
+    assert!(
+        chunks(re_sdk::StoreKind::Blueprint)
+            .iter()
+            .any(|c| c.contains("TimePanel") && c.contains("sim_time")),
+        "the blueprint does not open on sim_time"
+    );
     let summary = summarize(messages);
     for line in [
         "/world/arm6/link_2  Transform3D",
