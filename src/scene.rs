@@ -541,6 +541,31 @@ pub struct Scene {
     pub design: DesignFile,
 }
 
+impl Scene {
+    /// The physical stand coordinates `[slide, angle, length]` at which the
+    /// as-built stand's sensors (before their noise models) read `sensed`:
+    /// the laser reads `slide · cos(laser_cosine_error_rad)`, the rod's
+    /// sensor `length − rod_length_zero_m`.
+    pub fn physical_stand(&self, sensed: [f64; 3]) -> [f64; 3] {
+        [
+            sensed[0] / self.laser_cosine_error_rad.cos(),
+            sensed[1],
+            sensed[2] + self.rod_length_zero_m,
+        ]
+    }
+
+    /// What the as-built stand's sensors read (before their noise models) at
+    /// physical coordinates `[slide, angle, length]`: the inverse of
+    /// [`Scene::physical_stand`].
+    pub fn sensed_stand(&self, physical: [f64; 3]) -> [f64; 3] {
+        [
+            physical[0] * self.laser_cosine_error_rad.cos(),
+            physical[1],
+            physical[2] - self.rod_length_zero_m,
+        ]
+    }
+}
+
 struct Located<'a> {
     path: &'a Path,
 }
@@ -936,17 +961,37 @@ struct ValidStand {
     cup: CupFile,
 }
 
-fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
-    let world_from_stand = at.pose("stand.world_from_stand", &stand.world_from_stand)?;
-    at.all_within("stand.slide_cup_m", &stand.slide_cup_m, MAX_OFFSET_M, " m")?;
-    at.all_within("stand.rod_pivot_m", &stand.rod_pivot_m, MAX_OFFSET_M, " m")?;
-    at.within(
-        "stand.rod_cup_rise_m",
-        stand.rod_cup_rise_m,
-        -MAX_OFFSET_M,
+/// The stand offsets under `prefix` are within ±[`MAX_OFFSET_M`].
+fn check_offsets(at: &Located, prefix: &str, geometry: &StandGeometry) -> Result<()> {
+    at.all_within(
+        &format!("{prefix}.slide_cup_m"),
+        &geometry.slide_cup_m,
         MAX_OFFSET_M,
         " m",
     )?;
+    at.all_within(
+        &format!("{prefix}.rod_pivot_m"),
+        &geometry.rod_pivot_m,
+        MAX_OFFSET_M,
+        " m",
+    )?;
+    at.within(
+        &format!("{prefix}.rod_cup_rise_m"),
+        geometry.rod_cup_rise_m,
+        -MAX_OFFSET_M,
+        MAX_OFFSET_M,
+        " m",
+    )
+}
+
+fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
+    let world_from_stand = at.pose("stand.world_from_stand", &stand.world_from_stand)?;
+    let geometry = StandGeometry {
+        slide_cup_m: stand.slide_cup_m,
+        rod_pivot_m: stand.rod_pivot_m,
+        rod_cup_rise_m: stand.rod_cup_rise_m,
+    };
+    check_offsets(at, "stand", &geometry)?;
     at.range("stand.rail_travel_m", stand.rail_travel_m, MAX_DISTANCE_M, " m")?;
     at.range("stand.rod_length_range_m", stand.rod_length_range_m, 100.0, " m")?;
     if stand.rod_length_range_m[0] <= 0.0 {
@@ -975,15 +1020,7 @@ fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
         rod_pivot_m: built.rod_pivot_m.unwrap_or(stand.rod_pivot_m),
         rod_cup_rise_m: built.rod_cup_rise_m.unwrap_or(stand.rod_cup_rise_m),
     };
-    at.all_within("stand.as_built.slide_cup_m", &as_built.slide_cup_m, MAX_OFFSET_M, " m")?;
-    at.all_within("stand.as_built.rod_pivot_m", &as_built.rod_pivot_m, MAX_OFFSET_M, " m")?;
-    at.within(
-        "stand.as_built.rod_cup_rise_m",
-        as_built.rod_cup_rise_m,
-        -MAX_OFFSET_M,
-        MAX_OFFSET_M,
-        " m",
-    )?;
+    check_offsets(at, "stand.as_built", &as_built)?;
     at.within(
         "stand.as_built.rod_length_zero_m",
         built.rod_length_zero_m,
@@ -999,11 +1036,7 @@ fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
         " rad",
     )?;
     Ok(ValidStand {
-        geometry: StandGeometry {
-            slide_cup_m: stand.slide_cup_m,
-            rod_pivot_m: stand.rod_pivot_m,
-            rod_cup_rise_m: stand.rod_cup_rise_m,
-        },
+        geometry,
         as_built,
         world_from_stand,
         rod_angle_range_rad,

@@ -51,6 +51,34 @@ impl CupReading {
         }
     }
 
+    /// The same cup at stand coordinates `[slide_m, rod_angle_rad, rod_length_m]`
+    /// (the slide cup takes only the slide).
+    pub fn at_coordinates(&self, coordinates: [f64; 3]) -> CupReading {
+        match self {
+            CupReading::Slide { .. } => CupReading::Slide {
+                slide_m: coordinates[0],
+            },
+            CupReading::Rod { .. } => CupReading::Rod {
+                slide_m: coordinates[0],
+                rod_angle_rad: coordinates[1],
+                rod_length_m: coordinates[2],
+            },
+        }
+    }
+
+    /// The stand coordinates `[slide_m, rod_angle_rad, rod_length_m]`
+    /// (`rod_*` NaN for the slide cup, which does not fix them).
+    pub fn coordinates(&self) -> [f64; 3] {
+        match *self {
+            CupReading::Slide { slide_m } => [slide_m, f64::NAN, f64::NAN],
+            CupReading::Rod {
+                slide_m,
+                rod_angle_rad,
+                rod_length_m,
+            } => [slide_m, rod_angle_rad, rod_length_m],
+        }
+    }
+
     /// The cup's name as in the readings file.
     pub fn cup_name(&self) -> &'static str {
         match self {

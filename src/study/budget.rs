@@ -21,7 +21,7 @@ use std::path::Path;
 
 use nalgebra::Vector6;
 
-use super::fast::{FastModel, fast_sigma};
+use super::fast::{FastModel, PreparedContact, fast_sigma};
 use super::overrides::{Override, load_scene_with};
 use super::sweep::{Case, Mode, SweepSpec, run_cases};
 use crate::error::{Error, Result};
@@ -266,26 +266,10 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
             }
         }
         // The robot model error: the answer from the as-built robots' exact readings.
-        let mut as_built = base.clone();
-        for (i, contact) in model.contacts().iter().enumerate() {
-            let scene_robot = &scene.robots[contact.robot];
-            let q = needle_joints(
-                &scene_robot.as_built,
-                &contact.seat_base_m,
-                &contact.axis_base,
-                &contact.nominal_joints,
-            )
-            .map_err(|e| {
-                Error::invalid(
-                    &scene.path,
-                    format!("contacts[{i}]"),
-                    format!("the as-built '{}' cannot reach the seat point: {e}", scene_robot.name),
-                )
-            })?;
-            if let Some(joints) = joints_of(&mut as_built, i) {
-                *joints = q;
-            }
-        }
+        let as_built = touched_readings(scene, &model, &base, |contact| {
+            let robot = &scene.robots[contact.robot];
+            (&robot.as_built, contact.seat_base_m, "the as-built robot")
+        })?;
         let (as_built_p, _, _) = estimate(&as_built, robot)?;
         let bias = difference(&as_built_p, &truth_p);
         sums[Source::RobotModel as usize] = [
@@ -352,35 +336,48 @@ pub fn all_sources_off(scene: &Scene) -> Scene {
     quiet
 }
 
-/// Exact readings of the scene's plan taken on its as-built stand (robots
-/// exact, sensors reading the plan), carrying the nominal stand geometry.
-fn stand_readings(scene: &Scene, model: &FastModel, base: &Readings) -> Result<Readings> {
-    let mut built = base.clone();
+/// `base` with every contact's joints replaced by the IK solution that puts
+/// the needle on a seat point: `target` gives, per contact, the chain that
+/// touches, the seat point in its base frame and what to call that chain in
+/// an error.
+fn touched_readings<'a>(
+    scene: &'a Scene,
+    model: &FastModel,
+    base: &Readings,
+    target: impl Fn(&PreparedContact) -> (&'a crate::robot::Chain, nalgebra::Vector3<f64>, &'static str),
+) -> Result<Readings> {
+    let mut touched = base.clone();
     for (i, contact) in model.contacts().iter().enumerate() {
-        let scene_robot = &scene.robots[contact.robot];
-        let physical = physical_reading(scene, &contact.reading);
-        let base_from_stand = scene_robot.world_from_base.inverse() * scene.world_from_stand;
-        let seat = base_from_stand
-            .transform_point(&scene.stand_as_built.seat_point(&physical).into())
-            .coords;
-        let q = needle_joints(
-            &scene_robot.nominal.chain,
-            &seat,
-            &contact.axis_base,
-            &contact.nominal_joints,
-        )
-        .map_err(|e| {
+        let (chain, seat_base_m, what) = target(contact);
+        let q = needle_joints(chain, &seat_base_m, &contact.axis_base, &contact.nominal_joints).map_err(|e| {
             Error::invalid(
                 &scene.path,
                 format!("contacts[{i}]"),
-                format!("'{}' cannot reach the as-built seat point: {e}", scene_robot.name),
+                format!(
+                    "{what} '{}' cannot reach the seat point: {e}",
+                    scene.robots[contact.robot].name
+                ),
             )
         })?;
-        if let Some(joints) = joints_of(&mut built, i) {
+        if let Some(joints) = joints_of(&mut touched, i) {
             *joints = q;
         }
     }
-    Ok(built)
+    Ok(touched)
+}
+
+/// Exact readings of the scene's plan taken on its as-built stand (robots
+/// exact, sensors reading the plan), carrying the nominal stand geometry.
+fn stand_readings(scene: &Scene, model: &FastModel, base: &Readings) -> Result<Readings> {
+    touched_readings(scene, model, base, |contact| {
+        let robot = &scene.robots[contact.robot];
+        let physical = physical_reading(scene, &contact.reading);
+        let base_from_stand = robot.world_from_base.inverse() * scene.world_from_stand;
+        let seat = base_from_stand
+            .transform_point(&scene.stand_as_built.seat_point(&physical).into())
+            .coords;
+        (&robot.nominal.chain, seat, "on the as-built stand, robot")
+    })
 }
 
 /// One stand dimension's effect on the answer.
@@ -457,21 +454,7 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
 
 /// The physical stand coordinates at which the as-built stand's sensors read `reading`.
 pub fn physical_reading(scene: &Scene, reading: &CupReading) -> CupReading {
-    let slide = |s: f64| s / scene.laser_cosine_error_rad.cos();
-    match *reading {
-        CupReading::Slide { slide_m } => CupReading::Slide {
-            slide_m: slide(slide_m),
-        },
-        CupReading::Rod {
-            slide_m,
-            rod_angle_rad,
-            rod_length_m,
-        } => CupReading::Rod {
-            slide_m: slide(slide_m),
-            rod_angle_rad,
-            rod_length_m: rod_length_m + scene.rod_length_zero_m,
-        },
-    }
+    reading.at_coordinates(scene.physical_stand(reading.coordinates()))
 }
 
 /// The scene with only `source` on, as in `scene`.

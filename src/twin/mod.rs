@@ -342,11 +342,7 @@ impl Runner<'_> {
         // The plan is in what the sensors read; the stand drives its physical
         // joints to where they read it (as-built laser and rod zero). The
         // readings are whatever the locked stand reads.
-        let mut goal = [
-            goal[0] / self.scene.laser_cosine_error_rad.cos(),
-            goal[1],
-            goal[2] + self.scene.rod_length_zero_m,
-        ];
+        let mut goal = self.scene.physical_stand(goal);
         if goal[2].is_nan() {
             // Keep the rod where it is.
             goal[2] = self.world.stand_coordinates()[2];
@@ -558,6 +554,15 @@ impl Runner<'_> {
         Ok(force)
     }
 
+    /// The seat point of `cup` in the world where the as-built stand is now, m.
+    fn seat_world_m(&self, cup: &CupReading) -> Vector3<f64> {
+        let reading = cup.at_coordinates(self.world.stand_coordinates());
+        self.scene
+            .world_from_stand
+            .transform_point(&self.scene.stand_as_built.seat_point(&reading).into())
+            .coords
+    }
+
     /// Holds the servo targets until the arm is at rest (tip slower than
     /// `settle_speed_m_per_s`), as a controller does before it switches
     /// to force mode; bounded by the watchdog.
@@ -685,18 +690,7 @@ impl Runner<'_> {
 
         // The true seat point and cup axis, from the stand's physical state.
         let stand_now = self.world.stand_coordinates();
-        let reading_now = match planned.reading {
-            CupReading::Slide { .. } => CupReading::Slide { slide_m: stand_now[0] },
-            CupReading::Rod { .. } => CupReading::Rod {
-                slide_m: stand_now[0],
-                rod_angle_rad: stand_now[1],
-                rod_length_m: stand_now[2],
-            },
-        };
-        let seat_world = scene
-            .world_from_stand
-            .transform_point(&scene.stand_as_built.seat_point(&reading_now).into())
-            .coords;
+        let seat_world = self.seat_world_m(&planned.reading);
         let axis_world = scene.world_from_stand.rotation * Vector3::z();
 
         // Teaching error: a fixed distance in a random direction across the cup axis.
@@ -773,33 +767,15 @@ impl Runner<'_> {
             .map(|q| sensors::read(&scene.sensors.joint, *q, &mut streams.joints[robot]))
             .collect();
         let stand_true = self.world.stand_coordinates();
+        let sensed = scene.sensed_stand(stand_true);
         let stand_read = [
-            sensors::read(
-                &scene.sensors.laser,
-                stand_true[0] * scene.laser_cosine_error_rad.cos(),
-                &mut streams.laser,
-            ),
-            sensors::read(&scene.sensors.angle, stand_true[1], &mut streams.angle),
-            sensors::read(
-                &scene.sensors.displacement,
-                stand_true[2] - scene.rod_length_zero_m,
-                &mut streams.displacement,
-            ),
+            sensors::read(&scene.sensors.laser, sensed[0], &mut streams.laser),
+            sensors::read(&scene.sensors.angle, sensed[1], &mut streams.angle),
+            sensors::read(&scene.sensors.displacement, sensed[2], &mut streams.displacement),
         ];
         // The seat point where the cup is now (the locked stand gives a
         // little under the press).
-        let reading_after = match planned.reading {
-            CupReading::Slide { .. } => CupReading::Slide { slide_m: stand_true[0] },
-            CupReading::Rod { .. } => CupReading::Rod {
-                slide_m: stand_true[0],
-                rod_angle_rad: stand_true[1],
-                rod_length_m: stand_true[2],
-            },
-        };
-        let seat_world = scene
-            .world_from_stand
-            .transform_point(&scene.stand_as_built.seat_point(&reading_after).into())
-            .coords;
+        let seat_world = self.seat_world_m(&planned.reading);
         let tip_world_m = self.world.tip_pose(robot).translation.vector;
         let outcome = ContactOutcome {
             index,

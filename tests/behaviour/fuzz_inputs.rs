@@ -59,7 +59,7 @@ use basecal::report;
 use basecal::solve::{Method, Solution, SolveOptions, solve};
 use basecal::stand::CupReading;
 
-use crate::common::{Setup, random_pose, random_stand, repo, rng, uniform};
+use crate::common::{Setup, posix_commands, random_pose, random_stand, repo, rng, uniform};
 
 // ---------------------------------------------------------------------------
 // Configuration
@@ -486,50 +486,6 @@ fn find_null(value: &Value, at: &str) -> Option<String> {
         Value::Object(map) => map.iter().find_map(|(k, v)| find_null(v, &format!("{at}.{k}"))),
         _ => None,
     }
-}
-
-/// Splits shell text into commands of words as a POSIX shell would, for text
-/// made of plain words, single-quoted strings and backslash escapes; anything
-/// else unquoted that a shell interprets is an error (an injection).
-fn posix_commands(text: &str) -> Result<Vec<Vec<String>>, String> {
-    let mut commands = Vec::new();
-    let mut words: Vec<String> = Vec::new();
-    let mut word: Option<String> = None;
-    let mut chars = text.chars();
-    while let Some(c) = chars.next() {
-        match c {
-            '\'' => {
-                let w = word.get_or_insert_with(String::new);
-                loop {
-                    match chars.next() {
-                        Some('\'') => break,
-                        Some(inner) => w.push(inner),
-                        None => return Err("unterminated single quote".into()),
-                    }
-                }
-            }
-            '\\' => match chars.next() {
-                Some('\n') => {}
-                Some(escaped) => word.get_or_insert_with(String::new).push(escaped),
-                None => return Err("trailing backslash".into()),
-            },
-            ' ' | '\t' | '\n' => {
-                words.extend(word.take());
-                if c == '\n' && !words.is_empty() {
-                    commands.push(std::mem::take(&mut words));
-                }
-            }
-            c if c.is_ascii_alphanumeric() || "_-./:,+=@%".contains(c) => {
-                word.get_or_insert_with(String::new).push(c);
-            }
-            c => return Err(format!("unquoted {c:?}, which a shell would interpret")),
-        }
-    }
-    words.extend(word.take());
-    if !words.is_empty() {
-        commands.push(words);
-    }
-    Ok(commands)
 }
 
 const ROS2_FLAGS: [&str; 8] = [

@@ -72,56 +72,16 @@ fn frame(robot: &str) -> String {
     }
 }
 
-/// Splits shell text into commands of words as a POSIX shell would, for text
-/// made of plain words, single-quoted strings and backslash escapes only.
-/// Panics on anything else unquoted that a shell would interpret
-/// (`; & | < > ( ) $ \` " * ? [ ] # ~ { } !`), so a passing parse means the
-/// text runs exactly the commands returned.
-fn posix_commands(text: &str) -> Vec<Vec<String>> {
-    let mut commands = Vec::new();
-    let mut words: Vec<String> = Vec::new();
-    let mut word: Option<String> = None;
-    let mut chars = text.chars();
-    while let Some(c) = chars.next() {
-        match c {
-            '\'' => {
-                let w = word.get_or_insert_with(String::new);
-                loop {
-                    match chars.next() {
-                        Some('\'') => break,
-                        Some(inner) => w.push(inner),
-                        None => panic!("unterminated single quote in {text:?}"),
-                    }
-                }
-            }
-            '\\' => match chars.next() {
-                Some('\n') => {}
-                Some(escaped) => word.get_or_insert_with(String::new).push(escaped),
-                None => panic!("trailing backslash in {text:?}"),
-            },
-            ' ' | '\t' | '\n' => {
-                words.extend(word.take());
-                if c == '\n' && !words.is_empty() {
-                    commands.push(std::mem::take(&mut words));
-                }
-            }
-            c if c.is_ascii_alphanumeric() || "_-./:,+=@%".contains(c) => {
-                word.get_or_insert_with(String::new).push(c);
-            }
-            c => panic!("unquoted {c:?} a shell would interpret, in {text:?}"),
-        }
-    }
-    words.extend(word.take());
-    if !words.is_empty() {
-        commands.push(words);
-    }
-    commands
+/// [`posix_commands`] of the common helpers, panicking on text a shell
+/// would interpret beyond plain words and quoting (an injection).
+fn shell_words(text: &str) -> Vec<Vec<String>> {
+    crate::common::posix_commands(text).unwrap_or_else(|e| panic!("{e} in {text:?}"))
 }
 
 #[test]
 fn ros2_output_is_one_safe_command_per_transform() {
     let text = report::to_ros2(&solution(), &readings());
-    let commands = posix_commands(&text);
+    let commands = shell_words(&text);
     assert_eq!(commands.len(), HOSTILE.len(), "{text}");
     for (command, robot) in commands.iter().zip(HOSTILE) {
         assert_eq!(

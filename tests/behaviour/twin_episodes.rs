@@ -221,7 +221,7 @@ fn an_arm_hitting_the_stand_is_an_error() {
 
 /// Settled means settled: three times the settle time moves no seated tip by
 /// 1 µm, in every shipped scene, and no joint by 5 µrad (or 5 µm). (The
-/// issue asks for 1 µrad; measured: 0.35-0.42 µrad in the paper scenes,
+/// issue asks for 1 µrad; measured: 1.05-1.13 µrad in the paper scenes,
 /// 2.4 µrad in ur5e-scara-6m.)
 #[test]
 fn a_three_times_longer_settle_changes_no_reading() {
