@@ -1,9 +1,11 @@
-//! Episode speed report: `cargo bench --bench episode`.
+//! Episode speed report: `cargo bench --bench episode` (add
+//! `--features profile` for rapier's own stages).
 //!
-//! Runs the `paper-exp1` episode (headless, release) several times and
-//! prints simulated seconds, wall seconds (min / median / max), their ratio
-//! and the process's peak resident memory. Targets on a 2-core machine: at
-//! least 20× real time, under 200 MB.
+//! Runs each shipped physics scene (headless, release) several times and
+//! prints simulated seconds, wall seconds (min / median / max), their ratio,
+//! the per-phase profile of the median run (µs per step: physics, rapier's
+//! stages, controllers, overlap check, observer) and the process's peak
+//! resident memory.
 
 #![allow(clippy::expect_used)]
 
@@ -11,7 +13,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use basecal::scene::load_scene;
-use basecal::twin::{NoObserver, run_episode};
+use basecal::twin::{NoObserver, Profile, run_episode_profiled};
 
 fn peak_resident_mb() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -26,14 +28,18 @@ fn main() {
     for name in ["paper-exp1", "ur5e-scara-6m"] {
         let scene = load_scene(&root.join("scenes").join(format!("{name}.toml"))).expect("scene");
         let mut walls = Vec::with_capacity(runs);
+        let mut profiles: Vec<(f64, Profile)> = Vec::with_capacity(runs);
         let mut sim_s = 0.0;
         for _ in 0..runs {
             let started = Instant::now();
-            let episode = run_episode(&scene, scene.seed, &mut NoObserver).expect("episode");
-            walls.push(started.elapsed().as_secs_f64());
+            let (episode, profile) = run_episode_profiled(&scene, scene.seed, &mut NoObserver).expect("episode");
+            let wall = started.elapsed().as_secs_f64();
+            walls.push(wall);
+            profiles.push((wall, profile));
             sim_s = episode.sim_time_s;
         }
         walls.sort_by(f64::total_cmp);
+        profiles.sort_by(|a, b| a.0.total_cmp(&b.0));
         let median = walls[runs / 2];
         println!(
             "{name}: {sim_s:.2} s simulated; wall min {:.3} s, median {median:.3} s, max {:.3} s; {:.1}x real time (median)",
@@ -41,6 +47,7 @@ fn main() {
             walls[runs - 1],
             sim_s / median
         );
+        println!("{}", profiles[runs / 2].1.table());
     }
     if let Some(mb) = peak_resident_mb() {
         println!("peak resident memory of this process: {mb:.1} MB");

@@ -104,7 +104,10 @@ pub struct Recorder {
     scene_robots: Vec<String>,
     joint_names: Vec<Vec<String>>,
     contact_robots: Vec<usize>,
-    frame_steps: u64,
+    /// Simulated time of the next frame, s (the step varies near and away from the cups).
+    next_frame_s: f64,
+    /// Simulated time of the next point of the working robot's tip path, s.
+    next_path_point_s: f64,
     last_phase: Option<(usize, Phase)>,
     paths: Vec<Vec<[f32; 3]>>,
     error: Option<String>,
@@ -138,7 +141,6 @@ impl Recorder {
 
     fn new(scene: &Scene, rec: RecordingStream, path: &Path) -> Result<Recorder> {
         rec.set_log_time_enabled(false);
-        let frame_steps = (FRAME_INTERVAL_S / scene.simulation.dt_s).round().max(1.0) as u64;
         let recorder = Recorder {
             rec,
             path: path.to_path_buf(),
@@ -149,7 +151,8 @@ impl Recorder {
                 .map(|r| r.nominal.chain.joints.iter().map(|j| j.name.clone()).collect())
                 .collect(),
             contact_robots: scene.contacts.iter().map(|c| c.robot).collect(),
-            frame_steps,
+            next_frame_s: 0.0,
+            next_path_point_s: 0.0,
             last_phase: None,
             paths: vec![Vec::new(); scene.robots.len()],
             error: None,
@@ -382,15 +385,17 @@ impl Observer for Recorder {
         }
         // The path of the robot working on this contact, while it approaches and presses.
         if matches!(phase, Phase::Approach | Phase::Descend | Phase::Settle)
-            && world.steps.is_multiple_of(self.frame_steps / 2 + 1)
+            && world.time_s >= self.next_path_point_s
             && let Some(&robot) = self.contact_robots.get(contact)
         {
             let tip = world.tip_pose(robot).translation.vector;
             self.paths[robot].push(f32x3(&tip));
+            self.next_path_point_s = world.time_s + FRAME_INTERVAL_S / 2.0;
         }
-        if world.steps.is_multiple_of(self.frame_steps) {
+        if world.time_s >= self.next_frame_s {
             let result = self.log_frame(world);
             self.keep(result);
+            self.next_frame_s = world.time_s + FRAME_INTERVAL_S;
         }
     }
 

@@ -54,7 +54,27 @@ pub struct SimulationFile {
     pub press_force_n: f64,
     /// Duration of a joint-space move between poses, s (default 0.4).
     pub move_time_s: f64,
+    /// Time step while every needle is clear of every cup, s (default
+    /// `dt_s · solver_iterations`, at most 0.01: each of its solver substeps
+    /// is then as long as a contact step). See [`SimulationFile::free_motion_dt_s`].
+    pub free_motion_dt_s: Option<f64>,
 }
+
+/// The twin steps at `dt_s` when a needle is closer to a cup than this plus
+/// twice the distance the fastest needle covers in a free-motion step, m.
+pub const FINE_STEP_CLEARANCE_M: f64 = 0.003;
+
+impl SimulationFile {
+    /// The time step while every needle is clear of the cups, s.
+    pub fn free_motion_dt_s(&self) -> f64 {
+        self.free_motion_dt_s
+            .unwrap_or((self.dt_s * self.solver_iterations as f64).min(MAX_FREE_MOTION_DT_S))
+            .max(self.dt_s)
+    }
+}
+
+/// The longest free-motion time step, s.
+pub const MAX_FREE_MOTION_DT_S: f64 = 0.01;
 
 impl Default for SimulationFile {
     fn default() -> Self {
@@ -70,6 +90,7 @@ impl Default for SimulationFile {
             descent_speed_m_per_s: 0.05,
             press_force_n: 20.0,
             move_time_s: 0.4,
+            free_motion_dt_s: None,
         }
     }
 }
@@ -128,7 +149,7 @@ pub struct PressFile {
     pub lateral_stiffness_n_per_m: f64,
     /// Force mode: damping across the cup axis, N·s/m (default 100).
     pub lateral_damping_n_s_per_m: f64,
-    /// Force mode: stiffness holding the needle's orientation, N·m/rad (default 5000).
+    /// Force mode: stiffness holding the needle's orientation, N·m/rad (default 20 000).
     pub rotational_stiffness_nm_per_rad: f64,
     /// Force mode: damping along the cup axis, N·s/m (default
     /// `press_force_n / descent_speed_m_per_s`: the free descent runs at
@@ -142,7 +163,7 @@ impl Default for PressFile {
             mode: PressMode::Force,
             lateral_stiffness_n_per_m: 2000.0,
             lateral_damping_n_s_per_m: 100.0,
-            rotational_stiffness_nm_per_rad: 5000.0,
+            rotational_stiffness_nm_per_rad: 20000.0,
             axial_damping_n_s_per_m: None,
         }
     }
@@ -821,6 +842,15 @@ pub const MAX_CUP_SEGMENTS: usize = 512;
 
 fn validate_simulation(at: &Located, sim: &SimulationFile) -> Result<()> {
     at.within("simulation.dt_s", sim.dt_s, 1e-5, 0.01, " s")?;
+    if let Some(free) = sim.free_motion_dt_s {
+        at.within(
+            "simulation.free_motion_dt_s",
+            free,
+            sim.dt_s,
+            MAX_FREE_MOTION_DT_S,
+            " s (at least dt_s)",
+        )?;
+    }
     at.count(
         "simulation.solver_iterations",
         sim.solver_iterations,

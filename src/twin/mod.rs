@@ -23,10 +23,12 @@
 //! to the solvers. A watchdog ends any phase that
 //! does not finish, and an arm link touching the stand is an error.
 
+pub mod profile;
 pub mod sensors;
 pub mod world;
 
 use std::path::Path;
+use std::time::Instant;
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -36,9 +38,10 @@ use crate::error::{Error, Result};
 use crate::pose::{Pose, PoseRecord};
 use crate::readings::{READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma, SigmaEntry};
 use crate::robot::IkOptions;
-use crate::scene::{PressMode, Scene};
+use crate::scene::{FINE_STEP_CLEARANCE_M, PressMode, Scene};
 use crate::stand::CupReading;
 use crate::synthetic::contact_entry;
+pub use profile::Profile;
 use world::TwinWorld;
 
 /// What the controller is doing, for observers (progress, recording).
@@ -146,6 +149,11 @@ fn contact_error(index: usize, scene: &Scene, message: impl Into<String>) -> Err
 
 /// Runs the episode of `scene` with random draws seeded by `seed`.
 pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Result<Episode> {
+    run_episode_profiled(scene, seed, observer).map(|(episode, _)| episode)
+}
+
+/// [`run_episode`], with where its wall time went, per phase.
+pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Result<(Episode, Profile)> {
     let mut world = TwinWorld::build(scene)?;
     let mut streams = Streams::new(seed, scene.robots.len());
     let mut runner = Runner {
@@ -154,7 +162,10 @@ pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Res
         observer,
         targets: Vec::new(),
         episode_limit_s: episode_limit_s(scene),
+        profile: Profile::default(),
+        step_planned: false,
     };
+    runner.profile.start();
     runner.targets = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
     let mut outcomes = Vec::with_capacity(scene.contacts.len());
     let mut stand_pose: Option<[f64; 3]> = None;
@@ -181,13 +192,15 @@ pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Res
             runner.move_joints(index, planned.robot, &home, Phase::Retract)?;
         }
     }
+    let profile = runner.profile;
     let readings = readings_file(scene, &outcomes, seed)?;
-    Ok(Episode {
+    let episode = Episode {
         readings,
         contacts: outcomes,
         sim_time_s: world.time_s,
         steps: world.steps,
-    })
+    };
+    Ok((episode, profile))
 }
 
 /// The longest an episode may simulate: `watchdog_s` for every phase it can
@@ -221,6 +234,10 @@ struct Runner<'a> {
     targets: Vec<Vec<f64>>,
     /// The whole episode may not simulate longer than this, s.
     episode_limit_s: f64,
+    /// Where the wall time goes.
+    profile: Profile,
+    /// The next step's time step has been chosen (by [`Runner::plan_step`]).
+    step_planned: bool,
 }
 
 /// One seeded random stream per source, so that changing one source's
@@ -284,11 +301,34 @@ impl Runner<'_> {
                 ),
             ));
         }
+        if !self.step_planned {
+            self.plan_step(phase);
+        }
+        self.step_planned = false;
+        let step_started = Instant::now();
         self.world.step();
+        let physics = step_started.elapsed();
+        let stages = self.world.stage_times();
+        let observer_started = Instant::now();
         self.observer.on_step(self.world, contact, phase);
-        if self.world.steps.is_multiple_of(OVERLAP_CHECK_EVERY)
-            && let Some((arm, link, part)) = self.world.arm_stand_overlap()
-        {
+        let observer = observer_started.elapsed();
+        let overlap_started = Instant::now();
+        let overlap = if self.world.steps.is_multiple_of(OVERLAP_CHECK_EVERY) {
+            self.world.arm_stand_overlap()
+        } else {
+            None
+        };
+        self.profile.book_step(&profile::StepTimes {
+            phase,
+            dt_s: self.world.dt_s(),
+            started: step_started,
+            physics,
+            stages,
+            overlap: overlap_started.elapsed(),
+            observer,
+            awake_bodies: self.world.awake_bodies(),
+        });
+        if let Some((arm, link, part)) = overlap {
             return Err(contact_error(
                 contact,
                 self.scene,
@@ -334,8 +374,37 @@ impl Runner<'_> {
         Ok(1.0 / axis_base.dot(&(compliance * axis_base)).max(1e-12))
     }
 
+    /// Steps of `seconds` at the contact time step `dt_s`.
     fn steps_for(&self, seconds: f64) -> usize {
-        (seconds / self.world.dt_s()).ceil().max(1.0) as usize
+        (seconds / self.scene.simulation.dt_s).ceil().max(1.0) as usize
+    }
+
+    /// Chooses the next step's length and returns it, s: `dt_s` while a
+    /// robot descends or settles (the force law runs at `1/dt_s`) and while a
+    /// needle is near a cup (closer than [`FINE_STEP_CLEARANCE_M`] plus
+    /// twice what the fastest needle covers in a free-motion step),
+    /// `free_motion_dt_s` otherwise. Free motion is integrated with the same
+    /// solver substeps, each `free_motion_dt_s / solver_iterations` long;
+    /// contacts always see `dt_s`.
+    fn plan_step(&mut self, phase: Phase) -> f64 {
+        let sim = self.scene.simulation;
+        let free_dt = sim.free_motion_dt_s();
+        let dt = if free_dt <= sim.dt_s || matches!(phase, Phase::Descend | Phase::Settle) {
+            sim.dt_s
+        } else {
+            let fastest = (0..self.world.arms.len())
+                .map(|arm| self.world.tip_speed(arm))
+                .fold(0.0, f64::max);
+            let margin = FINE_STEP_CLEARANCE_M + 2.0 * fastest * free_dt;
+            if self.world.needle_cup_clearance_m() < margin {
+                sim.dt_s
+            } else {
+                free_dt
+            }
+        };
+        self.world.set_dt_s(dt);
+        self.step_planned = true;
+        dt
     }
 
     fn move_stand(&mut self, contact: usize, goal: [f64; 3]) -> Result<()> {
@@ -366,8 +435,8 @@ impl Runner<'_> {
         }
         let tolerance = [1e-5, 1e-5, 1e-5];
         self.world.command_stand(goal, false);
-        let limit = self.steps_for(self.scene.simulation.watchdog_s);
-        for _ in 0..limit {
+        let deadline_s = self.world.time_s + self.scene.simulation.watchdog_s;
+        while self.world.time_s < deadline_s {
             self.step(contact, Phase::StandMove)?;
             let now = self.world.stand_coordinates();
             let close = (0..3).all(|i| (now[i] - goal[i]).abs() < tolerance[i]);
@@ -394,13 +463,19 @@ impl Runner<'_> {
         if distance < 1e-12 {
             return Ok(());
         }
-        let steps = self.steps_for(self.scene.simulation.move_time_s);
-        for k in 1..=steps {
-            let s = k as f64 / steps as f64;
+        let start_s = self.world.time_s;
+        let duration_s = self.scene.simulation.move_time_s;
+        loop {
+            // The target where the trajectory is at the end of this step.
+            let dt = self.plan_step(phase);
+            let s = ((self.world.time_s + dt - start_s) / duration_s).min(1.0);
             let blend = s * s * (3.0 - 2.0 * s);
             let q: Vec<f64> = start.iter().zip(goal).map(|(a, b)| a + (b - a) * blend).collect();
             self.command(robot, &q)?;
             self.step(contact, phase)?;
+            if s >= 1.0 {
+                break;
+            }
         }
         self.targets[robot] = goal.to_vec();
         Ok(())
@@ -455,13 +530,18 @@ impl Runner<'_> {
                 ),
             ));
         }
-        let steps = self.steps_for(descent_s);
+        let start_s = self.world.time_s;
         let mut q = above;
-        for k in 1..=steps {
-            let height = sim.approach_height_m - travel * k as f64 / steps as f64;
+        loop {
+            let dt = self.plan_step(Phase::Descend);
+            let s = ((self.world.time_s + dt - start_s) / descent_s).min(1.0);
+            let height = sim.approach_height_m - travel * s;
             q = self.ik(index, robot, &(taught_base + axis_base * height), axis_base, &q)?;
             self.command(robot, &q)?;
             self.step(index, Phase::Descend)?;
+            if s >= 1.0 {
+                break;
+            }
         }
         self.targets[robot] = q.clone();
         self.settle(index, robot, &mut |runner: &mut Runner| runner.command(robot, &q))
@@ -470,7 +550,7 @@ impl Runner<'_> {
     /// Force mode: the controller's impedance law in the cup frame, every
     /// step, from the nominal model and the joint readings:
     /// `τ = g(q) + Jᵀ·[k_lat·P⊥·(x_taught − x) − (F + d_ax·aᵀẋ)·a ; k_rot·log(R_ref·Rᵀ)]`,
-    /// applied through the joint servos (target `q + τ/k`). The needle
+    /// applied as joint torques (the servo's spring off). The needle
     /// descends at `F/d_ax` until the cup pushes back, then settles.
     /// Returns the contact force, N.
     fn press_in_force_mode(
@@ -484,14 +564,11 @@ impl Runner<'_> {
         let scene = self.scene;
         let sim = scene.simulation;
         let robot_scene = &scene.robots[robot];
-        // The joint servos become torque sources (target `q + τ/k`) with a
+        // The drives become torque sources (the servo's spring off) with a
         // little joint damping of their own.
         self.world.set_arm_gains(
             robot,
-            (
-                robot_scene.servo.stiffness,
-                robot_scene.servo.damping * FORCE_MODE_JOINT_DAMPING_FRACTION,
-            ),
+            (0.0, robot_scene.servo.damping * FORCE_MODE_JOINT_DAMPING_FRACTION),
         );
         let lateral_damping = robot_scene.press.lateral_damping_n_s_per_m;
         let chain = &robot_scene.nominal.chain;
@@ -520,17 +597,16 @@ impl Runner<'_> {
             let wrench = nalgebra::Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
             let task = jacobian.transpose() * wrench;
             let gravity = runner.gravity_torques(robot, &q)?;
-            let (stiffness, _) = runner.world.arms[robot].gains;
-            let targets: Vec<f64> = (0..q.len())
-                .map(|j| q[j] + (gravity[j] + task[j]) / stiffness)
-                .collect();
-            runner.world.set_arm_targets(robot, &targets);
+            let torques: Vec<f64> = (0..q.len()).map(|j| gravity[j] + task[j]).collect();
+            runner.world.set_arm_targets(robot, &q);
+            runner.world.set_arm_joint_torques(robot, Some(&torques));
             Ok(())
         };
         // Descend until the cup pushes back.
-        let limit = self.steps_for(sim.watchdog_s);
+        let deadline_s = self.world.time_s + sim.watchdog_s;
         let mut touching = false;
-        for _ in 0..limit {
+        while self.world.time_s < deadline_s {
+            self.plan_step(Phase::Descend);
             law(self)?;
             self.step(index, Phase::Descend)?;
             if self.world.needle_force_n(robot) > CONTACT_FRACTION * sim.press_force_n {
@@ -568,8 +644,8 @@ impl Runner<'_> {
     /// to force mode; bounded by the watchdog.
     fn come_to_rest(&mut self, index: usize, robot: usize) -> Result<()> {
         let sim = self.scene.simulation;
-        let limit = self.steps_for(sim.watchdog_s);
-        for _ in 0..limit {
+        let deadline_s = self.world.time_s + sim.watchdog_s;
+        while self.world.time_s < deadline_s {
             if self.world.tip_speed(robot) < sim.settle_speed_m_per_s {
                 return Ok(());
             }
@@ -621,7 +697,7 @@ impl Runner<'_> {
         let needed = self.steps_for(sim.settle_time_s);
         let limit = self.steps_for(sim.watchdog_s);
         let window = SETTLE_WINDOW_STEPS;
-        let window_s = self.world.dt_s() * window as f64;
+        let window_s = sim.dt_s * window as f64;
         // (tip, joints, force) of the last two windows.
         let mut history: std::collections::VecDeque<(Vector3<f64>, Vec<f64>, f64)> =
             std::collections::VecDeque::with_capacity(2 * window + 1);
@@ -638,6 +714,7 @@ impl Runner<'_> {
         let mut still = 0;
         let mut drift = f64::INFINITY;
         for _ in 0..limit {
+            self.plan_step(Phase::Settle);
             control(self)?;
             self.world.wake_arm(robot);
             self.step(index, Phase::Settle)?;
@@ -797,6 +874,7 @@ impl Runner<'_> {
         // from a press target below the cup, which would jerk it down), with
         // the load taken over smoothly.
         let joints_now = self.world.arm_joints(robot);
+        self.world.set_arm_joint_torques(robot, None);
         self.world.set_arm_gains(robot, robot_scene.servo.gains(false));
         self.targets[robot] = joints_now.clone();
         let q_above = self.ik(
@@ -806,15 +884,20 @@ impl Runner<'_> {
             &axis_base,
             &joints_now,
         )?;
-        let steps = self.steps_for(sim.approach_height_m / sim.descent_speed_m_per_s / 2.0);
+        let lift_s = sim.approach_height_m / sim.descent_speed_m_per_s / 2.0;
+        let start_s = self.world.time_s;
         let from = joints_now;
         let mut retract_peak_force_n: f64 = 0.0;
-        for k in 1..=steps {
-            let s = k as f64 / steps as f64;
+        loop {
+            let dt = self.plan_step(Phase::Retract);
+            let s = ((self.world.time_s + dt - start_s) / lift_s).min(1.0);
             let q: Vec<f64> = from.iter().zip(&q_above).map(|(a, b)| a + (b - a) * s).collect();
             self.command(robot, &q)?;
             self.step(index, Phase::Retract)?;
             retract_peak_force_n = retract_peak_force_n.max(self.world.needle_force_n(robot));
+            if s >= 1.0 {
+                break;
+            }
         }
         self.targets[robot] = q_above;
         let stand_end = self.world.stand_coordinates();

@@ -93,6 +93,9 @@ pub struct Arm {
     pub tip_link: String,
     /// Servo stiffness and damping now.
     pub gains: (f64, f64),
+    /// Per moving joint: (parent body, child body, `child_body_from_joint`
+    /// with x along the joint axis), for joint torques.
+    pub joint_frames: Vec<(RigidBodyHandle, RigidBodyHandle, NaPose)>,
 }
 
 /// The stand in the world.
@@ -192,6 +195,14 @@ fn set_coordinates(multibody: &mut Multibody, bodies: &RigidBodySet, q: &[f64]) 
     multibody.forward_kinematics(bodies, false);
 }
 
+fn new_pipeline() -> PhysicsPipeline {
+    #[allow(unused_mut)]
+    let mut pipeline = PhysicsPipeline::new();
+    #[cfg(feature = "profile")]
+    pipeline.counters.enable();
+    pipeline
+}
+
 fn groups(member: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(member, filter, InteractionTestMode::And)
 }
@@ -222,7 +233,7 @@ impl TwinWorld {
             colliders: ColliderSet::new(),
             impulse_joints: ImpulseJointSet::new(),
             multibody_joints: MultibodyJointSet::new(),
-            pipeline: PhysicsPipeline::new(),
+            pipeline: new_pipeline(),
             islands: IslandManager::new(),
             broad_phase: DefaultBroadPhase::default(),
             narrow_phase: NarrowPhase::new(),
@@ -278,6 +289,7 @@ impl TwinWorld {
             link_colliders: Vec::new(),
             tip_link: chain.tip_link.clone(),
             gains: robot.servo.gains(false),
+            joint_frames: Vec::new(),
         };
         let mut body = base;
         let mut world_from_body = robot.world_from_base;
@@ -352,6 +364,7 @@ impl TwinWorld {
                         })?;
                     arm.joints.push(handle);
                     arm.kinds.push(joint.kind);
+                    arm.joint_frames.push((body, child, axis_frame));
                     arm.bodies.push((child, segment.child_link.clone()));
                     body = child;
                     body_from_frame = NaPose::identity();
@@ -709,6 +722,34 @@ impl TwinWorld {
         self.steps += 1;
     }
 
+    /// Rapier's stage times of the last step (zero without the cargo feature `profile`).
+    pub fn stage_times(&self) -> super::profile::StageTimes {
+        #[cfg(feature = "profile")]
+        {
+            let c = &self.pipeline.counters;
+            super::profile::StageTimes {
+                broad_phase: c.cd.broad_phase_time.time() + c.cd.final_broad_phase_time.time(),
+                narrow_phase: c.cd.narrow_phase_time.time(),
+                islands: c.stages.island_construction_time.time(),
+                solver: c.stages.solver_time.time(),
+                update: c.stages.update_time.time(),
+            }
+        }
+        #[cfg(not(feature = "profile"))]
+        super::profile::StageTimes::default()
+    }
+
+    /// Bodies rapier simulates this step (the others sleep).
+    pub fn awake_bodies(&self) -> usize {
+        self.islands.num_active_bodies()
+    }
+
+    /// Sets the time step of the next steps, s (the solver's iterations per
+    /// step stay as the scene says).
+    pub fn set_dt_s(&mut self, dt_s: f64) {
+        self.params.dt = dt_s;
+    }
+
     /// The physics time step, s.
     pub fn dt_s(&self) -> f64 {
         self.params.dt
@@ -781,6 +822,40 @@ impl TwinWorld {
         let tip_body = self.arms[arm].tip_body;
         if let Some(body) = self.bodies.get_mut(tip_body) {
             body.wake_up(true);
+        }
+    }
+
+    /// Applies joint torques (N·m, or N for prismatic joints) to an arm as
+    /// equal and opposite body torques (forces at the joint origin) on each
+    /// joint's child and parent link, the way a torque-controlled drive acts;
+    /// `None` removes them. They stay until changed.
+    pub fn set_arm_joint_torques(&mut self, arm: usize, torques: Option<&[f64]>) {
+        let arm = &self.arms[arm];
+        for (body, _) in &arm.bodies {
+            if let Some(body) = self.bodies.get_mut(*body) {
+                body.reset_forces(false);
+                body.reset_torques(false);
+            }
+        }
+        let Some(torques) = torques else { return };
+        for ((kind, (parent, child, child_from_joint)), torque) in arm.kinds.iter().zip(&arm.joint_frames).zip(torques)
+        {
+            let Some(child_pose) = self.bodies.get(*child).map(|b| to_na(b.position())) else {
+                continue;
+            };
+            let joint = child_pose * child_from_joint;
+            let axis = joint.rotation * na::Vector3::x() * *torque;
+            let axis = Vector::new(axis.x, axis.y, axis.z);
+            let origin = joint.translation.vector;
+            let origin = Vector::new(origin.x, origin.y, origin.z);
+            for (handle, sign) in [(*child, 1.0), (*parent, -1.0)] {
+                if let Some(body) = self.bodies.get_mut(handle) {
+                    match kind {
+                        JointKind::Revolute => body.add_torque(axis * sign, true),
+                        JointKind::Prismatic => body.add_force_at_point(axis * sign, origin, true),
+                    }
+                }
+            }
         }
     }
 
@@ -881,6 +956,50 @@ impl TwinWorld {
             }
         }
         impulse.norm() / self.params.dt
+    }
+
+    /// The cup contacts on an arm's needle ball: (manifolds, solver contact points).
+    pub fn needle_contacts(&self, arm: usize) -> (usize, usize) {
+        let collider = self.arms[arm].tip_collider;
+        let mut manifolds = 0;
+        let mut points = 0;
+        for pair in self.narrow_phase.contact_pairs_with(collider) {
+            for manifold in pair.solver_manifolds() {
+                if !manifold.data.solver_contacts.is_empty() {
+                    manifolds += 1;
+                    points += manifold.data.solver_contacts.len();
+                }
+            }
+        }
+        (manifolds, points)
+    }
+
+    /// The smallest gap between any needle ball and any cup, m (0 when
+    /// touching): the twin steps finely near the cups and coarsely elsewhere.
+    pub fn needle_cup_clearance_m(&self) -> f64 {
+        let mut clearance = f64::INFINITY;
+        for arm in &self.arms {
+            let Some(ball) = self.colliders.get(arm.tip_collider) else {
+                continue;
+            };
+            for cup in self.stand.cups {
+                let Some(cup) = self.colliders.get(cup) else { continue };
+                // A bounding-sphere test first: the exact query only near a cup.
+                let centre_gap = (ball.position().translation - cup.position().translation).length();
+                let reach = ball.shape().compute_local_bounding_sphere().radius()
+                    + cup.shape().compute_local_bounding_sphere().radius()
+                    + cup.shape().compute_local_bounding_sphere().center().length();
+                if centre_gap - reach > clearance {
+                    continue;
+                }
+                let gap =
+                    rapier3d_f64::parry::query::distance(ball.position(), ball.shape(), cup.position(), cup.shape())
+                        .map(|d| d.distance)
+                        .unwrap_or(0.0);
+                clearance = clearance.min(gap);
+            }
+        }
+        clearance
     }
 
     /// The first arm link overlapping a cup or a stand part: (arm, link, part).
