@@ -9,7 +9,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use basecal::readings::Readings;
 use basecal::report;
 use basecal::robot::urdf::load_chain;
-use basecal::solve::{Method, SolveOptions, solve};
+use basecal::solve::kinematics::Calibration;
+use basecal::solve::{Method, SolveOptions, solve_calibrated};
 use basecal::study::overrides::{Override, Vary};
 use basecal::study::sweep::{Mode, Outputs, Shard, SweepSpec, merge_command, sweep_command};
 
@@ -39,6 +40,10 @@ enum Command {
         /// Assume a levelled stand (4 DOF) even where the contacts give 6.
         #[arg(long)]
         assume_levelled: bool,
+        /// Also fit each robot's kinematics (`ml` only): `offsets` (joint zero
+        /// offsets) or `offsets,lengths` (and joint origin translations).
+        #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
+        calibrate: Option<Calibration>,
     },
     /// Run a calibration episode of a scene in physics, then solve its readings.
     Run {
@@ -171,6 +176,8 @@ enum OutputFormat {
     Urdf,
     /// ROS 2 static_transform_publisher commands.
     Ros2,
+    /// With --calibrate: the UR arm's corrected kinematics in ur_description's default_kinematics.yaml layout.
+    UrCalibration,
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -181,15 +188,29 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             json,
             format,
             assume_levelled,
+            calibrate,
         } => {
+            if calibrate.is_some() && method != Method::Ml {
+                clap::Error::raw(
+                    clap::error::ErrorKind::ArgumentConflict,
+                    format!(
+                        "--calibrate fits kinematic parameters with --method ml only, not --method {}\n",
+                        method.name()
+                    ),
+                )
+                .exit();
+            }
             let readings = Readings::load(&file)?;
-            let solution = solve(&readings, method, &SolveOptions { assume_levelled })
+            let solution = solve_calibrated(&readings, method, &SolveOptions { assume_levelled }, calibrate)
                 .with_context(|| format!("{}", file.display()))?;
             let text = match (json, format) {
                 (true, _) => report::to_json(&solution) + "\n",
                 (false, OutputFormat::Text) => report::to_text(&solution),
                 (false, OutputFormat::Urdf) => report::to_urdf(&solution, &readings),
                 (false, OutputFormat::Ros2) => report::to_ros2(&solution, &readings),
+                (false, OutputFormat::UrCalibration) => report::to_ur_calibration(&solution, &readings)
+                    .map_err(anyhow::Error::msg)
+                    .with_context(|| format!("{}", file.display()))?,
             };
             emit(&text)?;
         }

@@ -275,7 +275,7 @@ pub fn readings_file(
         rod_contact("scara", placement.scara_rod[0], joints.r1.to_vec()),
         rod_contact("scara", placement.scara_rod[1], joints.r2.to_vec()),
     ];
-    let truth = BTreeMap::from([(
+    let truth = crate::readings::TruthEntry::from([(
         "arm6_from_scara".to_string(),
         PoseRecord {
             xyz_m: experiment.truth_xyz_m,

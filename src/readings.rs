@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::pose::{Pose, PoseRecord};
-use crate::robot::JointKind;
 use crate::robot::urdf::{RobotModel, load_chain};
+use crate::robot::{JointKind, KinematicCorrection};
 use crate::stand::{CupReading, StandGeometry, StandSigma};
 
 /// The `format` value of a readings file.
@@ -51,12 +51,128 @@ pub struct ReadingsFile {
     pub sigma: SigmaEntry,
     /// One entry per touch.
     pub contacts: Vec<ContactEntry>,
-    /// Optional truths, keyed `<reference>_from_<robot>`.
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
-    pub truth: BTreeMap<String, PoseRecord>,
+    /// Optional truths: poses keyed `<reference>_from_<robot>`, and the
+    /// as-built robots' kinematic errors under `kinematics`.
+    #[serde(default, skip_serializing_if = "TruthEntry::is_empty")]
+    pub truth: TruthEntry,
     /// Free-form metadata.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub meta: Option<serde_json::Value>,
+}
+
+/// The `truth` object of a readings file: the true `reference_from_robot`
+/// poses keyed `<reference>_from_<robot>`, and, under `kinematics`, each
+/// as-built robot's errors against its URDF (what `--calibrate` estimates).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TruthEntry {
+    /// `<reference>_from_<robot>` → the true pose.
+    pub poses: BTreeMap<String, PoseRecord>,
+    /// Robot name → its true kinematic errors (`truth.kinematics`).
+    pub kinematics: BTreeMap<String, KinematicsTruthEntry>,
+}
+
+/// `truth.kinematics.<robot>`: how the as-built robot differs from its URDF,
+/// per moving joint in URDF order from the base.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KinematicsTruthEntry {
+    /// Each joint's zero offset, added to its reading, rad (m for a prismatic joint).
+    pub joint_zero_error_rad: Vec<f64>,
+    /// Each joint's origin translation error, in its parent link's frame, m.
+    pub joint_origin_error_m: Vec<[f64; 3]>,
+}
+
+/// Largest magnitude of a kinematic truth value, rad or m.
+pub const MAX_KINEMATIC_ERROR: f64 = 0.1;
+
+impl KinematicsTruthEntry {
+    /// The entry of a correction of a chain with `dof` moving joints (missing values are 0).
+    pub fn from_correction(correction: &KinematicCorrection, dof: usize) -> Self {
+        KinematicsTruthEntry {
+            joint_zero_error_rad: (0..dof)
+                .map(|j| correction.zero.get(j).copied().unwrap_or(0.0))
+                .collect(),
+            joint_origin_error_m: (0..dof)
+                .map(|j| correction.origin_m.get(j).map_or([0.0; 3], |o| [o.x, o.y, o.z]))
+                .collect(),
+        }
+    }
+}
+
+impl TruthEntry {
+    /// Whether there is no truth at all (the field is then not written).
+    pub fn is_empty(&self) -> bool {
+        self.poses.is_empty() && self.kinematics.is_empty()
+    }
+}
+
+impl FromIterator<(String, PoseRecord)> for TruthEntry {
+    fn from_iter<I: IntoIterator<Item = (String, PoseRecord)>>(iter: I) -> Self {
+        TruthEntry {
+            poses: iter.into_iter().collect(),
+            kinematics: BTreeMap::new(),
+        }
+    }
+}
+
+impl<const N: usize> From<[(String, PoseRecord); N]> for TruthEntry {
+    fn from(poses: [(String, PoseRecord); N]) -> Self {
+        poses.into_iter().collect()
+    }
+}
+
+/// `truth["<reference>_from_<robot>"]`: a pose, as for the map it wraps (panics when absent).
+impl std::ops::Index<&str> for TruthEntry {
+    type Output = PoseRecord;
+
+    fn index(&self, key: &str) -> &PoseRecord {
+        &self.poses[key]
+    }
+}
+
+/// The key of `truth` that holds the kinematic errors.
+const KINEMATICS_KEY: &str = "kinematics";
+
+impl Serialize for TruthEntry {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap as _;
+        let extra = usize::from(!self.kinematics.is_empty());
+        let mut map = serializer.serialize_map(Some(self.poses.len() + extra))?;
+        for (key, pose) in &self.poses {
+            map.serialize_entry(key, pose)?;
+        }
+        if !self.kinematics.is_empty() {
+            map.serialize_entry(KINEMATICS_KEY, &self.kinematics)?;
+        }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for TruthEntry {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        struct TruthVisitor;
+        impl<'de> serde::de::Visitor<'de> for TruthVisitor {
+            type Value = TruthEntry;
+
+            fn expecting(&self, formatter: &mut std::fmt::Formatter) -> std::fmt::Result {
+                formatter.write_str("an object of `<reference>_from_<robot>` poses and an optional `kinematics`")
+            }
+
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> std::result::Result<Self::Value, A::Error> {
+                let mut truth = TruthEntry::default();
+                while let Some(key) = map.next_key::<String>()? {
+                    if key == KINEMATICS_KEY {
+                        truth.kinematics = map.next_value()?;
+                    } else {
+                        let pose = map.next_value()?;
+                        truth.poses.insert(key, pose);
+                    }
+                }
+                Ok(truth)
+            }
+        }
+        deserializer.deserialize_map(TruthVisitor)
+    }
 }
 
 /// A robot's nominal model in a readings file.
@@ -265,6 +381,8 @@ pub struct Readings {
     pub contacts: Vec<Contact>,
     /// Robot name → the true `reference_from_robot`, where the file gives it.
     pub truth: BTreeMap<String, Pose>,
+    /// Robot name → its true kinematic errors (`truth.kinematics`), where the file gives them.
+    pub kinematics_truth: BTreeMap<String, KinematicCorrection>,
 }
 
 impl Readings {
@@ -614,7 +732,7 @@ impl Validator<'_> {
         }
 
         let mut truth = BTreeMap::new();
-        for (key, record) in &file.truth {
+        for (key, record) in &file.truth.poses {
             let field = format!("truth.{key}");
             let robot = key
                 .strip_prefix(&format!("{}_from_", file.reference))
@@ -643,6 +761,13 @@ impl Validator<'_> {
             }
             truth.insert(robot.to_string(), record.to_pose());
         }
+        let mut kinematics_truth = BTreeMap::new();
+        for (robot, entry) in &file.truth.kinematics {
+            kinematics_truth.insert(
+                robot.clone(),
+                self.kinematics_truth(robot, entry, &robots, &robot_names)?,
+            );
+        }
 
         Ok(Readings {
             path: self.path.to_path_buf(),
@@ -652,6 +777,68 @@ impl Validator<'_> {
             sigma,
             contacts,
             truth,
+            kinematics_truth,
+        })
+    }
+
+    /// `truth.kinematics.<robot>`: a robot with a URDF, one finite value of
+    /// at most [`MAX_KINEMATIC_ERROR`] per moving joint.
+    fn kinematics_truth(
+        &self,
+        robot: &str,
+        entry: &KinematicsTruthEntry,
+        robots: &BTreeMap<String, Option<RobotModel>>,
+        robot_names: &dyn Fn() -> String,
+    ) -> Result<KinematicCorrection> {
+        let field = format!("truth.kinematics.{robot}");
+        let chain = match robots.get(robot) {
+            Some(Some(model)) => &model.chain,
+            Some(None) => return Err(self.err(&field, format!("robot '{robot}' has no urdf to compare with"))),
+            None => {
+                return Err(self.err(&field, format!("unknown robot '{robot}' (robots: {})", robot_names())));
+            }
+        };
+        let dof = chain.dof();
+        let check_count = |name: &str, count: usize| {
+            if count == dof {
+                Ok(())
+            } else {
+                Err(self.err(
+                    format!("{field}.{name}"),
+                    format!("{count} values, but the chain of '{robot}' has {dof} moving joints"),
+                ))
+            }
+        };
+        check_count("joint_zero_error_rad", entry.joint_zero_error_rad.len())?;
+        check_count("joint_origin_error_m", entry.joint_origin_error_m.len())?;
+        let check_value = |name: String, value: f64| {
+            self.finite(&name, value)?;
+            if value.abs() > MAX_KINEMATIC_ERROR {
+                return Err(self.err(
+                    name,
+                    format!(
+                        "{} is beyond ±{MAX_KINEMATIC_ERROR} (rad or m): is it in degrees or millimetres?",
+                        crate::error::show_number(value)
+                    ),
+                ));
+            }
+            Ok(())
+        };
+        for (i, value) in entry.joint_zero_error_rad.iter().enumerate() {
+            check_value(format!("{field}.joint_zero_error_rad[{i}]"), *value)?;
+        }
+        for (i, origin) in entry.joint_origin_error_m.iter().enumerate() {
+            for (axis, value) in origin.iter().enumerate() {
+                check_value(format!("{field}.joint_origin_error_m[{i}][{axis}]"), *value)?;
+            }
+        }
+        Ok(KinematicCorrection {
+            zero: entry.joint_zero_error_rad.clone(),
+            origin_m: entry
+                .joint_origin_error_m
+                .iter()
+                .map(|o| nalgebra::Vector3::from(*o))
+                .collect(),
         })
     }
 

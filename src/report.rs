@@ -10,9 +10,12 @@ use std::fmt::Write as _;
 use serde::Serialize;
 
 use crate::names::{shell_quote, text_escape, xml_attr_escape, xml_comment_escape};
+use crate::pose::Pose;
 use crate::pose::{PoseError, PoseOutput, rpy_from_rotation};
 use crate::readings::Readings;
+use crate::robot::KinematicCorrection;
 use crate::robot::{Chain, JointKind};
+use crate::solve::kinematics::{KinematicCalibration, KinematicError, ParameterEstimate};
 use crate::solve::{PoseStd, Solution, SuspectContact};
 
 /// The `format` value of a solution file.
@@ -38,6 +41,27 @@ pub struct SolutionFile {
     pub suspect_contacts: Vec<SuspectContact>,
     /// Assumptions and warnings in words.
     pub notes: Vec<String>,
+    /// Per calibrated robot (`--calibrate`); absent otherwise.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub kinematics: Vec<KinematicsRecord>,
+}
+
+/// One robot's kinematic calibration in a solution file.
+#[derive(Debug, Clone, Serialize)]
+pub struct KinematicsRecord {
+    /// The robot.
+    pub robot: String,
+    /// `offsets` or `offsets,lengths`.
+    pub mode: &'static str,
+    /// Every parameter of the mode, joint by joint from the base, zero first.
+    pub parameters: Vec<ParameterEstimate>,
+    /// Condition number of the scaled identification Jacobian.
+    pub condition_number: f64,
+    /// Borm–Menq observability index O1 of the scaled identification Jacobian.
+    pub observability_o1: f64,
+    /// Largest errors of the identified parameters against `truth.kinematics`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<KinematicError>,
 }
 
 /// One transform in a solution file.
@@ -80,6 +104,18 @@ pub fn solution_file(solution: &Solution) -> SolutionFile {
         chi2_per_dof: solution.chi2_per_dof,
         suspect_contacts: solution.suspects.clone(),
         notes: solution.notes.clone(),
+        kinematics: solution
+            .kinematics
+            .iter()
+            .map(|k| KinematicsRecord {
+                robot: k.robot.clone(),
+                mode: k.mode.name(),
+                parameters: k.parameters.clone(),
+                condition_number: k.condition_number,
+                observability_o1: k.observability_o1,
+                error: k.error,
+            })
+            .collect(),
     }
 }
 
@@ -131,10 +167,49 @@ pub fn to_text(solution: &Solution) -> String {
     if let Some(chi2) = solution.chi2_per_dof {
         let _ = writeln!(out, "χ²/dof {chi2:.3}");
     }
+    for calibration in &solution.kinematics {
+        kinematics_text(&mut out, calibration);
+    }
     for note in &solution.notes {
         let _ = writeln!(out, "note: {}", text_escape(note));
     }
     out
+}
+
+/// A robot's calibration as text: identified parameters with 1σ, then those held at 0 and why.
+fn kinematics_text(out: &mut String, calibration: &KinematicCalibration) {
+    let _ = writeln!(
+        out,
+        "\nkinematics of {} ({}): condition number {:.3e}, O1 {:.3e}",
+        text_escape(&calibration.robot),
+        calibration.mode.name(),
+        calibration.condition_number,
+        calibration.observability_o1
+    );
+    for p in calibration.parameters.iter().filter(|p| p.identified) {
+        let sigma = p.std.map_or("-".to_string(), |s| format!("{s:.2e}"));
+        let _ = writeln!(out, "  {:<32} {:>11.3e} ± {sigma}", text_escape(&p.name), p.value);
+    }
+    for p in calibration.parameters.iter().filter(|p| !p.identified) {
+        let _ = writeln!(
+            out,
+            "  {:<32} held at 0: {}",
+            text_escape(&p.name),
+            text_escape(p.reason.as_deref().unwrap_or("not identified"))
+        );
+    }
+    if let Some(error) = &calibration.error {
+        let mut parts = Vec::new();
+        if let Some(e) = error.zero_rad_max {
+            parts.push(format!("zero offsets {e:.3e} rad"));
+        }
+        if let Some(e) = error.origin_m_max {
+            parts.push(format!("origins {e:.3e} m"));
+        }
+        if !parts.is_empty() {
+            let _ = writeln!(out, "  largest error vs truth: {}", parts.join(", "));
+        }
+    }
 }
 
 /// A value with 9 decimals (nanometres, nanoradians), without a sign on zero.
@@ -195,6 +270,177 @@ pub fn to_urdf(solution: &Solution, readings: &Readings) -> String {
         );
         let _ = writeln!(out, "</joint>");
     }
+    for calibration in &solution.kinematics {
+        calibrated_joints_urdf(&mut out, solution, calibration, readings);
+    }
+    out
+}
+
+/// The `xyz` and `rpy` attributes of an origin, 9 decimals.
+fn origin_attributes(pose: &Pose) -> String {
+    let p = pose.translation.vector;
+    let rpy = rpy_from_rotation(&pose.rotation);
+    format!(
+        "xyz=\"{} {} {}\" rpy=\"{} {} {}\"",
+        fixed9(p.x),
+        fixed9(p.y),
+        fixed9(p.z),
+        fixed9(rpy[0]),
+        fixed9(rpy[1]),
+        fixed9(rpy[2])
+    )
+}
+
+/// The calibrated robot's moving joints as URDF `<joint>` elements: the
+/// corrected origin (translation correction added; the zero offset folded
+/// in as a turn about the joint axis, or a shift along it for a prismatic
+/// joint), with parent, child and axis as in the URDF. They replace the
+/// joints of the same name; limits and dynamics stay as in the robot's URDF.
+fn calibrated_joints_urdf(
+    out: &mut String,
+    solution: &Solution,
+    calibration: &KinematicCalibration,
+    readings: &Readings,
+) {
+    let Some(model) = readings.robots.get(&calibration.robot).and_then(Option::as_ref) else {
+        return;
+    };
+    let corrected = model.chain.corrected(&calibration.correction);
+    let _ = writeln!(
+        out,
+        "<!-- basecal {} --calibrate {} of {}: its moving joints with corrected origins (zero offsets folded into \
+         the origin, so the joint readings stay as the controller gives them); replace these joints' origins in {} \
+         and keep their limits -->",
+        solution.method.name(),
+        calibration.mode.name(),
+        xml_comment_escape(&calibration.robot),
+        xml_comment_escape(&model.urdf_path.display().to_string())
+    );
+    let mut parent = corrected.base_link.clone();
+    for segment in &corrected.segments {
+        if let Some(index) = segment.moving {
+            let joint = &corrected.joints[index];
+            let kind = match joint.kind {
+                JointKind::Revolute if joint.lower.is_infinite() || joint.upper.is_infinite() => "continuous",
+                JointKind::Revolute => "revolute",
+                JointKind::Prismatic => "prismatic",
+            };
+            let axis = joint.axis.into_inner();
+            let _ = writeln!(
+                out,
+                "<joint name=\"{}\" type=\"{kind}\">",
+                xml_attr_escape(&segment.joint_name)
+            );
+            let _ = writeln!(out, "  <origin {}/>", origin_attributes(&segment.parent_from_joint));
+            let _ = writeln!(out, "  <parent link=\"{}\"/>", xml_attr_escape(&parent));
+            let _ = writeln!(out, "  <child link=\"{}\"/>", xml_attr_escape(&segment.child_link));
+            let _ = writeln!(
+                out,
+                "  <axis xyz=\"{} {} {}\"/>",
+                fixed9(axis.x),
+                fixed9(axis.y),
+                fixed9(axis.z)
+            );
+            let _ = writeln!(out, "</joint>");
+        }
+        parent = segment.child_link.clone();
+    }
+}
+
+/// The URDF joints of a Universal Robots arm, in the order of ur_description's
+/// `default_kinematics.yaml` entries.
+pub const UR_JOINTS: [(&str, &str); 6] = [
+    ("shoulder_pan_joint", "shoulder"),
+    ("shoulder_lift_joint", "upper_arm"),
+    ("elbow_joint", "forearm"),
+    ("wrist_1_joint", "wrist_1"),
+    ("wrist_2_joint", "wrist_2"),
+    ("wrist_3_joint", "wrist_3"),
+];
+
+/// The corrected kinematics of the calibrated UR arm in the layout of
+/// ur_description's `config/<model>/default_kinematics.yaml`: under
+/// `kinematics:`, per joint its origin `x y z roll pitch yaw` (the URDF
+/// joint origin, zero offset folded in as a turn about the joint's z axis),
+/// then a `hash:` that is basecal's, not the controller's. An error when no
+/// calibrated robot's chain has the six UR joints, or when several do.
+pub fn to_ur_calibration(solution: &Solution, readings: &Readings) -> Result<String, String> {
+    if solution.kinematics.is_empty() {
+        return Err("--format ur-calibration needs --calibrate (offsets or offsets,lengths)".to_string());
+    }
+    let mut arms = Vec::new();
+    let mut others = Vec::new();
+    for calibration in &solution.kinematics {
+        let Some(model) = readings.robots.get(&calibration.robot).and_then(Option::as_ref) else {
+            continue;
+        };
+        let names: Vec<&str> = model.chain.joints.iter().map(|j| j.name.as_str()).collect();
+        if names == UR_JOINTS.map(|(joint, _)| joint) {
+            arms.push((calibration, model));
+        } else {
+            others.push(format!(
+                "'{}' ({})",
+                text_escape(&calibration.robot),
+                text_escape(&names.join(", "))
+            ));
+        }
+    }
+    let (calibration, model) = match arms.as_slice() {
+        [one] => *one,
+        [] => {
+            return Err(format!(
+                "--format ur-calibration needs a calibrated Universal Robots arm (moving joints {}), but the calibrated \
+                 robots are {}",
+                UR_JOINTS.map(|(joint, _)| joint).join(", "),
+                others.join(", ")
+            ));
+        }
+        several => {
+            return Err(format!(
+                "--format ur-calibration writes one arm's file, but {} are calibrated UR arms: solve readings of one at a time",
+                several
+                    .iter()
+                    .map(|(c, _)| format!("'{}'", text_escape(&c.robot)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+    };
+    Ok(ur_calibration_yaml(
+        &calibration.robot,
+        &model.chain,
+        &calibration.correction,
+    ))
+}
+
+/// The `default_kinematics.yaml` text of a UR chain under a correction.
+pub fn ur_calibration_yaml(robot: &str, chain: &Chain, correction: &KinematicCorrection) -> String {
+    let corrected = chain.corrected(correction);
+    let mut body = String::new();
+    let _ = writeln!(body, "kinematics:");
+    let moving = corrected.segments.iter().filter(|s| s.moving.is_some());
+    for (segment, (_, entry)) in moving.zip(UR_JOINTS) {
+        let p = segment.parent_from_joint.translation.vector;
+        let rpy = rpy_from_rotation(&segment.parent_from_joint.rotation);
+        let _ = writeln!(body, "  {entry}:");
+        for (key, value) in ["x", "y", "z", "roll", "pitch", "yaw"]
+            .iter()
+            .zip([p.x, p.y, p.z, rpy[0], rpy[1], rpy[2]])
+        {
+            let _ = writeln!(body, "    {key}: {value}");
+        }
+    }
+    // FNV-1a of the entries: changes with them, and is not the controller's checksum.
+    let hash = body.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    let mut out = format!(
+        "# {}'s kinematics as calibrated by basecal (joint origins of its URDF, zero offsets folded in).\n\
+         # The hash below is basecal's: the UR driver will report that it does not match the robot's calibration.\n",
+        text_escape(robot)
+    );
+    out.push_str(&body);
+    let _ = writeln!(out, "  hash: basecal_{hash:016x}");
     out
 }
 

@@ -10,7 +10,7 @@ use serde::Deserialize;
 use crate::error::{Error, Result, show_number};
 use crate::pose::{Pose, pose_from_xyz_rpy};
 use crate::robot::urdf::{RobotModel, load_chain};
-use crate::robot::{Chain, JointKind};
+use crate::robot::{Chain, KinematicCorrection};
 use crate::stand::{CupReading, StandGeometry};
 
 /// A pose in a scene file: translation and RPY in radians or degrees (one of them).
@@ -473,6 +473,8 @@ pub struct SceneRobot {
     pub nominal: RobotModel,
     /// The as-built chain (what the physics builds).
     pub as_built: Chain,
+    /// How the as-built chain differs from the nominal one (`as_built = nominal.corrected(..)`).
+    pub as_built_correction: KinematicCorrection,
     /// True pose of the base.
     pub world_from_base: Pose,
     /// Home joint values.
@@ -682,32 +684,24 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<SceneFile> {
     })
 }
 
-fn adjust_chain(chain: &Chain, as_built: &AsBuiltFile) -> Chain {
-    let mut adjusted = chain.clone();
-    for segment in &mut adjusted.segments {
+/// The as-built errors of a robot as a correction of its nominal chain:
+/// `link_length_error_m[j]` moves joint `j`'s origin along its offset from
+/// the parent joint (parent link frame), `joint_zero_error[j]` adds to its reading.
+fn as_built_correction(chain: &Chain, as_built: &AsBuiltFile) -> KinematicCorrection {
+    let mut correction = KinematicCorrection::zeros(chain.dof());
+    for segment in &chain.segments {
         let Some(index) = segment.moving else { continue };
-        let joint = &chain.joints[index];
         if let Some(error) = as_built.link_length_error_m.get(index) {
             let offset = segment.parent_from_joint.translation.vector;
             if let Some(direction) = offset.try_normalize(1e-12) {
-                segment.parent_from_joint.translation.vector += direction * *error;
+                correction.origin_m[index] = direction * *error;
             }
         }
         if let Some(zero) = as_built.joint_zero_error.get(index) {
-            let motion = match joint.kind {
-                JointKind::Revolute => Pose::from_parts(
-                    nalgebra::Translation3::identity(),
-                    nalgebra::UnitQuaternion::from_axis_angle(&joint.axis, *zero),
-                ),
-                JointKind::Prismatic => Pose::from_parts(
-                    nalgebra::Translation3::from(joint.axis.into_inner() * *zero),
-                    nalgebra::UnitQuaternion::identity(),
-                ),
-            };
-            segment.parent_from_joint *= motion;
+            correction.zero[index] = *zero;
         }
     }
-    adjusted
+    correction
 }
 
 /// Validates a parsed scene (URDF paths resolve against the scene's folder).
@@ -937,12 +931,14 @@ fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> R
     if let Some(damping) = press.axial_damping_n_s_per_m {
         at.positive_up_to(&key("press.axial_damping_n_s_per_m"), damping, 1e6, " N·s/m")?;
     }
-    let as_built = adjust_chain(&nominal.chain, &robot.as_built);
+    let as_built_correction = as_built_correction(&nominal.chain, &robot.as_built);
+    let as_built = nominal.chain.corrected(&as_built_correction);
     Ok(SceneRobot {
         name: robot.name.clone(),
         world_from_base: at.pose(&key("world_from_base"), &robot.world_from_base)?,
         nominal,
         as_built,
+        as_built_correction,
         home_joints,
         servo: robot.servo,
         press: robot.press,

@@ -62,6 +62,46 @@ pub struct Chain {
     pub joints: Vec<ChainJoint>,
 }
 
+/// Corrections to a chain's nominal kinematics, per moving joint in chain
+/// order (a missing entry is 0): what `--calibrate` estimates and what a
+/// scene's as-built robot differs by.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct KinematicCorrection {
+    /// Added to each joint reading (the joint's zero offset), rad (m for a prismatic joint).
+    pub zero: Vec<f64>,
+    /// Added to the translation of each moving joint's origin, in its parent link's frame, m.
+    pub origin_m: Vec<Vector3<f64>>,
+}
+
+impl KinematicCorrection {
+    /// No correction for a chain of `dof` moving joints.
+    pub fn zeros(dof: usize) -> Self {
+        KinematicCorrection {
+            zero: vec![0.0; dof],
+            origin_m: vec![Vector3::zeros(); dof],
+        }
+    }
+
+    fn zero_of(&self, joint: usize) -> f64 {
+        self.zero.get(joint).copied().unwrap_or(0.0)
+    }
+
+    fn origin_of(&self, joint: usize) -> Vector3<f64> {
+        self.origin_m.get(joint).copied().unwrap_or_else(Vector3::zeros)
+    }
+}
+
+/// The tip of a corrected chain and its derivatives ([`Chain::tip_parameter_jacobian`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TipParameterJacobian {
+    /// The tip in the base frame, m.
+    pub tip_m: Vector3<f64>,
+    /// `∂tip/∂q` (= `∂tip/∂zero`), 3×dof, base frame.
+    pub joints: Matrix3xX<f64>,
+    /// Per moving joint: `∂tip/∂origin` = the rotation `base_from_parent_link` of its parent link.
+    pub base_from_parent: Vec<nalgebra::Matrix3<f64>>,
+}
+
 /// A link's centre of mass (link frame, m) and mass (kg), by link name.
 pub type LinkMass<'a> = dyn Fn(&str) -> Option<(Vector3<f64>, f64)> + 'a;
 
@@ -171,6 +211,59 @@ impl Chain {
             jacobian.fixed_view_mut::<3, 1>(3, column).copy_from(&angular);
         }
         Ok((base_from_link, jacobian))
+    }
+
+    /// The chain with a correction applied: each moving joint's origin
+    /// translated by `origin_m` (parent link frame), then turned (or, for a
+    /// prismatic joint, shifted) by its zero offset about its axis, so that
+    /// `corrected.forward(q)` is the tip at readings `q + zero`.
+    pub fn corrected(&self, correction: &KinematicCorrection) -> Chain {
+        let mut corrected = self.clone();
+        for segment in &mut corrected.segments {
+            let Some(index) = segment.moving else { continue };
+            segment.parent_from_joint.translation.vector += correction.origin_of(index);
+            segment.parent_from_joint *= Self::joint_motion(&self.joints[index], correction.zero_of(index));
+        }
+        corrected
+    }
+
+    /// The tip of the chain under `correction` at joint readings `q`, with its
+    /// derivatives by the joints (equal to those by the zero offsets) and by
+    /// each moving joint's origin translation.
+    pub fn tip_parameter_jacobian(&self, q: &[f64], correction: &KinematicCorrection) -> Result<TipParameterJacobian> {
+        self.check_len(q)?;
+        let mut base_from_link = Pose::identity();
+        let mut axes = Vec::with_capacity(self.dof());
+        let mut base_from_parent = Vec::with_capacity(self.dof());
+        for segment in &self.segments {
+            match segment.moving {
+                Some(index) => {
+                    base_from_parent.push(base_from_link.rotation.to_rotation_matrix().into_inner());
+                    let mut origin = segment.parent_from_joint;
+                    origin.translation.vector += correction.origin_of(index);
+                    base_from_link *= origin;
+                    let joint = &self.joints[index];
+                    let axis_base = base_from_link.rotation * joint.axis.into_inner();
+                    axes.push((joint.kind, axis_base, base_from_link.translation.vector));
+                    base_from_link *= Self::joint_motion(joint, q[index] + correction.zero_of(index));
+                }
+                None => base_from_link *= segment.parent_from_joint,
+            }
+        }
+        let tip_m = base_from_link.translation.vector;
+        let mut joints = Matrix3xX::zeros(self.dof());
+        for (column, (kind, axis, origin)) in axes.iter().enumerate() {
+            let linear = match kind {
+                JointKind::Revolute => axis.cross(&(tip_m - origin)),
+                JointKind::Prismatic => *axis,
+            };
+            joints.set_column(column, &linear);
+        }
+        Ok(TipParameterJacobian {
+            tip_m,
+            joints,
+            base_from_parent,
+        })
     }
 
     /// The tip position (base frame) and its 3×n position Jacobian.
@@ -398,6 +491,45 @@ mod tests {
                 "joint {j}: {} vs {numeric}",
                 torques[j]
             );
+        }
+    }
+
+    #[test]
+    fn tip_parameter_jacobian_matches_finite_differences() {
+        let chain = planar_arm();
+        let q = [0.4, -0.9, 0.07];
+        let correction = KinematicCorrection {
+            zero: vec![1e-3, -2e-3, 5e-4],
+            origin_m: vec![
+                Vector3::new(1e-3, -1e-3, 2e-3),
+                Vector3::new(-2e-3, 1e-3, 0.0),
+                Vector3::new(0.0, 3e-3, -1e-3),
+            ],
+        };
+        let analytic = chain.tip_parameter_jacobian(&q, &correction).unwrap();
+        let corrected_tip = chain.corrected(&correction).forward(&q).unwrap().translation.vector;
+        assert!((corrected_tip - analytic.tip_m).norm() < 1e-14);
+        let tip = |c: &KinematicCorrection| chain.tip_parameter_jacobian(&q, c).unwrap().tip_m;
+        let h = 1e-7;
+        for joint in 0..3 {
+            let mut plus = correction.clone();
+            let mut minus = correction.clone();
+            plus.zero[joint] += h;
+            minus.zero[joint] -= h;
+            let numeric = (tip(&plus) - tip(&minus)) / (2.0 * h);
+            assert!(
+                (numeric - analytic.joints.column(joint)).norm() < 1e-8,
+                "zero of joint {joint}"
+            );
+            for axis in 0..3 {
+                let mut plus = correction.clone();
+                let mut minus = correction.clone();
+                plus.origin_m[joint][axis] += h;
+                minus.origin_m[joint][axis] -= h;
+                let numeric = (tip(&plus) - tip(&minus)) / (2.0 * h);
+                let column = analytic.base_from_parent[joint].column(axis).into_owned();
+                assert!((numeric - column).norm() < 1e-8, "origin {axis} of joint {joint}");
+            }
         }
     }
 

@@ -12,6 +12,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+use super::kinematics::{Calibration, has_joint_readings};
 use super::{
     Dof, Method, Observation, PoseStd, Solution, SolveOptions, TransformEstimate, levelled_note, observations,
     parameter_jacobian, perturb, residual, rigid,
@@ -204,12 +205,40 @@ pub fn composed_std(reference: &RobotFit, robot: &RobotFit) -> PoseStd {
 
 /// `ml` on a readings file.
 pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
+    solve_with(readings, options, None)
+}
+
+/// `ml` on a readings file, with `calibration` also each robot's kinematic
+/// parameters (robots whose contacts give joint readings; [`super::kinematics`]).
+pub fn solve_with(readings: &Readings, options: &SolveOptions, calibration: Option<Calibration>) -> Result<Solution> {
     let mut notes = Vec::new();
     let mut fits = Vec::new();
     let mut fit_observations = Vec::new();
+    let mut kinematics = Vec::new();
+    if calibration.is_some() && !readings.robots.keys().any(|robot| has_joint_readings(readings, robot)) {
+        return Err(Error::invalid(
+            &readings.path,
+            "contacts",
+            "--calibrate needs joint readings, but every contact gives tip_m",
+        ));
+    }
     for robot in readings.robots.keys() {
-        let obs = observations(readings, robot)?;
-        let fit = fit_robot(robot, &obs, options)?;
+        let mut obs = observations(readings, robot)?;
+        let fit = match calibration {
+            Some(mode) if has_joint_readings(readings, robot) => {
+                let (fit, calibrated, corrected) = super::kinematics::fit_robot(readings, robot, &obs, options, mode)?;
+                kinematics.push(calibrated);
+                obs = corrected;
+                fit
+            }
+            Some(_) => {
+                notes.push(format!(
+                    "{robot}'s contacts give tip_m, not joint readings: its kinematics are not calibrated"
+                ));
+                fit_robot(robot, &obs, options)?
+            }
+            None => fit_robot(robot, &obs, options)?,
+        };
         if fit.dof == Dof::Levelled4 {
             notes.push(levelled_note(robot, obs.len(), options.assume_levelled));
         }
@@ -262,6 +291,7 @@ pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
         chi2_per_dof: (residual_dof > 0).then(|| chi2 / residual_dof as f64),
         suspects,
         notes,
+        kinematics,
     })
 }
 

@@ -7,6 +7,7 @@
 //! and compose `reference_from_robot = reference_from_stand ·
 //! inverse(robot_from_stand)`; `paper` runs the seed's projection method.
 
+pub mod kinematics;
 pub mod ml;
 pub mod paper;
 pub mod rigid;
@@ -190,14 +191,33 @@ pub struct Solution {
     pub suspects: Vec<SuspectContact>,
     /// What the method assumed or could not observe, in words.
     pub notes: Vec<String>,
+    /// Per calibrated robot (`ml` with `--calibrate`), in name order; empty otherwise.
+    pub kinematics: Vec<kinematics::KinematicCalibration>,
 }
 
 /// Solves the readings with one method.
 pub fn solve(readings: &Readings, method: Method, options: &SolveOptions) -> Result<Solution> {
+    solve_calibrated(readings, method, options, None)
+}
+
+/// [`solve`], with `calibration` also each robot's kinematic parameters
+/// (`ml` only: another method with a calibration is an error).
+pub fn solve_calibrated(
+    readings: &Readings,
+    method: Method,
+    options: &SolveOptions,
+    calibration: Option<kinematics::Calibration>,
+) -> Result<Solution> {
+    if calibration.is_some() && method != Method::Ml {
+        return Err(Error::NotApplicable {
+            method: method.name().to_string(),
+            message: "--calibrate needs --method ml (the only method that fits kinematic parameters)".to_string(),
+        });
+    }
     let mut solution = match method {
         Method::Paper => paper::solve(readings)?,
         Method::Rigid => rigid::solve(readings, options)?,
-        Method::Ml => ml::solve(readings, options)?,
+        Method::Ml => ml::solve_with(readings, options, calibration)?,
     };
     for estimate in &solution.transforms {
         let pose = &estimate.reference_from_robot;

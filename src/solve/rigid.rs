@@ -119,5 +119,6 @@ pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
         chi2_per_dof: (residual_dof > 0).then(|| chi2 / residual_dof as f64),
         suspects,
         notes,
+        kinematics: Vec::new(),
     })
 }

@@ -134,6 +134,11 @@ impl FastModel {
             sigma: fast_sigma(scene),
             contacts: Vec::new(),
             truth: truths(scene),
+            kinematics_truth: scene
+                .robots
+                .iter()
+                .map(|r| (r.name.clone(), r.as_built_correction.clone()))
+                .collect(),
         };
         Ok(FastModel {
             contacts,

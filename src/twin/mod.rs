@@ -34,7 +34,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
 use crate::pose::{Pose, PoseRecord};
-use crate::readings::{READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma, SigmaEntry};
+use crate::readings::{KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma, SigmaEntry, TruthEntry};
 use crate::robot::IkOptions;
 use crate::scene::{PressMode, Scene};
 use crate::stand::CupReading;
@@ -919,7 +919,7 @@ fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> Resul
             entry
         })
         .collect();
-    let truth = scene
+    let mut truth: TruthEntry = scene
         .robots
         .iter()
         .enumerate()
@@ -930,6 +930,14 @@ fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> Resul
                 format!("{}_from_{}", reference.name, robot.name),
                 PoseRecord::from_pose(&pose),
             )
+        })
+        .collect();
+    truth.kinematics = scene
+        .robots
+        .iter()
+        .map(|robot| {
+            let entry = KinematicsTruthEntry::from_correction(&robot.as_built_correction, robot.nominal.chain.dof());
+            (robot.name.clone(), entry)
         })
         .collect();
     let sigma: SigmaEntry = solver_sigma(scene).to_entry();

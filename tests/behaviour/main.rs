@@ -17,6 +17,7 @@ mod fk_cli;
 mod formats_contract;
 mod fuzz_inputs;
 mod hostile_input;
+mod kinematic_calibration;
 mod kinematics;
 mod ml_uncertainty;
 mod names_and_escaping;

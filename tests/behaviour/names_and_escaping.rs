@@ -41,6 +41,7 @@ fn solution() -> Solution {
         chi2_per_dof: None,
         suspects: Vec::new(),
         notes: vec![format!("robot '{}' levelled\nnote: forged", HOSTILE[2])],
+        kinematics: Vec::new(),
     }
 }
 
@@ -60,6 +61,7 @@ fn readings() -> Readings {
         sigma: Sigma::default(),
         contacts: Vec::new(),
         truth: BTreeMap::new(),
+        kinematics_truth: BTreeMap::new(),
     }
 }
 
