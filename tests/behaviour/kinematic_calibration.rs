@@ -20,7 +20,7 @@ use basecal::stand::{CupReading, StandGeometry};
 use basecal::synthetic::{SyntheticRobot, SyntheticSetup};
 use rand_chacha::ChaCha8Rng;
 
-use crate::common::{rng, robot_urdf, uniform};
+use crate::common::{basecal, rng, robot_urdf, uniform};
 
 /// A robot of a synthetic calibration: its model, a start configuration the
 /// contacts are spread around, where on the rail it touches and how long a rod.
@@ -76,6 +76,18 @@ fn readings(
     seed: u64,
     noise: Option<(&Sigma, &mut ChaCha8Rng)>,
 ) -> Readings {
+    let file = readings_file(arms, errors, contacts, seed, noise);
+    Readings::from_file(&file, Path::new("synthetic.json"), Path::new("/")).unwrap()
+}
+
+/// The file of [`readings`] (URDF paths absolute).
+fn readings_file(
+    arms: [&Arm; 2],
+    errors: &[KinematicCorrection; 2],
+    contacts: usize,
+    seed: u64,
+    noise: Option<(&Sigma, &mut ChaCha8Rng)>,
+) -> ReadingsFile {
     let mut rng = rng(seed);
     let stand = StandGeometry {
         slide_cup_m: [0.03, -0.02, 0.01],
@@ -175,7 +187,7 @@ fn readings(
             .kinematics
             .insert(arm.name.to_string(), KinematicsTruthEntry::from_correction(error, dof));
     }
-    Readings::from_file(&file, Path::new("synthetic.json"), Path::new("/")).unwrap()
+    file
 }
 
 fn nominal_chain(arm: &Arm) -> Chain {
@@ -283,6 +295,26 @@ fn noise_free_case(arms: [&Arm; 2], mode: Calibration, seed: u64) -> [KinematicC
     [0, 1].map(|i| calibration_of(&solution, arms[i].name).clone())
 }
 
+/// The parameters each robot's contacts cannot identify, and why, in `offsets` mode.
+fn expected_offsets_unidentified(robot: &str) -> BTreeMap<String, String> {
+    let entries: &[(&str, &str)] = match robot {
+        "ur5e" => &[
+            ("shoulder_pan_joint.zero_rad", "not separable from the base yaw"),
+            ("wrist_3_joint.zero_rad", "not observable from these contacts"),
+        ],
+        "arm6" => &[
+            ("joint_1.zero_rad", "not separable from the base yaw"),
+            ("joint_6.zero_rad", "not observable from these contacts"),
+        ],
+        _ => &[
+            ("joint_1.zero_rad", "not separable from the base yaw"),
+            ("joint_3.zero_m", "not separable from the base z"),
+            ("joint_4.zero_rad", "not observable from these contacts"),
+        ],
+    };
+    entries.iter().map(|(n, r)| (n.to_string(), r.to_string())).collect()
+}
+
 #[test]
 fn noise_free_readings_recover_every_identified_parameter_and_the_base() {
     for mode in [Calibration::Offsets, Calibration::OffsetsAndLengths] {
@@ -290,6 +322,25 @@ fn noise_free_readings_recover_every_identified_parameter_and_the_base() {
             for seed in seeds {
                 let calibrations = noise_free_case(pair, mode, seed);
                 for c in &calibrations {
+                    let found = unidentified(c);
+                    let expected = expected_offsets_unidentified(&c.robot);
+                    if mode == Calibration::Offsets {
+                        assert_eq!(found, expected, "{}", c.robot);
+                    } else {
+                        // The offsets' reasons stand; the first joint's origin is the base's translation.
+                        for (name, reason) in &expected {
+                            assert_eq!(found.get(name), Some(reason), "{}: {name}", c.robot);
+                        }
+                        let first = &c.parameters[0].name.split('.').next().unwrap().to_string();
+                        for axis in ["x", "y", "z"] {
+                            assert_eq!(
+                                found.get(&format!("{first}.origin_{axis}_m")).map(String::as_str),
+                                Some(format!("not separable from the base {axis}").as_str()),
+                                "{}",
+                                c.robot
+                            );
+                        }
+                    }
                     eprintln!(
                         "{} {}: seed {seed}, condition {:.3e}, O1 {:.3e}, errors {:?}, unidentified {:?}",
                         c.robot,
@@ -303,4 +354,294 @@ fn noise_free_readings_recover_every_identified_parameter_and_the_base() {
             }
         }
     }
+}
+
+/// Seeded Monte Carlo with every sensor's noise: the identified parameters'
+/// errors in units of their stated σ have an RMS near 1.
+#[test]
+fn the_stated_sigma_of_the_identified_parameters_matches_their_scatter() {
+    let arms = [&UR5E, &SCARA];
+    let chains = [nominal_chain(arms[0]), nominal_chain(arms[1])];
+    let sigma = Sigma::default();
+    for (mode, seed) in [(Calibration::Offsets, 11), (Calibration::OffsetsAndLengths, 12)] {
+        let none = [
+            KinematicCorrection::zeros(chains[0].dof()),
+            KinematicCorrection::zeros(chains[1].dof()),
+        ];
+        let probe = calibrate(&readings(arms, &none, 24, seed, None), mode);
+        let mut draw = rng(seed ^ 0x5eed);
+        let errors = [0, 1].map(|i| {
+            let names = identified_names(calibration_of(&probe, arms[i].name));
+            errors_on(&chains[i], mode, &names, &mut draw)
+        });
+        let mut noise = rng(seed + 1000);
+        let (mut sum, mut count) = (0.0, 0usize);
+        let trials = 60;
+        for _ in 0..trials {
+            let readings = readings(arms, &errors, 24, seed, Some((&sigma, &mut noise)));
+            let solution = calibrate(&readings, mode);
+            for (i, arm) in arms.iter().enumerate() {
+                let calibration = calibration_of(&solution, arm.name);
+                for (parameter, estimate) in parameters(&chains[i], mode).iter().zip(&calibration.parameters) {
+                    if let Some(std) = estimate.std {
+                        let z = (estimate.value - parameter.value_in(&errors[i])) / std;
+                        sum += z * z;
+                        count += 1;
+                    }
+                }
+            }
+        }
+        let rms = (sum / count as f64).sqrt();
+        eprintln!(
+            "{}: RMS(error/σ) = {rms:.3} over {count} estimates ({trials} trials)",
+            mode.name()
+        );
+        assert!((0.8..=1.25).contains(&rms), "{}: RMS(error/σ) = {rms}", mode.name());
+    }
+}
+
+/// Writes a readings file into `dir` and returns its path as text.
+fn write_file(dir: &Path, name: &str, file: &ReadingsFile) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_string_pretty(file).unwrap()).unwrap();
+    path.display().to_string()
+}
+
+/// The one stderr line of a failed run.
+fn refused(output: &std::process::Output) -> String {
+    assert!(
+        !output.status.success(),
+        "expected a refusal: {}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr).to_string();
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    stderr
+}
+
+fn no_errors(arms: [&Arm; 2]) -> [KinematicCorrection; 2] {
+    [0, 1].map(|i| KinematicCorrection::zeros(nominal_chain(arms[i]).dof()))
+}
+
+#[test]
+fn too_few_contacts_for_the_parameters_are_refused_naming_the_robot_and_counts() {
+    let output = basecal(&["solve", "scenes/readings/paper-exp1.json", "--calibrate", "offsets"]);
+    let line = refused(&output);
+    assert!(
+        line.contains("robot 'arm6': --calibrate offsets: 2 contacts give 6 residuals, fewer than the 10 parameters")
+            && line.contains("touch at least 4 points"),
+        "{line}"
+    );
+    let readings = readings([&UR5E, &SCARA], &no_errors([&UR5E, &SCARA]), 6, 3, None);
+    let error = solve_calibrated(
+        &readings,
+        Method::Ml,
+        &SolveOptions::default(),
+        Some(Calibration::OffsetsAndLengths),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        error.contains("robot 'scara': --calibrate offsets,lengths: 6 contacts give 18 residuals, fewer than the 22"),
+        "{error}"
+    );
+}
+
+#[test]
+fn calibrate_needs_joint_readings_and_the_ml_method() {
+    let dir = tempfile::tempdir().unwrap();
+    // Tip readings only: nothing to calibrate.
+    let mut file = readings_file([&UR5E, &SCARA], &no_errors([&UR5E, &SCARA]), 8, 5, None);
+    for contact in &mut file.contacts {
+        let robot = if contact.robot == "ur5e" { &UR5E } else { &SCARA };
+        let chain = nominal_chain(robot);
+        let tip = chain
+            .forward(contact.joints.as_ref().unwrap())
+            .unwrap()
+            .translation
+            .vector;
+        contact.joints = None;
+        contact.tip_m = Some(tip.into());
+    }
+    file.truth.kinematics.clear();
+    let path = write_file(dir.path(), "tips.json", &file);
+    let line = refused(&basecal(&["solve", &path, "--calibrate", "offsets"]));
+    assert!(
+        line.contains("tips.json: contacts: --calibrate needs joint readings, but every contact gives tip_m"),
+        "{line}"
+    );
+    let line = refused(&basecal(&[
+        "solve",
+        &path,
+        "--method",
+        "rigid",
+        "--calibrate",
+        "offsets",
+    ]));
+    assert!(
+        line.contains("--calibrate fits kinematic parameters with --method ml only, not --method rigid"),
+        "{line}"
+    );
+    let usage = basecal(&["solve", &path, "--calibrate", "lengths"]);
+    assert_eq!(usage.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&usage.stderr);
+    assert!(
+        stderr.contains("give 'offsets' (joint zero offsets) or 'offsets,lengths'"),
+        "{stderr}"
+    );
+}
+
+/// A change to a readings file's JSON.
+type Edit = fn(&mut serde_json::Value);
+
+#[test]
+fn bad_truth_kinematics_are_refused_naming_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = readings_file([&UR5E, &SCARA], &no_errors([&UR5E, &SCARA]), 8, 6, None);
+    let cases: [(&str, Edit, &str); 4] = [
+        (
+            "short.json",
+            |v| v["truth"]["kinematics"]["ur5e"]["joint_zero_error_rad"] = serde_json::json!([0, 0]),
+            "short.json: truth.kinematics.ur5e.joint_zero_error_rad: 2 values, but the chain of 'ur5e' has 6 moving joints",
+        ),
+        (
+            "degrees.json",
+            |v| v["truth"]["kinematics"]["scara"]["joint_origin_error_m"][1][0] = serde_json::json!(0.5),
+            "degrees.json: truth.kinematics.scara.joint_origin_error_m[1][0]: 0.5 is beyond ±0.1 (rad or m)",
+        ),
+        (
+            "unknown.json",
+            |v| {
+                let entry = v["truth"]["kinematics"]["ur5e"].clone();
+                v["truth"]["kinematics"]["kuka"] = entry;
+            },
+            "unknown.json: truth.kinematics.kuka: unknown robot 'kuka' (robots: scara, ur5e)",
+        ),
+        (
+            "typo.json",
+            |v| v["truth"]["kinematics"]["ur5e"]["joint_zero_errors"] = serde_json::json!([]),
+            "unknown field `joint_zero_errors`",
+        ),
+    ];
+    for (name, edit, expected) in cases {
+        let mut value = serde_json::to_value(&good).unwrap();
+        edit(&mut value);
+        let path = dir.path().join(name);
+        std::fs::write(&path, serde_json::to_string_pretty(&value).unwrap()).unwrap();
+        let line = refused(&basecal(&["solve", path.to_str().unwrap()]));
+        assert!(line.contains(expected), "{line}");
+    }
+}
+
+#[test]
+fn without_calibrate_the_solution_has_no_kinematics_and_truth_kinematics_round_trip() {
+    let arms = [&UR5E, &SCARA];
+    let file = readings_file(arms, &no_errors(arms), 8, 7, None);
+    let text = serde_json::to_string(&file).unwrap();
+    let back: ReadingsFile = basecal::readings::parse_readings(&text, Path::new("x.json")).unwrap();
+    assert_eq!(back.truth.poses.len(), 1);
+    for (robot, entry) in &file.truth.kinematics {
+        let read = &back.truth.kinematics[robot];
+        assert_eq!(read.joint_zero_error_rad.len(), entry.joint_zero_error_rad.len());
+        assert_eq!(read.joint_origin_error_m.len(), entry.joint_origin_error_m.len());
+    }
+    let readings = Readings::from_file(&file, Path::new("x.json"), Path::new("/")).unwrap();
+    let solution = solve_calibrated(&readings, Method::Ml, &SolveOptions::default(), None).unwrap();
+    assert!(solution.kinematics.is_empty());
+    assert!(!basecal::report::to_json(&solution).contains("kinematics"));
+}
+
+/// A tiny reader of the two-level `default_kinematics.yaml` layout: entry → key → value.
+fn parse_ur_yaml(text: &str) -> (BTreeMap<String, BTreeMap<String, f64>>, String) {
+    let mut entries: BTreeMap<String, BTreeMap<String, f64>> = BTreeMap::new();
+    let mut hash = String::new();
+    let mut current = None;
+    for line in text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+    {
+        let indent = line.len() - line.trim_start().len();
+        let (key, value) = line.trim().split_once(':').unwrap();
+        let value = value.trim();
+        match indent {
+            0 => assert_eq!(key, "kinematics"),
+            2 if key == "hash" => hash = value.to_string(),
+            2 => {
+                assert!(value.is_empty(), "{line}");
+                current = Some(key.to_string());
+                entries.insert(key.to_string(), BTreeMap::new());
+            }
+            4 => {
+                let entry = entries.get_mut(current.as_ref().unwrap()).unwrap();
+                entry.insert(key.to_string(), value.parse().unwrap());
+            }
+            _ => panic!("unexpected indent: {line}"),
+        }
+    }
+    (entries, hash)
+}
+
+/// The file `--format ur-calibration` writes, read back as ur_description
+/// does (each entry the origin of its joint), gives the identified model's tip.
+#[test]
+fn ur_calibration_yaml_reproduces_the_identified_tip() {
+    let arms = [&UR5E, &SCARA];
+    let chains = [nominal_chain(arms[0]), nominal_chain(arms[1])];
+    let mode = Calibration::OffsetsAndLengths;
+    let probe = calibrate(&readings(arms, &no_errors(arms), 24, 8, None), mode);
+    let mut draw = rng(8);
+    let errors = [0, 1].map(|i| {
+        errors_on(
+            &chains[i],
+            mode,
+            &identified_names(calibration_of(&probe, arms[i].name)),
+            &mut draw,
+        )
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_file(dir.path(), "ur.json", &readings_file(arms, &errors, 24, 8, None));
+    let output = basecal(&[
+        "solve",
+        &path,
+        "--calibrate",
+        "offsets,lengths",
+        "--format",
+        "ur-calibration",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = String::from_utf8(output.stdout).unwrap();
+    let (entries, hash) = parse_ur_yaml(&text);
+    assert!(hash.starts_with("basecal_"), "{hash}");
+    let names = ["shoulder", "upper_arm", "forearm", "wrist_1", "wrist_2", "wrist_3"];
+    assert_eq!(
+        entries.keys().cloned().collect::<std::collections::BTreeSet<_>>(),
+        names.iter().map(|n| n.to_string()).collect()
+    );
+    let mut from_yaml = chains[0].clone();
+    let moving: Vec<usize> = (0..from_yaml.segments.len())
+        .filter(|&i| from_yaml.segments[i].moving.is_some())
+        .collect();
+    for (segment, name) in moving.iter().zip(names) {
+        let e = &entries[name];
+        from_yaml.segments[*segment].parent_from_joint =
+            pose_from_xyz_rpy([e["x"], e["y"], e["z"]], [e["roll"], e["pitch"], e["yaw"]]);
+    }
+    let truth_model = chains[0].corrected(&errors[0]);
+    let mut q_rng = rng(9);
+    for _ in 0..5 {
+        let q: Vec<f64> = (0..6).map(|_| uniform(&mut q_rng, -2.0, 2.0)).collect();
+        let a = from_yaml.forward(&q).unwrap().translation.vector;
+        let b = truth_model.forward(&q).unwrap().translation.vector;
+        assert!((a - b).norm() < 1e-9, "{:e}", (a - b).norm());
+    }
+    // The URDF output carries the corrected joints too; a non-UR robot alone is refused.
+    let urdf = basecal(&["solve", &path, "--calibrate", "offsets", "--format", "urdf"]);
+    let urdf = String::from_utf8(urdf.stdout).unwrap();
+    assert!(
+        urdf.contains("<joint name=\"elbow_joint\" type=\"revolute\">"),
+        "{urdf}"
+    );
+    let scara_only = basecal(&["solve", "scenes/readings/paper-exp1.json", "--format", "ur-calibration"]);
+    let line = refused(&scara_only);
+    assert!(line.contains("--format ur-calibration needs --calibrate"), "{line}");
 }
