@@ -7,14 +7,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::Result;
 use crate::pose::{Pose, PoseRecord, pose_from_xyz_rpy, rotation_from_rpy};
-use crate::readings::{ContactEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma};
+use crate::readings::{ContactEntry, KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma};
 use crate::robot::urdf::load_chain;
-use crate::robot::{Chain, IkOptions};
+use crate::robot::{Chain, IkOptions, JointKind, KinematicCorrection};
 use crate::stand::{CupReading, StandGeometry};
 
 /// A robot of a synthetic set-up.
@@ -222,4 +222,162 @@ pub fn ur5e_scara_setup(robots: &Path) -> Result<SyntheticSetup> {
             (1, rod(2.0, 0.6, 0.4)),
         ],
     })
+}
+
+/// A robot of [`calibration_readings`]: its model, a start configuration
+/// the contacts are spread around, where on the rail it touches and how long a rod.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibrationArm {
+    /// Name in the readings file.
+    pub name: &'static str,
+    /// Folder of its model under the robots folder (`<model>/robot.urdf`).
+    pub model: &'static str,
+    /// Joint values the IK starts of its contacts are drawn around, rad or m.
+    pub q0: &'static [f64],
+    /// Rail position its contacts are centred on, m.
+    pub slide_m: f64,
+    /// Range of its rod lengths, m.
+    pub rod_length_m: [f64; 2],
+    /// Yaw of its base in the world, rad (roll and pitch are drawn within ±0.01 rad).
+    pub base_yaw_rad: f64,
+}
+
+/// The UR5e of the calibration examples: contacts around a bent-elbow pose at rail 0.
+pub const UR5E_CALIBRATION_ARM: CalibrationArm = CalibrationArm {
+    name: "ur5e",
+    model: "ur5e",
+    q0: &[0.0, -1.2, 1.6, -1.97, -1.57, 0.0],
+    slide_m: 0.0,
+    rod_length_m: [0.05, 0.25],
+    base_yaw_rad: 0.4,
+};
+
+/// The 0.65 m SCARA of the calibration examples: contacts at rail 2 m, a short rod.
+pub const SCARA_CALIBRATION_ARM: CalibrationArm = CalibrationArm {
+    name: "scara",
+    model: "scara-650",
+    q0: &[0.3, 1.6, 0.09, 0.0],
+    slide_m: 2.0,
+    rod_length_m: [0.03, 0.1],
+    base_yaw_rad: 2.0,
+};
+
+/// Readings of two as-built robots (the first the reference) touching
+/// `contacts` stand points each, drawn from `seed`: every fifth the slide
+/// cup, the others the rod cup at random angles; each robot's base placed so
+/// that its tip at `q0` sits on the rod pivot, each contact reached by
+/// position-only IK of the as-built chain (`nominal.corrected(error)`) from a
+/// random start near `q0` (to 1e-14 m, so noise-free readings are exact to
+/// rounding). With `noise`, every sensor and the seating get their σ. The
+/// truth carries the poses and `kinematics`. For tests and the README's
+/// calibration example.
+pub fn calibration_readings<R: Rng>(
+    robots_folder: &Path,
+    arms: [&CalibrationArm; 2],
+    errors: &[KinematicCorrection; 2],
+    contacts: usize,
+    seed: u64,
+    noise: Option<(&Sigma, &mut R)>,
+) -> Result<ReadingsFile> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut uniform = |lo: f64, hi: f64| rng.random_range(lo..hi);
+    let stand = StandGeometry {
+        slide_cup_m: [0.03, -0.02, 0.01],
+        rod_pivot_m: [0.0, 0.05, 0.0],
+        rod_cup_rise_m: 0.02,
+    };
+    let world_from_stand = pose_from_xyz_rpy([0.45, -0.25, 0.05], [0.004, -0.003, 0.3]);
+    let mut robots = Vec::new();
+    let mut plan = Vec::new();
+    for (index, (arm, error)) in arms.iter().zip(errors).enumerate() {
+        let urdf_path = robots_folder.join(arm.model).join("robot.urdf");
+        let nominal = load_chain(&urdf_path, "needle_tip")?.chain;
+        let tip0 = nominal.forward(arm.q0)?.translation.vector;
+        let centre = stand.seat_point(&CupReading::Rod {
+            slide_m: arm.slide_m,
+            rod_angle_rad: 0.0,
+            rod_length_m: 0.0,
+        });
+        let world_centre = world_from_stand.transform_point(&centre.into()).coords;
+        let rotation = rotation_from_rpy([uniform(-0.01, 0.01), uniform(-0.01, 0.01), arm.base_yaw_rad]);
+        let world_from_base = Pose::from_parts((world_centre - rotation * tip0).into(), rotation);
+        robots.push(SyntheticRobot {
+            name: arm.name.to_string(),
+            urdf_path,
+            chain: nominal.corrected(error),
+            world_from_base,
+            needle_down: false,
+            ik_start: arm.q0.to_vec(),
+        });
+        for i in 0..contacts {
+            let slide_m = arm.slide_m + uniform(-0.05, 0.05);
+            let reading = if i % 5 == 0 {
+                CupReading::Slide { slide_m }
+            } else {
+                CupReading::Rod {
+                    slide_m,
+                    rod_angle_rad: uniform(-3.1, 3.1),
+                    rod_length_m: uniform(arm.rod_length_m[0], arm.rod_length_m[1]),
+                }
+            };
+            plan.push((index, reading));
+        }
+    }
+    let setup = SyntheticSetup {
+        stand,
+        world_from_stand,
+        robots,
+        plan,
+    };
+    // Spread the configurations: IK from a random start near q0 for each contact.
+    let mut starts = Vec::with_capacity(setup.plan.len());
+    for (index, reading) in &setup.plan {
+        let robot = &setup.robots[*index];
+        let seat = setup.world_seat_point(reading);
+        let found = {
+            (0..100).find_map(|attempt| {
+                let spread = if attempt < 99 { 0.4 } else { 0.0 };
+                let start: Vec<f64> = robot
+                    .ik_start
+                    .iter()
+                    .zip(&robot.chain.joints)
+                    .map(|(q, joint)| match joint.kind {
+                        JointKind::Revolute => q + spread * uniform(-1.0, 1.0),
+                        JointKind::Prismatic => q + spread * uniform(-0.02, 0.02),
+                    })
+                    .collect();
+                let q = setup.reach(robot, &seat, &start).ok()?;
+                // Tighter than reach's 1e-10 m, so that the readings are exact to rounding.
+                let base_point = robot.world_from_base.inverse_transform_point(&seat.into());
+                let options = IkOptions {
+                    position_only: true,
+                    tolerance_m: 1e-14,
+                    ..IkOptions::default()
+                };
+                robot
+                    .chain
+                    .inverse_kinematics(
+                        &Pose::translation(base_point.x, base_point.y, base_point.z),
+                        &q,
+                        &options,
+                    )
+                    .ok()
+            })
+        };
+        let Some(q) = found else {
+            return Err(crate::error::Error::Degenerate {
+                robot: robot.name.clone(),
+                message: format!("no configuration reaches the seat point of {reading:?}"),
+            });
+        };
+        starts.push(q);
+    }
+    let mut file = setup.readings(&starts, noise)?;
+    for (robot, error) in setup.robots.iter().zip(errors) {
+        file.truth.kinematics.insert(
+            robot.name.clone(),
+            KinematicsTruthEntry::from_correction(error, robot.chain.dof()),
+        );
+    }
+    Ok(file)
 }

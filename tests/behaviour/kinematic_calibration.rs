@@ -10,45 +10,22 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use basecal::pose::{Pose, pose_from_xyz_rpy, rotation_from_rpy};
-use basecal::readings::{KinematicsTruthEntry, Readings, ReadingsFile, Sigma};
+use basecal::pose::pose_from_xyz_rpy;
+use basecal::readings::{Readings, ReadingsFile, Sigma};
 use basecal::robot::urdf::load_chain;
-use basecal::robot::{Chain, IkOptions, JointKind, KinematicCorrection};
+use basecal::robot::{Chain, KinematicCorrection};
 use basecal::solve::kinematics::{Calibration, KinematicCalibration, parameters};
 use basecal::solve::{Method, Solution, SolveOptions, solve_calibrated};
-use basecal::stand::{CupReading, StandGeometry};
-use basecal::synthetic::{SyntheticRobot, SyntheticSetup};
+use basecal::synthetic::{CalibrationArm, calibration_readings};
 use rand_chacha::ChaCha8Rng;
 
-use crate::common::{basecal, rng, robot_urdf, uniform};
+use crate::common::{basecal, repo, rng, robot_urdf, uniform};
 
-/// A robot of a synthetic calibration: its model, a start configuration the
-/// contacts are spread around, where on the rail it touches and how long a rod.
-struct Arm {
-    name: &'static str,
-    model: &'static str,
-    q0: &'static [f64],
-    slide_m: f64,
-    rod_length_m: [f64; 2],
-    base_yaw_rad: f64,
-}
+/// The robots of the synthetic calibrations.
+type Arm = CalibrationArm;
 
-const UR5E: Arm = Arm {
-    name: "ur5e",
-    model: "ur5e",
-    q0: &[0.0, -1.2, 1.6, -1.97, -1.57, 0.0],
-    slide_m: 0.0,
-    rod_length_m: [0.05, 0.25],
-    base_yaw_rad: 0.4,
-};
-const SCARA: Arm = Arm {
-    name: "scara",
-    model: "scara-650",
-    q0: &[0.3, 1.6, 0.09, 0.0],
-    slide_m: 2.0,
-    rod_length_m: [0.03, 0.1],
-    base_yaw_rad: 2.0,
-};
+const UR5E: Arm = basecal::synthetic::UR5E_CALIBRATION_ARM;
+const SCARA: Arm = basecal::synthetic::SCARA_CALIBRATION_ARM;
 const ARM6: Arm = Arm {
     name: "arm6",
     model: "paper-6r",
@@ -88,106 +65,7 @@ fn readings_file(
     seed: u64,
     noise: Option<(&Sigma, &mut ChaCha8Rng)>,
 ) -> ReadingsFile {
-    let mut rng = rng(seed);
-    let stand = StandGeometry {
-        slide_cup_m: [0.03, -0.02, 0.01],
-        rod_pivot_m: [0.0, 0.05, 0.0],
-        rod_cup_rise_m: 0.02,
-    };
-    let world_from_stand = pose_from_xyz_rpy([0.45, -0.25, 0.05], [0.004, -0.003, 0.3]);
-    let mut robots = Vec::new();
-    let mut plan = Vec::new();
-    for (index, (arm, error)) in arms.iter().zip(errors).enumerate() {
-        let urdf_path = robot_urdf(arm.model);
-        let nominal = load_chain(&urdf_path, "needle_tip").unwrap().chain;
-        let tip0 = nominal.forward(arm.q0).unwrap().translation.vector;
-        let centre = stand.seat_point(&CupReading::Rod {
-            slide_m: arm.slide_m,
-            rod_angle_rad: 0.0,
-            rod_length_m: 0.0,
-        });
-        let world_centre = world_from_stand.transform_point(&centre.into()).coords;
-        let rotation = rotation_from_rpy([
-            uniform(&mut rng, -0.01, 0.01),
-            uniform(&mut rng, -0.01, 0.01),
-            arm.base_yaw_rad,
-        ]);
-        let world_from_base = Pose::from_parts((world_centre - rotation * tip0).into(), rotation);
-        robots.push(SyntheticRobot {
-            name: arm.name.to_string(),
-            urdf_path,
-            chain: nominal.corrected(error),
-            world_from_base,
-            needle_down: false,
-            ik_start: arm.q0.to_vec(),
-        });
-        for i in 0..contacts {
-            let slide_m = arm.slide_m + uniform(&mut rng, -0.05, 0.05);
-            let reading = if i % 5 == 0 {
-                CupReading::Slide { slide_m }
-            } else {
-                CupReading::Rod {
-                    slide_m,
-                    rod_angle_rad: uniform(&mut rng, -3.1, 3.1),
-                    rod_length_m: uniform(&mut rng, arm.rod_length_m[0], arm.rod_length_m[1]),
-                }
-            };
-            plan.push((index, reading));
-        }
-    }
-    let setup = SyntheticSetup {
-        stand,
-        world_from_stand,
-        robots,
-        plan,
-    };
-    // Spread the configurations: IK from a random start near q0 for each contact.
-    let starts: Vec<Vec<f64>> = setup
-        .plan
-        .iter()
-        .map(|(index, reading)| {
-            let robot = &setup.robots[*index];
-            let seat = setup.world_seat_point(reading);
-            (0..100)
-                .find_map(|attempt| {
-                    let spread = if attempt < 99 { 0.4 } else { 0.0 };
-                    let start: Vec<f64> = robot
-                        .ik_start
-                        .iter()
-                        .zip(&robot.chain.joints)
-                        .map(|(q, joint)| match joint.kind {
-                            JointKind::Revolute => q + spread * uniform(&mut rng, -1.0, 1.0),
-                            JointKind::Prismatic => q + spread * uniform(&mut rng, -0.02, 0.02),
-                        })
-                        .collect();
-                    let q = setup.reach(robot, &seat, &start).ok()?;
-                    // Tighter than reach's 1e-10 m, so that the readings are exact to rounding.
-                    let base_point = robot.world_from_base.inverse_transform_point(&seat.into());
-                    let options = IkOptions {
-                        position_only: true,
-                        tolerance_m: 1e-14,
-                        ..IkOptions::default()
-                    };
-                    robot
-                        .chain
-                        .inverse_kinematics(
-                            &Pose::translation(base_point.x, base_point.y, base_point.z),
-                            &q,
-                            &options,
-                        )
-                        .ok()
-                })
-                .unwrap_or_else(|| panic!("{} cannot reach {reading:?}", robot.name))
-        })
-        .collect();
-    let mut file: ReadingsFile = setup.readings(&starts, noise).unwrap();
-    for (arm, error) in arms.iter().zip(errors) {
-        let dof = setup.robots.iter().find(|r| r.name == arm.name).unwrap().chain.dof();
-        file.truth
-            .kinematics
-            .insert(arm.name.to_string(), KinematicsTruthEntry::from_correction(error, dof));
-    }
-    file
+    calibration_readings(&repo().join("assets/robots"), arms, errors, contacts, seed, noise).unwrap()
 }
 
 fn nominal_chain(arm: &Arm) -> Chain {
