@@ -100,6 +100,14 @@ fn bad_scenes_are_located_errors() {
             vec!["simulation.dt_s", "is outside [1e-5, 0.01] s"],
         ),
         (
+            "free-dt.toml",
+            Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\nfree_motion_dt_s = 0.0005")),
+            vec![
+                "simulation.free_motion_dt_s",
+                "0.0005 is outside [0.001, 0.01] s (at least dt_s)",
+            ],
+        ),
+        (
             "no-force.toml",
             Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\npress_force_n = 0.0")),
             vec!["simulation.press_force_n", "presses in force mode, which needs a force"],

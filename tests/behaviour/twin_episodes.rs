@@ -250,6 +250,41 @@ fn a_three_times_longer_settle_changes_no_reading() {
     }
 }
 
+/// The coarse free-motion step changes no reading: the same episodes
+/// stepped at `dt_s` throughout seat every needle within 1 µm of the
+/// default (4 ms away from the cups), in far fewer steps.
+#[test]
+fn the_free_motion_step_changes_no_seated_tip() {
+    for name in ["paper-exp1.toml", "ur5e-scara-6m.toml"] {
+        let coarse = scene(name);
+        let mut fine = coarse.clone();
+        fine.simulation.free_motion_dt_s = Some(fine.simulation.dt_s);
+        assert!(coarse.simulation.free_motion_dt_s() > 2.0 * coarse.simulation.dt_s);
+        let (a, b) = (run(&coarse), run(&fine));
+        let worst_tip = a
+            .contacts
+            .iter()
+            .zip(&b.contacts)
+            .map(|(x, y)| (x.tip_world_m - y.tip_world_m).norm())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{name}: free-motion step {} s against {} s: largest tip change {:.3} µm, steps {} against {}",
+            coarse.simulation.free_motion_dt_s(),
+            fine.simulation.dt_s,
+            worst_tip * 1e6,
+            a.steps,
+            b.steps
+        );
+        assert!(worst_tip < 1e-6, "{name}: a seated tip moved {worst_tip} m");
+        assert!(
+            a.steps < b.steps * 3 / 4,
+            "{name}: {} steps against {}",
+            a.steps,
+            b.steps
+        );
+    }
+}
+
 /// Common random numbers: each source draws from its own stream, so giving
 /// the laser a noise model leaves every encoder reading and every other
 /// stand reading of the episode exactly as it was.
