@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use nalgebra::{UnitQuaternion, Vector3};
 use serde::Deserialize;
 
 use crate::error::{Error, Result, show_number};
@@ -284,6 +285,10 @@ pub struct StandAsBuiltFile {
     /// Angle of the laser beam against the rail, rad: the laser reads
     /// `slide · cos(angle)` (default 0).
     pub laser_cosine_error_rad: f64,
+    /// Tilt of the pivot axis from the stand's z, rad: `[about x, about y]`,
+    /// applied as `Ry(y)·Rx(x)` (default 0). The rod and its cup turn in the
+    /// tilted plane; the readings assume a vertical pivot.
+    pub pivot_tilt_rad: [f64; 2],
 }
 
 /// `[needle]`.
@@ -542,6 +547,8 @@ pub struct Scene {
     pub rod_length_zero_m: f64,
     /// The laser reads `slide · cos(laser_cosine_error_rad)`.
     pub laser_cosine_error_rad: f64,
+    /// The pivot axis as built: `[about x, about y]` from the stand's z, rad.
+    pub pivot_tilt_rad: [f64; 2],
     /// True pose of the stand.
     pub world_from_stand: Pose,
     /// Rail travel, m.
@@ -575,6 +582,32 @@ impl Scene {
             sensed[1],
             sensed[2] + self.rod_length_zero_m,
         ]
+    }
+
+    /// The as-built pivot's rotation from the stand frame (`Ry(y)·Rx(x)`).
+    pub fn pivot_tilt(&self) -> UnitQuaternion<f64> {
+        let [about_x, about_y] = self.pivot_tilt_rad;
+        UnitQuaternion::from_euler_angles(0.0, about_y, 0.0) * UnitQuaternion::from_euler_angles(about_x, 0.0, 0.0)
+    }
+
+    /// The seat point of a cup on the stand as built, at physical stand
+    /// coordinates (see [`Scene::physical_stand`]), in the stand frame, m:
+    /// the as-built offsets, the rod turning about the tilted pivot.
+    pub fn physical_seat_point(&self, physical: &CupReading) -> Vector3<f64> {
+        let built = &self.stand_as_built;
+        match *physical {
+            CupReading::Slide { .. } => built.seat_point(physical),
+            CupReading::Rod {
+                slide_m,
+                rod_angle_rad,
+                rod_length_m,
+            } => {
+                let (sin, cos) = rod_angle_rad.sin_cos();
+                Vector3::new(slide_m, 0.0, 0.0)
+                    + Vector3::from(built.rod_pivot_m)
+                    + self.pivot_tilt() * Vector3::new(rod_length_m * cos, rod_length_m * sin, built.rod_cup_rise_m)
+            }
+        }
     }
 
     /// What the as-built stand's sensors read (before their noise models) at
@@ -810,6 +843,7 @@ pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Resul
         stand_as_built: stand.as_built,
         rod_length_zero_m: file.stand.as_built.rod_length_zero_m,
         laser_cosine_error_rad: file.stand.as_built.laser_cosine_error_rad,
+        pivot_tilt_rad: file.stand.as_built.pivot_tilt_rad,
         world_from_stand: stand.world_from_stand,
         rail_travel_m: file.stand.rail_travel_m,
         rod_length_range_m: file.stand.rod_length_range_m,
@@ -1061,6 +1095,15 @@ fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
         MAX_AS_BUILT_ERROR,
         " rad",
     )?;
+    for (axis, tilt) in ["x", "y"].iter().zip(built.pivot_tilt_rad) {
+        at.within(
+            &format!("stand.as_built.pivot_tilt_rad (about {axis})"),
+            tilt,
+            -MAX_AS_BUILT_ERROR,
+            MAX_AS_BUILT_ERROR,
+            " rad",
+        )?;
+    }
     Ok(ValidStand {
         geometry,
         as_built,

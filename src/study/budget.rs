@@ -333,6 +333,7 @@ pub fn all_sources_off(scene: &Scene) -> Scene {
     quiet.stand_as_built = quiet.stand;
     quiet.rod_length_zero_m = 0.0;
     quiet.laser_cosine_error_rad = 0.0;
+    quiet.pivot_tilt_rad = [0.0; 2];
     quiet
 }
 
@@ -374,10 +375,21 @@ fn stand_readings(scene: &Scene, model: &FastModel, base: &Readings) -> Result<R
         let physical = physical_reading(scene, &contact.reading);
         let base_from_stand = robot.world_from_base.inverse() * scene.world_from_stand;
         let seat = base_from_stand
-            .transform_point(&scene.stand_as_built.seat_point(&physical).into())
+            .transform_point(&scene.physical_seat_point(&physical).into())
             .coords;
         (&robot.nominal.chain, seat, "on the as-built stand, robot")
     })
+}
+
+/// How a stand dimension's error moves the answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DimensionLaw {
+    /// A length, m: the effect is linear in the error.
+    Length,
+    /// An angle, rad: linear in the error.
+    Angle,
+    /// An angle whose effect grows with its square (the laser's cosine error).
+    QuadraticAngle,
 }
 
 /// One stand dimension's effect on the answer.
@@ -385,6 +397,8 @@ fn stand_readings(scene: &Scene, model: &FastModel, base: &Readings) -> Result<R
 pub struct StandSensitivity {
     /// The scene key of the dimension, under `stand.as_built`.
     pub dimension: &'static str,
+    /// Its unit and how its error acts.
+    pub law: DimensionLaw,
     /// Robot whose transform is affected.
     pub robot: String,
     /// Largest `e_tran` per unit error of the dimension, m/m or m/rad.
@@ -395,16 +409,18 @@ pub struct StandSensitivity {
 
 /// The stand dimensions `design` gives tolerances for, with the step used to
 /// difference them (m or rad).
-const STAND_DIMENSIONS: [(&str, f64); 9] = [
-    ("slide_cup_m[0]", 1e-5),
-    ("slide_cup_m[1]", 1e-5),
-    ("slide_cup_m[2]", 1e-5),
-    ("rod_pivot_m[0]", 1e-5),
-    ("rod_pivot_m[1]", 1e-5),
-    ("rod_pivot_m[2]", 1e-5),
-    ("rod_cup_rise_m", 1e-5),
-    ("rod_length_zero_m", 1e-5),
-    ("laser_cosine_error_rad", 1e-3),
+const STAND_DIMENSIONS: [(&str, f64, DimensionLaw); 11] = [
+    ("slide_cup_m[0]", 1e-5, DimensionLaw::Length),
+    ("slide_cup_m[1]", 1e-5, DimensionLaw::Length),
+    ("slide_cup_m[2]", 1e-5, DimensionLaw::Length),
+    ("rod_pivot_m[0]", 1e-5, DimensionLaw::Length),
+    ("rod_pivot_m[1]", 1e-5, DimensionLaw::Length),
+    ("rod_pivot_m[2]", 1e-5, DimensionLaw::Length),
+    ("rod_cup_rise_m", 1e-5, DimensionLaw::Length),
+    ("rod_length_zero_m", 1e-5, DimensionLaw::Length),
+    ("laser_cosine_error_rad", 1e-3, DimensionLaw::QuadraticAngle),
+    ("pivot_tilt_rad[0]", 1e-5, DimensionLaw::Angle),
+    ("pivot_tilt_rad[1]", 1e-5, DimensionLaw::Angle),
 ];
 
 /// How much each stand dimension, built off its nominal value, moves each
@@ -416,6 +432,7 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
     nominal.stand_as_built = scene.stand;
     nominal.rod_length_zero_m = 0.0;
     nominal.laser_cosine_error_rad = 0.0;
+    nominal.pivot_tilt_rad = [0.0; 2];
     let model = FastModel::new(&nominal)?;
     let base = model.exact_readings(&nominal);
     let mut out = Vec::new();
@@ -425,7 +442,7 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
         }
         let robot = robot_scene.name.as_str();
         let (truth_p, _, _) = estimate(&base, robot)?;
-        for (dimension, step) in STAND_DIMENSIONS {
+        for (dimension, step, law) in STAND_DIMENSIONS {
             let mut off = nominal.clone();
             match dimension {
                 "slide_cup_m[0]" => off.stand_as_built.slide_cup_m[0] += step,
@@ -436,6 +453,8 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
                 "rod_pivot_m[2]" => off.stand_as_built.rod_pivot_m[2] += step,
                 "rod_cup_rise_m" => off.stand_as_built.rod_cup_rise_m += step,
                 "rod_length_zero_m" => off.rod_length_zero_m += step,
+                "pivot_tilt_rad[0]" => off.pivot_tilt_rad[0] += step,
+                "pivot_tilt_rad[1]" => off.pivot_tilt_rad[1] += step,
                 _ => off.laser_cosine_error_rad += step,
             }
             let readings = stand_readings(&off, &model, &base)?;
@@ -443,6 +462,7 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
             let bias = difference(&p, &truth_p);
             out.push(StandSensitivity {
                 dimension,
+                law,
                 robot: robot.to_string(),
                 tran_per_unit: bias.fixed_rows::<3>(0).norm() / step,
                 rot_per_unit: bias.fixed_rows::<3>(3).norm() / step,
@@ -475,6 +495,7 @@ pub fn only_source(scene: &Scene, source: Source) -> Scene {
             only.stand_as_built = scene.stand_as_built;
             only.rod_length_zero_m = scene.rod_length_zero_m;
             only.laser_cosine_error_rad = scene.laser_cosine_error_rad;
+            only.pivot_tilt_rad = scene.pivot_tilt_rad;
         }
     }
     only

@@ -16,7 +16,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::budget::linear_budget;
+use super::budget::{DimensionLaw, linear_budget};
 use super::fast::seat_in_base;
 use super::overrides::{Override, load_scene_with};
 use crate::error::Result;
@@ -283,13 +283,15 @@ pub fn to_text(scene: &Scene, checks: &[Check]) -> String {
 pub fn stand_tolerances_text(scene: &Scene, sensitivities: &[super::budget::StandSensitivity]) -> String {
     let mut out = String::from(
         "\nstand tolerances (each dimension alone, from exact readings on a stand built off in it; the \
-         laser's cosine error at 1 mrad, quadratic in the angle, the others linear):\n\
+         laser's cosine error at 1 mrad, quadratic in the angle, the others linear; angles per mrad):\n\
          | dimension (stand.as_built) | robot | e_tran per 10 µm (or mrad) mm | e_rot per 10 µm (or mrad) mrad | tolerance for the targets |\n\
          |---|---|---:|---:|---:|\n",
     );
     for s in sensitivities {
-        let quadratic = s.dimension.ends_with("_rad");
-        let unit = if quadratic { 1e-3 } else { 1e-5 };
+        let quadratic = s.law == DimensionLaw::QuadraticAngle;
+        let angular = s.law != DimensionLaw::Length;
+        // Figures per 10 µm of a length, per mrad of an angle.
+        let unit = if angular { 1e-3 } else { 1e-5 };
         // Linear dimensions: target / slope. The laser's cosine error grows
         // with the angle squared: the angle whose effect reaches the target.
         let limit = |target: f64, per_unit: f64| {
@@ -314,7 +316,7 @@ pub fn stand_tolerances_text(scene: &Scene, sensitivities: &[super::budget::Stan
             .into_iter()
             .reduce(f64::min)
             .map_or("– (no target)".to_string(), |t| {
-                if s.dimension.ends_with("_rad") {
+                if angular {
                     format!("{:.3} mrad", t * 1e3)
                 } else {
                     format!("{:.1} µm", t * 1e6)

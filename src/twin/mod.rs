@@ -380,16 +380,17 @@ impl Runner<'_> {
     }
 
     /// Chooses the next step's length and returns it, s: `dt_s` while a
-    /// robot descends or settles (the force law runs at `1/dt_s`) and while a
-    /// needle is near a cup (closer than [`FINE_STEP_CLEARANCE_M`] plus
-    /// twice what the fastest needle covers in a free-motion step),
-    /// `free_motion_dt_s` otherwise. Free motion is integrated with the same
+    /// needle settles and while one is near a cup (closer than
+    /// [`FINE_STEP_CLEARANCE_M`] plus twice what the fastest needle covers
+    /// in a free-motion step), `free_motion_dt_s` otherwise (the controllers
+    /// run once per step, so a force-mode descent far above the cup runs its
+    /// law at `1/free_motion_dt_s`). Free motion is integrated with the same
     /// solver substeps, each `free_motion_dt_s / solver_iterations` long;
     /// contacts always see `dt_s`.
     fn plan_step(&mut self, phase: Phase) -> f64 {
         let sim = self.scene.simulation;
         let free_dt = sim.free_motion_dt_s();
-        let dt = if free_dt <= sim.dt_s || matches!(phase, Phase::Descend | Phase::Settle) {
+        let dt = if free_dt <= sim.dt_s || matches!(phase, Phase::Settle) {
             sim.dt_s
         } else {
             let fastest = (0..self.world.arms.len())
@@ -635,7 +636,7 @@ impl Runner<'_> {
         let reading = cup.at_coordinates(self.world.stand_coordinates());
         self.scene
             .world_from_stand
-            .transform_point(&self.scene.stand_as_built.seat_point(&reading).into())
+            .transform_point(&self.scene.physical_seat_point(&reading).into())
             .coords
     }
 

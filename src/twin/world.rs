@@ -519,10 +519,13 @@ impl TwinWorld {
         let world_from_stand = to_pose(&scene.world_from_stand);
         let rail = self.bodies.insert(RigidBodyBuilder::fixed().pose(world_from_stand));
         let pivot_offset: Vector = na::Vector3::from(stand.rod_pivot_m).into();
+        // The pivot axis as built (tilted from the stand's z).
+        let tilt = to_pose(&NaPose::from_parts(na::Translation3::identity(), scene.pivot_tilt()));
         // Each stand body's pose follows from the one before it.
         let world_from_table = world_from_stand * Pose::from_translation(Vector::new(slide, 0.0, 0.0));
         let world_from_pivot = world_from_table
             * Pose::from_translation(pivot_offset)
+            * tilt
             * Pose::from_rotation(Rotation::from_rotation_z(angle));
         let world_from_rod = world_from_pivot * Pose::from_translation(Vector::new(length, 0.0, 0.0));
         let mut stand_body = |pose: Pose, com: Vector, mass: f64, inertia: f64| {
@@ -565,11 +568,11 @@ impl TwinWorld {
                 true,
             )
             .ok_or_else(insert_error)?;
-        // Revolute about the stand z: a frame whose x is z.
+        // Revolute about the (tilted) stand z: a frame whose x is z.
         let z_frame = to_pose(&frame_with_x_along(&na::Vector3::z_axis()));
         let pivot_joint = {
             let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                .local_frame1(Pose::from_translation(pivot_offset) * z_frame)
+                .local_frame1(Pose::from_translation(pivot_offset) * tilt * z_frame)
                 .local_frame2(z_frame)
                 .motor_model(JointAxis::AngX, MotorModel::AccelerationBased)
                 .motor_position(JointAxis::AngX, angle, STAND_STIFFNESS, STAND_DAMPING)

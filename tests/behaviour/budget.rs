@@ -178,3 +178,49 @@ fn stand_geometry_row_matches_a_physics_episode() {
         * 1e3;
     assert!(floor_mm < 0.01, "physics floor {floor_mm} mm");
 }
+
+/// A pivot built 0.2 mrad off vertical (about y), every other source off:
+/// the physics episode (rapier builds the tilted pivot; the readings assume
+/// a vertical one) moves the answer as the budget's linear stand row and
+/// `design`'s sensitivity say, and the needles still seat to the floor.
+#[test]
+fn a_tilted_pivot_moves_the_answer_as_predicted() {
+    let base = scene("ur5e-scara-6m.toml", &[]);
+    let mut only = basecal::study::budget::all_sources_off(&base);
+    only.pivot_tilt_rad = [0.0, 2e-4];
+    let budget = linear_budget(&only).unwrap();
+    let row = budget[0]
+        .rows
+        .iter()
+        .find(|r| r.source == Source::StandGeometry)
+        .expect("a stand geometry row");
+    let sensitivity = basecal::study::budget::stand_sensitivities(&base)
+        .unwrap()
+        .into_iter()
+        .find(|s| s.dimension == "pivot_tilt_rad[1]")
+        .expect("a pivot tilt row");
+    let episode = basecal::twin::run_episode(&only, only.seed, &mut basecal::twin::NoObserver).unwrap();
+    let worst_seating = episode.contacts.iter().map(|c| c.seating_error_m()).fold(0.0, f64::max);
+    let mut readings =
+        basecal::readings::Readings::from_file(&episode.readings, &only.path, std::path::Path::new(".")).unwrap();
+    readings.sigma = fast_sigma(&base);
+    let solution = solve(&readings, Method::Ml, &SolveOptions::default()).unwrap();
+    let e_tran_mm = solution.transforms[0].error.unwrap().tran_m * 1e3;
+    let predicted_mm = sensitivity.tran_per_unit * 2e-4 * 1e3;
+    eprintln!(
+        "pivot tilt 0.2 mrad: linear row {:.4} mm, sensitivity × tilt {predicted_mm:.4} mm, physics {e_tran_mm:.4} mm, worst seating {:.2} µm",
+        row.tran_mm,
+        worst_seating * 1e6
+    );
+    assert!(row.tran_mm > 0.5, "{row:?}");
+    assert!(
+        (row.tran_mm - predicted_mm).abs() < 0.05 * predicted_mm,
+        "{row:?} against {predicted_mm}"
+    );
+    assert!(
+        (e_tran_mm - row.tran_mm).abs() < 0.02 + 0.05 * row.tran_mm,
+        "linear {} mm, physics {e_tran_mm} mm",
+        row.tran_mm
+    );
+    assert!(worst_seating < 5e-6, "seating {worst_seating} m");
+}

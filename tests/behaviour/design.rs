@@ -97,6 +97,7 @@ fn design_reports_the_tolerance_of_each_stand_dimension() {
         "| slide_cup_m[2] | scara | 0.4017 | 0.05690 | 49.8 µm |",
         "| rod_length_zero_m | scara | 0.0149 | 0.01300 | 384.6 µm |",
         "| laser_cosine_error_rad | scara | 0.0025 | 0.00000 | 28.286 mrad |",
+        "| pivot_tilt_rad[1] | scara | 4.9999 | 0.00004 | 0.400 mrad |",
     ] {
         assert!(text.contains(row), "{row} in\n{text}");
     }
