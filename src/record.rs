@@ -13,12 +13,12 @@
 //! | `world/<robot>/path/contact_<i>` | LineStrips3D | the tip's path from approach to reading |
 //! | `world/contacts/contact_<i>` | Points3D | seat point (labelled) and the settled tip |
 //! | `world/contacts/contact_<i>/seated` | Points3D | the same two points at 2 µm radius (a 10 µm seating error shows when zoomed) |
-//! | `plots/<robot>/seating_error_um` | Scalars, SeriesPoints | seating error of each contact (tip against the cup after the settle), µm |
+//! | `plots/<robot>/seating/seating_error_um` | Scalars, SeriesPoints | seating error of each contact (tip against the cup after the settle), µm |
 //! | `world/frames/<robot>/true`, `.../<method>` | Transform3D, TransformAxes3D, Points3D (label) | true and recovered base frames, in the reference robot's frame placed at its true pose |
-//! | `plots/<robot>/<joint>` | Scalars | joint coordinates, rad or m |
-//! | `plots/<robot>/contact_force_n` | Scalars | normal force on the needle, N |
+//! | `plots/<robot>/joints/<joint>` | Scalars | joint coordinates, rad or m |
+//! | `plots/<robot>/force/contact_force_n` | Scalars | resultant force of the cup on the needle, N |
 //! | `plots/stand/{slide_m,rod_angle_rad,rod_length_m}` | Scalars | stand coordinates |
-//! | `plots/<robot>/readings/<joint>`, `plots/stand/readings/<name>` | Scalars, SeriesPoints | what the sensors reported at each contact (sensor models applied) |
+//! | `plots/<robot>/joints/readings/<joint>`, `plots/stand/readings/<name>` | Scalars, SeriesPoints | what the sensors reported at each contact (sensor models applied) |
 //! | `log` | TextLog | controller phases, contacts, results |
 //! | `summary` | TextDocument | errors per method (end) |
 
@@ -167,10 +167,14 @@ impl Recorder {
         for (i, robot) in self.scene_robots.iter().enumerate() {
             for joint in &self.joint_names[i] {
                 rec.log_static(
-                    format!("plots/{robot}/{joint}"),
+                    format!("plots/{robot}/joints/{joint}"),
                     &rerun::SeriesLines::new().with_names([joint.as_str()]),
                 )?;
             }
+            rec.log_static(
+                format!("plots/{robot}/force/contact_force_n"),
+                &rerun::SeriesLines::new().with_names(["contact force N"]),
+            )?;
         }
         for name in ["slide_m", "rod_angle_rad", "rod_length_m"] {
             rec.log_static(
@@ -251,10 +255,10 @@ impl Recorder {
                 &rerun::Points3D::new([f32x3(&tip)]).with_radii([0.004]),
             )?;
             for (joint, value) in self.joint_names[i].iter().zip(world.arm_joints(i)) {
-                rec.log(format!("plots/{robot}/{joint}"), &rerun::Scalars::single(value))?;
+                rec.log(format!("plots/{robot}/joints/{joint}"), &rerun::Scalars::single(value))?;
             }
             rec.log(
-                format!("plots/{robot}/contact_force_n"),
+                format!("plots/{robot}/force/contact_force_n"),
                 &rerun::Scalars::single(world.needle_force_n(i)),
             )?;
         }
@@ -410,7 +414,7 @@ impl Observer for Recorder {
         let mut readings: Vec<(String, f64)> = self.joint_names[outcome.robot]
             .iter()
             .zip(&outcome.joints_read)
-            .map(|(joint, value)| (format!("plots/{robot}/readings/{joint}"), *value))
+            .map(|(joint, value)| (format!("plots/{robot}/joints/readings/{joint}"), *value))
             .collect();
         for (name, value) in ["slide_m", "rod_angle_rad", "rod_length_m"]
             .iter()
@@ -457,7 +461,7 @@ impl Observer for Recorder {
                 )
             })
             .and_then(|()| {
-                let entity = format!("plots/{robot}/seating_error_um");
+                let entity = format!("plots/{robot}/seating/seating_error_um");
                 rec.log(
                     entity.as_str(),
                     &rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]),
@@ -485,19 +489,34 @@ impl Observer for Recorder {
     }
 }
 
-/// The layout a recording opens with: the 3-D view, the plots per robot and
-/// of the stand, the log and the summary.
+/// The layout a recording opens with: the 3-D view; per robot its joints
+/// (rad, m) beside tabs with the contact force (N) and the seating errors
+/// (µm), each on its own axis; the stand; the log and the summary.
 fn blueprint(scene: &Scene) -> Blueprint {
     let mut plots: Vec<rerun::blueprint::ContainerLike> = scene
         .robots
         .iter()
         .map(|robot| {
-            TimeSeriesView::new(robot.name.as_str())
-                .with_origin(format!("/plots/{}", robot.name))
-                .into()
+            let name = robot.name.as_str();
+            Horizontal::new([
+                TimeSeriesView::new(format!("{name} joints (rad, m)"))
+                    .with_origin(format!("/plots/{name}/joints"))
+                    .into(),
+                Tabs::new([
+                    TimeSeriesView::new(format!("{name} contact force (N)"))
+                        .with_origin(format!("/plots/{name}/force"))
+                        .into(),
+                    TimeSeriesView::new(format!("{name} seating error (µm)"))
+                        .with_origin(format!("/plots/{name}/seating"))
+                        .into(),
+                ])
+                .into(),
+            ])
+            .with_column_shares([2.0, 1.0])
+            .into()
         })
         .collect();
-    plots.push(TimeSeriesView::new("stand").with_origin("/plots/stand").into());
+    plots.push(TimeSeriesView::new("stand (m, rad)").with_origin("/plots/stand").into());
     Blueprint::new(Horizontal::new([
         Spatial3DView::new("3D").with_origin("/world").into(),
         Vertical::new([
@@ -515,41 +534,97 @@ fn blueprint(scene: &Scene) -> Blueprint {
     .with_time_panel(TimePanel::new().with_timeline("sim_time"))
 }
 
+/// The layout a sweep recording opens with: one view per quantity across
+/// cases and methods (translation, rotation, ml's prediction, seating), each
+/// listing its series (`paths` gives a series' entity path from the case and
+/// the path below it), the summary, and the time panel on `trial`.
+fn sweep_blueprint(cases: &[String], methods: &[&str], paths: &dyn Fn(&str, &[&str]) -> String) -> Blueprint {
+    // `below`: the path parts under each case, one list per series.
+    let view = |name: &str, below: &[Vec<&str>]| -> rerun::blueprint::ContainerLike {
+        let queries: Vec<String> = cases
+            .iter()
+            .flat_map(|case| below.iter().map(move |parts| format!("+ {}", paths(case, parts))))
+            .collect();
+        TimeSeriesView::new(name)
+            .with_origin("/sweep")
+            .with_contents(queries)
+            .into()
+    };
+    let per_method = |quantity| methods.iter().map(|m| vec![*m, quantity]).collect::<Vec<_>>();
+    Blueprint::new(Horizontal::new([
+        Vertical::new([
+            view("e_tran (mm)", &per_method("e_tran_mm")),
+            view("e_rot (mrad)", &per_method("e_rot_mrad")),
+        ])
+        .into(),
+        Vertical::new([
+            Tabs::new([
+                view("ml predicted e_tran (mm)", &[vec!["ml_pred_tran_mm"]]),
+                view("ml predicted e_rot (mrad)", &[vec!["ml_pred_rot_mrad"]]),
+                view("mean seating (mm)", &[vec!["seating_mean_mm"]]),
+            ])
+            .into(),
+            TextDocumentView::new("summary").with_origin("/summary").into(),
+        ])
+        .into(),
+    ]))
+    .with_time_panel(TimePanel::new().with_timeline("trial"))
+}
+
 /// Writes a sweep to a Rerun recording: per case and method, `e_tran_mm`,
 /// `e_rot_mrad` (and `ml`'s predicted RMS errors, the mean seating error)
 /// as points on the `trial` timeline, one per trial, under
-/// `sweep/<case>/<method>/`; the summary as a text document. An existing
-/// file is an error unless `overwrite`.
+/// `sweep/<case>/<method>/`, each series named in full; the summary as a
+/// text document; a blueprint with one view per quantity. The recording is
+/// named `sweep <file stem>`. An existing file is an error unless `overwrite`.
 pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwrite: bool) -> Result<()> {
     use rerun::{EntityPath, EntityPathPart};
     create_rrd_file(path, overwrite)?;
-    let rec = rerun::RecordingStreamBuilder::new("basecal-sweep")
-        .send_properties(false)
-        .save(path)
-        .map_err(|e| rerun_error(path, e))?;
-    rec.set_log_time_enabled(false);
     let series = |case: &str, parts: &[&str]| {
         let mut all = vec![EntityPathPart::new("sweep"), EntityPathPart::new(case)];
         all.extend(parts.iter().map(|p| EntityPathPart::new(*p)));
         EntityPath::new(all)
     };
-    let points = rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]);
     let labels: Vec<String> = (0..=table.case_indices().last().copied().unwrap_or(0))
         .map(|case| table.case_label(case))
         .collect();
+    let methods: Vec<&str> = table.methods.iter().map(|m| m.name()).collect();
+    let name = path
+        .file_stem()
+        .map_or_else(|| "sweep".to_string(), |s| s.to_string_lossy().into_owned());
+    let rec = rerun::RecordingStreamBuilder::new("basecal-sweep")
+        .recording_name(format!("sweep {name}"))
+        .send_properties(true)
+        .with_blueprint(sweep_blueprint(&labels, &methods, &|case, parts| {
+            series(case, parts).to_string()
+        }))
+        .save(path)
+        .map_err(|e| rerun_error(path, e))?;
+    rec.set_log_time_enabled(false);
+    let points = rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]);
     let log = |e: rerun::RecordingStreamError| rerun_error(path, e);
     for (case, label) in labels.iter().enumerate() {
         if table.case_rows(case).next().is_none() {
             continue;
         }
+        // Each series named in full ("<case> <method> e_tran mm"): the
+        // viewer would otherwise cut the entity path to its last parts.
         for method in &table.methods {
-            for quantity in ["e_tran_mm", "e_rot_mrad"] {
-                rec.log_static(series(label, &[method.name(), quantity]), &points)
+            for (quantity, shown) in [("e_tran_mm", "e_tran mm"), ("e_rot_mrad", "e_rot mrad")] {
+                let named = points
+                    .clone()
+                    .with_names([format!("{label} {} {shown}", method.name())]);
+                rec.log_static(series(label, &[method.name(), quantity]), &named)
                     .map_err(log)?;
             }
         }
-        for quantity in ["ml_pred_tran_mm", "ml_pred_rot_mrad", "seating_mean_mm"] {
-            rec.log_static(series(label, &[quantity]), &points).map_err(log)?;
+        for (quantity, shown) in [
+            ("ml_pred_tran_mm", "ml predicted e_tran mm"),
+            ("ml_pred_rot_mrad", "ml predicted e_rot mrad"),
+            ("seating_mean_mm", "mean seating mm"),
+        ] {
+            let named = points.clone().with_names([format!("{label} {shown}")]);
+            rec.log_static(series(label, &[quantity]), &named).map_err(log)?;
         }
     }
     for row in &table.rows {

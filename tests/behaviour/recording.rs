@@ -150,6 +150,16 @@ fn rrd_file_decodes_with_robots_stand_contacts_and_frames() {
             .any(|c| c.contains("TimePanel") && c.contains("sim_time")),
         "the blueprint does not open on sim_time"
     );
+    // Joints, forces and seating errors each on their own axis: one view per quantity and robot.
+    let blueprint = chunks(re_sdk::StoreKind::Blueprint).join("\n");
+    for origin in [
+        "/plots/arm6/joints",
+        "/plots/arm6/force",
+        "/plots/scara/seating",
+        "/plots/stand",
+    ] {
+        assert!(blueprint.contains(origin), "no view of {origin}");
+    }
     let summary = summarize(messages);
     for line in [
         "/world/arm6/link_2  Transform3D",
@@ -160,6 +170,10 @@ fn rrd_file_decodes_with_robots_stand_contacts_and_frames() {
         "/world/frames/scara/true  TransformAxes3D",
         "/world/frames/scara/ml  TransformAxes3D",
         "/plots/stand/rod_angle_rad  Scalars",
+        "/plots/arm6/joints/joint_1  Scalars",
+        "/plots/arm6/joints/readings/joint_1  SeriesPoints",
+        "/plots/arm6/force/contact_force_n  Scalars",
+        "/plots/scara/seating/seating_error_um  Scalars",
         "/summary  TextDocument",
     ] {
         assert!(summary.contains(line), "{line} missing from {summary:#?}");
@@ -240,6 +254,44 @@ fn sweep_recording_has_one_point_per_trial_on_the_trial_timeline() {
         }
     }
     assert_eq!(points, 30);
+    // A blueprint on the trial timeline, one view per quantity across cases,
+    // and every series named in full (not cut to `.../ml/e_rot_mrad`).
+    let text = |kind: re_sdk::StoreKind| {
+        messages
+            .iter()
+            .filter_map(|message| match message {
+                LogMsg::ArrowMsg(store_id, arrow) if store_id.kind() == kind => {
+                    Some(Chunk::from_arrow_msg(arrow).unwrap().to_string())
+                }
+                _ => None,
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let blueprint = text(re_sdk::StoreKind::Blueprint);
+    assert!(
+        blueprint.contains("TimePanel") && blueprint.contains("trial"),
+        "no time panel on trial"
+    );
+    // Five views that list their contents (e_tran, e_rot, the two predictions, seating).
+    let view_contents = messages
+        .iter()
+        .filter(|message| match message {
+            LogMsg::ArrowMsg(store_id, arrow) if store_id.kind() == re_sdk::StoreKind::Blueprint => {
+                Chunk::from_arrow_msg(arrow)
+                    .unwrap()
+                    .entity_path()
+                    .to_string()
+                    .ends_with("/ViewContents")
+            }
+            _ => false,
+        })
+        .count();
+    assert!(view_contents >= 5, "{view_contents} views with contents");
+    assert!(
+        text(re_sdk::StoreKind::Recording).contains("sensors.joint.lambda=0.5 ml e_rot mrad"),
+        "series not named in full"
+    );
     let summary = summarize(messages);
     for line in [
         "timeline  trial",
