@@ -188,8 +188,13 @@ pub struct KinematicCalibration {
     pub error: Option<KinematicError>,
 }
 
-/// A relative singular value below this marks a direction the contacts do not separate.
-pub const MIN_RELATIVE_SINGULAR_VALUE: f64 = 1e-6;
+/// A relative singular value below this marks a direction the contacts do not
+/// separate: the noise along it is amplified more than a thousandfold over
+/// the best-determined direction, so its parameter is held rather than
+/// fitted (at 1e-6 the stand's one plane of seat points left the UR5e's
+/// wrist origins in, estimated to tens of mm, and Gauss-Newton often did not
+/// converge; `scenes/ur5e-scara-6m-kincal.toml`).
+pub const MIN_RELATIVE_SINGULAR_VALUE: f64 = 1e-3;
 /// A parameter whose residual column is below this fraction of a base
 /// translation's (a lever arm below 10 nm for a zero offset) is not observable.
 pub const MIN_LEVER_ARM_M: f64 = 1e-8;
