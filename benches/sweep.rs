@@ -22,6 +22,7 @@ fn rate(scene: &str, mode: Mode, trials: usize, jobs: usize, runs: usize) -> (f6
         trials,
         mode,
         methods: Method::ALL.to_vec(),
+        calibration: None,
         shard: None,
         jobs,
         progress: false,

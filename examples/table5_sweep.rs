@@ -42,6 +42,7 @@ fn main() -> anyhow::Result<()> {
             trials,
             mode: Mode::Fast,
             methods: Method::ALL.to_vec(),
+            calibration: None,
             shard: None,
             jobs: std::thread::available_parallelism().map_or(1, usize::from),
             progress: false,

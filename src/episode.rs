@@ -12,7 +12,8 @@ use crate::readings::Readings;
 use crate::record::Recorder;
 use crate::report;
 use crate::scene::Scene;
-use crate::solve::{Method, SolveOptions, solve};
+use crate::solve::kinematics::Calibration;
+use crate::solve::{Method, SolveOptions, solve_calibrated};
 use crate::twin::world::TwinWorld;
 use crate::twin::{ContactOutcome, Episode, Observer, Phase, run_episode, write_episode_readings};
 
@@ -85,10 +86,13 @@ pub struct RunOptions<'a> {
     pub overwrite: bool,
     /// The methods to solve with.
     pub methods: &'a [Method],
+    /// `--calibrate`: `ml` also fits each robot's kinematic parameters.
+    pub calibration: Option<Calibration>,
 }
 
 /// Runs an episode, optionally writes its readings and a recording, solves
-/// the readings with the chosen methods, and returns the report.
+/// the readings with the chosen methods (`ml` with the calibration, if
+/// any), and returns the report.
 pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
     let seed = options.seed.unwrap_or(scene.seed);
     let mut inputs: Vec<&Path> = vec![scene.path.as_path()];
@@ -143,7 +147,8 @@ pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
     let mut solutions = Vec::with_capacity(options.methods.len());
     for method in options.methods {
         let _ = writeln!(out);
-        match solve(&readings, *method, &SolveOptions::default()) {
+        let calibration = options.calibration.filter(|_| *method == Method::Ml);
+        match solve_calibrated(&readings, *method, &SolveOptions::default(), calibration) {
             Ok(solution) => {
                 out.push_str(&report::to_text(&solution));
                 solutions.push((method.name().to_string(), Ok(solution)));

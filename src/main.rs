@@ -67,6 +67,9 @@ enum Command {
         /// Replace existing output files.
         #[arg(long)]
         force: bool,
+        /// `ml` also fits each robot's kinematics: `offsets` or `offsets,lengths`.
+        #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
+        calibrate: Option<Calibration>,
     },
     /// Monte Carlo sweep of a scene: N trials per varied value, one CSV row per trial, a summary per value.
     Sweep {
@@ -93,6 +96,10 @@ enum Command {
         /// Solve with this method only (default: every method).
         #[arg(long, value_enum)]
         method: Option<Method>,
+        /// `ml` also fits each robot's kinematics: `offsets` or `offsets,lengths`
+        /// (with --fast the readings then come from the as-built robots).
+        #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
+        calibrate: Option<Calibration>,
         #[command(flatten)]
         outputs: SweepOutputs,
     },
@@ -117,6 +124,9 @@ enum Command {
         /// Worker threads for the physics episodes, 1 to 256 (default: every core).
         #[arg(long, value_parser = count_in(1, basecal::study::sweep::MAX_JOBS))]
         jobs: Option<usize>,
+        /// Budget of `ml` with each robot's kinematics fitted: `offsets` or `offsets,lengths`.
+        #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
+        calibrate: Option<Calibration>,
     },
     /// Check a stand design: stand ranges, reach, singularity, collisions, predicted accuracy; exit 1 if one fails.
     Design {
@@ -190,16 +200,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             assume_levelled,
             calibrate,
         } => {
-            if calibrate.is_some() && method != Method::Ml {
-                clap::Error::raw(
-                    clap::error::ErrorKind::ArgumentConflict,
-                    format!(
-                        "--calibrate fits kinematic parameters with --method ml only, not --method {}\n",
-                        method.name()
-                    ),
-                )
-                .exit();
-            }
+            calibrate_needs_ml(calibrate, Some(method));
             let readings = Readings::load(&file)?;
             let solution = solve_calibrated(&readings, method, &SolveOptions { assume_levelled }, calibrate)
                 .with_context(|| format!("{}", file.display()))?;
@@ -222,7 +223,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             method,
             rrd,
             force,
+            calibrate,
         } => {
+            calibrate_needs_ml(calibrate, method);
             let scene = basecal::study::overrides::load_scene_with(&scene, &set, basecal::scene::PlanRanges::Check)?;
             let methods: Vec<Method> = method.map_or(Method::ALL.to_vec(), |m| vec![m]);
             let options = basecal::episode::RunOptions {
@@ -231,6 +234,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 rrd_out: rrd.as_deref(),
                 overwrite: force,
                 methods: &methods,
+                calibration: calibrate,
             };
             emit(&basecal::episode::run_and_solve(&scene, &options)?)?;
         }
@@ -243,8 +247,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             fast,
             shard,
             method,
+            calibrate,
             outputs,
         } => {
+            calibrate_needs_ml(calibrate, method);
             let spec = SweepSpec {
                 scene_path: scene,
                 overrides: set,
@@ -252,6 +258,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 trials,
                 mode: if fast { Mode::Fast } else { Mode::Physics },
                 methods: method.map_or(Method::ALL.to_vec(), |m| vec![m]),
+                calibration: calibrate,
                 shard,
                 jobs: jobs.unwrap_or_else(default_jobs),
                 progress: true,
@@ -266,9 +273,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             set,
             physics,
             jobs,
+            calibrate,
         } => {
             let jobs = jobs.unwrap_or_else(default_jobs);
-            emit(&basecal::study::budget::budget_command(&scene, &set, physics, jobs)?)?;
+            emit(&basecal::study::budget::budget_command(
+                &scene, &set, physics, jobs, calibrate,
+            )?)?;
         }
         Command::Design { scene, set } => {
             let (text, failed) = basecal::study::design::design_command(&scene, &set)?;
@@ -293,6 +303,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// `--calibrate` with a method other than `ml` is a usage error (exit 2).
+fn calibrate_needs_ml(calibrate: Option<Calibration>, method: Option<Method>) {
+    if let (Some(_), Some(method)) = (calibrate, method)
+        && method != Method::Ml
+    {
+        clap::Error::raw(
+            clap::error::ErrorKind::ArgumentConflict,
+            format!(
+                "--calibrate fits kinematic parameters with --method ml only, not --method {}\n",
+                method.name()
+            ),
+        )
+        .exit();
+    }
 }
 
 /// Every core this process may use (at most the `--jobs` bound).

@@ -10,7 +10,10 @@
 //! `e_tran` (and likewise `e_rot`); the sources' squares add up to `ml`'s own
 //! predicted variance. The robot model error (the scene's as-built
 //! deviations) is systematic: its row is the error of the answer from the
-//! as-built robots' exact readings.
+//! as-built robots' exact readings. With a calibration (`--calibrate`) every
+//! solve is the calibrated `ml`: the random rows then carry the cost of
+//! fitting the kinematic parameters too, and the robot model row what the
+//! calibration leaves of the as-built errors.
 //!
 //! From physics (`--physics N`): N episodes per source with only that source
 //! on (every other sensor exact, no teaching error, robots as nominal),
@@ -28,7 +31,8 @@ use crate::error::{Error, Result};
 use crate::pose::{rpy_from_rotation, wrap_angle_rad};
 use crate::readings::{Measurement, Readings};
 use crate::scene::{PlanRanges, Scene, SensorFile};
-use crate::solve::{Method, SolveOptions, solve};
+use crate::solve::kinematics::Calibration;
+use crate::solve::{Method, SolveOptions, solve_calibrated};
 use crate::stand::CupReading;
 use crate::twin::needle_joints;
 
@@ -118,6 +122,8 @@ pub struct Budget {
     pub robot: String,
     /// The seating σ the covariance assumes, m.
     pub seating_sigma_m: f64,
+    /// `--calibrate`: the kinematic parameters `ml` fits besides the pose.
+    pub calibration: Option<Calibration>,
     /// One row per source, largest first.
     pub rows: Vec<Contribution>,
     /// `ml`'s own predicted RMS `e_tran` at the exact readings, mm (equals the random rows' root sum of squares).
@@ -140,8 +146,8 @@ impl Budget {
 }
 
 /// `[x, y, z, roll, pitch, yaw]` of `ml`'s `reference_from_robot`, and its predicted RMS (mm, mrad).
-fn estimate(readings: &Readings, robot: &str) -> Result<(Vector6<f64>, f64, f64)> {
-    let solution = solve(readings, Method::Ml, &SolveOptions::default())?;
+fn estimate(readings: &Readings, robot: &str, calibration: Option<Calibration>) -> Result<(Vector6<f64>, f64, f64)> {
+    let solution = solve_calibrated(readings, Method::Ml, &SolveOptions::default(), calibration)?;
     let transform = solution
         .transforms
         .iter()
@@ -171,14 +177,15 @@ fn response(
     base: &Readings,
     robot: &str,
     step: f64,
+    calibration: Option<Calibration>,
     perturb: &dyn Fn(&mut Readings, f64) -> Result<()>,
 ) -> Result<Vector6<f64>> {
     let mut plus = base.clone();
     perturb(&mut plus, step)?;
     let mut minus = base.clone();
     perturb(&mut minus, -step)?;
-    let (p_plus, _, _) = estimate(&plus, robot)?;
-    let (p_minus, _, _) = estimate(&minus, robot)?;
+    let (p_plus, _, _) = estimate(&plus, robot, calibration)?;
+    let (p_minus, _, _) = estimate(&minus, robot, calibration)?;
     Ok(difference(&p_plus, &p_minus) / (2.0 * step))
 }
 
@@ -191,6 +198,12 @@ fn joints_of(readings: &mut Readings, contact: usize) -> Option<&mut Vec<f64>> {
 
 /// The covariance part of the budget, for every located robot.
 pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
+    linear_budget_calibrated(scene, None)
+}
+
+/// [`linear_budget`] of `ml` with `calibration` (each robot's kinematic
+/// parameters fitted with its base).
+pub fn linear_budget_calibrated(scene: &Scene, calibration: Option<Calibration>) -> Result<Vec<Budget>> {
     let model = FastModel::new(scene)?;
     let base = model.exact_readings(scene);
     let sigma = base.sigma;
@@ -200,7 +213,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
             continue;
         }
         let robot = located.name.as_str();
-        let (truth_p, predicted_tran, predicted_rot) = estimate(&base, robot)?;
+        let (truth_p, predicted_tran, predicted_rot) = estimate(&base, robot, calibration)?;
         // Σ σᵢ²·|∂p/∂uᵢ|² split into translation and rotation, per source.
         let mut sums = [[0.0f64; 2]; Source::ALL.len()];
         let mut add = |source: Source, sigma_i: f64, r: &Vector6<f64>| {
@@ -217,7 +230,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
                     }
                     Ok(())
                 };
-                let r = response(&base, robot, 1e-6, &perturb)?;
+                let r = response(&base, robot, 1e-6, calibration, &perturb)?;
                 add(Source::Encoders, sigma.joint_at(joint.kind, *value), &r);
             }
             let stand_elements: &[(Source, f64, usize)] = match contact.reading {
@@ -248,7 +261,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
                     };
                     Ok(())
                 };
-                let r = response(&base, robot, 1e-6, &perturb)?;
+                let r = response(&base, robot, 1e-6, calibration, &perturb)?;
                 add(source, sigma_i, &r);
             }
             for axis in 0..3 {
@@ -261,7 +274,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
                     }
                     Ok(())
                 };
-                let r = response(&base, robot, 1e-5, &perturb)?;
+                let r = response(&base, robot, 1e-5, calibration, &perturb)?;
                 add(Source::Seating, sigma.seat_m, &r);
             }
         }
@@ -270,7 +283,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
             let robot = &scene.robots[contact.robot];
             (&robot.as_built, contact.seat_base_m, "the as-built robot")
         })?;
-        let (as_built_p, _, _) = estimate(&as_built, robot)?;
+        let (as_built_p, _, _) = estimate(&as_built, robot, calibration)?;
         let bias = difference(&as_built_p, &truth_p);
         sums[Source::RobotModel as usize] = [
             bias.fixed_rows::<3>(0).norm_squared(),
@@ -280,7 +293,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
         // the built stand has them, at the physical coordinates that make
         // the sensors read the plan; the readings carry the nominal geometry.
         let stand_built = stand_readings(scene, &model, &base)?;
-        let (stand_p, _, _) = estimate(&stand_built, robot)?;
+        let (stand_p, _, _) = estimate(&stand_built, robot, calibration)?;
         let bias = difference(&stand_p, &truth_p);
         sums[Source::StandGeometry as usize] = [
             bias.fixed_rows::<3>(0).norm_squared(),
@@ -301,6 +314,7 @@ pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
             reference: scene.robots[scene.reference].name.clone(),
             robot: robot.to_string(),
             seating_sigma_m: sigma.seat_m,
+            calibration,
             rows,
             ml_predicted_tran_mm: predicted_tran,
             ml_predicted_rot_mrad: predicted_rot,
@@ -424,7 +438,7 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
             continue;
         }
         let robot = robot_scene.name.as_str();
-        let (truth_p, _, _) = estimate(&base, robot)?;
+        let (truth_p, _, _) = estimate(&base, robot, None)?;
         for (dimension, step) in STAND_DIMENSIONS {
             let mut off = nominal.clone();
             match dimension {
@@ -439,7 +453,7 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
                 _ => off.laser_cosine_error_rad += step,
             }
             let readings = stand_readings(&off, &model, &base)?;
-            let (p, _, _) = estimate(&readings, robot)?;
+            let (p, _, _) = estimate(&readings, robot, None)?;
             let bias = difference(&p, &truth_p);
             out.push(StandSensitivity {
                 dimension,
@@ -481,8 +495,10 @@ pub fn only_source(scene: &Scene, source: Source) -> Scene {
 }
 
 /// Adds the physics columns: `trials` episodes per source, with only that
-/// source on, plus every source off and the scene as it is.
+/// source on, plus every source off and the scene as it is (`ml` with the
+/// budgets' calibration).
 pub fn add_physics(scene: &Scene, budgets: &mut [Budget], trials: usize, jobs: usize, progress: bool) -> Result<()> {
+    let calibration = budgets.first().and_then(|b| b.calibration);
     let weights = fast_sigma(scene);
     let mut cases = vec![
         ("none".to_string(), all_sources_off(scene)),
@@ -510,6 +526,7 @@ pub fn add_physics(scene: &Scene, budgets: &mut [Budget], trials: usize, jobs: u
         trials,
         mode: Mode::Physics,
         methods: vec![Method::Ml],
+        calibration,
         shard: None,
         jobs,
         progress,
@@ -545,9 +562,13 @@ pub fn add_physics(scene: &Scene, budgets: &mut [Budget], trials: usize, jobs: u
 pub fn to_text(budget: &Budget) -> String {
     let mut out = String::new();
     let physics = budget.physics_floor.is_some();
+    let method = match budget.calibration {
+        Some(calibration) => format!("ml --calibrate {}", calibration.name()),
+        None => "ml".to_string(),
+    };
     let _ = writeln!(
         out,
-        "error budget of {}: {} in {}'s frame, ml linearised at the planned contacts \
+        "error budget of {}: {} in {}'s frame, {method} linearised at the planned contacts \
          (weights: the scene's sensor models, seating σ {:.4} mm per axis)\n",
         budget.scene,
         budget.robot,
@@ -657,6 +678,7 @@ pub fn budget_command(
     overrides: &[Override],
     physics_trials: Option<usize>,
     jobs: usize,
+    calibration: Option<Calibration>,
 ) -> Result<String> {
     let scene = load_scene_with(scene_path, overrides, PlanRanges::Check)?;
     if let Some(trials) = physics_trials
@@ -668,7 +690,7 @@ pub fn budget_command(
             format!("{trials} is outside [1, {}]", super::sweep::MAX_TRIALS),
         ));
     }
-    let mut budgets = linear_budget(&scene).map_err(|e| located(scene_path, e))?;
+    let mut budgets = linear_budget_calibrated(&scene, calibration).map_err(|e| located(scene_path, e))?;
     if let Some(trials) = physics_trials {
         add_physics(&scene, &mut budgets, trials, jobs, true)?;
     }

@@ -3,8 +3,12 @@
 //! distribution (`design.seating_sigma_m`, Gaussian per axis), the nominal
 //! model's IK gives the true joints, and every reading goes through the
 //! scene's sensor models. Not simulated: no contact, servo, friction,
-//! teaching error or as-built model error. Everything in a trial is drawn
-//! from one seeded generator, so a trial depends only on its seed.
+//! teaching error or as-built model error. With [`Robots::AsBuilt`] (the
+//! sweep's `--calibrate`) the as-built robots' IK gives the joints instead:
+//! the readings are what the as-built robots' encoders read with the tip at
+//! the seated point, so a calibration has the scene's errors to find.
+//! Everything in a trial is drawn from one seeded generator, so a trial
+//! depends only on its seed.
 
 use std::collections::BTreeMap;
 
@@ -22,6 +26,16 @@ use crate::twin::{needle_joints, sensors, solver_sigma};
 /// The label every fast-mode output carries.
 pub const FAST_LABEL: &str = "fast (not simulated)";
 
+/// Which robots touch the cups in fast readings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Robots {
+    /// The nominal robots (the solvers' model): no robot model error.
+    Nominal,
+    /// The as-built robots (`robots.as_built`): their encoders read what the
+    /// physical robots would with the tip on the seated point.
+    AsBuilt,
+}
+
 /// One planned contact, prepared once.
 #[derive(Debug, Clone)]
 pub struct PreparedContact {
@@ -33,7 +47,8 @@ pub struct PreparedContact {
     pub seat_base_m: Vector3<f64>,
     /// Cup axis (out of the cup) in the robot's base frame.
     pub axis_base: Vector3<f64>,
-    /// Joints (nominal model) with the tip exactly on the seat point.
+    /// Joint readings with the tip exactly on the seat point (nominal model,
+    /// or the as-built robot's for [`Robots::AsBuilt`]).
     pub nominal_joints: Vec<f64>,
 }
 
@@ -43,6 +58,7 @@ pub struct FastModel {
     contacts: Vec<PreparedContact>,
     template: Readings,
     seating_sigma_m: f64,
+    robots: Robots,
     joint_model: crate::scene::SensorFile,
     stand_models: [crate::scene::SensorFile; 3],
 }
@@ -85,16 +101,33 @@ pub fn truths(scene: &Scene) -> BTreeMap<String, Pose> {
 /// Joint values with the needle on every planned seat point (nominal model),
 /// each robot's IK starting from its home joints, then from its previous contact.
 pub fn nominal_contact_joints(scene: &Scene) -> Result<Vec<Vec<f64>>> {
+    contact_joints(scene, Robots::Nominal)
+}
+
+/// The chain of a robot that touches in `robots` mode.
+fn touching_chain(robot: &crate::scene::SceneRobot, robots: Robots) -> &crate::robot::Chain {
+    match robots {
+        Robots::Nominal => &robot.nominal.chain,
+        Robots::AsBuilt => &robot.as_built,
+    }
+}
+
+/// [`nominal_contact_joints`] with the nominal or the as-built robots.
+pub fn contact_joints(scene: &Scene, robots: Robots) -> Result<Vec<Vec<f64>>> {
+    let what = match robots {
+        Robots::Nominal => "robot",
+        Robots::AsBuilt => "the as-built robot",
+    };
     let mut last: Vec<Vec<f64>> = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
     let mut joints = Vec::with_capacity(scene.contacts.len());
     for (index, planned) in scene.contacts.iter().enumerate() {
         let robot = &scene.robots[planned.robot];
         let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
-        let q = needle_joints(&robot.nominal.chain, &seat, &axis, &last[planned.robot]).map_err(|e| {
+        let q = needle_joints(touching_chain(robot, robots), &seat, &axis, &last[planned.robot]).map_err(|e| {
             Error::invalid(
                 &scene.path,
                 format!("contacts[{index}]"),
-                format!("robot '{}' cannot reach the seat point: {e}", robot.name),
+                format!("{what} '{}' cannot reach the seat point: {e}", robot.name),
             )
         })?;
         last[planned.robot] = q.clone();
@@ -106,7 +139,12 @@ pub fn nominal_contact_joints(scene: &Scene) -> Result<Vec<Vec<f64>>> {
 impl FastModel {
     /// Prepares a scene: IK to every exact seat point, the readings template.
     pub fn new(scene: &Scene) -> Result<FastModel> {
-        let nominal = nominal_contact_joints(scene)?;
+        FastModel::with_robots(scene, Robots::Nominal)
+    }
+
+    /// [`Self::new`], with the nominal or the as-built robots touching.
+    pub fn with_robots(scene: &Scene, robots: Robots) -> Result<FastModel> {
+        let nominal = contact_joints(scene, robots)?;
         let contacts = scene
             .contacts
             .iter()
@@ -144,6 +182,7 @@ impl FastModel {
             contacts,
             template,
             seating_sigma_m: scene.design.seating_sigma_m,
+            robots,
             joint_model: scene.sensors.joint,
             stand_models: [scene.sensors.laser, scene.sensors.angle, scene.sensors.displacement],
         })
@@ -189,7 +228,7 @@ impl FastModel {
             seating.push(offset.norm());
             let q_true = if offset.norm() > 0.0 {
                 needle_joints(
-                    &robot.nominal.chain,
+                    touching_chain(robot, self.robots),
                     &(contact.seat_base_m + offset),
                     &contact.axis_base,
                     &contact.nominal_joints,

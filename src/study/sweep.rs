@@ -19,14 +19,15 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::fast::{FAST_LABEL, FastModel};
+use super::fast::{FAST_LABEL, FastModel, Robots};
 use super::overrides::{Override, Vary, load_scene_with};
 use super::plot::box_stats;
 use crate::error::{Error, Result};
 use crate::names::csv_field;
 use crate::readings::Readings;
 use crate::scene::{PlanRanges, Scene};
-use crate::solve::{Method, Solution, SolveOptions, solve};
+use crate::solve::kinematics::Calibration;
+use crate::solve::{Method, Solution, SolveOptions, solve_calibrated};
 use crate::twin::{NoObserver, run_episode};
 
 /// Physics episodes or fast (not simulated) readings.
@@ -90,6 +91,10 @@ pub struct SweepSpec {
     pub mode: Mode,
     /// Methods solved in each trial.
     pub methods: Vec<Method>,
+    /// `--calibrate`: `ml` also fits each robot's kinematic parameters (the
+    /// other methods solve as without it); fast readings then come from the
+    /// as-built robots.
+    pub calibration: Option<Calibration>,
     /// Only this part of the trials.
     pub shard: Option<Shard>,
     /// Worker threads.
@@ -184,6 +189,62 @@ pub struct MethodErrors {
     pub e_rot_mrad: f64,
 }
 
+/// `ml --calibrate`'s identified parameters against `truth.kinematics` in one trial.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KinematicRow {
+    /// Largest |error| of an identified revolute zero offset over the robots, rad.
+    pub zero_rad_max: Option<f64>,
+    /// Largest |error| of an identified origin translation (or prismatic zero), m.
+    pub origin_m_max: Option<f64>,
+    /// RMS over the identified parameters of every robot of error/σ.
+    pub z_rms: Option<f64>,
+    /// How many parameters that RMS is over.
+    pub identified: usize,
+}
+
+impl KinematicRow {
+    /// The row of a calibrated `ml` solution, or `None` when no robot's truth is known.
+    pub fn of(solution: &Solution, readings: &Readings) -> Option<KinematicRow> {
+        let mut row = KinematicRow {
+            zero_rad_max: None,
+            origin_m_max: None,
+            z_rms: None,
+            identified: 0,
+        };
+        let mut sum = 0.0;
+        let mut any = false;
+        for calibration in &solution.kinematics {
+            let Some(error) = calibration.error else { continue };
+            any = true;
+            let max = |a: Option<f64>, b: Option<f64>| match (a, b) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
+            row.zero_rad_max = max(row.zero_rad_max, error.zero_rad_max);
+            row.origin_m_max = max(row.origin_m_max, error.origin_m_max);
+            let (Some(model), Some(truth)) = (
+                readings.robots.get(&calibration.robot).and_then(Option::as_ref),
+                readings.kinematics_truth.get(&calibration.robot),
+            ) else {
+                continue;
+            };
+            let all = crate::solve::kinematics::parameters(&model.chain, calibration.mode);
+            for (parameter, estimate) in all.iter().zip(&calibration.parameters) {
+                if let (true, Some(std)) = (estimate.identified, estimate.std)
+                    && std > 0.0
+                {
+                    sum += ((estimate.value - parameter.value_in(truth)) / std).powi(2);
+                    row.identified += 1;
+                }
+            }
+        }
+        if row.identified > 0 {
+            row.z_rms = Some((sum / row.identified as f64).sqrt());
+        }
+        any.then_some(row)
+    }
+}
+
 /// One trial: a row of the results file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialRow {
@@ -209,6 +270,8 @@ pub struct TrialRow {
     pub ml_pred_rot_mrad: Option<f64>,
     /// `ml`'s χ²/dof.
     pub ml_chi2_per_dof: Option<f64>,
+    /// With `--calibrate`: `ml`'s identified parameters against the truth.
+    pub kinematics: Option<KinematicRow>,
     /// Mean seating error over the contacts, mm.
     pub seating_mean_mm: Option<f64>,
     /// Largest seating error, mm.
@@ -226,6 +289,8 @@ pub struct SweepTable {
     pub vary_keys: Vec<String>,
     /// The methods, in column order.
     pub methods: Vec<Method>,
+    /// `--calibrate` of the sweep (adds the kinematic columns).
+    pub calibration: Option<Calibration>,
     /// The rows, sorted by case and trial.
     pub rows: Vec<TrialRow>,
 }
@@ -233,6 +298,8 @@ pub struct SweepTable {
 /// What one trial produced before it becomes a row.
 struct TrialOutcome {
     solutions: Vec<Result<Solution>>,
+    /// With `--calibrate`: the calibrated `ml`'s parameters against the truth.
+    kinematics: Option<KinematicRow>,
     seating_m: Vec<f64>,
 }
 
@@ -264,6 +331,7 @@ fn row_of(
         ml_pred_tran_mm: None,
         ml_pred_rot_mrad: None,
         ml_chi2_per_dof: None,
+        kinematics: None,
         seating_mean_mm: None,
         seating_max_mm: None,
         status: "ok".to_string(),
@@ -276,6 +344,7 @@ fn row_of(
             return row;
         }
     };
+    row.kinematics = outcome.kinematics;
     if !outcome.seating_m.is_empty() {
         row.seating_mean_mm = Some(outcome.seating_m.iter().sum::<f64>() / outcome.seating_m.len() as f64 * 1e3);
         row.seating_max_mm = Some(outcome.seating_m.iter().copied().fold(0.0, f64::max) * 1e3);
@@ -305,22 +374,38 @@ fn row_of(
     row
 }
 
-fn solve_all(readings: &Readings, methods: &[Method]) -> Vec<Result<Solution>> {
-    methods
+/// Solves with every method (`ml` with the calibration, if any); with a
+/// calibration also the calibrated parameters' errors.
+fn solve_all(
+    readings: &Readings,
+    methods: &[Method],
+    calibration: Option<Calibration>,
+) -> (Vec<Result<Solution>>, Option<KinematicRow>) {
+    let solutions: Vec<Result<Solution>> = methods
         .iter()
-        .map(|method| solve(readings, *method, &SolveOptions::default()))
-        .collect()
+        .map(|method| {
+            let calibration = calibration.filter(|_| *method == Method::Ml);
+            solve_calibrated(readings, *method, &SolveOptions::default(), calibration)
+        })
+        .collect();
+    let kinematics = calibration.and_then(|_| {
+        let slot = methods.iter().position(|m| *m == Method::Ml)?;
+        KinematicRow::of(solutions[slot].as_ref().ok()?, readings)
+    });
+    (solutions, kinematics)
 }
 
-fn physics_trial(case: &Case, seed: u64, methods: &[Method]) -> Result<TrialOutcome> {
+fn physics_trial(case: &Case, seed: u64, methods: &[Method], calibration: Option<Calibration>) -> Result<TrialOutcome> {
     let scene = &case.scene;
     let mut episode = run_episode(scene, seed, &mut NoObserver)?;
     if let Some(sigma) = case.solver_sigma {
         episode.readings.sigma = sigma.to_entry();
     }
     let readings = Readings::from_file(&episode.readings, &scene.path, Path::new("."))?;
+    let (solutions, kinematics) = solve_all(&readings, methods, calibration);
     Ok(TrialOutcome {
-        solutions: solve_all(&readings, methods),
+        solutions,
+        kinematics,
         seating_m: episode.contacts.iter().map(|c| c.seating_error_m()).collect(),
     })
 }
@@ -331,11 +416,14 @@ fn fast_trial(
     scratch: &mut Readings,
     seed: u64,
     methods: &[Method],
+    calibration: Option<Calibration>,
 ) -> Result<TrialOutcome> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let seating_m = model.fill(scene, &mut rng, scratch)?;
+    let (solutions, kinematics) = solve_all(scratch, methods, calibration);
     Ok(TrialOutcome {
-        solutions: solve_all(scratch, methods),
+        solutions,
+        kinematics,
         seating_m,
     })
 }
@@ -366,7 +454,14 @@ pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Re
     let fast_models = match spec.mode {
         Mode::Fast => cases
             .iter()
-            .map(|case| FastModel::new(&case.scene))
+            .map(|case| {
+                let robots = if spec.calibration.is_some() {
+                    Robots::AsBuilt
+                } else {
+                    Robots::Nominal
+                };
+                FastModel::with_robots(&case.scene, robots)
+            })
             .collect::<Result<Vec<_>>>()?,
         Mode::Physics => Vec::new(),
     };
@@ -405,13 +500,14 @@ pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Re
                     let seed = trial_seed(case.scene.seed, trial);
                     let trial_started = Instant::now();
                     let outcome = match spec.mode {
-                        Mode::Physics => physics_trial(case, seed, &spec.methods),
+                        Mode::Physics => physics_trial(case, seed, &spec.methods, spec.calibration),
                         Mode::Fast => fast_trial(
                             &case.scene,
                             &fast_models[case_index],
                             &mut scratch[case_index],
                             seed,
                             &spec.methods,
+                            spec.calibration,
                         ),
                     };
                     let row = row_of(case, spec, trial, seed, outcome, trial_started.elapsed().as_secs_f64());
@@ -427,6 +523,7 @@ pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Re
         SweepTable {
             vary_keys,
             methods: spec.methods.clone(),
+            calibration: spec.calibration,
             rows,
         },
         wall_s,
@@ -442,6 +539,16 @@ const TRAILING: [&str; 7] = [
     "seating_max_mm",
     "status",
     "wall_s",
+];
+
+/// The columns `--calibrate` adds after the methods' (the mode, then `ml`'s
+/// identified parameters against the truth).
+const KINEMATIC: [&str; 5] = [
+    "calibrate",
+    "ml_zero_rad_max",
+    "ml_origin_m_max",
+    "ml_param_z_rms",
+    "ml_params_identified",
 ];
 
 fn number(value: Option<f64>) -> String {
@@ -483,6 +590,9 @@ impl SweepTable {
             columns.push(format!("{}_e_tran_mm", method.name()));
             columns.push(format!("{}_e_rot_mrad", method.name()));
         }
+        if self.calibration.is_some() {
+            columns.extend(KINEMATIC.iter().map(|s| s.to_string()));
+        }
         columns.extend(TRAILING.iter().map(|s| s.to_string()));
         columns
     }
@@ -509,6 +619,16 @@ impl SweepTable {
             for errors in &row.methods {
                 fields.push(number(errors.map(|e| e.e_tran_mm)));
                 fields.push(number(errors.map(|e| e.e_rot_mrad)));
+            }
+            if let Some(calibration) = self.calibration {
+                let k = row.kinematics;
+                fields.extend([
+                    csv_field(calibration.name()),
+                    number(k.and_then(|k| k.zero_rad_max)),
+                    number(k.and_then(|k| k.origin_m_max)),
+                    number(k.and_then(|k| k.z_rms)),
+                    k.map(|k| k.identified.to_string()).unwrap_or_default(),
+                ]);
             }
             fields.extend([
                 number(row.ml_pred_tran_mm),
@@ -550,8 +670,12 @@ impl SweepTable {
             .position(|c| c.ends_with("_e_tran_mm"))
             .ok_or_else(not_ours)?;
         let vary_keys = columns[LEADING.len() + 1..first_method].to_vec();
+        let t = columns.len() - TRAILING.len();
+        let calibrated = t >= first_method + KINEMATIC.len() && columns[t - KINEMATIC.len()..t] == KINEMATIC;
+        let methods_end = if calibrated { t - KINEMATIC.len() } else { t };
         let mut methods = Vec::new();
-        for pair in columns[first_method..columns.len() - TRAILING.len()].chunks(2) {
+        let mut calibration = None;
+        for pair in columns[first_method..methods_end].chunks(2) {
             let name = pair[0].trim_end_matches("_e_tran_mm");
             let method = Method::ALL
                 .into_iter()
@@ -601,7 +725,34 @@ impl SweepTable {
                     _ => None,
                 });
             }
-            let t = columns.len() - TRAILING.len();
+            let kinematics = if calibrated {
+                let k = methods_end;
+                let mode = Calibration::parse(field(k)).map_err(|e| at(line_number, format!("calibrate: {e}")))?;
+                if calibration.is_some_and(|c| c != mode) {
+                    return Err(at(
+                        line_number,
+                        format!("calibrate: '{}' differs from the rows above", field(k)),
+                    ));
+                }
+                calibration = Some(mode);
+                let identified = if field(k + 4).is_empty() {
+                    None
+                } else {
+                    Some(integer(k + 4)?)
+                };
+                identified
+                    .map(|identified| -> Result<KinematicRow> {
+                        Ok(KinematicRow {
+                            zero_rad_max: optional(k + 1)?,
+                            origin_m_max: optional(k + 2)?,
+                            z_rms: optional(k + 3)?,
+                            identified,
+                        })
+                    })
+                    .transpose()?
+            } else {
+                None
+            };
             let (case, trial, trials_per_case) = (integer(2)?, integer(3)?, integer(4)?);
             if !(1..=MAX_TRIALS).contains(&trials_per_case) {
                 return Err(at(
@@ -630,15 +781,20 @@ impl SweepTable {
                 ml_pred_tran_mm: optional(t)?,
                 ml_pred_rot_mrad: optional(t + 1)?,
                 ml_chi2_per_dof: optional(t + 2)?,
+                kinematics,
                 seating_mean_mm: optional(t + 3)?,
                 seating_max_mm: optional(t + 4)?,
                 status: field(t + 5).to_string(),
                 wall_s: optional(t + 6)?.unwrap_or(0.0),
             });
         }
+        if calibrated && calibration.is_none() {
+            return Err(at(1, "calibrate columns but no rows".to_string()));
+        }
         Ok(SweepTable {
             vary_keys,
             methods,
+            calibration,
             rows,
         })
     }
@@ -677,7 +833,13 @@ impl SweepTable {
     pub fn summary(&self) -> String {
         let mut out = String::new();
         let fast = self.rows.iter().any(|r| r.mode == FAST_LABEL);
-        if fast {
+        if fast && self.calibration.is_some() {
+            let _ = writeln!(
+                out,
+                "FAST MODE, NOT SIMULATED: readings from the stand model and the as-built robots' IK (--calibrate), \
+                 seating error drawn from N(0, design.seating_sigma_m²) per axis; no contact physics, servo or teaching error."
+            );
+        } else if fast {
             let _ = writeln!(
                 out,
                 "FAST MODE, NOT SIMULATED: readings from the stand model and nominal FK, seating error drawn from \
@@ -734,6 +896,29 @@ impl SweepTable {
                     check.observed_rot_mrad / check.predicted_rot_mrad
                 );
             }
+            if let (Some(calibration), Some(check)) = (self.calibration, self.kinematic_check(case)) {
+                let stat = |values: &[f64], scale: f64, unit: &str| match box_stats(values) {
+                    Some(s) => format!("mean {:.4} {unit}, max {:.4} {unit}", s.mean * scale, s.max * scale),
+                    None => "none identified".to_string(),
+                };
+                let _ = writeln!(
+                    out,
+                    "  ml --calibrate {}: largest identified zero offset error {}; largest origin error {}",
+                    calibration.name(),
+                    stat(&check.zero_rad_max, 1e3, "mrad"),
+                    stat(&check.origin_m_max, 1e3, "mm"),
+                );
+                if let Some(z) = check.z_rms {
+                    let _ = writeln!(
+                        out,
+                        "  ml --calibrate {}: RMS(error/σ) of the identified parameters {z:.3} over {} parameter \
+                         estimates in {} trials (1 when the stated σ is right)",
+                        calibration.name(),
+                        check.estimates,
+                        check.trials
+                    );
+                }
+            }
             let seating: Vec<f64> = rows.iter().filter_map(|r| r.seating_mean_mm).collect();
             if let Some(s) = box_stats(&seating) {
                 let _ = writeln!(out, "  seating error: mean {:.4} mm over contacts and trials", s.mean);
@@ -781,6 +966,44 @@ impl SweepTable {
             predicted_tran_mm: rms(1),
             observed_rot_mrad: rms(2),
             predicted_rot_mrad: rms(3),
+        })
+    }
+}
+
+/// `ml --calibrate`'s identified parameters against the truth over one case's trials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KinematicCheck {
+    /// Trials with a calibrated `ml` solution and a known truth.
+    pub trials: usize,
+    /// Per trial, the largest identified zero offset error, rad.
+    pub zero_rad_max: Vec<f64>,
+    /// Per trial, the largest identified origin error, m.
+    pub origin_m_max: Vec<f64>,
+    /// Identified parameter estimates pooled over the trials.
+    pub estimates: usize,
+    /// RMS of error/σ over those estimates.
+    pub z_rms: Option<f64>,
+}
+
+impl SweepTable {
+    /// The calibrated parameters' errors of one case (`None` without `--calibrate` or truth).
+    pub fn kinematic_check(&self, case: usize) -> Option<KinematicCheck> {
+        self.calibration?;
+        let rows: Vec<KinematicRow> = self.case_rows(case).filter_map(|r| r.kinematics).collect();
+        if rows.is_empty() {
+            return None;
+        }
+        let estimates: usize = rows.iter().map(|k| k.identified).sum();
+        let sum: f64 = rows
+            .iter()
+            .filter_map(|k| k.z_rms.map(|z| z * z * k.identified as f64))
+            .sum();
+        Some(KinematicCheck {
+            trials: rows.len(),
+            zero_rad_max: rows.iter().filter_map(|k| k.zero_rad_max).collect(),
+            origin_m_max: rows.iter().filter_map(|k| k.origin_m_max).collect(),
+            estimates,
+            z_rms: (estimates > 0).then(|| (sum / estimates as f64).sqrt()),
         })
     }
 }
@@ -862,9 +1085,20 @@ pub fn merge(tables: &[(PathBuf, SweepTable)]) -> Result<SweepTable> {
             ));
         }
     }
+    if let Some((path, _)) = tables.iter().find(|(_, t)| t.calibration != first.calibration) {
+        return Err(Error::invalid(
+            path,
+            "calibrate",
+            format!(
+                "its --calibrate differs from {}'s: not shards of one sweep",
+                first_path.display()
+            ),
+        ));
+    }
     let table = SweepTable {
         vary_keys: first.vary_keys.clone(),
         methods: first.methods.clone(),
+        calibration: first.calibration,
         rows: rows.into_iter().map(|(r, _)| r).collect(),
     };
     let cases = table.case_indices();

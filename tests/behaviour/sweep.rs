@@ -19,6 +19,7 @@ fn spec(scene: &str, mode: Mode, trials: usize, varies: &[&str], sets: &[&str]) 
         trials,
         mode,
         methods: Method::ALL.to_vec(),
+        calibration: None,
         shard: None,
         jobs: 1,
         progress: false,
