@@ -10,6 +10,7 @@ mod common;
 mod bad_readings;
 mod ball_in_cone;
 mod budget;
+mod calibrated_studies;
 mod cli;
 mod design;
 mod euler_angles;
