@@ -55,7 +55,15 @@ fn every_shipped_scene_runs_and_solves() {
         let scene = scene(&name);
         let episode = run(&scene);
         assert_eq!(episode.contacts.len(), scene.contacts.len(), "{name}");
-        let solution = solve_episode(&scene, &episode, Method::Ml);
+        // A `-kincal` scene has uncalibrated robots (mm off uncalibrated):
+        // it is meant to be solved with the calibration.
+        let solution = if name.ends_with("-kincal.toml") {
+            let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
+            let calibration = Some(basecal::solve::kinematics::Calibration::OffsetsAndLengths);
+            basecal::solve::solve_calibrated(&readings, Method::Ml, &SolveOptions::default(), calibration).unwrap()
+        } else {
+            solve_episode(&scene, &episode, Method::Ml)
+        };
         for t in &solution.transforms {
             let e = t.error.unwrap();
             eprintln!(
