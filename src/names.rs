@@ -178,17 +178,6 @@ pub fn markdown_escape(s: &str) -> String {
     out
 }
 
-/// `s` as one CSV field (RFC 4180): unchanged unless it holds `,`, `"`, CR
-/// or LF or starts or ends with a space or tab; then in double quotes with
-/// each `"` doubled. (Spreadsheet formula prefixes such as `=` are not altered.)
-pub fn csv_field(s: &str) -> String {
-    let needs_quotes = s.contains([',', '"', '\r', '\n']) || s.starts_with([' ', '\t']) || s.ends_with([' ', '\t']);
-    if !needs_quotes {
-        return s.to_string();
-    }
-    format!("\"{}\"", s.replace('"', "\"\""))
-}
-
 /// `s` for a line of plain text output (tables, notes, messages): control
 /// characters (line breaks, tab, ESC, DEL, C1), U+2028/U+2029 and the bidi
 /// controls escaped as in Rust (`\n`, `\u{1b}`), so a name can neither start
@@ -292,19 +281,6 @@ mod tests {
         assert_eq!(markdown_escape("<b>&"), "&lt;b&gt;&amp;");
         assert_eq!(markdown_escape("a\nb\r\nc\rd"), "a<br>b<br>c<br>d");
         assert_eq!(markdown_escape("a\tb\u{1b}"), "a b\u{FFFD}");
-    }
-
-    #[test]
-    fn csv_field_quotes_only_when_needed() {
-        assert_eq!(csv_field("arm6"), "arm6");
-        assert_eq!(csv_field("-1.5e-3"), "-1.5e-3");
-        assert_eq!(csv_field(""), "");
-        assert_eq!(csv_field("a,b"), "\"a,b\"");
-        assert_eq!(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
-        assert_eq!(csv_field("a\nb"), "\"a\nb\"");
-        assert_eq!(csv_field("a\rb"), "\"a\rb\"");
-        assert_eq!(csv_field(" a"), "\" a\"");
-        assert_eq!(csv_field("a'b;c"), "a'b;c");
     }
 
     #[test]

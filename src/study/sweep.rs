@@ -23,7 +23,6 @@ use super::fast::{FAST_LABEL, FastModel, Robots};
 use super::overrides::{Override, Vary, load_scene_with};
 use super::plot::box_stats;
 use crate::error::{Error, Result};
-use crate::names::csv_field;
 use crate::readings::Readings;
 use crate::scene::{PlanRanges, Scene};
 use crate::solve::kinematics::Calibration;
@@ -555,31 +554,6 @@ fn number(value: Option<f64>) -> String {
     value.map(|v| v.to_string()).unwrap_or_default()
 }
 
-/// Splits one CSV line (RFC 4180 quoting; no newlines inside fields).
-fn split_csv_line(line: &str) -> std::result::Result<Vec<String>, String> {
-    let mut fields = Vec::new();
-    let mut field = String::new();
-    let mut chars = line.chars().peekable();
-    let mut quoted = false;
-    while let Some(c) = chars.next() {
-        match (quoted, c) {
-            (true, '"') if chars.peek() == Some(&'"') => {
-                field.push('"');
-                chars.next();
-            }
-            (true, '"') => quoted = false,
-            (false, '"') if field.is_empty() => quoted = true,
-            (false, ',') => fields.push(std::mem::take(&mut field)),
-            (_, c) => field.push(c),
-        }
-    }
-    if quoted {
-        return Err("an unterminated quoted field".to_string());
-    }
-    fields.push(field);
-    Ok(fields)
-}
-
 impl SweepTable {
     /// The header line's columns.
     pub fn columns(&self) -> Vec<String> {
@@ -597,25 +571,24 @@ impl SweepTable {
         columns
     }
 
-    /// The results file: a header and one row per trial.
+    /// The results file (RFC 4180, written by the `csv` crate): a header and
+    /// one row per trial.
     pub fn to_csv(&self) -> String {
-        let mut out = self
-            .columns()
-            .iter()
-            .map(|c| csv_field(c))
-            .collect::<Vec<_>>()
-            .join(",");
-        out.push('\n');
+        let mut writer = csv::WriterBuilder::new()
+            .terminator(csv::Terminator::Any(b'\n'))
+            .from_writer(Vec::new());
+        // Writing to memory cannot fail; a failure would leave the file short, never wrong.
+        let _ = writer.write_record(self.columns());
         for row in &self.rows {
             let mut fields = vec![
-                csv_field(&row.mode),
-                csv_field(&row.scene),
+                row.mode.clone(),
+                row.scene.clone(),
                 row.case.to_string(),
                 row.trial.to_string(),
                 row.trials_per_case.to_string(),
                 row.seed.to_string(),
             ];
-            fields.extend(row.values.iter().map(|v| csv_field(v)));
+            fields.extend(row.values.iter().cloned());
             for errors in &row.methods {
                 fields.push(number(errors.map(|e| e.e_tran_mm)));
                 fields.push(number(errors.map(|e| e.e_rot_mrad)));
@@ -623,7 +596,7 @@ impl SweepTable {
             if let Some(calibration) = self.calibration {
                 let k = row.kinematics;
                 fields.extend([
-                    csv_field(calibration.name()),
+                    calibration.name().to_string(),
                     number(k.and_then(|k| k.zero_rad_max)),
                     number(k.and_then(|k| k.origin_m_max)),
                     number(k.and_then(|k| k.z_rms)),
@@ -636,23 +609,40 @@ impl SweepTable {
                 number(row.ml_chi2_per_dof),
                 number(row.seating_mean_mm),
                 number(row.seating_max_mm),
-                csv_field(&row.status),
+                row.status.clone(),
                 row.wall_s.to_string(),
             ]);
-            out.push_str(&fields.join(","));
-            out.push('\n');
+            let _ = writer.write_record(&fields);
         }
-        out
+        writer
+            .into_inner()
+            .map(|bytes| String::from_utf8_lossy(&bytes).into_owned())
+            .unwrap_or_default()
     }
 
-    /// Reads a results file written by [`Self::to_csv`]; errors name the file, line and column.
+    /// Reads a results file written by [`Self::to_csv`] (with the `csv`
+    /// crate); errors name the file, line and column.
     pub fn from_csv(text: &str, path: &Path) -> Result<SweepTable> {
         let at = |line: usize, message: String| Error::invalid(path, format!("line {line}"), message);
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let Some((_, header)) = lines.next() else {
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let mut records = reader.records().map(|record| {
+            record
+                .map(|r| {
+                    let line = r.position().map_or(0, |p| p.line() as usize);
+                    (line, r.iter().map(str::to_string).collect::<Vec<String>>())
+                })
+                .map_err(|e| {
+                    let line = e.position().map_or(0, |p| p.line() as usize);
+                    at(line, format!("not CSV: {e}"))
+                })
+        });
+        let Some(header) = records.next() else {
             return Err(at(1, "empty file: not a basecal sweep results file".to_string()));
         };
-        let columns = split_csv_line(header).map_err(|e| at(1, e))?;
+        let (_, columns) = header?;
         let not_ours = || {
             at(
                 1,
@@ -685,9 +675,8 @@ impl SweepTable {
             methods.push(method);
         }
         let mut rows = Vec::new();
-        for (number_zero, line) in lines {
-            let line_number = number_zero + 1;
-            let fields = split_csv_line(line).map_err(|e| at(line_number, e))?;
+        for record in records {
+            let (line_number, fields) = record?;
             if fields.len() != columns.len() {
                 return Err(at(
                     line_number,

@@ -291,3 +291,34 @@ fn bad_sweep_flags_give_one_error_line() {
         assert!(line.contains(expected), "{extra:?}: {line}");
     }
 }
+
+/// The results file is RFC 4180 (the `csv` crate): a scene name and a
+/// varied value holding commas, quotes and a line break survive a write and
+/// a read unchanged, and a broken quote is an error naming the line.
+#[test]
+fn csv_fields_with_commas_quotes_and_newlines_round_trip() {
+    let (mut table, _) = run_sweep(&spec(
+        "ur5e-scara-6m.toml",
+        Mode::Fast,
+        2,
+        &["sensors.angle.sigma=1e-5,1e-4"],
+        &[],
+    ))
+    .unwrap();
+    let odd = "cell \"A\", bay 2\nsecond line";
+    for row in &mut table.rows {
+        row.scene = odd.to_string();
+        row.values[0] = "1e-5,\"x\"".to_string();
+    }
+    let csv = table.to_csv();
+    let back = SweepTable::from_csv(&csv, Path::new("odd.csv")).unwrap();
+    assert_eq!(back.rows.len(), table.rows.len());
+    assert_eq!(back.rows[1].scene, odd);
+    assert_eq!(back.rows[1].values[0], "1e-5,\"x\"");
+    assert_eq!(back.to_csv(), csv);
+    let broken = csv.replacen("\"cell", "cell\"", 1);
+    let error = SweepTable::from_csv(&broken, Path::new("odd.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(error.starts_with("odd.csv") && error.contains("line"), "{error}");
+}
