@@ -128,7 +128,7 @@ enum Command {
         #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
         calibrate: Option<Calibration>,
     },
-    /// Check a stand design: stand ranges, reach, singularity, collisions, predicted accuracy; exit 1 if one fails.
+    /// Check a stand design: stand ranges, reach, singularity, collisions, predicted accuracy; exit 3 if one fails.
     Design {
         /// The scene file.
         scene: PathBuf,
@@ -284,7 +284,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let (text, failed) = basecal::study::design::design_command(&scene, &set)?;
             emit(&text)?;
             if failed > 0 {
-                anyhow::bail!("{}: {failed} design checks failed", scene.display());
+                return Err(anyhow::Error::new(DesignFailed(format!(
+                    "{}: {failed} design checks failed",
+                    scene.display()
+                ))));
             }
         }
         Command::Fk { urdf, tip, joints } => {
@@ -343,6 +346,23 @@ fn emit(text: &str) -> anyhow::Result<()> {
         .context("writing to standard output")
 }
 
+/// `basecal design` ran and found failing checks (exit 3, not an error of the run).
+#[derive(Debug)]
+struct DesignFailed(String);
+
+impl std::fmt::Display for DesignFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for DesignFailed {}
+
+/// Exit status when `basecal design` finds a failing check.
+const EXIT_DESIGN_FAILED: u8 = 3;
+
+/// Exit codes: 0 done, 1 error (bad input, I/O, a failed episode), 2 usage
+/// error (clap), 3 a design check failed.
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
@@ -351,7 +371,11 @@ fn main() -> ExitCode {
             // Nothing is left to tell if stderr is closed too.
             let line = basecal::names::text_escape(&format!("{error:#}"));
             let _ = writeln!(std::io::stderr(), "error: {line}");
-            ExitCode::FAILURE
+            if error.is::<DesignFailed>() {
+                ExitCode::from(EXIT_DESIGN_FAILED)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

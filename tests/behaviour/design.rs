@@ -122,3 +122,30 @@ fn design_reports_the_tolerance_of_each_stand_dimension() {
         .unwrap();
     assert!((row.tran_mm - 2.0).abs() < 0.01, "{row:?}");
 }
+
+/// Exit codes tell a failed check from a failed run: 3 when the design
+/// fails a check, 1 when the scene cannot be read, 0 when it passes.
+#[test]
+fn a_failed_design_check_exits_3_and_an_unreadable_scene_1() {
+    let failing = basecal(&[
+        "design",
+        "scenes/ur5e-scara-6m.toml",
+        "--set",
+        "design.target_e_tran_m=0.0001",
+    ]);
+    assert_eq!(
+        failing.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&failing.stderr)
+    );
+    assert!(String::from_utf8_lossy(&failing.stderr).contains("design checks failed"));
+    let missing = basecal(&["design", "scenes/no-such-scene.toml"]);
+    assert_eq!(
+        missing.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&missing.stderr)
+    );
+    assert_eq!(basecal(&["design", "scenes/paper-exp1.toml"]).status.code(), Some(0));
+}
