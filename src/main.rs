@@ -78,6 +78,9 @@ enum Command {
         /// Trials per varied value (1 to 1 000 000).
         #[arg(long, default_value_t = 100, value_parser = count_in(1, basecal::study::sweep::MAX_TRIALS))]
         trials: usize,
+        /// Base seed of the random draws (default: the scene's `seed`); trial k's seed derives from it.
+        #[arg(long)]
+        seed: Option<u64>,
         /// Change a scene key for every trial, e.g. `stand.cup.friction=0.3` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
         set: Vec<Override>,
@@ -121,6 +124,9 @@ enum Command {
         /// Also run N physics episodes per source with only that source on (1 to 1 000 000).
         #[arg(long, value_name = "N", value_parser = count_in(1, basecal::study::sweep::MAX_TRIALS))]
         physics: Option<usize>,
+        /// Base seed of the random draws (default: the scene's `seed`); trial k's seed derives from it.
+        #[arg(long)]
+        seed: Option<u64>,
         /// Worker threads for the physics episodes, 1 to 256 (default: every core).
         #[arg(long, value_parser = count_in(1, basecal::study::sweep::MAX_JOBS))]
         jobs: Option<usize>,
@@ -241,6 +247,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep {
             scene,
             trials,
+            seed,
             set,
             vary,
             jobs,
@@ -251,6 +258,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             outputs,
         } => {
             calibrate_needs_ml(calibrate, method);
+            let set = with_seed(set, seed)?;
             let spec = SweepSpec {
                 scene_path: scene,
                 overrides: set,
@@ -272,9 +280,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             scene,
             set,
             physics,
+            seed,
             jobs,
             calibrate,
         } => {
+            let set = with_seed(set, seed)?;
             let jobs = jobs.unwrap_or_else(default_jobs);
             emit(&basecal::study::budget::budget_command(
                 &scene, &set, physics, jobs, calibrate,
@@ -322,6 +332,14 @@ fn calibrate_needs_ml(calibrate: Option<Calibration>, method: Option<Method>) {
         )
         .exit();
     }
+}
+
+/// `--seed S` as the override `seed=S` after the others (so it wins).
+fn with_seed(mut set: Vec<Override>, seed: Option<u64>) -> anyhow::Result<Vec<Override>> {
+    if let Some(seed) = seed {
+        set.push(Override::parse(&format!("seed={seed}")).map_err(anyhow::Error::msg)?);
+    }
+    Ok(set)
 }
 
 /// Every core this process may use (at most the `--jobs` bound).

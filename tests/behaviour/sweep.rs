@@ -322,3 +322,31 @@ fn csv_fields_with_commas_quotes_and_newlines_round_trip() {
         .to_string();
     assert!(error.starts_with("odd.csv") && error.contains("line"), "{error}");
 }
+
+/// `--seed` on `sweep` (and `budget`) is the scene's `seed`: the same rows
+/// as `--set seed=S`, other rows than the scene's own seed.
+#[test]
+fn seed_flag_sets_the_base_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "sweep",
+            "scenes/paper-exp1.toml",
+            "--fast",
+            "--trials",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let output = basecal(&args);
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        without_wall_time(&std::fs::read_to_string(&out).unwrap())
+    };
+    let flag = rows("flag.csv", &["--seed", "5"]);
+    assert_eq!(flag, rows("set.csv", &["--set", "seed=5"]));
+    assert_ne!(flag, rows("own.csv", &[]));
+    let budget = basecal(&["budget", "scenes/paper-exp1.toml", "--seed", "5"]);
+    assert!(budget.status.success(), "{}", String::from_utf8_lossy(&budget.stderr));
+}
