@@ -25,6 +25,9 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Solve a readings file (basecal/readings@1) for the base transforms.
+    #[command(
+        after_help = "Examples:\n  basecal solve scenes/readings/paper-exp1-lambda0.1.json\n  basecal solve readings.json --method rigid --json\n  basecal solve readings.json --format ros2\n  basecal solve cal.json --calibrate offsets,lengths --format ur-calibration"
+    )]
     Solve {
         /// The readings file.
         file: PathBuf,
@@ -46,6 +49,9 @@ enum Command {
         calibrate: Option<Calibration>,
     },
     /// Run a calibration episode of a scene in physics, then solve its readings.
+    #[command(
+        after_help = "Examples:\n  basecal run scenes/paper-exp1.toml\n  basecal run scenes/ur5e-scara-6m.toml --seed 3 --method ml --out readings.json --rrd episode.rrd\n  basecal run scenes/paper-exp1.toml --set stand.cup.friction=0.3\n  basecal run scenes/ur5e-scara-6m-kincal.toml --calibrate offsets,lengths"
+    )]
     Run {
         /// The scene file (scenes/*.toml).
         scene: PathBuf,
@@ -55,8 +61,8 @@ enum Command {
         /// Change a scene key for this episode, e.g. `stand.cup.friction=0.3` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
         set: Vec<Override>,
-        /// Write the readings file here.
-        #[arg(long)]
+        /// Write the readings file here (`--out` is the same flag, as on `sweep` and `merge`).
+        #[arg(long, visible_alias = "out")]
         readings: Option<PathBuf>,
         /// Solve with this method only (default: every method).
         #[arg(long, value_enum)]
@@ -72,6 +78,9 @@ enum Command {
         calibrate: Option<Calibration>,
     },
     /// Monte Carlo sweep of a scene: N trials per varied value, one CSV row per trial, a summary per value.
+    #[command(
+        after_help = "Examples:\n  basecal sweep scenes/ur5e-scara-6m.toml --trials 20 --vary stand.cup.friction=0.05,0.15,0.3 --out friction.csv --plot friction.svg\n  basecal sweep scenes/paper-exp1.toml --fast --trials 1000 --vary sensors.joint.lambda=0.1,0.5\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv   # then basecal merge part*.csv --out all.csv"
+    )]
     Sweep {
         /// The scene file.
         scene: PathBuf,
@@ -115,6 +124,9 @@ enum Command {
         outputs: SweepOutputs,
     },
     /// The error budget of a scene: each source's contribution to e_tran and e_rot, largest first.
+    #[command(
+        after_help = "Examples:\n  basecal budget scenes/ur5e-scara-6m.toml\n  basecal budget scenes/ur5e-scara-6m.toml --physics 20\n  basecal budget scenes/ur5e-scara-6m-kincal.toml --calibrate offsets,lengths"
+    )]
     Budget {
         /// The scene file.
         scene: PathBuf,
@@ -135,6 +147,9 @@ enum Command {
         calibrate: Option<Calibration>,
     },
     /// Check a stand design: stand ranges, reach, singularity, collisions, predicted accuracy; exit 3 if one fails.
+    #[command(
+        after_help = "Examples:\n  basecal design scenes/ur5e-scara-6m.toml\n  basecal design scenes/ur5e-scara-6m.toml --set design.target_e_tran_m=0.002 --set design.target_e_rot_rad=0.0005"
+    )]
     Design {
         /// The scene file.
         scene: PathBuf,
@@ -143,6 +158,9 @@ enum Command {
         set: Vec<Override>,
     },
     /// Print the tip pose of a URDF chain at the given joint values (rad, m).
+    #[command(
+        after_help = "Example:\n  basecal fk assets/robots/ur5e/robot.urdf --tip needle_tip 0 -1.57 1.57 0 1.57 0"
+    )]
     Fk {
         /// The URDF file.
         urdf: PathBuf,

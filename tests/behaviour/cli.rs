@@ -132,3 +132,45 @@ fn run_takes_set_like_sweep() {
         "{stderr}"
     );
 }
+
+/// Every command's `--help` ends with examples, and each example names a
+/// file that exists in the repository (so the examples stay runnable).
+#[test]
+fn every_command_help_has_runnable_examples() {
+    for command in ["solve", "run", "sweep", "budget", "design", "fk"] {
+        let output = basecal(&[command, "--help"]);
+        assert!(output.status.success());
+        let help = String::from_utf8(output.stdout).unwrap();
+        let examples: Vec<&str> = help
+            .lines()
+            .skip_while(|l| !l.starts_with("Example"))
+            .skip(1)
+            .filter(|l| l.trim_start().starts_with("basecal "))
+            .collect();
+        assert!(!examples.is_empty(), "{command}: no examples in\n{help}");
+        for example in examples {
+            for word in example.split_whitespace() {
+                if (word.starts_with("scenes/") || word.starts_with("assets/")) && !word.contains('*') {
+                    assert!(repo().join(word).exists(), "{command}: example names a missing {word}");
+                }
+            }
+        }
+    }
+}
+
+/// `run --out` is `run --readings` (the output flag `sweep` and `merge` use).
+#[test]
+fn run_takes_out_like_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.json");
+    let output = basecal(&[
+        "run",
+        "scenes/paper-exp1.toml",
+        "--method",
+        "ml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(out.exists());
+}
