@@ -759,19 +759,39 @@ impl Runner<'_> {
         ))
     }
 
+    /// One contact: teach, approach, press and settle, read the sensors, lift off.
     fn touch(&mut self, index: usize, streams: &mut Streams) -> Result<ContactOutcome> {
+        let robot = self.scene.contacts[index].robot;
+        let stand_at_start = self.world.stand_coordinates();
+        let taught = self.teach(index, robot, streams)?;
+        let above = self.approach(index, robot, &taught)?;
+        let descent_start = self.world.time_s;
+        let contact_force_n = self.press(index, robot, &taught, above)?;
+        let outcome = self.record(index, robot, streams, &taught, contact_force_n, descent_start);
+        let retract_peak_force_n = self.lift_off(index, robot, &taught)?;
+        let stand_end = self.world.stand_coordinates();
+        let stand_give = (0..3)
+            .map(|i| (stand_end[i] - stand_at_start[i]).abs())
+            .fold(0.0, f64::max);
+        Ok(ContactOutcome {
+            retract_peak_force_n,
+            stand_give,
+            ..outcome
+        })
+    }
+
+    /// Teaching: the operator jogs the physical (as-built) robot until the
+    /// needle is at the true seat point plus the teaching error (a fixed
+    /// distance in a random direction across the cup axis) and stores its
+    /// joints; the controller plans from there in its nominal model, so the
+    /// as-built error and the teaching offset are one physical offset, as on
+    /// a real cell.
+    fn teach(&mut self, index: usize, robot: usize, streams: &mut Streams) -> Result<Taught> {
         let scene = self.scene;
-        let planned = scene.contacts[index];
-        let robot = planned.robot;
-        let sim = scene.simulation;
         let robot_scene = &scene.robots[robot];
-
         // The true seat point and cup axis, from the stand's physical state.
-        let stand_now = self.world.stand_coordinates();
-        let seat_world = self.seat_world_m(&planned.reading);
+        let seat_world = self.seat_world_m(&scene.contacts[index].reading);
         let axis_world = scene.world_from_stand.rotation * Vector3::z();
-
-        // Teaching error: a fixed distance in a random direction across the cup axis.
         let across = axis_world
             .cross(&Vector3::x())
             .try_normalize(1e-9)
@@ -779,11 +799,6 @@ impl Runner<'_> {
         let across2 = axis_world.cross(&across);
         let direction: f64 = streams.teaching.random::<f64>() * std::f64::consts::TAU;
         let taught_world = seat_world + scene.teaching_error_m * (across * direction.cos() + across2 * direction.sin());
-
-        // Teaching: the operator jogs the physical (as-built) robot until the
-        // needle is at the taught point and stores its joints; the controller
-        // plans from there in its nominal model, so the as-built error and the
-        // teaching offset are one physical offset, as on a real cell.
         let base_from_world = robot_scene.world_from_base.inverse();
         let taught_true_base = base_from_world.transform_point(&taught_world.into()).coords;
         let axis_base = base_from_world.rotation * axis_world;
@@ -797,11 +812,23 @@ impl Runner<'_> {
                 )
             })?;
         let taught_base = robot_scene.nominal.chain.forward(&taught_joints)?.translation.vector;
+        Ok(Taught {
+            world_m: taught_world,
+            base_m: taught_base,
+            axis_base,
+        })
+    }
+
+    /// Moves above the taught point (nominal IK); returns the joints there.
+    fn approach(&mut self, index: usize, robot: usize, taught: &Taught) -> Result<Vec<f64>> {
+        let scene = self.scene;
+        let robot_scene = &scene.robots[robot];
+        let start = self.targets[robot].clone();
         let above = self.ik(
             index,
             robot,
-            &(taught_base + axis_base * sim.approach_height_m),
-            &axis_base,
+            &(taught.base_m + taught.axis_base * scene.simulation.approach_height_m),
+            &taught.axis_base,
             &start,
         )?;
         if let Some((j, value)) = robot_scene.nominal.chain.first_out_of_limits(&above) {
@@ -815,16 +842,23 @@ impl Runner<'_> {
             ));
         }
         self.move_joints(index, robot, &above, Phase::Approach)?;
+        Ok(above)
+    }
 
-        // Press: force mode (impedance in the cup frame) or the position servo.
-        let descent_start = self.world.time_s;
+    /// Presses and settles: force mode (impedance in the cup frame) or the
+    /// position servo. Returns the settled contact force, N.
+    fn press(&mut self, index: usize, robot: usize, taught: &Taught, above: Vec<f64>) -> Result<f64> {
+        let scene = self.scene;
+        let robot_scene = &scene.robots[robot];
         let contact_force_n = match robot_scene.press.mode {
             PressMode::Force => {
-                let reference = self.ik(index, robot, &taught_base, &axis_base, &above)?;
+                let reference = self.ik(index, robot, &taught.base_m, &taught.axis_base, &above)?;
                 self.come_to_rest(index, robot)?;
-                self.press_in_force_mode(index, robot, &taught_base, &axis_base, &reference)?
+                self.press_in_force_mode(index, robot, &taught.base_m, &taught.axis_base, &reference)?
             }
-            PressMode::Position => self.press_in_position_mode(index, robot, &taught_base, &axis_base, above)?,
+            PressMode::Position => {
+                self.press_in_position_mode(index, robot, &taught.base_m, &taught.axis_base, above)?
+            }
         };
         if contact_force_n <= 0.0 {
             return Err(contact_error(
@@ -836,8 +870,22 @@ impl Runner<'_> {
                 ),
             ));
         }
+        Ok(contact_force_n)
+    }
 
-        // Record.
+    /// Reads every joint and stand coordinate through its sensor model (each
+    /// source from its own stream) and the seat point where the cup is now
+    /// (the locked stand gives a little under the press).
+    fn record(
+        &mut self,
+        index: usize,
+        robot: usize,
+        streams: &mut Streams,
+        taught: &Taught,
+        contact_force_n: f64,
+        descent_start_s: f64,
+    ) -> ContactOutcome {
+        let scene = self.scene;
         self.observer.on_step(self.world, index, Phase::Record);
         let joints_true = self.world.arm_joints(robot);
         let joints_read = joints_true
@@ -851,64 +899,70 @@ impl Runner<'_> {
             sensors::read(&scene.sensors.angle, sensed[1], &mut streams.angle),
             sensors::read(&scene.sensors.displacement, sensed[2], &mut streams.displacement),
         ];
-        // The seat point where the cup is now (the locked stand gives a
-        // little under the press).
-        let seat_world = self.seat_world_m(&planned.reading);
-        let tip_world_m = self.world.tip_pose(robot).translation.vector;
-        let outcome = ContactOutcome {
+        ContactOutcome {
             index,
             robot,
-            tip_world_m,
-            seat_world_m: seat_world,
-            taught_world_m: taught_world,
+            tip_world_m: self.world.tip_pose(robot).translation.vector,
+            seat_world_m: self.seat_world_m(&scene.contacts[index].reading),
+            taught_world_m: taught.world_m,
             contact_force_n,
-            settle_time_s: self.world.time_s - descent_start,
+            settle_time_s: self.world.time_s - descent_start_s,
             joints_true,
             joints_read,
             stand_true,
             stand_read,
             retract_peak_force_n: 0.0,
             stand_give: 0.0,
-        };
+        }
+    }
 
-        // Retract to above the cup, stiff again: from where the arm is (not
-        // from a press target below the cup, which would jerk it down), with
-        // the load taken over smoothly.
+    /// Lifts off to above the cup, stiff again: from where the arm is (not
+    /// from a press target below the cup, which would jerk it down), with
+    /// the load taken over smoothly. Returns the largest contact force on the
+    /// needle meanwhile, N.
+    fn lift_off(&mut self, index: usize, robot: usize, taught: &Taught) -> Result<f64> {
+        let sim = self.scene.simulation;
         let joints_now = self.world.arm_joints(robot);
         self.world.set_arm_joint_torques(robot, None);
-        self.world.set_arm_gains(robot, robot_scene.servo.gains(false));
+        self.world
+            .set_arm_gains(robot, self.scene.robots[robot].servo.gains(false));
         self.targets[robot] = joints_now.clone();
         let q_above = self.ik(
             index,
             robot,
-            &(taught_base + axis_base * sim.approach_height_m),
-            &axis_base,
+            &(taught.base_m + taught.axis_base * sim.approach_height_m),
+            &taught.axis_base,
             &joints_now,
         )?;
         let lift_s = sim.approach_height_m / sim.descent_speed_m_per_s / 2.0;
         let start_s = self.world.time_s;
         let from = joints_now;
-        let mut retract_peak_force_n: f64 = 0.0;
+        let mut peak_force_n: f64 = 0.0;
         loop {
             let dt = self.plan_step(Phase::Retract);
             let s = ((self.world.time_s + dt - start_s) / lift_s).min(1.0);
             let q: Vec<f64> = from.iter().zip(&q_above).map(|(a, b)| a + (b - a) * s).collect();
             self.command(robot, &q)?;
             self.step(index, Phase::Retract)?;
-            retract_peak_force_n = retract_peak_force_n.max(self.world.needle_force_n(robot));
+            peak_force_n = peak_force_n.max(self.world.needle_force_n(robot));
             if s >= 1.0 {
                 break;
             }
         }
         self.targets[robot] = q_above;
-        let stand_end = self.world.stand_coordinates();
-        let stand_give = (0..3).map(|i| (stand_end[i] - stand_now[i]).abs()).fold(0.0, f64::max);
-        Ok(ContactOutcome {
-            retract_peak_force_n,
-            stand_give,
-            ..outcome
-        })
+        Ok(peak_force_n)
     }
+}
+
+/// Where a contact was taught.
+struct Taught {
+    /// The taught point (seat point plus teaching error), world, m.
+    world_m: Vector3<f64>,
+    /// The same point as the controller's nominal model has it (FK of the
+    /// taught joints), base frame, m.
+    base_m: Vector3<f64>,
+    /// The cup axis in the base frame.
+    axis_base: Vector3<f64>,
 }
 
 /// Joint values that put the needle tip at `base_point` (base frame, m)
