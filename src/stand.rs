@@ -66,19 +66,6 @@ impl CupReading {
         }
     }
 
-    /// The stand coordinates `[slide_m, rod_angle_rad, rod_length_m]`
-    /// (`rod_*` NaN for the slide cup, which does not fix them).
-    pub fn coordinates(&self) -> [f64; 3] {
-        match *self {
-            CupReading::Slide { slide_m } => [slide_m, f64::NAN, f64::NAN],
-            CupReading::Rod {
-                slide_m,
-                rod_angle_rad,
-                rod_length_m,
-            } => [slide_m, rod_angle_rad, rod_length_m],
-        }
-    }
-
     /// The cup's name as in the readings file.
     pub fn cup_name(&self) -> &'static str {
         match self {

@@ -488,7 +488,16 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
 
 /// The physical stand coordinates at which the as-built stand's sensors read `reading`.
 pub fn physical_reading(scene: &Scene, reading: &CupReading) -> CupReading {
-    reading.at_coordinates(scene.physical_stand(reading.coordinates()))
+    match *reading {
+        CupReading::Slide { slide_m } => CupReading::Slide {
+            slide_m: scene.physical_stand([slide_m, 0.0, 0.0])[0],
+        },
+        CupReading::Rod {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+        } => reading.at_coordinates(scene.physical_stand([slide_m, rod_angle_rad, rod_length_m])),
+    }
 }
 
 /// The scene with only `source` on, as in `scene`.

@@ -168,7 +168,7 @@ pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observe
     runner.profile.start();
     runner.targets = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
     let mut outcomes = Vec::with_capacity(scene.contacts.len());
-    let mut stand_pose: Option<[f64; 3]> = None;
+    let mut stand_pose: Option<StandGoal> = None;
     for (index, planned) in scene.contacts.iter().enumerate() {
         let goal = stand_goal(&planned.reading, stand_pose);
         if stand_pose != Some(goal) {
@@ -211,17 +211,37 @@ pub fn episode_limit_s(scene: &Scene) -> f64 {
     scene.simulation.watchdog_s * (phases_per_contact * scene.contacts.len() as f64 + 1.0)
 }
 
+/// Where the stand is sent for a contact, in what its sensors read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StandGoal {
+    /// Table along the rail, m.
+    slide_m: f64,
+    /// Pivot angle, rad.
+    rod_angle_rad: f64,
+    /// Rod length, m; `None`: keep the rod as it is (a slide-cup contact
+    /// before any rod contact fixed it).
+    rod_length_m: Option<f64>,
+}
+
 /// The stand pose a contact needs; a slide-cup contact keeps the rod where it is.
-fn stand_goal(reading: &CupReading, current: Option<[f64; 3]>) -> [f64; 3] {
+fn stand_goal(reading: &CupReading, current: Option<StandGoal>) -> StandGoal {
     match *reading {
         CupReading::Rod {
             slide_m,
             rod_angle_rad,
             rod_length_m,
-        } => [slide_m, rod_angle_rad, rod_length_m],
-        CupReading::Slide { slide_m } => match current {
-            Some([_, angle, length]) => [slide_m, angle, length],
-            None => [slide_m, 0.0, f64::NAN],
+        } => StandGoal {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m: Some(rod_length_m),
+        },
+        CupReading::Slide { slide_m } => StandGoal {
+            slide_m,
+            ..current.unwrap_or(StandGoal {
+                slide_m,
+                rod_angle_rad: 0.0,
+                rod_length_m: None,
+            })
         },
     }
 }
@@ -408,15 +428,16 @@ impl Runner<'_> {
         dt
     }
 
-    fn move_stand(&mut self, contact: usize, goal: [f64; 3]) -> Result<()> {
+    fn move_stand(&mut self, contact: usize, goal: StandGoal) -> Result<()> {
         // The plan is in what the sensors read; the stand drives its physical
         // joints to where they read it (as-built laser and rod zero). The
-        // readings are whatever the locked stand reads.
-        let mut goal = self.scene.physical_stand(goal);
-        if goal[2].is_nan() {
-            // Keep the rod where it is.
-            goal[2] = self.world.stand_coordinates()[2];
-        }
+        // readings are whatever the locked stand reads. Without a rod length,
+        // the rod stays where it is.
+        let now = self.world.stand_coordinates();
+        let sensed_length = goal.rod_length_m.unwrap_or_else(|| self.scene.sensed_stand(now)[2]);
+        let goal = self
+            .scene
+            .physical_stand([goal.slide_m, goal.rod_angle_rad, sensed_length]);
         let ranges = [
             ("slide_m", "rail travel", self.scene.rail_travel_m),
             ("rod_angle_rad", "rod angle range", self.scene.rod_angle_range_rad),
