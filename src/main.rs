@@ -12,6 +12,7 @@ use basecal::robot::urdf::load_chain;
 use basecal::solve::kinematics::Calibration;
 use basecal::solve::{Method, SolveOptions, solve_calibrated};
 use basecal::study::overrides::{Override, Vary};
+use basecal::study::plan::{ContactCounts, PlanSpec, plan_command};
 use basecal::study::sweep::{Mode, Outputs, Shard, SweepSpec, merge_command, sweep_command};
 
 /// Locate one robot's base in another's from calibration-stand readings.
@@ -133,6 +134,29 @@ enum Command {
         /// The scene file.
         scene: PathBuf,
         /// Change a scene key, e.g. `contacts.*.rod_length_m=0.3` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
+        set: Vec<Override>,
+    },
+    /// Plan N contacts per robot: D-optimal over the design-checked stand poses, against random plans.
+    Plan {
+        /// The scene file.
+        scene: PathBuf,
+        /// Contacts per robot (1 to 200): one count, or one per robot in scene order (`16,12`).
+        #[arg(long, value_name = "N|N1,N2,...", value_parser = ContactCounts::parse)]
+        contacts: ContactCounts,
+        /// Plan for `ml` fitting each robot's kinematics too: `offsets` or `offsets,lengths`.
+        #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
+        calibrate: Option<Calibration>,
+        /// Write the plan as scene `[[contacts]]` tables here (default: after the report on stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replace an existing --out file.
+        #[arg(long)]
+        force: bool,
+        /// Seed of the random comparison plans (default: the scene's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Change a scene key, e.g. `design.min_joint_margin=0.05` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
         set: Vec<Override>,
     },
@@ -286,6 +310,24 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if failed > 0 {
                 anyhow::bail!("{}: {failed} design checks failed", scene.display());
             }
+        }
+        Command::Plan {
+            scene,
+            contacts,
+            calibrate,
+            out,
+            force,
+            seed,
+            set,
+        } => {
+            let spec = PlanSpec {
+                scene_path: scene,
+                overrides: set,
+                contacts: contacts.0,
+                calibration: calibrate,
+                seed,
+            };
+            emit(&plan_command(&spec, out.as_deref(), force)?)?;
         }
         Command::Fk { urdf, tip, joints } => {
             let joints = report::parse_fk_joints(&joints).unwrap_or_else(|message| {

@@ -501,16 +501,8 @@ pub fn has_joint_readings(readings: &Readings, robot: &str) -> bool {
         .any(|(_, c)| matches!(c.measurement, Measurement::Joints(_)))
 }
 
-/// Fits one robot's `robot_from_stand` and kinematic parameters; returns
-/// the fit (its covariance over the pose parameters), the calibration and
-/// the observations at the corrected model.
-pub fn fit_robot(
-    readings: &Readings,
-    robot: &str,
-    nominal: &[Observation],
-    options: &SolveOptions,
-    mode: Calibration,
-) -> Result<(RobotFit, KinematicCalibration, Vec<Observation>)> {
+/// The fitting problem of one robot's contacts (its nominal observations, in file order).
+fn problem<'a>(readings: &'a Readings, robot: &'a str, nominal: &[Observation]) -> Result<Problem<'a>> {
     let Some(model) = readings.robots.get(robot).and_then(Option::as_ref) else {
         return Err(Error::invalid(
             &readings.path,
@@ -540,13 +532,78 @@ pub fn fit_robot(
             joints,
         });
     }
-    let problem = Problem {
+    Ok(Problem {
         robot,
         chain,
         contacts,
         joint_sigmas,
         seat_covariance: Matrix3::identity() * sigma.seat_m.powi(2),
-    };
+    })
+}
+
+/// The identification Jacobian of one robot's contacts, as `--calibrate`
+/// judges identifiability with it (see the module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdentificationJacobian {
+    /// Three whitened rows per contact (unit noise, in observation order),
+    /// each column scaled to unit norm over all the contacts: the base pose
+    /// columns first, then every parameter of the mode.
+    pub scaled: DMatrix<f64>,
+    /// Pose columns (4 levelled, 6 otherwise).
+    pub n_pose: usize,
+    /// Names of the mode's parameters (columns `n_pose..`).
+    pub names: Vec<String>,
+    /// The parameters these contacts identify (indices into `names`).
+    pub identified: Vec<usize>,
+    /// The others, with why each is held at 0.
+    pub held: Vec<(String, String)>,
+}
+
+/// The scaled, whitened identification Jacobian of a robot's contacts at
+/// the nominal model and the `rigid` pose, and which parameters of `mode`
+/// (none without a mode) they identify: the matrix `fit_robot` judges
+/// identifiability with, for planning contacts.
+pub fn identification_jacobian(
+    readings: &Readings,
+    robot: &str,
+    nominal: &[Observation],
+    options: &SolveOptions,
+    mode: Option<Calibration>,
+) -> Result<IdentificationJacobian> {
+    let problem = problem(readings, robot, nominal)?;
+    let chain = problem.chain;
+    let all = mode.map_or_else(Vec::new, |mode| parameters(chain, mode));
+    let names: Vec<String> = all.iter().map(|p| p.name(chain)).collect();
+    let (pose, dof) = rigid::fit_robot(robot, nominal, options)?;
+    let evaluated = problem.evaluate(&KinematicCorrection::zeros(chain.dof()), &all)?;
+    let identification = identification(&pose, dof, &evaluated, &problem)?;
+    let (identified, reasons) = identify(&identification, dof.count(), &names, robot)?;
+    let held = names
+        .iter()
+        .zip(reasons)
+        .filter_map(|(name, reason)| reason.map(|r| (name.clone(), r)))
+        .collect();
+    Ok(IdentificationJacobian {
+        scaled: identification.scaled,
+        n_pose: dof.count(),
+        names,
+        identified,
+        held,
+    })
+}
+
+/// Fits one robot's `robot_from_stand` and kinematic parameters; returns
+/// the fit (its covariance over the pose parameters), the calibration and
+/// the observations at the corrected model.
+pub fn fit_robot(
+    readings: &Readings,
+    robot: &str,
+    nominal: &[Observation],
+    options: &SolveOptions,
+    mode: Calibration,
+) -> Result<(RobotFit, KinematicCalibration, Vec<Observation>)> {
+    let problem = problem(readings, robot, nominal)?;
+    let chain = problem.chain;
     let all = parameters(chain, mode);
     let names: Vec<String> = all.iter().map(|p| p.name(chain)).collect();
 

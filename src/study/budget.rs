@@ -32,7 +32,7 @@ use crate::pose::{rpy_from_rotation, wrap_angle_rad};
 use crate::readings::{Measurement, Readings};
 use crate::scene::{PlanRanges, Scene, SensorFile};
 use crate::solve::kinematics::Calibration;
-use crate::solve::{Method, SolveOptions, solve_calibrated};
+use crate::solve::{Method, SolveOptions, TransformEstimate, solve_calibrated};
 use crate::stand::CupReading;
 use crate::twin::needle_joints;
 
@@ -156,11 +156,17 @@ fn estimate(readings: &Readings, robot: &str, calibration: Option<Calibration>) 
     let pose = transform.reference_from_robot;
     let t = pose.translation.vector;
     let rpy = rpy_from_rotation(&pose.rotation);
-    let (tran, rot) = transform.std.map_or((0.0, 0.0), |s| {
+    let (tran, rot) = predicted_rms(transform);
+    Ok((Vector6::new(t.x, t.y, t.z, rpy[0], rpy[1], rpy[2]), tran, rot))
+}
+
+/// `ml`'s own predicted RMS `e_tran` (mm) and `e_rot` (mrad) of a
+/// transform: the norms of its per-axis 1σ (0 for a method without σ).
+pub fn predicted_rms(transform: &TransformEstimate) -> (f64, f64) {
+    transform.std.map_or((0.0, 0.0), |s| {
         let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         (norm(s.xyz_m) * 1e3, norm(s.rpy_rad) * 1e3)
-    });
-    Ok((Vector6::new(t.x, t.y, t.z, rpy[0], rpy[1], rpy[2]), tran, rot))
+    })
 }
 
 /// `a − b` with the angles wrapped.

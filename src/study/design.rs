@@ -20,7 +20,7 @@ use super::budget::{DimensionLaw, linear_budget};
 use super::fast::seat_in_base;
 use super::overrides::{Override, load_scene_with};
 use crate::error::Result;
-use crate::scene::{PlanRanges, Scene};
+use crate::scene::{PlanRanges, PlannedContact, Scene};
 use crate::stand::CupReading;
 use crate::twin::needle_joints;
 use crate::twin::world::TwinWorld;
@@ -81,6 +81,156 @@ fn joint_margin(scene: &Scene, robot: usize, q: &[f64]) -> (usize, f64) {
         )
 }
 
+/// The checks of one planned contact and the joints they found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactChecks {
+    /// Stand ranges, reach, singularity and (within the ranges) collisions.
+    pub checks: Vec<Check>,
+    /// The nominal IK's joints with the needle on the seat point (`None`: not reached).
+    pub seat_joints: Option<Vec<f64>>,
+    /// Whether the robot reaches the seat with every joint margin kept.
+    pub reachable: bool,
+}
+
+impl ContactChecks {
+    /// Whether every check passed.
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|c| c.verdict != Verdict::Fail)
+    }
+}
+
+/// Every design check of one planned contact, the nominal IK starting at
+/// `start` (joint values of the robot): stand ranges, reach of the seat and
+/// approach points with joint margins, distance from singularity, arm–stand
+/// overlap at the approach and contact poses. `subject` starts every check's
+/// name (e.g. `contacts[2] scara rod cup`).
+pub fn check_contact(scene: &Scene, planned: &PlannedContact, subject: &str, start: &[f64]) -> Result<ContactChecks> {
+    let design = scene.design;
+    let robot = &scene.robots[planned.robot];
+    let mut checks = Vec::new();
+
+    // Stand ranges.
+    let mut problems = Vec::new();
+    let within = |v: f64, r: [f64; 2]| v >= r[0] && v <= r[1];
+    let slide = planned.reading.slide_m();
+    if !within(slide, scene.rail_travel_m) {
+        problems.push(format!(
+            "slide {slide} m outside the rail travel [{}, {}]",
+            scene.rail_travel_m[0], scene.rail_travel_m[1]
+        ));
+    }
+    if let CupReading::Rod {
+        rod_angle_rad,
+        rod_length_m,
+        ..
+    } = planned.reading
+    {
+        if !within(rod_angle_rad, scene.rod_angle_range_rad) {
+            problems.push(format!(
+                "rod angle {rod_angle_rad} rad outside [{}, {}]",
+                scene.rod_angle_range_rad[0], scene.rod_angle_range_rad[1]
+            ));
+        }
+        if !within(rod_length_m, scene.rod_length_range_m) {
+            problems.push(format!(
+                "rod length {rod_length_m} m outside [{}, {}]",
+                scene.rod_length_range_m[0], scene.rod_length_range_m[1]
+            ));
+        }
+    }
+    let in_range = problems.is_empty();
+    checks.push(check(
+        &format!("{subject}: stand ranges"),
+        in_range,
+        if in_range {
+            "slide, rod angle and rod length within the stand's ranges".to_string()
+        } else {
+            problems.join("; ")
+        },
+    ));
+
+    // Reach: the seat point and the approach point above it.
+    let chain = &robot.nominal.chain;
+    let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
+    let above = seat + axis * scene.simulation.approach_height_m;
+    let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &axis, start);
+    let (q_seat, q_above) = match reach(&above, start).and_then(|q_above| Ok((reach(&seat, &q_above)?, q_above))) {
+        Ok(pair) => pair,
+        Err(error) => {
+            checks.push(check(&format!("{subject}: reach"), false, format!("IK: {error}")));
+            return Ok(ContactChecks {
+                checks,
+                seat_joints: None,
+                reachable: false,
+            });
+        }
+    };
+    let (joint, margin) = joint_margin(scene, planned.robot, &q_seat);
+    let (joint_above, margin_above) = joint_margin(scene, planned.robot, &q_above);
+    let (joint, margin) = if margin_above < margin {
+        (joint_above, margin_above)
+    } else {
+        (joint, margin)
+    };
+    let reach_ok = margin >= design.min_joint_margin;
+    checks.push(check(
+        &format!("{subject}: reach"),
+        reach_ok,
+        format!(
+            "IK reaches the seat and the approach point; smallest joint margin {margin:.4} (joint {joint}) \
+             {} design.min_joint_margin {}",
+            if reach_ok { "≥" } else { "<" },
+            design.min_joint_margin
+        ),
+    ));
+
+    // Distance from singularity.
+    let (_, jacobian) = chain.position_jacobian(&q_seat)?;
+    let sigma_min = jacobian
+        .try_svd(false, false, f64::EPSILON, 1000)
+        .map_or(0.0, |svd| svd.singular_values.min());
+    let far = sigma_min >= design.min_singular_value_m;
+    checks.push(check(
+        &format!("{subject}: singularity"),
+        far,
+        format!(
+            "smallest singular value of the tip position Jacobian {sigma_min:.4} m/rad {} design.min_singular_value_m {}",
+            if far { "≥" } else { "<" },
+            design.min_singular_value_m
+        ),
+    ));
+
+    // Arm–stand collisions at the approach and contact poses.
+    if in_range {
+        let mut one = scene.clone();
+        one.contacts = vec![*planned];
+        let mut world = TwinWorld::build(&one)?;
+        let mut found = None;
+        for (pose_name, q) in [("approach", &q_above), ("contact", &q_seat)] {
+            world.teleport_arm(planned.robot, q);
+            world.step();
+            world.step();
+            if let Some((arm, link, part)) = world.arm_stand_overlap() {
+                found = Some(format!(
+                    "at the {pose_name} pose robot '{}' link '{link}' overlaps {part}",
+                    scene.robots[arm].name
+                ));
+                break;
+            }
+        }
+        checks.push(check(
+            &format!("{subject}: collisions"),
+            found.is_none(),
+            found.unwrap_or_else(|| "no arm link overlaps the stand at the approach and contact poses".to_string()),
+        ));
+    }
+    Ok(ContactChecks {
+        checks,
+        seat_joints: Some(q_seat),
+        reachable: reach_ok,
+    })
+}
+
 /// Runs every check of a scene's design.
 pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
     let design = scene.design;
@@ -90,122 +240,12 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
     for (index, planned) in scene.contacts.iter().enumerate() {
         let robot = &scene.robots[planned.robot];
         let subject = format!("contacts[{index}] {} {} cup", robot.name, planned.reading.cup_name());
-
-        // Stand ranges.
-        let mut problems = Vec::new();
-        let within = |v: f64, r: [f64; 2]| v >= r[0] && v <= r[1];
-        let slide = planned.reading.slide_m();
-        if !within(slide, scene.rail_travel_m) {
-            problems.push(format!(
-                "slide {slide} m outside the rail travel [{}, {}]",
-                scene.rail_travel_m[0], scene.rail_travel_m[1]
-            ));
+        let found = check_contact(scene, planned, &subject, &last[planned.robot])?;
+        all_reachable &= found.reachable;
+        if let Some(q_seat) = found.seat_joints {
+            last[planned.robot] = q_seat;
         }
-        if let CupReading::Rod {
-            rod_angle_rad,
-            rod_length_m,
-            ..
-        } = planned.reading
-        {
-            if !within(rod_angle_rad, scene.rod_angle_range_rad) {
-                problems.push(format!(
-                    "rod angle {rod_angle_rad} rad outside [{}, {}]",
-                    scene.rod_angle_range_rad[0], scene.rod_angle_range_rad[1]
-                ));
-            }
-            if !within(rod_length_m, scene.rod_length_range_m) {
-                problems.push(format!(
-                    "rod length {rod_length_m} m outside [{}, {}]",
-                    scene.rod_length_range_m[0], scene.rod_length_range_m[1]
-                ));
-            }
-        }
-        let in_range = problems.is_empty();
-        checks.push(check(
-            &format!("{subject}: stand ranges"),
-            in_range,
-            if in_range {
-                "slide, rod angle and rod length within the stand's ranges".to_string()
-            } else {
-                problems.join("; ")
-            },
-        ));
-
-        // Reach: the seat point and the approach point above it.
-        let chain = &robot.nominal.chain;
-        let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
-        let above = seat + axis * scene.simulation.approach_height_m;
-        let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &axis, start);
-        let (q_seat, q_above) =
-            match reach(&above, &last[planned.robot]).and_then(|q_above| Ok((reach(&seat, &q_above)?, q_above))) {
-                Ok(pair) => pair,
-                Err(error) => {
-                    all_reachable = false;
-                    checks.push(check(&format!("{subject}: reach"), false, format!("IK: {error}")));
-                    continue;
-                }
-            };
-        last[planned.robot] = q_seat.clone();
-        let (joint, margin) = joint_margin(scene, planned.robot, &q_seat);
-        let (joint_above, margin_above) = joint_margin(scene, planned.robot, &q_above);
-        let (joint, margin) = if margin_above < margin {
-            (joint_above, margin_above)
-        } else {
-            (joint, margin)
-        };
-        let reach_ok = margin >= design.min_joint_margin;
-        all_reachable &= reach_ok;
-        checks.push(check(
-            &format!("{subject}: reach"),
-            reach_ok,
-            format!(
-                "IK reaches the seat and the approach point; smallest joint margin {margin:.4} (joint {joint}) \
-                 {} design.min_joint_margin {}",
-                if reach_ok { "≥" } else { "<" },
-                design.min_joint_margin
-            ),
-        ));
-
-        // Distance from singularity.
-        let (_, jacobian) = chain.position_jacobian(&q_seat)?;
-        let sigma_min = jacobian
-            .try_svd(false, false, f64::EPSILON, 1000)
-            .map_or(0.0, |svd| svd.singular_values.min());
-        let far = sigma_min >= design.min_singular_value_m;
-        checks.push(check(
-            &format!("{subject}: singularity"),
-            far,
-            format!(
-                "smallest singular value of the tip position Jacobian {sigma_min:.4} m/rad {} design.min_singular_value_m {}",
-                if far { "≥" } else { "<" },
-                design.min_singular_value_m
-            ),
-        ));
-
-        // Arm–stand collisions at the approach and contact poses.
-        if in_range {
-            let mut one = scene.clone();
-            one.contacts = vec![*planned];
-            let mut world = TwinWorld::build(&one)?;
-            let mut found = None;
-            for (pose_name, q) in [("approach", &q_above), ("contact", &q_seat)] {
-                world.teleport_arm(planned.robot, q);
-                world.step();
-                world.step();
-                if let Some((arm, link, part)) = world.arm_stand_overlap() {
-                    found = Some(format!(
-                        "at the {pose_name} pose robot '{}' link '{link}' overlaps {part}",
-                        scene.robots[arm].name
-                    ));
-                    break;
-                }
-            }
-            checks.push(check(
-                &format!("{subject}: collisions"),
-                found.is_none(),
-                found.unwrap_or_else(|| "no arm link overlaps the stand at the approach and contact poses".to_string()),
-            ));
-        }
+        checks.extend(found.checks);
     }
 
     // Predicted accuracy.
