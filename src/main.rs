@@ -12,7 +12,7 @@ use basecal::robot::urdf::load_chain;
 use basecal::solve::kinematics::Calibration;
 use basecal::solve::{Method, SolveOptions, solve_calibrated};
 use basecal::study::overrides::{Override, Vary};
-use basecal::study::plan::{ContactCounts, PlanSpec, plan_command};
+use basecal::study::plan::{ContactCounts, PlanOutputs, PlanSpec, plan_command};
 use basecal::study::sweep::{Mode, Outputs, Shard, SweepSpec, merge_command, sweep_command};
 
 /// Locate one robot's base in another's from calibration-stand readings.
@@ -150,7 +150,10 @@ enum Command {
         /// Write the plan as scene `[[contacts]]` tables here (default: after the report on stdout).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Replace an existing --out file.
+        /// Also write the first random comparison plan's `[[contacts]]` here.
+        #[arg(long)]
+        random_out: Option<PathBuf>,
+        /// Replace existing output files.
         #[arg(long)]
         force: bool,
         /// Seed of the random comparison plans (default: the scene's).
@@ -316,6 +319,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             contacts,
             calibrate,
             out,
+            random_out,
             force,
             seed,
             set,
@@ -327,7 +331,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 calibration: calibrate,
                 seed,
             };
-            emit(&plan_command(&spec, out.as_deref(), force)?)?;
+            let outputs = PlanOutputs {
+                plan: out.as_deref(),
+                random: random_out.as_deref(),
+                overwrite: force,
+            };
+            emit(&plan_command(&spec, &outputs)?)?;
         }
         Command::Fk { urdf, tip, joints } => {
             let joints = report::parse_fk_joints(&joints).unwrap_or_else(|message| {

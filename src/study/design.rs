@@ -240,7 +240,12 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
     for (index, planned) in scene.contacts.iter().enumerate() {
         let robot = &scene.robots[planned.robot];
         let subject = format!("contacts[{index}] {} {} cup", robot.name, planned.reading.cup_name());
-        let found = check_contact(scene, planned, &subject, &last[planned.robot])?;
+        // From the previous contact; from home (where the twin starts each
+        // contact) when the IK does not converge from there.
+        let mut found = check_contact(scene, planned, &subject, &last[planned.robot])?;
+        if found.seat_joints.is_none() {
+            found = check_contact(scene, planned, &subject, &robot.home_joints)?;
+        }
         all_reachable &= found.reachable;
         if let Some(q_seat) = found.seat_joints {
             last[planned.robot] = q_seat;

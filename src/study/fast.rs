@@ -99,7 +99,8 @@ pub fn truths(scene: &Scene) -> BTreeMap<String, Pose> {
 }
 
 /// Joint values with the needle on every planned seat point (nominal model),
-/// each robot's IK starting from its home joints, then from its previous contact.
+/// each robot's IK starting from its home joints, then from its previous
+/// contact (from home again where it does not converge from there).
 pub fn nominal_contact_joints(scene: &Scene) -> Result<Vec<Vec<f64>>> {
     contact_joints(scene, Robots::Nominal)
 }
@@ -123,13 +124,18 @@ pub fn contact_joints(scene: &Scene, robots: Robots) -> Result<Vec<Vec<f64>>> {
     for (index, planned) in scene.contacts.iter().enumerate() {
         let robot = &scene.robots[planned.robot];
         let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
-        let q = needle_joints(touching_chain(robot, robots), &seat, &axis, &last[planned.robot]).map_err(|e| {
-            Error::invalid(
-                &scene.path,
-                format!("contacts[{index}]"),
-                format!("{what} '{}' cannot reach the seat point: {e}", robot.name),
-            )
-        })?;
+        let chain = touching_chain(robot, robots);
+        // From the previous contact; from home (where the twin starts each
+        // contact) when the IK does not converge from there.
+        let q = needle_joints(chain, &seat, &axis, &last[planned.robot])
+            .or_else(|_| needle_joints(chain, &seat, &axis, &robot.home_joints))
+            .map_err(|e| {
+                Error::invalid(
+                    &scene.path,
+                    format!("contacts[{index}]"),
+                    format!("{what} '{}' cannot reach the seat point: {e}", robot.name),
+                )
+            })?;
         last[planned.robot] = q.clone();
         joints.push(q);
     }

@@ -113,6 +113,20 @@ impl ContactCounts {
     }
 }
 
+/// A kinematic parameter held at 0, and why.
+pub type HeldParameter = (String, String);
+
+/// Where `basecal plan` writes.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PlanOutputs<'a> {
+    /// The plan's `[[contacts]]` (none: after the report on stdout).
+    pub plan: Option<&'a Path>,
+    /// The first random comparison plan's `[[contacts]]`.
+    pub random: Option<&'a Path>,
+    /// Replace existing files.
+    pub overwrite: bool,
+}
+
 /// A candidate contact that passes every design check.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Candidate {
@@ -136,7 +150,7 @@ pub struct RobotSelection {
     /// Columns of the information matrix (pose and identified parameters).
     pub columns: usize,
     /// Kinematic parameters the whole pool does not identify (name, reason).
-    pub held: Vec<(String, String)>,
+    pub held: Vec<HeldParameter>,
     /// The chosen candidates (indices into `candidates`).
     pub chosen: Vec<usize>,
     /// `log det` of the chosen plan's information matrix (unit-scaled columns, with the ridge).
@@ -200,6 +214,8 @@ pub struct Plan {
     pub current: std::result::Result<Accuracy, String>,
     /// The random plans' mean prediction.
     pub random: RandomAccuracy,
+    /// The first random plan's contacts, in file order.
+    pub first_random: Vec<PlannedContact>,
     /// The seed of the random plans.
     pub seed: u64,
     /// The calibration the plan is made for.
@@ -324,7 +340,7 @@ fn information_rows(
     robot: usize,
     candidates: &[Candidate],
     calibration: Option<Calibration>,
-) -> Result<(Vec<DMatrix<f64>>, Vec<(String, String)>)> {
+) -> Result<(Vec<DMatrix<f64>>, Vec<HeldParameter>)> {
     let readings = candidate_readings(scene, &candidates.iter().collect::<Vec<_>>())?;
     let name = scene.robots[robot].name.clone();
     let nominal = observations(&readings, &name)?;
@@ -333,7 +349,11 @@ fn information_rows(
     columns.extend(jacobian.identified.iter().map(|k| jacobian.n_pose + k));
     let scale = (candidates.len() as f64).sqrt();
     let rows = (0..candidates.len())
-        .map(|i| DMatrix::from_fn(3, columns.len(), |r, c| jacobian.scaled[(3 * i + r, columns[c])] * scale))
+        .map(|i| {
+            DMatrix::from_fn(3, columns.len(), |r, c| {
+                jacobian.scaled[(3 * i + r, columns[c])] * scale
+            })
+        })
         .collect();
     Ok((rows, jacobian.held))
 }
@@ -392,8 +412,8 @@ fn select(rows: &[DMatrix<f64>], n: usize, excluded: &[bool]) -> (Vec<usize>, f6
     for _ in 0..MAX_EXCHANGE_PASSES {
         passes += 1;
         let mut improved = false;
-        for slot in 0..chosen.len() {
-            let out = chosen[slot];
+        for slot in chosen.iter_mut() {
+            let out = *slot;
             let without = &m - rows[out].transpose() * &rows[out];
             let (Some(base), Some(inverse)) = (log_det(&without), without.clone().cholesky().map(|c| c.inverse()))
             else {
@@ -411,7 +431,7 @@ fn select(rows: &[DMatrix<f64>], n: usize, excluded: &[bool]) -> (Vec<usize>, f6
             {
                 taken[out] = excluded[out];
                 taken[i] = true;
-                chosen[slot] = i;
+                *slot = i;
                 m = without + rows[i].transpose() * &rows[i];
                 current = value;
                 swaps += 1;
@@ -490,12 +510,19 @@ fn failures_in_order(scene: &Scene, expected: &[&[f64]]) -> Result<(Vec<usize>, 
     let mut failed = Vec::new();
     let mut other_branch = 0;
     for (index, planned) in scene.contacts.iter().enumerate() {
-        let found = check_contact(scene, planned, "plan", &last[planned.robot])?;
+        let mut found = check_contact(scene, planned, "plan", &last[planned.robot])?;
+        if found.seat_joints.is_none() {
+            found = check_contact(scene, planned, "plan", &scene.robots[planned.robot].home_joints)?;
+        }
         if !found.passed() || !found.reachable {
             failed.push(index);
         }
         if let Some(q) = found.seat_joints {
-            let apart = q.iter().zip(expected[index]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let apart = q
+                .iter()
+                .zip(expected[index])
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
             if apart > 1e-3 {
                 other_branch += 1;
             }
@@ -555,7 +582,11 @@ pub fn plan(scene: &Scene, counts: &[usize], calibration: Option<Calibration>, s
             ));
         }
         let (rows, held) = information_rows(scene, robot, &candidates, calibration).map_err(|e| {
-            Error::invalid(path, format!("robots.{name}"), format!("the candidates' information: {e}"))
+            Error::invalid(
+                path,
+                format!("robots.{name}"),
+                format!("the candidates' information: {e}"),
+            )
         })?;
         let excluded = vec![false; candidates.len()];
         let (chosen, log_det, exchanges, passes) = select(&rows, n, &excluded);
@@ -581,7 +612,11 @@ pub fn plan(scene: &Scene, counts: &[usize], calibration: Option<Calibration>, s
     for round in 0..=MAX_REPAIRS {
         let mut contacts: Vec<(PlannedContact, &[f64])> = selections
             .iter()
-            .flat_map(|s| s.chosen.iter().map(|&i| (s.candidates[i].planned, &s.candidates[i].seat_joints[..])))
+            .flat_map(|s| {
+                s.chosen
+                    .iter()
+                    .map(|&i| (s.candidates[i].planned, &s.candidates[i].seat_joints[..]))
+            })
             .collect();
         contacts.sort_by(|a, b| file_order(&a.0, &b.0));
         planned_scene.contacts = contacts.iter().map(|(c, _)| *c).collect();
@@ -648,6 +683,7 @@ pub fn plan(scene: &Scene, counts: &[usize], calibration: Option<Calibration>, s
         .map(|c| (c.robot.clone(), 0.0, 0.0, 0.0))
         .collect();
     let (mut solved, mut failed, mut first_failure) = (0, 0, None);
+    let mut first_random = Vec::new();
     for _ in 0..RANDOM_PLANS {
         let mut contacts: Vec<&Candidate> = Vec::new();
         for (robot, selection) in selections.iter().enumerate() {
@@ -655,6 +691,10 @@ pub fn plan(scene: &Scene, counts: &[usize], calibration: Option<Calibration>, s
             let n_columns = selection.columns;
             random_log_det[robot] += log_det(&information(&all_rows[robot].0, &draw, n_columns)).unwrap_or(f64::NAN);
             contacts.extend(draw.iter().map(|&i| &selection.candidates[i]));
+        }
+        if first_random.is_empty() {
+            first_random = contacts.iter().map(|c| c.planned).collect();
+            first_random.sort_by(file_order);
         }
         match candidate_readings(scene, &contacts).and_then(|r| predict(&r, calibration)) {
             Ok(random) => {
@@ -695,6 +735,7 @@ pub fn plan(scene: &Scene, counts: &[usize], calibration: Option<Calibration>, s
         accuracy,
         current,
         random,
+        first_random,
         seed,
         calibration,
         other_branch,
@@ -844,7 +885,9 @@ pub fn to_text(plan: &Plan) -> String {
                 .as_ref()
                 .ok()
                 .and_then(|a| a.calibration.iter().find(|k| k.robot == c.robot))
-                .map_or("–".to_string(), |k| format!("{} / {:.1}", k.identified, k.condition_number));
+                .map_or("–".to_string(), |k| {
+                    format!("{} / {:.1}", k.identified, k.condition_number)
+                });
             let _ = writeln!(
                 out,
                 "| {} | {} | {} | {:.1} | {identified:.1} | {held:.1} | {condition:.1} | {current} |",
@@ -871,20 +914,26 @@ pub fn to_text(plan: &Plan) -> String {
     out
 }
 
-/// `basecal plan`: plans, writes the contacts to `out` (never over an
-/// input; an existing file only with `overwrite`) and returns the report;
-/// without `out` the report is followed by the contacts' TOML.
-pub fn plan_command(spec: &PlanSpec, out: Option<&Path>, overwrite: bool) -> Result<String> {
+/// `basecal plan`: plans, writes the contacts to `outputs.plan` (never over
+/// an input; an existing file only with `overwrite`) and returns the
+/// report; without a plan file the report is followed by the contacts' TOML.
+pub fn plan_command(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<String> {
     let scene = load_scene_with(&spec.scene_path, &spec.overrides, PlanRanges::Accept)?;
-    if let Some(out) = out {
-        let mut inputs: Vec<&Path> = vec![spec.scene_path.as_path()];
-        inputs.extend(scene.robots.iter().map(|r| r.nominal.urdf_path.as_path()));
-        check_outputs(&inputs, &[out])?;
-        if !overwrite && out.exists() {
-            return Err(Error::file_exists(out));
-        }
+    let overwrite = outputs.overwrite;
+    let out = outputs.plan;
+    let files: Vec<&Path> = [outputs.plan, outputs.random].into_iter().flatten().collect();
+    let mut inputs: Vec<&Path> = vec![spec.scene_path.as_path()];
+    inputs.extend(scene.robots.iter().map(|r| r.nominal.urdf_path.as_path()));
+    check_outputs(&inputs, &files)?;
+    if !overwrite && let Some(existing) = files.iter().find(|f| f.exists()) {
+        return Err(Error::file_exists(existing));
     }
-    let plan = plan(&scene, &spec.contacts, spec.calibration, spec.seed.unwrap_or(scene.seed))?;
+    let plan = plan(
+        &scene,
+        &spec.contacts,
+        spec.calibration,
+        spec.seed.unwrap_or(scene.seed),
+    )?;
     let mut text = to_text(&plan);
     let toml = plan_toml(&plan);
     match out {
@@ -901,6 +950,16 @@ pub fn plan_command(spec: &PlanSpec, out: Option<&Path>, overwrite: bool) -> Res
             text.push('\n');
             text.push_str(&toml);
         }
+    }
+    if let Some(random) = outputs.random {
+        let toml = format!(
+            "# The first random comparison plan of `basecal plan` (seed {}) for {}.\n{}",
+            plan.seed,
+            crate::names::text_escape(&plan.scene.name),
+            contacts_toml(&plan.scene, &plan.first_random)
+        );
+        write_new_file(random, &toml, overwrite)?;
+        let _ = writeln!(text, "wrote the first random plan to {}", random.display());
     }
     Ok(text)
 }

@@ -24,6 +24,7 @@ mod ml_uncertainty;
 mod names_and_escaping;
 mod paper_golden;
 mod paper_readings_files;
+mod plan;
 #[cfg(feature = "rerun")]
 mod recording;
 mod scene_files;

@@ -1,0 +1,158 @@
+//! `basecal plan`: the D-optimal plan beats random plans of the same size,
+//! its TOML is a scene's `[[contacts]]` whose every contact passes `design`,
+//! `--out` never overwrites without `--force` (nor an input at all), and bad
+//! counts or pools are clear errors.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::Path;
+
+use basecal::scene::load_scene;
+use basecal::solve::kinematics::Calibration;
+use basecal::study::design::{Verdict, check_design};
+use basecal::study::plan::plan;
+
+use crate::common::*;
+
+const SCENE: &str = "scenes/ur5e-scara-6m.toml";
+const KINCAL: &str = "scenes/ur5e-scara-6m-kincal.toml";
+
+/// A copy of a shipped scene in `folder` with its `[[contacts]]` replaced by `contacts_toml`.
+fn spliced_scene(scene: &str, contacts_toml: &str, folder: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(repo().join(scene)).unwrap();
+    let head = &text[..text.find("[[contacts]]").unwrap()];
+    let assets = repo().join("assets");
+    let head = head.replace("\"../assets", &format!("\"{}", assets.display()));
+    let path = folder.join("planned.toml");
+    std::fs::write(&path, format!("{head}{contacts_toml}")).unwrap();
+    path
+}
+
+#[test]
+fn the_plan_beats_random_plans_of_its_size() {
+    let scene = load_scene(&repo().join(SCENE)).unwrap();
+    let planned = plan(&scene, &[3], None, 11).unwrap();
+    let (_, tran, rot) = planned.accuracy.located[0];
+    let (_, random_tran, random_rot) = planned.random.located[0];
+    assert!(planned.random.solved >= 10, "{:?}", planned.random);
+    assert!(tran < 0.5 * random_tran, "plan {tran} mm, random {random_tran} mm");
+    assert!(rot < random_rot, "plan {rot} mrad, random {random_rot} mrad");
+    for selection in &planned.selections {
+        assert_eq!(selection.chosen.len(), 3);
+        assert!(selection.log_det > selection.random_log_det, "{selection:?}");
+    }
+
+    // Calibrated: the same, with the kinematic parameters in the information.
+    let scene = load_scene(&repo().join(KINCAL)).unwrap();
+    let planned = plan(&scene, &[16, 12], Some(Calibration::OffsetsAndLengths), 11).unwrap();
+    let (_, tran, _) = planned.accuracy.located[0];
+    let (_, random_tran, _) = planned.random.located[0];
+    assert!(tran < random_tran, "plan {tran} mm, random {random_tran} mm");
+    assert_eq!(planned.accuracy.calibration.len(), 2);
+    assert!(
+        planned.selections.iter().all(|s| s.columns > 6),
+        "{:?}",
+        planned.selections
+    );
+    // Deterministic: the seed drives only the random plans.
+    let again = plan(&scene, &[16, 12], Some(Calibration::OffsetsAndLengths), 12).unwrap();
+    assert_eq!(again.scene.contacts, planned.scene.contacts);
+}
+
+#[test]
+fn the_written_plan_is_a_scenes_contacts_and_passes_design() {
+    let folder = tempfile::tempdir().unwrap();
+    let out = folder.path().join("plan.toml");
+    let output = basecal(&["plan", SCENE, "--contacts", "4,3", "--out", out.to_str().unwrap()]);
+    let report = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{report}{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(report.contains("predicted accuracy"), "{report}");
+    assert!(report.contains("wrote 7 contacts"), "{report}");
+    let toml = std::fs::read_to_string(&out).unwrap();
+    let scene = load_scene(&spliced_scene(SCENE, &toml, folder.path())).unwrap();
+    assert_eq!(scene.contacts.len(), 7);
+    assert_eq!(scene.contacts.iter().filter(|c| c.robot == 0).count(), 4);
+    let checks = check_design(&scene).unwrap();
+    let failed: Vec<_> = checks.iter().filter(|c| c.verdict == Verdict::Fail).collect();
+    assert!(failed.is_empty(), "{failed:?}");
+
+    // Without --out the same TOML follows the report.
+    let output = basecal(&["plan", SCENE, "--contacts", "4,3"]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.ends_with(&toml), "{stdout}");
+}
+
+#[test]
+fn out_never_overwrites_without_force_nor_an_input() {
+    let folder = tempfile::tempdir().unwrap();
+    let out = folder.path().join("plan.toml");
+    std::fs::write(&out, "keep me\n").unwrap();
+    let output = basecal(&["plan", SCENE, "--contacts", "3", "--out", out.to_str().unwrap()]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("file exists") && stderr.contains("--force"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me\n");
+
+    let output = basecal(&[
+        "plan",
+        SCENE,
+        "--contacts",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(std::fs::read_to_string(&out).unwrap().contains("[[contacts]]"));
+
+    // The scene itself is never an output, even with --force.
+    let copy = folder.path().join("scene.toml");
+    std::fs::copy(spliced_scene(SCENE, "", folder.path()), &copy).unwrap();
+    std::fs::write(
+        &copy,
+        std::fs::read_to_string(&copy).unwrap() + &std::fs::read_to_string(&out).unwrap(),
+    )
+    .unwrap();
+    let before = std::fs::read_to_string(&copy).unwrap();
+    let path = copy.to_str().unwrap();
+    let output = basecal(&["plan", path, "--contacts", "3", "--out", path, "--force"]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("also an input"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&copy).unwrap(), before);
+}
+
+#[test]
+fn bad_counts_and_pools_are_clear_errors() {
+    for bad in ["0", "201", "three", "3,0"] {
+        let output = basecal(&["plan", SCENE, "--contacts", bad]);
+        assert_eq!(output.status.code(), Some(2), "--contacts {bad}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains("--contacts"), "{stderr}");
+    }
+    let cases: &[(&[&str], &str)] = &[
+        (&["--contacts", "3,4,5"], "--contacts: 3 counts given for 2 robots"),
+        (
+            &["--contacts", "100", "--set", "stand.rod_angle_range_deg=[-1.0, 1.0]"],
+            "robot 'ur5e' has 34 candidate contacts passing the design checks, fewer than the 100 asked for",
+        ),
+        (
+            &["--contacts", "3", "--set", "stand.rail_travel_m=[5.0, 5.2]"],
+            "robots.ur5e: no candidate contact passes the design checks",
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = vec!["plan", SCENE];
+        all.extend_from_slice(args);
+        let output = basecal(&all);
+        assert_eq!(output.status.code(), Some(1), "{args:?}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.starts_with(&format!("error: {SCENE}")), "{stderr}");
+        assert!(stderr.contains(expected), "{stderr}");
+    }
+}
