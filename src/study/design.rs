@@ -3,7 +3,8 @@
 //! Per planned contact: the stand pose lies within the rail travel and the
 //! rod's angle and length ranges; the robot reaches the seat point and the
 //! approach point above it (nominal IK, the controllers' needle
-//! orientation) with every joint at least `design.min_joint_margin` inside
+//! orientation, from the previous contact or, where it does not converge
+//! from there, from home) with every joint at least `design.min_joint_margin` inside
 //! its limits; the tip position Jacobian's smallest singular value is at
 //! least `design.min_singular_value_m` (distance from a singularity); no arm
 //! link overlaps the stand or a cup at the contact and approach poses (the

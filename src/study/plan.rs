@@ -194,7 +194,7 @@ pub struct RandomAccuracy {
     pub calibration: Vec<(String, f64, f64, f64)>,
     /// Random plans solved.
     pub solved: usize,
-    /// Random plans `ml` could not solve, and the first one's message.
+    /// Random plans `ml` could not solve.
     pub failed: usize,
     /// The first failure.
     pub first_failure: Option<String>,
