@@ -452,7 +452,16 @@ fn file_order(a: &PlannedContact, b: &PlannedContact) -> std::cmp::Ordering {
         CupReading::Slide { .. } => 0,
         CupReading::Rod { .. } => 1,
     };
-    let (ca, cb) = (a.reading.coordinates(), b.reading.coordinates());
+    // The sort key: the slide cup has no rod coordinates (0 sorts them equal).
+    let key = |c: &PlannedContact| match c.reading {
+        CupReading::Slide { slide_m } => [slide_m, 0.0, 0.0],
+        CupReading::Rod {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+        } => [slide_m, rod_angle_rad, rod_length_m],
+    };
+    let (ca, cb) = (key(a), key(b));
     (a.robot, cup(a))
         .cmp(&(b.robot, cup(b)))
         .then(ca[0].total_cmp(&cb[0]))
