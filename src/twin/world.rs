@@ -505,7 +505,32 @@ impl TwinWorld {
             .collision_groups(groups(CUP, NEEDLE | ARM_LINK)))
     }
 
+    /// The stand as built: the rail (fixed), the table (prismatic), the
+    /// pivot (revolute, tilted as built) and the rod (prismatic) as one
+    /// multibody, its cups, its structure (collision checks and visuals).
     fn add_stand(&mut self, scene: &Scene, first: &CupReading) -> Result<Stand> {
+        let (bodies, joints, ranges) = self.add_stand_multibody(scene, first)?;
+        let [rail, table, pivot, rod] = bodies;
+        let cups = self.add_cups(scene, table, rod)?;
+        let parts = self.add_stand_structure(scene, [rail, table, pivot, rod], ranges);
+        self.add_cup_visuals(scene);
+        Ok(Stand {
+            bodies,
+            joints,
+            ranges,
+            cups,
+            parts,
+        })
+    }
+
+    /// The stand's bodies and joints at the first contact's pose: `[rail,
+    /// table, pivot, rod]`, `[table, pivot, rod]` joints, their travel.
+    #[allow(clippy::type_complexity)]
+    fn add_stand_multibody(
+        &mut self,
+        scene: &Scene,
+        first: &CupReading,
+    ) -> Result<([RigidBodyHandle; 4], [MultibodyJointHandle; 3], [[f64; 2]; 3])> {
         // The physics builds the stand as built.
         let stand = &scene.stand_as_built;
         let (slide, angle, length) = match *first {
@@ -606,7 +631,13 @@ impl TwinWorld {
             set_coordinates(multibody, &self.bodies, &[slide, angle, length]);
             multibody.update_rigid_bodies(&mut self.bodies, true);
         }
+        Ok(([rail, table, pivot, rod], [table_joint, pivot_joint, rod_joint], ranges))
+    }
 
+    /// The two cone cups: the slide cup on the table, the rod cup on the
+    /// rod, each at its seat point as built.
+    fn add_cups(&mut self, scene: &Scene, table: RigidBodyHandle, rod: RigidBodyHandle) -> Result<[ColliderHandle; 2]> {
+        let stand = &scene.stand_as_built;
         // Cups: the seat point of each cup in its body's frame.
         let seat_slide: Vector = na::Vector3::from(stand.slide_cup_m).into();
         let seat_rod = Vector::new(0.0, 0.0, stand.rod_cup_rise_m);
@@ -619,6 +650,18 @@ impl TwinWorld {
         let rod_cup =
             self.colliders
                 .insert_with_parent(cup.position(Pose::from_translation(seat_rod)), rod, &mut self.bodies);
+        Ok([slide_cup, rod_cup])
+    }
+
+    /// The rail, table and rod tubes as boxes well below the cups (for the
+    /// arm–stand overlap check and the recording), with their names.
+    fn add_stand_structure(
+        &mut self,
+        scene: &Scene,
+        [rail, table, pivot, rod]: [RigidBodyHandle; 4],
+        ranges: [[f64; 2]; 3],
+    ) -> Vec<(ColliderHandle, &'static str)> {
+        let stand = &scene.stand_as_built;
         // Structure well below the cups (visual and collision checks only).
         let depth = scene.cup.rim_radius_m / scene.cup_half_angle_rad.tan() + 0.03;
         let rail_length = ranges[0][1] - ranges[0][0] + 0.4;
@@ -679,6 +722,12 @@ impl TwinWorld {
                 )],
             });
         }
+        parts
+    }
+
+    /// The cups' cone meshes in the recording's visuals of the table and the rod.
+    fn add_cup_visuals(&mut self, scene: &Scene) {
+        let stand = &scene.stand_as_built;
         let (vertices, triangles) = Self::cup_mesh(scene);
         let brass = Some([0.85, 0.65, 0.25, 1.0]);
         for (label, seat) in [
@@ -695,13 +744,6 @@ impl TwinWorld {
                     .push((NaPose::translation(seat[0], seat[1], seat[2]), mesh, brass));
             }
         }
-        Ok(Stand {
-            bodies: [rail, table, pivot, rod],
-            joints: [table_joint, pivot_joint, rod_joint],
-            ranges,
-            cups: [slide_cup, rod_cup],
-            parts,
-        })
     }
 
     /// Advances the simulation by one step.
