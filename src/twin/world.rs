@@ -113,6 +113,16 @@ pub struct Stand {
     pub parts: Vec<(ColliderHandle, &'static str)>,
 }
 
+/// The stand's multibody as [`TwinWorld::add_stand`] builds it.
+struct StandMultibody {
+    /// Rail (fixed), table, pivot arm, rod.
+    bodies: [RigidBodyHandle; 4],
+    /// Table (prismatic), pivot (revolute), rod (prismatic).
+    joints: [MultibodyJointHandle; 3],
+    /// Travel limits of the three joints.
+    ranges: [[f64; 2]; 3],
+}
+
 /// A rapier world of one episode.
 pub struct TwinWorld {
     /// Rigid bodies.
@@ -509,7 +519,7 @@ impl TwinWorld {
     /// pivot (revolute, tilted as built) and the rod (prismatic) as one
     /// multibody, its cups, its structure (collision checks and visuals).
     fn add_stand(&mut self, scene: &Scene, first: &CupReading) -> Result<Stand> {
-        let (bodies, joints, ranges) = self.add_stand_multibody(scene, first)?;
+        let StandMultibody { bodies, joints, ranges } = self.add_stand_multibody(scene, first)?;
         let [rail, table, pivot, rod] = bodies;
         let cups = self.add_cups(scene, table, rod)?;
         let parts = self.add_stand_structure(scene, [rail, table, pivot, rod], ranges);
@@ -523,14 +533,8 @@ impl TwinWorld {
         })
     }
 
-    /// The stand's bodies and joints at the first contact's pose: `[rail,
-    /// table, pivot, rod]`, `[table, pivot, rod]` joints, their travel.
-    #[allow(clippy::type_complexity)]
-    fn add_stand_multibody(
-        &mut self,
-        scene: &Scene,
-        first: &CupReading,
-    ) -> Result<([RigidBodyHandle; 4], [MultibodyJointHandle; 3], [[f64; 2]; 3])> {
+    /// The stand's bodies and joints at the first contact's pose.
+    fn add_stand_multibody(&mut self, scene: &Scene, first: &CupReading) -> Result<StandMultibody> {
         // The physics builds the stand as built.
         let stand = &scene.stand_as_built;
         let (slide, angle, length) = match *first {
@@ -631,7 +635,11 @@ impl TwinWorld {
             set_coordinates(multibody, &self.bodies, &[slide, angle, length]);
             multibody.update_rigid_bodies(&mut self.bodies, true);
         }
-        Ok(([rail, table, pivot, rod], [table_joint, pivot_joint, rod_joint], ranges))
+        Ok(StandMultibody {
+            bodies: [rail, table, pivot, rod],
+            joints: [table_joint, pivot_joint, rod_joint],
+            ranges,
+        })
     }
 
     /// The two cone cups: the slide cup on the table, the rod cup on the
