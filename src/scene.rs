@@ -416,6 +416,12 @@ pub struct ContactFile {
     pub rod_angle_deg: Option<f64>,
     /// Rod length, m (rod cup).
     pub rod_length_m: Option<f64>,
+    /// The needle tilted from the cup axis, degrees: `[about x, about y]` of
+    /// the stand frame, applied as `Ry(y)·Rx(x)` (default `[0, 0]`: along the
+    /// axis). The ball seats where it would untilted; tilted contacts pose the
+    /// wrist differently, which tells wrist parameters apart (`--calibrate`).
+    #[serde(default)]
+    pub needle_tilt_deg: [f64; 2],
 }
 
 /// `[design]`: what the no-physics predictions assume (`--fast` sweeps,
@@ -437,6 +443,9 @@ pub struct DesignFile {
     /// Smallest allowed distance of every joint from its limits at a contact
     /// pose, rad or m (default 0.02).
     pub min_joint_margin: f64,
+    /// Needle tilts `basecal plan` offers besides the untilted needle: ± this
+    /// about the stand's x and about its y, degrees (default 0: untilted only).
+    pub plan_needle_tilt_deg: f64,
 }
 
 impl Default for DesignFile {
@@ -447,6 +456,7 @@ impl Default for DesignFile {
             target_e_rot_rad: None,
             min_singular_value_m: 0.05,
             min_joint_margin: 0.02,
+            plan_needle_tilt_deg: 0.0,
         }
     }
 }
@@ -520,7 +530,13 @@ pub struct PlannedContact {
     pub robot: usize,
     /// The cup and the stand pose to drive to.
     pub reading: CupReading,
+    /// The needle's tilt from the cup axis, rad: `[about x, about y]` of the
+    /// stand frame (`Ry(y)·Rx(x)`).
+    pub needle_tilt_rad: [f64; 2],
 }
+
+/// The largest needle tilt from the cup axis a contact may plan, degrees.
+pub const MAX_NEEDLE_TILT_DEG: f64 = 30.0;
 
 /// A validated scene, in SI units.
 #[derive(Debug, Clone)]
@@ -582,6 +598,17 @@ impl Scene {
             sensed[1],
             sensed[2] + self.rod_length_zero_m,
         ]
+    }
+
+    /// The direction the needle points out of the cup (from the tip up its
+    /// shank) for a contact, in `robot`'s base frame: the cup axis, tilted by
+    /// the contact's `needle_tilt_rad`.
+    pub fn needle_axis_base(&self, robot: usize, planned: &PlannedContact) -> Vector3<f64> {
+        let [about_x, about_y] = planned.needle_tilt_rad;
+        let tilt =
+            UnitQuaternion::from_euler_angles(0.0, about_y, 0.0) * UnitQuaternion::from_euler_angles(about_x, 0.0, 0.0);
+        let base_from_stand = self.robots[robot].world_from_base.inverse() * self.world_from_stand;
+        base_from_stand.rotation * (tilt * Vector3::z())
     }
 
     /// The as-built pivot's rotation from the stand frame (`Ry(y)·Rx(x)`).
@@ -1155,6 +1182,13 @@ fn validate_sensors(at: &Located, sensors: &SensorsFile) -> Result<()> {
 fn validate_design(at: &Located, design: &DesignFile) -> Result<()> {
     at.within("design.seating_sigma_m", design.seating_sigma_m, 0.0, 0.01, " m")?;
     at.within(
+        "design.plan_needle_tilt_deg",
+        design.plan_needle_tilt_deg,
+        0.0,
+        MAX_NEEDLE_TILT_DEG,
+        "°",
+    )?;
+    at.within(
         "design.min_singular_value_m",
         design.min_singular_value_m,
         0.0,
@@ -1255,5 +1289,18 @@ fn validate_contact(
             }
         }
     };
-    Ok(PlannedContact { robot, reading })
+    for (axis, tilt_deg) in ["x", "y"].iter().zip(contact.needle_tilt_deg) {
+        at.within(
+            &format!("{} (about {axis})", key("needle_tilt_deg")),
+            tilt_deg,
+            -MAX_NEEDLE_TILT_DEG,
+            MAX_NEEDLE_TILT_DEG,
+            "°",
+        )?;
+    }
+    Ok(PlannedContact {
+        robot,
+        reading,
+        needle_tilt_rad: contact.needle_tilt_deg.map(f64::to_radians),
+    })
 }

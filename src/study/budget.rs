@@ -274,7 +274,7 @@ pub fn linear_budget_calibrated(scene: &Scene, calibration: Option<Calibration>)
                 let perturb = |r: &mut Readings, h: f64| {
                     let mut target = contact.seat_base_m;
                     target[axis] += h;
-                    let q = needle_joints(chain, &target, &contact.axis_base, &contact.nominal_joints)?;
+                    let q = needle_joints(chain, &target, &contact.needle_base, &contact.nominal_joints)?;
                     if let Some(joints) = joints_of(r, i) {
                         *joints = q;
                     }
@@ -370,7 +370,7 @@ fn touched_readings<'a>(
     let mut touched = base.clone();
     for (i, contact) in model.contacts().iter().enumerate() {
         let (chain, seat_base_m, what) = target(contact);
-        let q = needle_joints(chain, &seat_base_m, &contact.axis_base, &contact.nominal_joints).map_err(|e| {
+        let q = needle_joints(chain, &seat_base_m, &contact.needle_base, &contact.nominal_joints).map_err(|e| {
             Error::invalid(
                 &scene.path,
                 format!("contacts[{i}]"),

@@ -154,7 +154,8 @@ pub fn check_contact(scene: &Scene, planned: &PlannedContact, subject: &str, sta
     let chain = &robot.nominal.chain;
     let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
     let above = seat + axis * scene.simulation.approach_height_m;
-    let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &axis, start);
+    let needle = scene.needle_axis_base(planned.robot, planned);
+    let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &needle, start);
     let (q_seat, q_above) = match reach(&above, start).and_then(|q_above| Ok((reach(&seat, &q_above)?, q_above))) {
         Ok(pair) => pair,
         Err(error) => {

@@ -47,6 +47,8 @@ pub struct PreparedContact {
     pub seat_base_m: Vector3<f64>,
     /// Cup axis (out of the cup) in the robot's base frame.
     pub axis_base: Vector3<f64>,
+    /// The needle's direction in the base frame (the cup axis, tilted as planned).
+    pub needle_base: Vector3<f64>,
     /// Joint readings with the tip exactly on the seat point (nominal model,
     /// or the as-built robot's for [`Robots::AsBuilt`]).
     pub nominal_joints: Vec<f64>,
@@ -123,7 +125,8 @@ pub fn contact_joints(scene: &Scene, robots: Robots) -> Result<Vec<Vec<f64>>> {
     let mut joints = Vec::with_capacity(scene.contacts.len());
     for (index, planned) in scene.contacts.iter().enumerate() {
         let robot = &scene.robots[planned.robot];
-        let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
+        let (seat, _) = seat_in_base(scene, planned.robot, &planned.reading);
+        let axis = scene.needle_axis_base(planned.robot, planned);
         let chain = touching_chain(robot, robots);
         // From the previous contact; from home (where the twin starts each
         // contact) when the IK does not converge from there.
@@ -162,6 +165,7 @@ impl FastModel {
                     reading: planned.reading,
                     seat_base_m,
                     axis_base,
+                    needle_base: scene.needle_axis_base(planned.robot, planned),
                     nominal_joints,
                 }
             })
@@ -236,7 +240,7 @@ impl FastModel {
                 needle_joints(
                     touching_chain(robot, self.robots),
                     &(contact.seat_base_m + offset),
-                    &contact.axis_base,
+                    &contact.needle_base,
                     &contact.nominal_joints,
                 )
                 .map_err(|e| {

@@ -290,10 +290,23 @@ fn grid_in_reach(scene: &Scene, robot: usize, slide_step_m: f64) -> Vec<PlannedC
             }
         }
     }
+    // The untilted needle, and ± design.plan_needle_tilt_deg about x and y.
+    let t = scene.design.plan_needle_tilt_deg.to_radians();
+    let tilts: Vec<[f64; 2]> = if t > 0.0 {
+        vec![[0.0, 0.0], [t, 0.0], [-t, 0.0], [0.0, t], [0.0, -t]]
+    } else {
+        vec![[0.0, 0.0]]
+    };
     poses
         .into_iter()
         .filter(|reading| seat_in_base(scene, robot, reading).0.norm() <= reach)
-        .map(|reading| PlannedContact { robot, reading })
+        .flat_map(|reading| {
+            tilts.iter().map(move |&needle_tilt_rad| PlannedContact {
+                robot,
+                reading,
+                needle_tilt_rad,
+            })
+        })
         .collect()
 }
 
@@ -780,6 +793,15 @@ pub fn contacts_toml(scene: &Scene, contacts: &[PlannedContact]) -> String {
                     toml_number(rod_length_m)
                 );
             }
+        }
+        if contact.needle_tilt_rad != [0.0; 2] {
+            let [x, y] = contact.needle_tilt_rad;
+            let _ = writeln!(
+                out,
+                "needle_tilt_deg = [{}, {}]",
+                toml_number(x.to_degrees()),
+                toml_number(y.to_degrees())
+            );
         }
     }
     out

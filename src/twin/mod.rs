@@ -527,14 +527,8 @@ impl Runner<'_> {
     /// Position mode: descend along the axis (soft servo, if any) with the
     /// servo target driven `press_force_n / k_axis` past the taught point,
     /// then settle. Returns the contact force, N.
-    fn press_in_position_mode(
-        &mut self,
-        index: usize,
-        robot: usize,
-        taught_base: &Vector3<f64>,
-        axis_base: &Vector3<f64>,
-        above: Vec<f64>,
-    ) -> Result<f64> {
+    fn press_in_position_mode(&mut self, index: usize, robot: usize, taught: &Taught, above: Vec<f64>) -> Result<f64> {
+        let (taught_base, axis_base) = (&taught.base_m, &taught.axis_base);
         let scene = self.scene;
         let sim = scene.simulation;
         let robot_scene = &scene.robots[robot];
@@ -558,7 +552,13 @@ impl Runner<'_> {
             let dt = self.plan_step(Phase::Descend);
             let s = ((self.world.time_s + dt - start_s) / descent_s).min(1.0);
             let height = sim.approach_height_m - travel * s;
-            q = self.ik(index, robot, &(taught_base + axis_base * height), axis_base, &q)?;
+            q = self.ik(
+                index,
+                robot,
+                &(taught_base + axis_base * height),
+                &taught.needle_base,
+                &q,
+            )?;
             self.command(robot, &q)?;
             self.step(index, Phase::Descend)?;
             if s >= 1.0 {
@@ -823,9 +823,10 @@ impl Runner<'_> {
         let base_from_world = robot_scene.world_from_base.inverse();
         let taught_true_base = base_from_world.transform_point(&taught_world.into()).coords;
         let axis_base = base_from_world.rotation * axis_world;
+        let needle_base = scene.needle_axis_base(robot, &scene.contacts[index]);
         let start = self.targets[robot].clone();
         let taught_joints =
-            needle_joints(&robot_scene.as_built, &taught_true_base, &axis_base, &start).map_err(|e| {
+            needle_joints(&robot_scene.as_built, &taught_true_base, &needle_base, &start).map_err(|e| {
                 contact_error(
                     index,
                     scene,
@@ -837,6 +838,7 @@ impl Runner<'_> {
             world_m: taught_world,
             base_m: taught_base,
             axis_base,
+            needle_base,
         })
     }
 
@@ -849,7 +851,7 @@ impl Runner<'_> {
             index,
             robot,
             &(taught.base_m + taught.axis_base * scene.simulation.approach_height_m),
-            &taught.axis_base,
+            &taught.needle_base,
             &start,
         )?;
         if let Some((j, value)) = robot_scene.nominal.chain.first_out_of_limits(&above) {
@@ -873,13 +875,11 @@ impl Runner<'_> {
         let robot_scene = &scene.robots[robot];
         let contact_force_n = match robot_scene.press.mode {
             PressMode::Force => {
-                let reference = self.ik(index, robot, &taught.base_m, &taught.axis_base, &above)?;
+                let reference = self.ik(index, robot, &taught.base_m, &taught.needle_base, &above)?;
                 self.come_to_rest(index, robot)?;
                 self.press_in_force_mode(index, robot, &taught.base_m, &taught.axis_base, &reference)?
             }
-            PressMode::Position => {
-                self.press_in_position_mode(index, robot, &taught.base_m, &taught.axis_base, above)?
-            }
+            PressMode::Position => self.press_in_position_mode(index, robot, taught, above)?,
         };
         if contact_force_n <= 0.0 {
             return Err(contact_error(
@@ -952,7 +952,7 @@ impl Runner<'_> {
             index,
             robot,
             &(taught.base_m + taught.axis_base * sim.approach_height_m),
-            &taught.axis_base,
+            &taught.needle_base,
             &joints_now,
         )?;
         let lift_s = sim.approach_height_m / sim.descent_speed_m_per_s / 2.0;
@@ -982,8 +982,10 @@ struct Taught {
     /// The same point as the controller's nominal model has it (FK of the
     /// taught joints), base frame, m.
     base_m: Vector3<f64>,
-    /// The cup axis in the base frame.
+    /// The cup axis in the base frame (approach, press and lift-off run along it).
     axis_base: Vector3<f64>,
+    /// The needle's direction in the base frame (the cup axis, tilted as planned).
+    needle_base: Vector3<f64>,
 }
 
 /// Joint values that put the needle tip at `base_point` (base frame, m)

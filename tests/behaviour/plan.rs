@@ -156,3 +156,33 @@ fn bad_counts_and_pools_are_clear_errors() {
         assert!(stderr.contains(expected), "{stderr}");
     }
 }
+
+/// Tilted needles (`design.plan_needle_tilt_deg`) pose the UR5e's wrist in
+/// more ways at the same seat points: the pool identifies more of its
+/// kinematic parameters, and the planned tilts reach the written contacts.
+/// (The SCARA's needle cannot tilt: it has four axes.)
+#[test]
+fn tilted_needles_identify_more_wrist_parameters() {
+    let mut scene = load_scene(&repo().join(KINCAL)).unwrap();
+    let untilted = plan(&scene, &[16, 12], Some(Calibration::OffsetsAndLengths), 11).unwrap();
+    scene.design.plan_needle_tilt_deg = 20.0;
+    let tilted = plan(&scene, &[16, 12], Some(Calibration::OffsetsAndLengths), 11).unwrap();
+    let ur5e = |p: &basecal::study::plan::Plan| {
+        p.selections
+            .iter()
+            .find(|s| s.robot == "ur5e")
+            .map(|s| (s.columns, s.held.len()))
+            .unwrap()
+    };
+    let (columns_flat, held_flat) = ur5e(&untilted);
+    let (columns_tilted, held_tilted) = ur5e(&tilted);
+    eprintln!("ur5e information columns {columns_flat} → {columns_tilted}, held {held_flat} → {held_tilted}");
+    assert!(columns_tilted > columns_flat, "{columns_flat} → {columns_tilted}");
+    assert!(held_tilted < held_flat);
+    assert!(
+        tilted.scene.contacts.iter().any(|c| c.needle_tilt_rad != [0.0; 2]),
+        "no planned contact is tilted"
+    );
+    let text = basecal::study::plan::contacts_toml(&tilted.scene, &tilted.scene.contacts);
+    assert!(text.contains("needle_tilt_deg = ["), "{text}");
+}

@@ -325,3 +325,36 @@ fn changing_one_sensor_keeps_every_other_draw() {
     }
     assert!(laser_changed, "the laser's own readings change");
 }
+
+/// A needle tilted 15° from the cup axis seats its ball where the untilted
+/// one does (to the physics floor) with the UR5e's wrist posed differently.
+#[test]
+fn a_tilted_needle_seats_like_an_untilted_one() {
+    let base = scene("ur5e-scara-6m.toml");
+    let mut tilted = base.clone();
+    for contact in &mut tilted.contacts {
+        if tilted.robots[contact.robot].name == "ur5e" {
+            contact.needle_tilt_rad = [15f64.to_radians(), 0.0];
+        }
+    }
+    let (a, b) = (run(&base), run(&tilted));
+    for (x, y) in a.contacts.iter().zip(&b.contacts) {
+        assert!(
+            y.seating_error_m() < 5e-6,
+            "contact {}: seating {} m",
+            y.index,
+            y.seating_error_m()
+        );
+        let moved = x
+            .joints_true
+            .iter()
+            .zip(&y.joints_true)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        if base.robots[x.robot].name == "ur5e" {
+            assert!(moved > 0.05, "contact {}: the wrist moved only {moved} rad", x.index);
+        } else {
+            assert!(moved < 1e-6, "contact {}: an untilted robot moved {moved}", x.index);
+        }
+    }
+}
