@@ -157,6 +157,9 @@ enum Command {
         /// Change a scene key, e.g. `contacts.*.rod_length_m=0.3` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
         set: Vec<Override>,
+        /// `text` (a table) or `json` (basecal/design@1: every check and the stand sensitivities).
+        #[arg(long, value_enum, default_value = "text")]
+        format: ReportFormat,
     },
     /// Plan N contacts per robot: D-optimal over the design-checked stand poses, against random plans.
     Plan {
@@ -227,6 +230,15 @@ impl SweepOutputs {
             overwrite: self.force,
         }
     }
+}
+
+/// How a study command prints its result.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ReportFormat {
+    /// Readable tables.
+    Text,
+    /// JSON, for scripts.
+    Json,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -335,8 +347,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 &scene, &set, physics, jobs, calibrate,
             )?)?;
         }
-        Command::Design { scene, set } => {
-            let (text, failed) = basecal::study::design::design_command(&scene, &set)?;
+        Command::Design { scene, set, format } => {
+            let (text, failed) = match format {
+                ReportFormat::Text => basecal::study::design::design_command(&scene, &set)?,
+                ReportFormat::Json => basecal::study::design::design_command_json(&scene, &set)?,
+            };
             emit(&text)?;
             if failed > 0 {
                 return Err(anyhow::Error::new(DesignFailed(format!(

@@ -402,7 +402,8 @@ fn stand_readings(scene: &Scene, model: &FastModel, base: &Readings) -> Result<R
 }
 
 /// How a stand dimension's error moves the answer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum DimensionLaw {
     /// A length, m: the effect is linear in the error.
     Length,
@@ -413,7 +414,7 @@ pub enum DimensionLaw {
 }
 
 /// One stand dimension's effect on the answer.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct StandSensitivity {
     /// The scene key of the dimension, under `stand.as_built`.
     pub dimension: &'static str,

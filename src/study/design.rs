@@ -27,7 +27,8 @@ use crate::twin::needle_joints;
 use crate::twin::world::TwinWorld;
 
 /// The outcome of one check.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Verdict {
     /// Passed.
     Pass,
@@ -48,7 +49,7 @@ impl Verdict {
 }
 
 /// One check and what it found.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Check {
     /// What is checked, e.g. `contacts[2] scara rod: reach`.
     pub subject: String,
@@ -383,13 +384,57 @@ pub fn stand_tolerances_text(scene: &Scene, sensitivities: &[super::budget::Stan
 
 /// `basecal design`: the report and how many checks failed.
 pub fn design_command(scene_path: &Path, overrides: &[Override]) -> Result<(String, usize)> {
+    let (scene, report) = design_report(scene_path, overrides)?;
+    let mut text = to_text(&scene, &report.checks);
+    if !report.stand_sensitivities.is_empty() {
+        text.push_str(&stand_tolerances_text(&scene, &report.stand_sensitivities));
+    }
+    Ok((text, report.failed))
+}
+
+/// The format tag of [`DesignReport`]'s JSON.
+pub const DESIGN_FORMAT: &str = "basecal/design@1";
+
+/// What `basecal design` found, as data (`--format json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DesignReport {
+    /// [`DESIGN_FORMAT`].
+    pub format: &'static str,
+    /// The scene's name.
+    pub scene: String,
+    /// Checks that failed.
+    pub failed: usize,
+    /// Every check, in the order of the text report.
+    pub checks: Vec<Check>,
+    /// Each stand dimension's effect per unit of error (empty when the plan
+    /// cannot be posed: a failed check says why).
+    pub stand_sensitivities: Vec<super::budget::StandSensitivity>,
+}
+
+/// Runs every design check of a scene (with `--set` overrides) and the
+/// stand sensitivities.
+pub fn design_report(scene_path: &Path, overrides: &[Override]) -> Result<(Scene, DesignReport)> {
     let scene = load_scene_with(scene_path, overrides, PlanRanges::Accept)?;
     let checks = check_design(&scene).map_err(|e| super::budget::located(scene_path, e))?;
     let failed = checks.iter().filter(|c| c.verdict == Verdict::Fail).count();
-    let mut text = to_text(&scene, &checks);
     // Tolerances need the plan to be reachable; a failed check already says why not.
-    if let Ok(sensitivities) = super::budget::stand_sensitivities(&scene) {
-        text.push_str(&stand_tolerances_text(&scene, &sensitivities));
-    }
-    Ok((text, failed))
+    let stand_sensitivities = super::budget::stand_sensitivities(&scene).unwrap_or_default();
+    let report = DesignReport {
+        format: DESIGN_FORMAT,
+        scene: scene.name.clone(),
+        failed,
+        checks,
+        stand_sensitivities,
+    };
+    Ok((scene, report))
+}
+
+/// [`design_command`] as `basecal/design@1` JSON: the report and the failed count.
+pub fn design_command_json(scene_path: &Path, overrides: &[Override]) -> Result<(String, usize)> {
+    let (_, report) = design_report(scene_path, overrides)?;
+    let text = serde_json::to_string_pretty(&report).map_err(|e| crate::error::Error::NotApplicable {
+        method: "design".into(),
+        message: format!("JSON: {e}"),
+    })?;
+    Ok((text + "\n", report.failed))
 }

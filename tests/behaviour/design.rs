@@ -149,3 +149,41 @@ fn a_failed_design_check_exits_3_and_an_unreadable_scene_1() {
     );
     assert_eq!(basecal(&["design", "scenes/paper-exp1.toml"]).status.code(), Some(0));
 }
+
+/// `design --format json` is the same report as data (basecal/design@1):
+/// every check with its verdict, the failed count, the stand sensitivities;
+/// a failing design still exits 3 after printing it.
+#[test]
+fn design_json_carries_every_check_and_the_failed_count() {
+    let output = basecal(&[
+        "design",
+        "scenes/ur5e-scara-6m.toml",
+        "--format",
+        "json",
+        "--set",
+        "design.target_e_tran_m=0.0001",
+    ]);
+    assert_eq!(output.status.code(), Some(3));
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["format"], "basecal/design@1");
+    assert_eq!(report["scene"], "ur5e-scara-6m");
+    let checks = report["checks"].as_array().unwrap();
+    let failed = checks.iter().filter(|c| c["verdict"] == "fail").count();
+    assert!(failed >= 1);
+    assert_eq!(report["failed"].as_u64(), Some(failed as u64));
+    assert!(
+        checks
+            .iter()
+            .all(|c| c["subject"].is_string() && c["detail"].is_string())
+    );
+    let sensitivities = report["stand_sensitivities"].as_array().unwrap();
+    let tilt = sensitivities
+        .iter()
+        .find(|s| s["dimension"] == "pivot_tilt_rad[1]")
+        .unwrap();
+    assert_eq!(tilt["law"], "angle");
+    assert!(tilt["tran_per_unit"].as_f64().unwrap() > 1.0);
+    // The text report has the same checks.
+    let (_, text, _) = design("scenes/ur5e-scara-6m.toml", &["design.target_e_tran_m=0.0001"]);
+    assert_eq!(text.lines().filter(|l| l.starts_with("FAIL")).count(), failed, "{text}");
+}
