@@ -146,6 +146,9 @@ enum Command {
         /// Budget of `ml` with each robot's kinematics fitted: `offsets` or `offsets,lengths`.
         #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
         calibrate: Option<Calibration>,
+        /// `text` (tables) or `json` (basecal/budget@1).
+        #[arg(long, value_enum, default_value = "text")]
+        format: ReportFormat,
     },
     /// Check a stand design: stand ranges, reach, singularity, collisions, predicted accuracy; exit 3 if one fails.
     #[command(
@@ -340,12 +343,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             jobs,
             calibrate,
+            format,
         } => {
             let set = with_seed(set, seed)?;
             let jobs = jobs.unwrap_or_else(default_jobs);
-            emit(&basecal::study::budget::budget_command(
-                &scene, &set, physics, jobs, calibrate,
-            )?)?;
+            let command = match format {
+                ReportFormat::Text => basecal::study::budget::budget_command,
+                ReportFormat::Json => basecal::study::budget::budget_command_json,
+            };
+            emit(&command(&scene, &set, physics, jobs, calibrate)?)?;
         }
         Command::Design { scene, set, format } => {
             let (text, failed) = match format {

@@ -37,7 +37,8 @@ use crate::stand::CupReading;
 use crate::twin::needle_joints;
 
 /// An error source of the budget.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Source {
     /// Every robot's joint encoders (`sensors.joint`).
     Encoders,
@@ -82,7 +83,7 @@ impl Source {
 }
 
 /// Physics trials of one source (or of none, or of all).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PhysicsContribution {
     /// RMS `e_tran` over the episodes, mm.
     pub tran_rms_mm: f64,
@@ -97,7 +98,7 @@ pub struct PhysicsContribution {
 }
 
 /// One source's row.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Contribution {
     /// The source.
     pub source: Source,
@@ -112,7 +113,7 @@ pub struct Contribution {
 }
 
 /// The budget of one located robot.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Budget {
     /// Scene name.
     pub scene: String,
@@ -123,6 +124,7 @@ pub struct Budget {
     /// The seating σ the covariance assumes, m.
     pub seating_sigma_m: f64,
     /// `--calibrate`: the kinematic parameters `ml` fits besides the pose.
+    #[serde(serialize_with = "calibration_name")]
     pub calibration: Option<Calibration>,
     /// One row per source, largest first.
     pub rows: Vec<Contribution>,
@@ -709,14 +711,50 @@ pub fn located(scene_path: &Path, error: Error) -> Error {
     }
 }
 
-/// `basecal budget`: the budget of a scene (with `--set` changes), optionally with physics.
-pub fn budget_command(
+/// `--calibrate`'s name in JSON (`null` without it).
+fn calibration_name<S: serde::Serializer>(
+    calibration: &Option<Calibration>,
+    serializer: S,
+) -> std::result::Result<S::Ok, S::Error> {
+    match calibration {
+        Some(c) => serializer.serialize_some(c.name()),
+        None => serializer.serialize_none(),
+    }
+}
+
+/// The format tag of the budget's JSON.
+pub const BUDGET_FORMAT: &str = "basecal/budget@1";
+
+/// [`budget_command`] as `basecal/budget@1` JSON: `{"format", "budgets":
+/// [one per located robot: scene, reference, robot, seating_sigma_m,
+/// calibration, rows (source, tran_mm, rot_mrad, systematic, physics),
+/// ml_predicted_tran_mm, ml_predicted_rot_mrad, physics_floor, physics_all]}`.
+pub fn budget_command_json(
     scene_path: &Path,
     overrides: &[Override],
     physics_trials: Option<usize>,
     jobs: usize,
     calibration: Option<Calibration>,
 ) -> Result<String> {
+    let budgets = budget_tables(scene_path, overrides, physics_trials, jobs, calibration)?;
+    let report = serde_json::json!({ "format": BUDGET_FORMAT, "budgets": budgets });
+    serde_json::to_string_pretty(&report)
+        .map(|text| text + "\n")
+        .map_err(|e| Error::NotApplicable {
+            method: "budget".into(),
+            message: format!("JSON: {e}"),
+        })
+}
+
+/// The budgets of `basecal budget` as data, one per located robot: the
+/// budget of a scene (with `--set` changes), optionally with physics.
+pub fn budget_tables(
+    scene_path: &Path,
+    overrides: &[Override],
+    physics_trials: Option<usize>,
+    jobs: usize,
+    calibration: Option<Calibration>,
+) -> Result<Vec<Budget>> {
     let scene = load_scene_with(scene_path, overrides, PlanRanges::Check)?;
     if let Some(trials) = physics_trials
         && !(1..=super::sweep::MAX_TRIALS).contains(&trials)
@@ -731,5 +769,17 @@ pub fn budget_command(
     if let Some(trials) = physics_trials {
         add_physics(&scene, &mut budgets, trials, jobs, true)?;
     }
+    Ok(budgets)
+}
+
+/// `basecal budget`: the budget of every located robot as text.
+pub fn budget_command(
+    scene_path: &Path,
+    overrides: &[Override],
+    physics_trials: Option<usize>,
+    jobs: usize,
+    calibration: Option<Calibration>,
+) -> Result<String> {
+    let budgets = budget_tables(scene_path, overrides, physics_trials, jobs, calibration)?;
     Ok(budgets.iter().map(to_text).collect::<Vec<_>>().join("\n"))
 }

@@ -224,3 +224,33 @@ fn a_tilted_pivot_moves_the_answer_as_predicted() {
     );
     assert!(worst_seating < 5e-6, "seating {worst_seating} m");
 }
+
+/// `budget --format json` (basecal/budget@1) carries every source's row as
+/// data: the random rows' root sum of squares is `ml`'s own prediction, as
+/// in the text table.
+#[test]
+fn budget_json_rows_add_up_to_the_ml_prediction() {
+    let output = basecal(&["budget", "scenes/ur5e-scara-6m.toml", "--format", "json"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["format"], "basecal/budget@1");
+    let budget = &report["budgets"][0];
+    assert_eq!(budget["robot"], "scara");
+    let rows = budget["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 7);
+    assert!(
+        rows.iter()
+            .any(|r| r["source"] == "robot_model" && r["systematic"] == true)
+    );
+    let random_rss = rows
+        .iter()
+        .filter(|r| r["systematic"] == false)
+        .map(|r| r["tran_mm"].as_f64().unwrap().powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let predicted = budget["ml_predicted_tran_mm"].as_f64().unwrap();
+    assert!(
+        (random_rss - predicted).abs() < 1e-3 * predicted,
+        "{random_rss} against {predicted}"
+    );
+}
