@@ -90,10 +90,30 @@ pub struct RunOptions<'a> {
     pub calibration: Option<Calibration>,
 }
 
-/// Runs an episode, optionally writes its readings and a recording, solves
-/// the readings with the chosen methods (`ml` with the calibration, if
-/// any), and returns the report.
-pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
+/// What `basecal run` did: the episode, its wall time, every method's
+/// solution (or why it did not solve) and where it wrote.
+#[derive(Debug)]
+pub struct RunReport<'a> {
+    /// The scene's name.
+    pub scene: String,
+    /// The episode's seed.
+    pub seed: u64,
+    /// The episode.
+    pub episode: Episode,
+    /// Its wall time, s.
+    pub wall_s: f64,
+    /// Per method: its name and the solution or the error message.
+    pub solutions: Vec<(String, std::result::Result<crate::solve::Solution, String>)>,
+    /// The readings file written, if any.
+    pub readings_out: Option<&'a Path>,
+    /// The recording written, if any, with its size in bytes.
+    pub rrd_out: Option<(&'a Path, u64)>,
+}
+
+/// Runs an episode, optionally writes its readings and a recording, and
+/// solves the readings with the chosen methods (`ml` with the calibration,
+/// if any).
+pub fn run_and_report<'a>(scene: &Scene, options: &RunOptions<'a>) -> Result<RunReport<'a>> {
     let seed = options.seed.unwrap_or(scene.seed);
     let mut inputs: Vec<&Path> = vec![scene.path.as_path()];
     inputs.extend(scene.robots.iter().map(|r| r.nominal.urdf_path.as_path()));
@@ -114,6 +134,95 @@ pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
         write_episode_readings(&episode, path, options.overwrite)?;
     }
     let readings = Readings::from_file(&episode.readings, &scene.path, Path::new("."))?;
+    let mut solutions = Vec::with_capacity(options.methods.len());
+    for method in options.methods {
+        let calibration = options.calibration.filter(|_| *method == Method::Ml);
+        let solved =
+            solve_calibrated(&readings, *method, &SolveOptions::default(), calibration).map_err(|e| e.to_string());
+        solutions.push((method.name().to_string(), solved));
+    }
+    if let Some(recorder) = recorder {
+        recorder.finish(scene, &solutions)?;
+    }
+    let rrd_out = options
+        .rrd_out
+        .map(|path| (path, std::fs::metadata(path).map(|m| m.len()).unwrap_or(0)));
+    Ok(RunReport {
+        scene: scene.name.clone(),
+        seed,
+        episode,
+        wall_s,
+        solutions,
+        readings_out: options.readings_out,
+        rrd_out,
+    })
+}
+
+/// [`run_and_report`], as the readable report.
+pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
+    let run = run_and_report(scene, options)?;
+    Ok(run_text(scene, &run))
+}
+
+/// The format tag of [`run_json`].
+pub const RUN_FORMAT: &str = "basecal/run@1";
+
+/// [`run_and_report`] as `basecal/run@1` JSON: the episode (simulated and
+/// wall time, steps, per contact: robot, cup, seating error, contact force,
+/// settle time, lift-off force, stand give) and per method the
+/// `basecal/solution@1` or the error.
+pub fn run_json(scene: &Scene, run: &RunReport) -> String {
+    let episode = &run.episode;
+    let contacts: Vec<serde_json::Value> = episode
+        .contacts
+        .iter()
+        .map(|c| {
+            serde_json::json!({
+                "index": c.index,
+                "robot": scene.robots[c.robot].name,
+                "cup": scene.contacts[c.index].reading.cup_name(),
+                "seating_m": c.seating_error_m(),
+                "contact_force_n": c.contact_force_n,
+                "settle_time_s": c.settle_time_s,
+                "retract_peak_force_n": c.retract_peak_force_n,
+                "stand_give": c.stand_give,
+            })
+        })
+        .collect();
+    let solutions: Vec<serde_json::Value> = run
+        .solutions
+        .iter()
+        .map(|(method, solved)| match solved {
+            Ok(solution) => serde_json::json!({
+                "method": method,
+                "solution": serde_json::from_str::<serde_json::Value>(&report::to_json(solution))
+                    .unwrap_or(serde_json::Value::Null),
+            }),
+            Err(error) => serde_json::json!({ "method": method, "error": error }),
+        })
+        .collect();
+    let value = serde_json::json!({
+        "format": RUN_FORMAT,
+        "scene": run.scene,
+        "seed": run.seed,
+        "sim_time_s": episode.sim_time_s,
+        "wall_s": run.wall_s,
+        "steps": episode.steps,
+        "contacts": contacts,
+        "solutions": solutions,
+        "readings": run.readings_out.map(|p| p.display().to_string()),
+        "recording": run.rrd_out.map(|(p, _)| p.display().to_string()),
+    });
+    serde_json::to_string_pretty(&value)
+        .map(|t| t + "\n")
+        .unwrap_or_default()
+}
+
+/// The readable report of a run.
+pub fn run_text(scene: &Scene, run: &RunReport) -> String {
+    let episode = &run.episode;
+    let seed = run.seed;
+    let wall_s = run.wall_s;
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -144,29 +253,19 @@ pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
             outcome.stand_give * 1e6
         );
     }
-    let mut solutions = Vec::with_capacity(options.methods.len());
-    for method in options.methods {
+    for (method, solved) in &run.solutions {
         let _ = writeln!(out);
-        let calibration = options.calibration.filter(|_| *method == Method::Ml);
-        match solve_calibrated(&readings, *method, &SolveOptions::default(), calibration) {
-            Ok(solution) => {
-                out.push_str(&report::to_text(&solution));
-                solutions.push((method.name().to_string(), Ok(solution)));
-            }
+        match solved {
+            Ok(solution) => out.push_str(&report::to_text(solution)),
             Err(error) => {
-                let _ = writeln!(out, "method {}: not solved: {error}", method.name());
-                solutions.push((method.name().to_string(), Err(error.to_string())));
+                let _ = writeln!(out, "method {method}: not solved: {error}");
             }
         }
     }
-    if let Some(recorder) = recorder {
-        recorder.finish(scene, &solutions)?;
-    }
-    if let Some(path) = options.readings_out {
+    if let Some(path) = run.readings_out {
         let _ = writeln!(out, "\nreadings written to {}", path.display());
     }
-    if let Some(path) = options.rrd_out {
-        let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    if let Some((path, size)) = run.rrd_out {
         let _ = writeln!(
             out,
             "recording written to {} ({:.1} MB); open it with `rerun {}`",
@@ -175,5 +274,5 @@ pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
             path.display()
         );
     }
-    Ok(out)
+    out
 }

@@ -77,6 +77,9 @@ enum Command {
         /// `ml` also fits each robot's kinematics: `offsets` or `offsets,lengths`.
         #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
         calibrate: Option<Calibration>,
+        /// `text` (the report) or `json` (basecal/run@1: the episode and every method's basecal/solution@1).
+        #[arg(long, value_enum, default_value = "text")]
+        format: ReportFormat,
     },
     /// Monte Carlo sweep of a scene: N trials per varied value, one CSV row per trial, a summary per value.
     #[command(
@@ -290,6 +293,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             rrd,
             force,
             calibrate,
+            format,
         } => {
             calibrate_needs_ml(calibrate, method);
             let scene = basecal::study::overrides::load_scene_with(&scene, &set, basecal::scene::PlanRanges::Check)?;
@@ -302,7 +306,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 methods: &methods,
                 calibration: calibrate,
             };
-            emit(&basecal::episode::run_and_solve(&scene, &options)?)?;
+            let run = basecal::episode::run_and_report(&scene, &options)?;
+            emit(&match format {
+                ReportFormat::Text => basecal::episode::run_text(&scene, &run),
+                ReportFormat::Json => basecal::episode::run_json(&scene, &run),
+            })?;
         }
         Command::Sweep {
             scene,

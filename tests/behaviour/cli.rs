@@ -174,3 +174,21 @@ fn run_takes_out_like_sweep() {
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     assert!(out.exists());
 }
+
+/// `run --format json` (basecal/run@1): the episode's contacts and every
+/// method's basecal/solution@1, with the errors against the truth.
+#[test]
+fn run_json_has_the_episode_and_every_solution() {
+    let output = basecal(&["run", "scenes/paper-exp1.toml", "--format", "json"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let run: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(run["format"], "basecal/run@1");
+    assert_eq!(run["scene"], "paper-exp1");
+    let contacts = run["contacts"].as_array().unwrap();
+    assert_eq!(contacts.len(), 4);
+    assert!(contacts.iter().all(|c| c["seating_m"].as_f64().unwrap() < 1e-4));
+    let solutions = run["solutions"].as_array().unwrap();
+    assert_eq!(solutions.len(), 3);
+    let ml = solutions.iter().find(|s| s["method"] == "ml").unwrap();
+    assert_eq!(ml["solution"]["format"], "basecal/solution@1");
+}
