@@ -234,8 +234,6 @@ fn frame_name(readings: &Readings, robot: &str) -> String {
 pub fn to_urdf(solution: &Solution, readings: &Readings) -> String {
     let mut out = String::new();
     for t in &solution.transforms {
-        let p = t.reference_from_robot.translation.vector;
-        let rpy = rpy_from_rotation(&t.reference_from_robot.rotation);
         let _ = writeln!(
             out,
             "<!-- basecal {} solution, {} DOF: {} -->",
@@ -258,16 +256,7 @@ pub fn to_urdf(solution: &Solution, readings: &Readings) -> String {
             "  <child link=\"{}\"/>",
             xml_attr_escape(&frame_name(readings, &t.robot))
         );
-        let _ = writeln!(
-            out,
-            "  <origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
-            fixed9(p.x),
-            fixed9(p.y),
-            fixed9(p.z),
-            fixed9(rpy[0]),
-            fixed9(rpy[1]),
-            fixed9(rpy[2])
-        );
+        let _ = writeln!(out, "  <origin {}/>", origin_attributes(&t.reference_from_robot));
         let _ = writeln!(out, "</joint>");
     }
     for calibration in &solution.kinematics {

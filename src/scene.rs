@@ -535,6 +535,12 @@ pub struct PlannedContact {
     pub needle_tilt_rad: [f64; 2],
 }
 
+/// A tilt `[about x, about y]` (rad) of the stand frame as `Ry(y)·Rx(x)`:
+/// the convention of the pivot's and the needle's tilts.
+pub fn tilt_rotation([about_x, about_y]: [f64; 2]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(0.0, about_y, 0.0) * UnitQuaternion::from_euler_angles(about_x, 0.0, 0.0)
+}
+
 /// The largest needle tilt from the cup axis a contact may plan, degrees.
 pub const MAX_NEEDLE_TILT_DEG: f64 = 30.0;
 
@@ -604,37 +610,38 @@ impl Scene {
     /// shank) for a contact, in `robot`'s base frame: the cup axis, tilted by
     /// the contact's `needle_tilt_rad`.
     pub fn needle_axis_base(&self, robot: usize, planned: &PlannedContact) -> Vector3<f64> {
-        let [about_x, about_y] = planned.needle_tilt_rad;
-        let tilt =
-            UnitQuaternion::from_euler_angles(0.0, about_y, 0.0) * UnitQuaternion::from_euler_angles(about_x, 0.0, 0.0);
+        let tilt = tilt_rotation(planned.needle_tilt_rad);
         let base_from_stand = self.robots[robot].world_from_base.inverse() * self.world_from_stand;
         base_from_stand.rotation * (tilt * Vector3::z())
     }
 
+    /// Builds the stand exactly as drawn: every `[stand.as_built]` error off.
+    pub fn build_stand_as_drawn(&mut self) {
+        self.stand_as_built = self.stand;
+        self.rod_length_zero_m = 0.0;
+        self.laser_cosine_error_rad = 0.0;
+        self.pivot_tilt_rad = [0.0; 2];
+    }
+
+    /// Builds the stand as `other` builds it (every `[stand.as_built]` value).
+    pub fn build_stand_as(&mut self, other: &Scene) {
+        self.stand_as_built = other.stand_as_built;
+        self.rod_length_zero_m = other.rod_length_zero_m;
+        self.laser_cosine_error_rad = other.laser_cosine_error_rad;
+        self.pivot_tilt_rad = other.pivot_tilt_rad;
+    }
+
     /// The as-built pivot's rotation from the stand frame (`Ry(y)·Rx(x)`).
     pub fn pivot_tilt(&self) -> UnitQuaternion<f64> {
-        let [about_x, about_y] = self.pivot_tilt_rad;
-        UnitQuaternion::from_euler_angles(0.0, about_y, 0.0) * UnitQuaternion::from_euler_angles(about_x, 0.0, 0.0)
+        tilt_rotation(self.pivot_tilt_rad)
     }
 
     /// The seat point of a cup on the stand as built, at physical stand
     /// coordinates (see [`Scene::physical_stand`]), in the stand frame, m:
     /// the as-built offsets, the rod turning about the tilted pivot.
     pub fn physical_seat_point(&self, physical: &CupReading) -> Vector3<f64> {
-        let built = &self.stand_as_built;
-        match *physical {
-            CupReading::Slide { .. } => built.seat_point(physical),
-            CupReading::Rod {
-                slide_m,
-                rod_angle_rad,
-                rod_length_m,
-            } => {
-                let (sin, cos) = rod_angle_rad.sin_cos();
-                Vector3::new(slide_m, 0.0, 0.0)
-                    + Vector3::from(built.rod_pivot_m)
-                    + self.pivot_tilt() * Vector3::new(rod_length_m * cos, rod_length_m * sin, built.rod_cup_rise_m)
-            }
-        }
+        self.stand_as_built
+            .seat_point_with_pivot(physical, Some(&self.pivot_tilt()))
     }
 
     /// What the as-built stand's sensors read (before their noise models) at

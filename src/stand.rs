@@ -6,7 +6,7 @@
 //! seat points; x along the rail towards increasing `slide_m`; z along the
 //! pivot axis; `rod_angle_rad` about +z, 0 along +x.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// The as-built offsets of a stand; all zero is the paper's idealisation.
@@ -89,6 +89,17 @@ pub struct StandSigma {
 impl StandGeometry {
     /// The seat point of the touched cup in the stand frame, m.
     pub fn seat_point(&self, reading: &CupReading) -> Vector3<f64> {
+        self.seat_point_with_pivot(reading, None)
+    }
+
+    /// [`Self::seat_point`] with the pivot axis turned by `pivot_tilt` from
+    /// the stand's z (`None`: vertical): the rod and its cup turn in the
+    /// tilted plane.
+    pub fn seat_point_with_pivot(
+        &self,
+        reading: &CupReading,
+        pivot_tilt: Option<&UnitQuaternion<f64>>,
+    ) -> Vector3<f64> {
         match *reading {
             CupReading::Slide { slide_m } => Vector3::new(slide_m, 0.0, 0.0) + Vector3::from(self.slide_cup_m),
             CupReading::Rod {
@@ -97,9 +108,10 @@ impl StandGeometry {
                 rod_length_m,
             } => {
                 let (sin, cos) = rod_angle_rad.sin_cos();
+                let arm = Vector3::new(rod_length_m * cos, rod_length_m * sin, self.rod_cup_rise_m);
                 Vector3::new(slide_m, 0.0, 0.0)
                     + Vector3::from(self.rod_pivot_m)
-                    + Vector3::new(rod_length_m * cos, rod_length_m * sin, self.rod_cup_rise_m)
+                    + pivot_tilt.map_or(arm, |tilt| tilt * arm)
             }
         }
     }

@@ -21,7 +21,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::Serialize;
 
-use super::ml::{RobotFit, residual_jacobian, weight};
+use super::ml::{Normal, RobotFit, residual_jacobian, weight};
 use super::{Dof, Observation, SolveOptions, perturb, residual, rigid};
 use crate::error::{Error, Result};
 use crate::pose::Pose;
@@ -262,12 +262,6 @@ impl Problem<'_> {
     }
 }
 
-struct Normal {
-    hessian: DMatrix<f64>,
-    gradient: DVector<f64>,
-    chi2: f64,
-}
-
 impl Normal {
     /// The inverse of the normal matrix, through its Jacobi-scaled form
     /// `D·H·D` (`D = diag(H)^-½`) so that metres and radians do not meet in one pivot.
@@ -294,31 +288,19 @@ fn normal_equations(
     identified: &[usize],
 ) -> Result<Normal> {
     let n = dof.count() + identified.len();
-    let mut hessian = DMatrix::zeros(n, n);
-    let mut gradient = DVector::zeros(n);
-    let mut chi2 = 0.0;
+    let mut normal = Normal::zeros(n);
     for contact in evaluated {
         let o = &contact.observation;
         let w = weight(pose, o).ok_or_else(|| problem.not_positive_definite(o.contact_index))?;
-        let r = residual(pose, o);
         let mut j = DMatrix::zeros(3, n);
         j.view_mut((0, 0), (3, dof.count()))
             .copy_from(&residual_jacobian(pose, dof, o));
         for (column, &k) in identified.iter().enumerate() {
             j.set_column(dof.count() + column, &contact.kinematic[k]);
         }
-        let w = DMatrix::from_column_slice(3, 3, w.as_slice());
-        let r = DVector::from_column_slice(r.as_slice());
-        let jt_w = j.transpose() * &w;
-        hessian += &jt_w * &j;
-        gradient += &jt_w * &r;
-        chi2 += (r.transpose() * &w * &r)[(0, 0)];
+        normal.add(&j, &w, &residual(pose, o));
     }
-    Ok(Normal {
-        hessian,
-        gradient,
-        chi2,
-    })
+    Ok(normal)
 }
 
 /// The base-frame pose parameters' names, in the order of [`base_frame_columns`].

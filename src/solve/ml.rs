@@ -77,17 +77,37 @@ pub fn weight(robot_from_stand: &Pose, observation: &Observation) -> Option<Matr
     covariance.cholesky().map(|c| c.inverse())
 }
 
-struct Normal {
-    hessian: DMatrix<f64>,
-    gradient: DVector<f64>,
-    chi2: f64,
+/// The Gauss-Newton normal equations `Jᵀ·W·J`, `Jᵀ·W·r` and `rᵀ·W·r`
+/// summed over contacts (shared with the calibrated fit).
+pub(super) struct Normal {
+    pub(super) hessian: DMatrix<f64>,
+    pub(super) gradient: DVector<f64>,
+    pub(super) chi2: f64,
+}
+
+impl Normal {
+    /// Zero equations of `n` parameters.
+    pub(super) fn zeros(n: usize) -> Normal {
+        Normal {
+            hessian: DMatrix::zeros(n, n),
+            gradient: DVector::zeros(n),
+            chi2: 0.0,
+        }
+    }
+
+    /// Adds one contact: its 3×n residual Jacobian, weight and residual.
+    pub(super) fn add(&mut self, jacobian: &DMatrix<f64>, weight: &Matrix3<f64>, residual: &Vector3<f64>) {
+        let w = DMatrix::from_column_slice(3, 3, weight.as_slice());
+        let r = DVector::from_column_slice(residual.as_slice());
+        let jt_w = jacobian.transpose() * &w;
+        self.hessian += &jt_w * jacobian;
+        self.gradient += &jt_w * &r;
+        self.chi2 += (r.transpose() * &w * &r)[(0, 0)];
+    }
 }
 
 fn normal_equations(robot: &str, pose: &Pose, dof: Dof, observations: &[Observation]) -> Result<Normal> {
-    let n = dof.count();
-    let mut hessian = DMatrix::zeros(n, n);
-    let mut gradient = DVector::zeros(n);
-    let mut chi2 = 0.0;
+    let mut normal = Normal::zeros(dof.count());
     for observation in observations {
         let w = weight(pose, observation).ok_or_else(|| Error::Degenerate {
             robot: robot.to_string(),
@@ -96,20 +116,13 @@ fn normal_equations(robot: &str, pose: &Pose, dof: Dof, observations: &[Observat
                 observation.contact_index
             ),
         })?;
-        let r = residual(pose, observation);
-        let j = residual_jacobian(pose, dof, observation);
-        let w = DMatrix::from_column_slice(3, 3, w.as_slice());
-        let r_dyn = DVector::from_column_slice(r.as_slice());
-        let jt_w = j.transpose() * &w;
-        hessian += &jt_w * &j;
-        gradient += &jt_w * &r_dyn;
-        chi2 += (r_dyn.transpose() * &w * &r_dyn)[(0, 0)];
+        normal.add(
+            &residual_jacobian(pose, dof, observation),
+            &w,
+            &residual(pose, observation),
+        );
     }
-    Ok(Normal {
-        hessian,
-        gradient,
-        chi2,
-    })
+    Ok(normal)
 }
 
 /// Fits one robot by Gauss-Newton from the `rigid` solution.

@@ -352,10 +352,7 @@ pub fn all_sources_off(scene: &Scene) -> Scene {
     for robot in &mut quiet.robots {
         robot.as_built = robot.nominal.chain.clone();
     }
-    quiet.stand_as_built = quiet.stand;
-    quiet.rod_length_zero_m = 0.0;
-    quiet.laser_cosine_error_rad = 0.0;
-    quiet.pivot_tilt_rad = [0.0; 2];
+    quiet.build_stand_as_drawn();
     quiet
 }
 
@@ -452,10 +449,7 @@ const STAND_DIMENSIONS: [(&str, f64, DimensionLaw); 11] = [
 /// its figure is the effect at 1 mrad divided by 1 mrad).
 pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
     let mut nominal = scene.clone();
-    nominal.stand_as_built = scene.stand;
-    nominal.rod_length_zero_m = 0.0;
-    nominal.laser_cosine_error_rad = 0.0;
-    nominal.pivot_tilt_rad = [0.0; 2];
+    nominal.build_stand_as_drawn();
     let model = FastModel::new(&nominal)?;
     let base = model.exact_readings(&nominal);
     let mut out = Vec::new();
@@ -524,10 +518,7 @@ pub fn only_source(scene: &Scene, source: Source) -> Scene {
             }
         }
         Source::StandGeometry => {
-            only.stand_as_built = scene.stand_as_built;
-            only.rod_length_zero_m = scene.rod_length_zero_m;
-            only.laser_cosine_error_rad = scene.laser_cosine_error_rad;
-            only.pivot_tilt_rad = scene.pivot_tilt_rad;
+            only.build_stand_as(scene);
         }
     }
     only

@@ -366,18 +366,7 @@ impl Runner<'_> {
     /// Sets a robot's servo targets to `q` plus gravity compensation from its
     /// nominal model (the controller's feedforward: `q + τ_gravity / k`).
     fn command(&mut self, robot: usize, q: &[f64]) -> Result<()> {
-        let robot_scene = &self.scene.robots[robot];
-        let model = &robot_scene.nominal;
-        let mass_of = |name: &str| {
-            model.links.get(name).map(|link| {
-                (
-                    link.inertial.link_from_inertial.translation.vector,
-                    link.inertial.mass_kg,
-                )
-            })
-        };
-        let gravity = robot_scene.world_from_base.rotation.inverse() * Vector3::new(0.0, 0.0, -GRAVITY_M_PER_S2);
-        let torques = model.chain.gravity_torques(q, &mass_of, &gravity)?;
+        let torques = self.gravity_torques(robot, q)?;
         let (stiffness, _) = self.world.arms[robot].gains;
         let command: Vec<f64> = q.iter().zip(&torques).map(|(q, tau)| q + tau / stiffness).collect();
         self.world.set_arm_targets(robot, &command);

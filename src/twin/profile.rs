@@ -69,6 +69,18 @@ pub struct PhaseTimes {
 }
 
 impl PhaseTimes {
+    /// Adds another phase's times to these.
+    fn add(&mut self, other: &PhaseTimes) {
+        self.steps += other.steps;
+        self.sim_s += other.sim_s;
+        self.physics += other.physics;
+        self.stages.add(&other.stages);
+        self.overlap += other.overlap;
+        self.observer += other.observer;
+        self.control += other.control;
+        self.awake_body_steps += other.awake_body_steps;
+    }
+
     /// Total wall time of the phase.
     pub fn total(&self) -> Duration {
         self.physics + self.overlap + self.observer + self.control
@@ -127,14 +139,7 @@ impl Profile {
     pub fn total(&self) -> PhaseTimes {
         let mut sum = PhaseTimes::default();
         for p in &self.phases {
-            sum.steps += p.steps;
-            sum.sim_s += p.sim_s;
-            sum.physics += p.physics;
-            sum.stages.add(&p.stages);
-            sum.overlap += p.overlap;
-            sum.observer += p.observer;
-            sum.control += p.control;
-            sum.awake_body_steps += p.awake_body_steps;
+            sum.add(p);
         }
         sum
     }
@@ -142,14 +147,7 @@ impl Profile {
     /// Adds another episode's profile to this one.
     pub fn add(&mut self, other: &Profile) {
         for (a, b) in self.phases.iter_mut().zip(&other.phases) {
-            a.steps += b.steps;
-            a.sim_s += b.sim_s;
-            a.physics += b.physics;
-            a.stages.add(&b.stages);
-            a.overlap += b.overlap;
-            a.observer += b.observer;
-            a.control += b.control;
-            a.awake_body_steps += b.awake_body_steps;
+            a.add(b);
         }
     }
 
