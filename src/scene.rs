@@ -12,7 +12,7 @@ use crate::error::{Error, Result, show_number};
 use crate::pose::{Pose, pose_from_xyz_rpy};
 use crate::robot::urdf::{RobotModel, load_chain};
 use crate::robot::{Chain, KinematicCorrection};
-use crate::stand::{CupReading, StandGeometry};
+use crate::stand::{CupReading, RailBow, StandGeometry};
 
 /// A pose in a scene file: translation and RPY in radians or degrees (one of them).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
@@ -289,6 +289,11 @@ pub struct StandAsBuiltFile {
     /// applied as `Ry(y)·Rx(x)` (default 0). The rod and its cup turn in the
     /// tilted plane; the readings assume a vertical pivot.
     pub pivot_tilt_rad: [f64; 2],
+    /// The rail's straightness error: a parabolic bow, the table's deviation
+    /// from the straight line between the travel ends at mid-travel, m,
+    /// `[lateral (+y), vertical (+z)]`; the table turns with the rail's
+    /// slope (default 0: straight). The readings assume a straight rail.
+    pub rail_bow_m: [f64; 2],
 }
 
 /// `[needle]`.
@@ -571,6 +576,8 @@ pub struct Scene {
     pub laser_cosine_error_rad: f64,
     /// The pivot axis as built: `[about x, about y]` from the stand's z, rad.
     pub pivot_tilt_rad: [f64; 2],
+    /// The rail as built: its bow at mid-travel `[lateral, vertical]`, m.
+    pub rail_bow_m: [f64; 2],
     /// True pose of the stand.
     pub world_from_stand: Pose,
     /// Rail travel, m.
@@ -621,6 +628,7 @@ impl Scene {
         self.rod_length_zero_m = 0.0;
         self.laser_cosine_error_rad = 0.0;
         self.pivot_tilt_rad = [0.0; 2];
+        self.rail_bow_m = [0.0; 2];
     }
 
     /// Builds the stand as `other` builds it (every `[stand.as_built]` value).
@@ -629,6 +637,7 @@ impl Scene {
         self.rod_length_zero_m = other.rod_length_zero_m;
         self.laser_cosine_error_rad = other.laser_cosine_error_rad;
         self.pivot_tilt_rad = other.pivot_tilt_rad;
+        self.rail_bow_m = other.rail_bow_m;
     }
 
     /// The as-built pivot's rotation from the stand frame (`Ry(y)·Rx(x)`).
@@ -636,12 +645,23 @@ impl Scene {
         tilt_rotation(self.pivot_tilt_rad)
     }
 
+    /// The as-built rail's bow over the rail travel.
+    pub fn rail_bow(&self) -> RailBow {
+        RailBow {
+            bow_m: self.rail_bow_m,
+            travel_m: self.rail_travel_m,
+        }
+    }
+
     /// The seat point of a cup on the stand as built, at physical stand
     /// coordinates (see [`Scene::physical_stand`]), in the stand frame, m:
-    /// the as-built offsets, the rod turning about the tilted pivot.
+    /// the as-built offsets, the rod turning about the tilted pivot, the
+    /// table carried by the bowed rail.
     pub fn physical_seat_point(&self, physical: &CupReading) -> Vector3<f64> {
-        self.stand_as_built
-            .seat_point_with_pivot(physical, Some(&self.pivot_tilt()))
+        let on_straight_rail = self
+            .stand_as_built
+            .seat_point_with_pivot(physical, Some(&self.pivot_tilt()));
+        self.rail_bow().carry(physical.slide_m(), on_straight_rail)
     }
 
     /// What the as-built stand's sensors read (before their noise models) at
@@ -741,6 +761,9 @@ pub const MAX_ANGLE_RAD: f64 = 4.0 * std::f64::consts::PI;
 pub const MAX_OFFSET_M: f64 = 10.0;
 /// Largest as-built joint zero or link length error, rad or m.
 pub const MAX_AS_BUILT_ERROR: f64 = 0.1;
+/// Largest rail bow (`stand.as_built.rail_bow_m`), m: a straightness error,
+/// not a curved rail.
+pub const MAX_RAIL_BOW_M: f64 = 0.01;
 
 /// Reads, parses and validates a scene file.
 pub fn load_scene(path: &Path) -> Result<Scene> {
@@ -878,6 +901,7 @@ pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Resul
         rod_length_zero_m: file.stand.as_built.rod_length_zero_m,
         laser_cosine_error_rad: file.stand.as_built.laser_cosine_error_rad,
         pivot_tilt_rad: file.stand.as_built.pivot_tilt_rad,
+        rail_bow_m: file.stand.as_built.rail_bow_m,
         world_from_stand: stand.world_from_stand,
         rail_travel_m: file.stand.rail_travel_m,
         rod_length_range_m: file.stand.rod_length_range_m,
@@ -1136,6 +1160,15 @@ fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
             -MAX_AS_BUILT_ERROR,
             MAX_AS_BUILT_ERROR,
             " rad",
+        )?;
+    }
+    for (direction, bow) in ["lateral", "vertical"].iter().zip(built.rail_bow_m) {
+        at.within(
+            &format!("stand.as_built.rail_bow_m ({direction})"),
+            bow,
+            -MAX_RAIL_BOW_M,
+            MAX_RAIL_BOW_M,
+            " m",
         )?;
     }
     Ok(ValidStand {

@@ -159,6 +159,81 @@ impl StandGeometry {
     }
 }
 
+/// A rail bent in a shallow parabolic bow, its straightness error: the
+/// table's deviation from the straight line between the travel ends is
+/// `bow · 4u(1 − u)` (`u` the fraction of the travel), zero at both ends and
+/// `bow` at mid-travel, and the table turns with the rail's slope (yaw for
+/// the lateral bow, pitch for the vertical one).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RailBow {
+    /// Deviation at mid-travel, m: `[lateral (+y), vertical (+z)]` of the stand frame.
+    pub bow_m: [f64; 2],
+    /// Rail travel `[min, max]` of the slide, m (min < max).
+    pub travel_m: [f64; 2],
+}
+
+/// The table's pose on a bowed rail at one slide, relative to a straight rail.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RailGuide {
+    /// Offset along the stand's y, m.
+    pub lateral_m: f64,
+    /// Offset along the stand's z, m.
+    pub vertical_m: f64,
+    /// Turn about the stand's z (first), rad.
+    pub yaw_rad: f64,
+    /// Turn about the turned y (second), rad.
+    pub pitch_rad: f64,
+}
+
+impl RailBow {
+    /// A straight rail: no deviation anywhere.
+    pub fn is_straight(&self) -> bool {
+        self.bow_m == [0.0; 2]
+    }
+
+    /// Where the bowed rail guides the table at slide `slide_m`.
+    pub fn guide(&self, slide_m: f64) -> RailGuide {
+        let [start_m, end_m] = self.travel_m;
+        let span_m = end_m - start_m;
+        let fraction = (slide_m - start_m) / span_m;
+        let shape = 4.0 * fraction * (1.0 - fraction);
+        // d(shape)/d(slide), 1/m.
+        let slope_per_m = 4.0 * (1.0 - 2.0 * fraction) / span_m;
+        let [lateral_m, vertical_m] = self.bow_m;
+        RailGuide {
+            lateral_m: lateral_m * shape,
+            vertical_m: vertical_m * shape,
+            yaw_rad: (lateral_m * slope_per_m).atan(),
+            // A rail rising along +x turns the table's x towards +z: a negative turn about y.
+            pitch_rad: -(vertical_m * slope_per_m).atan(),
+        }
+    }
+
+    /// The table's deviation from the straight rail at slide `slide_m`:
+    /// its offset `[0, lateral, vertical]` (m) and its rotation
+    /// `Rz(yaw)·Ry(pitch)` (the rail's tangent), both in the stand frame.
+    pub fn table_deviation(&self, slide_m: f64) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        let guide = self.guide(slide_m);
+        (
+            Vector3::new(0.0, guide.lateral_m, guide.vertical_m),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, guide.yaw_rad)
+                * UnitQuaternion::from_euler_angles(0.0, guide.pitch_rad, 0.0),
+        )
+    }
+
+    /// A point fixed to the table, given where it would be on a straight
+    /// rail at slide `slide_m` (stand frame, m), moved to where the bowed
+    /// rail carries it.
+    pub fn carry(&self, slide_m: f64, on_straight_rail: Vector3<f64>) -> Vector3<f64> {
+        if self.is_straight() {
+            return on_straight_rail;
+        }
+        let (offset, rotation) = self.table_deviation(slide_m);
+        let table_origin = Vector3::new(slide_m, 0.0, 0.0);
+        table_origin + offset + rotation * (on_straight_rail - table_origin)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,5 +285,48 @@ mod tests {
         for (c, numeric) in columns.iter().enumerate() {
             assert!((jacobian.column(c) - numeric).norm() < 1e-8, "column {c}");
         }
+    }
+
+    #[test]
+    fn a_bowed_rail_deviates_by_its_bow_at_mid_travel_and_not_at_the_ends() {
+        let bow = RailBow {
+            bow_m: [2e-4, -1e-4],
+            travel_m: [-0.5, 1.5],
+        };
+        for end in [-0.5, 1.5] {
+            let (offset, rotation) = bow.table_deviation(end);
+            assert!(offset.norm() < 1e-18, "{offset}");
+            // At the ends the table is turned by the slope 4·bow/span.
+            assert!((rotation.angle() - (2e-4f64.hypot(1e-4) * 4.0 / 2.0)).abs() < 1e-9);
+        }
+        let (offset, rotation) = bow.table_deviation(0.5);
+        assert!((offset - Vector3::new(0.0, 2e-4, -1e-4)).norm() < 1e-15);
+        assert!(rotation.angle() < 1e-15);
+    }
+
+    #[test]
+    fn a_bowed_rail_turns_the_table_along_its_tangent() {
+        let bow = RailBow {
+            bow_m: [3e-4, 5e-4],
+            travel_m: [0.0, 2.0],
+        };
+        for slide in [0.1, 0.7, 1.3, 1.9] {
+            let h = 1e-6;
+            let tangent = (bow.table_deviation(slide + h).0 - bow.table_deviation(slide - h).0) / (2.0 * h);
+            let along = Vector3::new(1.0, tangent.y, tangent.z).normalize();
+            let table_x = bow.table_deviation(slide).1 * Vector3::x();
+            assert!((table_x - along).norm() < 1e-9, "{slide}: {table_x} against {along}");
+        }
+        // A point on the table's axis at the origin follows the table's origin.
+        let carried = bow.carry(0.5, Vector3::new(0.5, 0.0, 0.0));
+        assert!((carried - Vector3::new(0.5, 3e-4 * 0.75, 5e-4 * 0.75)).norm() < 1e-15);
+        let straight = RailBow {
+            bow_m: [0.0; 2],
+            travel_m: [0.0, 2.0],
+        };
+        assert_eq!(
+            straight.carry(0.5, Vector3::new(0.6, 0.1, 0.2)),
+            Vector3::new(0.6, 0.1, 0.2)
+        );
     }
 }

@@ -429,7 +429,7 @@ pub struct StandSensitivity {
 
 /// The stand dimensions `design` gives tolerances for, with the step used to
 /// difference them (m or rad).
-const STAND_DIMENSIONS: [(&str, f64, DimensionLaw); 11] = [
+const STAND_DIMENSIONS: [(&str, f64, DimensionLaw); 13] = [
     ("slide_cup_m[0]", 1e-5, DimensionLaw::Length),
     ("slide_cup_m[1]", 1e-5, DimensionLaw::Length),
     ("slide_cup_m[2]", 1e-5, DimensionLaw::Length),
@@ -441,6 +441,8 @@ const STAND_DIMENSIONS: [(&str, f64, DimensionLaw); 11] = [
     ("laser_cosine_error_rad", 1e-3, DimensionLaw::QuadraticAngle),
     ("pivot_tilt_rad[0]", 1e-5, DimensionLaw::Angle),
     ("pivot_tilt_rad[1]", 1e-5, DimensionLaw::Angle),
+    ("rail_bow_m[0]", 1e-5, DimensionLaw::Length),
+    ("rail_bow_m[1]", 1e-5, DimensionLaw::Length),
 ];
 
 /// How much each stand dimension, built off its nominal value, moves each
@@ -472,6 +474,8 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
                 "rod_length_zero_m" => off.rod_length_zero_m += step,
                 "pivot_tilt_rad[0]" => off.pivot_tilt_rad[0] += step,
                 "pivot_tilt_rad[1]" => off.pivot_tilt_rad[1] += step,
+                "rail_bow_m[0]" => off.rail_bow_m[0] += step,
+                "rail_bow_m[1]" => off.rail_bow_m[1] += step,
                 _ => off.laser_cosine_error_rad += step,
             }
             let readings = stand_readings(&off, &model, &base)?;

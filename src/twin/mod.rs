@@ -448,6 +448,7 @@ impl Runner<'_> {
         self.world.command_stand(goal, false);
         let deadline_s = self.world.time_s + self.scene.simulation.watchdog_s;
         while self.world.time_s < deadline_s {
+            self.world.guide_table();
             self.step(contact, Phase::StandMove)?;
             let now = self.world.stand_coordinates();
             let close = (0..3).all(|i| (now[i] - goal[i]).abs() < tolerance[i]);

@@ -15,7 +15,7 @@ use crate::pose::Pose as NaPose;
 use crate::robot::JointKind;
 use crate::robot::urdf::{LinkDescription, PlacedShape, Shape};
 use crate::scene::{Scene, SceneRobot};
-use crate::stand::CupReading;
+use crate::stand::{CupReading, RailBow};
 
 /// Collision group of the needle balls.
 const NEEDLE: Group = Group::GROUP_1;
@@ -111,6 +111,8 @@ pub struct Stand {
     pub cups: [ColliderHandle; 2],
     /// Structure colliders with their names.
     pub parts: Vec<(ColliderHandle, &'static str)>,
+    /// The rail as built (straight, or bowed: see [`TwinWorld::guide_table`]).
+    pub rail_bow: RailBow,
 }
 
 /// The stand's multibody as [`TwinWorld::add_stand`] builds it.
@@ -205,6 +207,21 @@ fn set_coordinates(multibody: &mut Multibody, bodies: &RigidBodySet, q: &[f64]) 
     multibody.forward_kinematics(bodies, false);
 }
 
+/// The slide joint's frames on a bowed rail at `slide_m`: the rail-side
+/// frame's offset across the rail (its x stays along the rail) and the
+/// table's turn about its own origin, so that `stand_from_table =
+/// offset · T(slide, 0, 0) · turn`. Identity on a straight rail.
+fn rail_guide_frames(bow: &RailBow, slide_m: f64) -> (Pose, Pose) {
+    if bow.is_straight() {
+        return (Pose::IDENTITY, Pose::IDENTITY);
+    }
+    let guide = bow.guide(slide_m);
+    (
+        Pose::from_translation(Vector::new(0.0, guide.lateral_m, guide.vertical_m)),
+        Pose::from_rotation(Rotation::from_rotation_z(guide.yaw_rad) * Rotation::from_rotation_y(guide.pitch_rad)),
+    )
+}
+
 fn new_pipeline() -> PhysicsPipeline {
     #[allow(unused_mut)]
     let mut pipeline = PhysicsPipeline::new();
@@ -258,6 +275,7 @@ impl TwinWorld {
                 ranges: [[0.0; 2]; 3],
                 cups: [ColliderHandle::invalid(); 2],
                 parts: Vec::new(),
+                rail_bow: RailBow::default(),
             },
             visuals: Vec::new(),
             time_s: 0.0,
@@ -530,6 +548,7 @@ impl TwinWorld {
             ranges,
             cups,
             parts,
+            rail_bow: scene.rail_bow(),
         })
     }
 
@@ -550,8 +569,12 @@ impl TwinWorld {
         let pivot_offset: Vector = na::Vector3::from(stand.rod_pivot_m).into();
         // The pivot axis as built (tilted from the stand's z).
         let tilt = to_pose(&NaPose::from_parts(na::Translation3::identity(), scene.pivot_tilt()));
-        // Each stand body's pose follows from the one before it.
-        let world_from_table = world_from_stand * Pose::from_translation(Vector::new(slide, 0.0, 0.0));
+        // Each stand body's pose follows from the one before it; on a bowed
+        // rail the table is offset and turned as the rail guides it.
+        let bow = scene.rail_bow();
+        let (table_offset, table_turn) = rail_guide_frames(&bow, slide);
+        let world_from_table =
+            world_from_stand * table_offset * Pose::from_translation(Vector::new(slide, 0.0, 0.0)) * table_turn;
         let world_from_pivot = world_from_table
             * Pose::from_translation(pivot_offset)
             * tilt
@@ -587,13 +610,17 @@ impl TwinWorld {
             .insert(
                 rail,
                 table,
-                motor(
-                    JointAxesMask::LOCKED_PRISMATIC_AXES,
-                    JointAxis::LinX,
-                    Pose::IDENTITY,
-                    slide,
-                    ranges[0],
-                ),
+                {
+                    let mut joint = motor(
+                        JointAxesMask::LOCKED_PRISMATIC_AXES,
+                        JointAxis::LinX,
+                        table_offset,
+                        slide,
+                        ranges[0],
+                    );
+                    joint.set_local_frame2(table_turn.inverse());
+                    joint
+                },
                 true,
             )
             .ok_or_else(insert_error)?;
@@ -979,6 +1006,25 @@ impl TwinWorld {
             if let Some(body) = self.bodies.get_mut(body) {
                 body.wake_up(true);
             }
+        }
+    }
+
+    /// On a bowed rail, moves the table to where the rail guides it at its
+    /// current slide: the slide joint's frames are set so that the table
+    /// sits at `[slide, lateral, vertical]` turned by the rail's tangent, in
+    /// reduced coordinates (as rigid as the straight joint). Call it every
+    /// step the table moves; the locked table keeps the frames of its lock.
+    /// Does nothing on a straight rail.
+    pub fn guide_table(&mut self) {
+        if self.stand.rail_bow.is_straight() {
+            return;
+        }
+        let (table_offset, table_turn) = rail_guide_frames(&self.stand.rail_bow, self.stand_coordinates()[0]);
+        if let Some((multibody, id)) = self.multibody_joints.get_mut(self.stand.joints[0])
+            && let Some(link) = multibody.link_mut(id)
+        {
+            link.joint.data.set_local_frame1(table_offset);
+            link.joint.data.set_local_frame2(table_turn.inverse());
         }
     }
 

@@ -179,15 +179,18 @@ fn stand_geometry_row_matches_a_physics_episode() {
     assert!(floor_mm < 0.01, "physics floor {floor_mm} mm");
 }
 
-/// A pivot built 0.2 mrad off vertical (about y), every other source off:
-/// the physics episode (rapier builds the tilted pivot; the readings assume
-/// a vertical one) moves the answer as the budget's linear stand row and
+/// One stand dimension built off nominal, every other source off: the
+/// physics episode (rapier builds the stand as built; the readings carry the
+/// nominal stand) moves the answer as the budget's linear stand row and
 /// `design`'s sensitivity say, and the needles still seat to the floor.
-#[test]
-fn a_tilted_pivot_moves_the_answer_as_predicted() {
+fn a_stand_error_moves_the_answer_as_predicted(
+    dimension: &str,
+    amount: f64,
+    build: impl Fn(&mut basecal::scene::Scene),
+) {
     let base = scene("ur5e-scara-6m.toml", &[]);
     let mut only = basecal::study::budget::all_sources_off(&base);
-    only.pivot_tilt_rad = [0.0, 2e-4];
+    build(&mut only);
     let budget = linear_budget(&only).unwrap();
     let row = budget[0]
         .rows
@@ -197,8 +200,8 @@ fn a_tilted_pivot_moves_the_answer_as_predicted() {
     let sensitivity = basecal::study::budget::stand_sensitivities(&base)
         .unwrap()
         .into_iter()
-        .find(|s| s.dimension == "pivot_tilt_rad[1]")
-        .expect("a pivot tilt row");
+        .find(|s| s.dimension == dimension)
+        .expect("a sensitivity row");
     let episode = basecal::twin::run_episode(&only, only.seed, &mut basecal::twin::NoObserver).unwrap();
     let worst_seating = episode.contacts.iter().map(|c| c.seating_error_m()).fold(0.0, f64::max);
     let mut readings =
@@ -206,9 +209,9 @@ fn a_tilted_pivot_moves_the_answer_as_predicted() {
     readings.sigma = fast_sigma(&base);
     let solution = solve(&readings, Method::Ml, &SolveOptions::default()).unwrap();
     let e_tran_mm = solution.transforms[0].error.unwrap().tran_m * 1e3;
-    let predicted_mm = sensitivity.tran_per_unit * 2e-4 * 1e3;
+    let predicted_mm = sensitivity.tran_per_unit * amount * 1e3;
     eprintln!(
-        "pivot tilt 0.2 mrad: linear row {:.4} mm, sensitivity × tilt {predicted_mm:.4} mm, physics {e_tran_mm:.4} mm, worst seating {:.2} µm",
+        "{dimension} {amount}: linear row {:.4} mm, sensitivity × error {predicted_mm:.4} mm, physics {e_tran_mm:.4} mm, worst seating {:.2} µm",
         row.tran_mm,
         worst_seating * 1e6
     );
@@ -223,6 +226,33 @@ fn a_tilted_pivot_moves_the_answer_as_predicted() {
         row.tran_mm
     );
     assert!(worst_seating < 5e-6, "seating {worst_seating} m");
+}
+
+/// A pivot built 0.2 mrad off vertical (about y); the readings assume a
+/// vertical one.
+#[test]
+fn a_tilted_pivot_moves_the_answer_as_predicted() {
+    a_stand_error_moves_the_answer_as_predicted("pivot_tilt_rad[1]", 2e-4, |scene| {
+        scene.pivot_tilt_rad = [0.0, 2e-4];
+    });
+}
+
+/// A rail bowed 0.2 mm sideways at mid-travel (the table offset and turned
+/// in yaw along it); the readings assume a straight rail.
+#[test]
+fn a_bowed_rail_moves_the_answer_as_predicted() {
+    a_stand_error_moves_the_answer_as_predicted("rail_bow_m[0]", 2e-4, |scene| {
+        scene.rail_bow_m = [2e-4, 0.0];
+    });
+}
+
+/// A rail bowed 0.2 mm upwards at mid-travel (the table raised and pitched
+/// along it).
+#[test]
+fn a_vertically_bowed_rail_moves_the_answer_as_predicted() {
+    a_stand_error_moves_the_answer_as_predicted("rail_bow_m[1]", 2e-4, |scene| {
+        scene.rail_bow_m = [0.0, 2e-4];
+    });
 }
 
 /// `budget --format json` (basecal/budget@1) carries every source's row as

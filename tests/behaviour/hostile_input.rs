@@ -580,7 +580,7 @@ type SceneCase = (
     &'static [&'static str],
 );
 
-const SCENE_CASES: [SceneCase; 12] = [
+const SCENE_CASES: [SceneCase; 13] = [
     (
         "move-time.toml",
         ("[simulation]", "move_time_s", "1e6"),
@@ -668,6 +668,13 @@ const SCENE_CASES: [SceneCase; 12] = [
         "stand.rod_cup_rise_m=nan",
         "stand.rod_cup_rise_m",
         &["NaN is outside [-10, 10] m"],
+    ),
+    (
+        "rail-bow-nan.toml",
+        ("[stand]", "as_built", "{ rail_bow_m = [nan, 0.0] }"),
+        "stand.as_built.rail_bow_m=[nan, 0]",
+        "stand.as_built.rail_bow_m (lateral)",
+        &["NaN is outside [-0.01, 0.01] m"],
     ),
 ];
 
