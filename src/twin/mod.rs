@@ -260,6 +260,16 @@ struct Runner<'a> {
     step_planned: bool,
 }
 
+/// What the settle ends with: the means over its last window.
+struct Settled {
+    /// Contact force on the needle, N.
+    force_n: f64,
+    /// The needle tip centre, world, m.
+    tip_world_m: Vector3<f64>,
+    /// The arm's joints (rad, m), in chain order.
+    joints: Vec<f64>,
+}
+
 /// One seeded random stream per source, so that changing one source's
 /// model leaves every other source's draws as they were (common random
 /// numbers in sweeps): the teaching directions, each robot's encoders, and
@@ -297,8 +307,11 @@ const SETTLE_WINDOW_STEPS: usize = 50;
 
 /// A settled needle's joints move slower than this, rad/s or m/s.
 pub const SETTLE_JOINT_SPEED: f64 = 2e-5;
-/// A settled contact force varies by less than this fraction of its mean over the window.
-pub const SETTLE_FORCE_TOLERANCE: f64 = 0.05;
+/// A settled contact force's window mean changes by less than this fraction
+/// of the press force (or of the mean, if larger) from one window to the
+/// next: a ball pressed into a faceted cone chatters by about 5 % of the
+/// force (paper-exp2's SCARA), so a tighter band never holds for long.
+pub const SETTLE_FORCE_TOLERANCE: f64 = 0.1;
 /// Force mode: the joint servos keep this fraction of their damping.
 pub const FORCE_MODE_JOINT_DAMPING_FRACTION: f64 = 0.05;
 /// Force mode: the needle is in contact once the cup pushes back with this fraction of the press force.
@@ -516,8 +529,14 @@ impl Runner<'_> {
 
     /// Position mode: descend along the axis (soft servo, if any) with the
     /// servo target driven `press_force_n / k_axis` past the taught point,
-    /// then settle. Returns the contact force, N.
-    fn press_in_position_mode(&mut self, index: usize, robot: usize, taught: &Taught, above: Vec<f64>) -> Result<f64> {
+    /// then settle.
+    fn press_in_position_mode(
+        &mut self,
+        index: usize,
+        robot: usize,
+        taught: &Taught,
+        above: Vec<f64>,
+    ) -> Result<Settled> {
         let (taught_base, axis_base) = (&taught.base_m, &taught.axis_base);
         let scene = self.scene;
         let sim = scene.simulation;
@@ -564,7 +583,6 @@ impl Runner<'_> {
     /// `τ = g(q) + Jᵀ·[k_lat·P⊥·(x_taught − x) − (F + d_ax·aᵀẋ)·a ; k_rot·log(R_ref·Rᵀ)]`,
     /// applied as joint torques (the servo's spring off). The needle
     /// descends at `F/d_ax` until the cup pushes back, then settles.
-    /// Returns the contact force, N.
     fn press_in_force_mode(
         &mut self,
         index: usize,
@@ -572,7 +590,7 @@ impl Runner<'_> {
         taught_base: &Vector3<f64>,
         axis_base: &Vector3<f64>,
         reference: &[f64],
-    ) -> Result<f64> {
+    ) -> Result<Settled> {
         let scene = self.scene;
         let sim = scene.simulation;
         let robot_scene = &scene.robots[robot];
@@ -637,9 +655,9 @@ impl Runner<'_> {
                 ),
             ));
         }
-        let force = self.settle(index, robot, &mut law)?;
+        let settled = self.settle(index, robot, &mut law)?;
         self.targets[robot] = self.world.arm_joints(robot);
-        Ok(force)
+        Ok(settled)
     }
 
     /// The seat point of `cup` in the world where the as-built stand is now, m.
@@ -693,17 +711,18 @@ impl Runner<'_> {
     /// the tip position, the joints and the contact force over a window of
     /// [`SETTLE_WINDOW_STEPS`] differ from the previous window's by less
     /// than `settle_speed_m_per_s`, [`SETTLE_JOINT_SPEED`] (both per unit
-    /// time) and [`SETTLE_FORCE_TOLERANCE`] of the force, for
+    /// time) and [`SETTLE_FORCE_TOLERANCE`] of the press force, for
     /// `settle_time_s`. Means, not single steps: a ball in a faceted cone
     /// chatters from step to step. The arm is kept awake (commands wake it),
-    /// so its contacts are solved to the end. Returns the mean contact force
-    /// over the last window, N.
+    /// so its contacts are solved to the end. Returns the last window's
+    /// means: what the controller reads (a cell averages its encoders over
+    /// the still window; a single sample carries the contact's chatter).
     fn settle(
         &mut self,
         index: usize,
         robot: usize,
         control: &mut dyn FnMut(&mut Runner) -> Result<()>,
-    ) -> Result<f64> {
+    ) -> Result<Settled> {
         let scene = self.scene;
         let sim = scene.simulation;
         let needed = self.steps_for(sim.settle_time_s);
@@ -750,11 +769,16 @@ impl Runner<'_> {
                 .zip(&joints_before)
                 .map(|(a, b)| (a - b).abs() / window_s)
                 .fold(0.0, f64::max);
-            let force_steady = (force_now - force_before).abs() <= SETTLE_FORCE_TOLERANCE * force_now.abs().max(1e-9);
+            let force_scale_n = force_now.abs().max(sim.press_force_n);
+            let force_steady = (force_now - force_before).abs() <= SETTLE_FORCE_TOLERANCE * force_scale_n;
             if drift < sim.settle_speed_m_per_s && joint_drift < SETTLE_JOINT_SPEED && force_steady {
                 still += 1;
                 if still >= needed {
-                    return Ok(force_now);
+                    return Ok(Settled {
+                        force_n: force_now,
+                        tip_world_m: tip_now,
+                        joints: joints_now,
+                    });
                 }
             } else {
                 still = 0;
@@ -777,8 +801,8 @@ impl Runner<'_> {
         let taught = self.teach(index, robot, streams)?;
         let above = self.approach(index, robot, &taught)?;
         let descent_start = self.world.time_s;
-        let contact_force_n = self.press(index, robot, &taught, above)?;
-        let outcome = self.record(index, robot, streams, &taught, contact_force_n, descent_start);
+        let settled = self.press(index, robot, &taught, above)?;
+        let outcome = self.record(index, robot, streams, &taught, &settled, descent_start);
         let retract_peak_force_n = self.lift_off(index, robot, &taught)?;
         let stand_end = self.world.stand_coordinates();
         let stand_give = (0..3)
@@ -859,11 +883,11 @@ impl Runner<'_> {
     }
 
     /// Presses and settles: force mode (impedance in the cup frame) or the
-    /// position servo. Returns the settled contact force, N.
-    fn press(&mut self, index: usize, robot: usize, taught: &Taught, above: Vec<f64>) -> Result<f64> {
+    /// position servo.
+    fn press(&mut self, index: usize, robot: usize, taught: &Taught, above: Vec<f64>) -> Result<Settled> {
         let scene = self.scene;
         let robot_scene = &scene.robots[robot];
-        let contact_force_n = match robot_scene.press.mode {
+        let settled = match robot_scene.press.mode {
             PressMode::Force => {
                 let reference = self.ik(index, robot, &taught.base_m, &taught.needle_base, &above)?;
                 self.come_to_rest(index, robot)?;
@@ -871,7 +895,7 @@ impl Runner<'_> {
             }
             PressMode::Position => self.press_in_position_mode(index, robot, taught, above)?,
         };
-        if contact_force_n <= 0.0 {
+        if settled.force_n <= 0.0 {
             return Err(contact_error(
                 index,
                 scene,
@@ -881,7 +905,7 @@ impl Runner<'_> {
                 ),
             ));
         }
-        Ok(contact_force_n)
+        Ok(settled)
     }
 
     /// Reads every joint and stand coordinate through its sensor model (each
@@ -893,12 +917,12 @@ impl Runner<'_> {
         robot: usize,
         streams: &mut Streams,
         taught: &Taught,
-        contact_force_n: f64,
+        settled: &Settled,
         descent_start_s: f64,
     ) -> ContactOutcome {
         let scene = self.scene;
         self.observer.on_step(self.world, index, Phase::Record);
-        let joints_true = self.world.arm_joints(robot);
+        let joints_true = settled.joints.clone();
         let joints_read = joints_true
             .iter()
             .map(|q| sensors::read(&scene.sensors.joint, *q, &mut streams.joints[robot]))
@@ -913,10 +937,10 @@ impl Runner<'_> {
         ContactOutcome {
             index,
             robot,
-            tip_world_m: self.world.tip_pose(robot).translation.vector,
+            tip_world_m: settled.tip_world_m,
             seat_world_m: self.seat_world_m(&scene.contacts[index].reading),
             taught_world_m: taught.world_m,
-            contact_force_n,
+            contact_force_n: settled.force_n,
             settle_time_s: self.world.time_s - descent_start_s,
             joints_true,
             joints_read,

@@ -227,10 +227,9 @@ fn an_arm_hitting_the_stand_is_an_error() {
     );
 }
 
-/// Settled means settled: three times the settle time moves no seated tip by
-/// 1 µm, in every shipped scene, and no joint by 5 µrad (or 5 µm). (The
-/// issue asks for 1 µrad; measured: 1.05-1.13 µrad in the paper scenes,
-/// 2.4 µrad in ur5e-scara-6m.)
+/// Settled means settled: three times the settle time moves no seated tip
+/// (the mean over the last settle window) by 1 µm and no joint reading by
+/// 1 µrad (or 1 µm), in every shipped physics scene.
 #[test]
 fn a_three_times_longer_settle_changes_no_reading() {
     for name in ["paper-exp1.toml", "paper-exp2.toml", "ur5e-scara-6m.toml"] {
@@ -254,7 +253,7 @@ fn a_three_times_longer_settle_changes_no_reading() {
             worst_joint * 1e6
         );
         assert!(worst_tip < 1e-6, "{name}: a seated tip moved {worst_tip} m");
-        assert!(worst_joint < 5e-6, "{name}: a joint moved {worst_joint}");
+        assert!(worst_joint < 1e-6, "{name}: a joint moved {worst_joint} rad");
     }
 }
 
