@@ -20,6 +20,7 @@ pub mod record;
 pub mod report;
 pub mod robot;
 pub mod scene;
+pub mod sensors;
 pub mod solve;
 pub mod stand;
 pub mod study;

@@ -611,8 +611,22 @@ impl Scene {
     /// the contact's `needle_tilt_rad`.
     pub fn needle_axis_base(&self, robot: usize, planned: &PlannedContact) -> Vector3<f64> {
         let tilt = tilt_rotation(planned.needle_tilt_rad);
-        let base_from_stand = self.robots[robot].world_from_base.inverse() * self.world_from_stand;
-        base_from_stand.rotation * (tilt * Vector3::z())
+        self.base_from_stand(robot).rotation * (tilt * Vector3::z())
+    }
+
+    /// `base_from_stand` of `robot`: where the stand truly is in its base frame.
+    pub fn base_from_stand(&self, robot: usize) -> Pose {
+        self.robots[robot].world_from_base.inverse() * self.world_from_stand
+    }
+
+    /// The seat point of a reading on the stand as drawn (`stand`, pivot
+    /// vertical), m, and the cup axis (out of the cup), both in `robot`'s
+    /// base frame: where the fast studies, the design check and the plan put
+    /// the needle.
+    pub fn seat_in_base(&self, robot: usize, reading: &CupReading) -> (Vector3<f64>, Vector3<f64>) {
+        let base_from_stand = self.base_from_stand(robot);
+        let seat = self.stand.seat_point_in(&base_from_stand, reading, None);
+        (seat, base_from_stand.rotation * Vector3::z())
     }
 
     /// Builds the stand exactly as drawn: every `[stand.as_built]` error off.
@@ -637,11 +651,12 @@ impl Scene {
     }
 
     /// The seat point of a cup on the stand as built, at physical stand
-    /// coordinates (see [`Scene::physical_stand`]), in the stand frame, m:
-    /// the as-built offsets, the rod turning about the tilted pivot.
-    pub fn physical_seat_point(&self, physical: &CupReading) -> Vector3<f64> {
+    /// coordinates (see [`Scene::physical_stand`]), in the frame of
+    /// `frame_from_stand` (the world, or a robot's base), m: the as-built
+    /// offsets, the rod turning about the tilted pivot.
+    pub fn physical_seat_point_in(&self, frame_from_stand: &Pose, physical: &CupReading) -> Vector3<f64> {
         self.stand_as_built
-            .seat_point_with_pivot(physical, Some(&self.pivot_tilt()))
+            .seat_point_in(frame_from_stand, physical, Some(&self.pivot_tilt()))
     }
 
     /// What the as-built stand's sensors read (before their noise models) at

@@ -9,6 +9,8 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::pose::Pose;
+
 /// The as-built offsets of a stand; all zero is the paper's idealisation.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -90,6 +92,20 @@ impl StandGeometry {
     /// The seat point of the touched cup in the stand frame, m.
     pub fn seat_point(&self, reading: &CupReading) -> Vector3<f64> {
         self.seat_point_with_pivot(reading, None)
+    }
+
+    /// The seat point in another frame, m: `frame_from_stand` applied to
+    /// [`Self::seat_point_with_pivot`] (`pivot_tilt` `None`: the pivot vertical).
+    /// Every seat point in a world or base frame is computed here.
+    pub fn seat_point_in(
+        &self,
+        frame_from_stand: &Pose,
+        reading: &CupReading,
+        pivot_tilt: Option<&UnitQuaternion<f64>>,
+    ) -> Vector3<f64> {
+        frame_from_stand
+            .transform_point(&self.seat_point_with_pivot(reading, pivot_tilt).into())
+            .coords
     }
 
     /// [`Self::seat_point`] with the pivot axis turned by `pivot_tilt` from

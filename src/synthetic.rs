@@ -8,13 +8,13 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::Result;
 use crate::pose::{Pose, PoseRecord, pose_from_xyz_rpy, rotation_from_rpy};
 use crate::readings::{ContactEntry, KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma};
 use crate::robot::urdf::load_chain;
 use crate::robot::{Chain, IkOptions, JointKind, KinematicCorrection};
+use crate::sensors::gaussian;
 use crate::stand::{CupReading, StandGeometry};
 
 /// A robot of a synthetic set-up.
@@ -48,12 +48,6 @@ pub struct SyntheticSetup {
     pub plan: Vec<(usize, CupReading)>,
 }
 
-/// A zero-mean Gaussian draw with standard deviation `sigma`.
-pub(crate) fn gaussian<R: Rng>(rng: &mut R, sigma: f64) -> f64 {
-    let unit: f64 = StandardNormal.sample(rng);
-    sigma * unit
-}
-
 impl SyntheticSetup {
     /// The true `reference_from_robot` of robot `index`.
     pub fn truth(&self, index: usize) -> Pose {
@@ -78,9 +72,7 @@ impl SyntheticSetup {
 
     /// The seat point of a planned contact in the world frame, m.
     pub fn world_seat_point(&self, reading: &CupReading) -> Vector3<f64> {
-        self.world_from_stand
-            .transform_point(&self.stand.seat_point(reading).into())
-            .coords
+        self.stand.seat_point_in(&self.world_from_stand, reading, None)
     }
 
     /// Joint values at the exact seat point of every planned contact.
@@ -293,12 +285,12 @@ pub fn calibration_readings<R: Rng>(
         let urdf_path = robots_folder.join(arm.model).join("robot.urdf");
         let nominal = load_chain(&urdf_path, "needle_tip")?.chain;
         let tip0 = nominal.forward(arm.q0)?.translation.vector;
-        let centre = stand.seat_point(&CupReading::Rod {
+        let centre = CupReading::Rod {
             slide_m: arm.slide_m,
             rod_angle_rad: 0.0,
             rod_length_m: 0.0,
-        });
-        let world_centre = world_from_stand.transform_point(&centre.into()).coords;
+        };
+        let world_centre = stand.seat_point_in(&world_from_stand, &centre, None);
         let rotation = rotation_from_rpy([uniform(-0.01, 0.01), uniform(-0.01, 0.01), arm.base_yaw_rad]);
         let world_from_base = Pose::from_parts((world_centre - rotation * tip0).into(), rotation);
         robots.push(SyntheticRobot {

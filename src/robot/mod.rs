@@ -36,6 +36,23 @@ pub struct ChainJoint {
     pub upper: f64,
 }
 
+impl ChainJoint {
+    /// `joint_from_moved`: the joint's motion at `value` (rad or m): a
+    /// rotation about its axis, or a translation along it.
+    pub fn motion(&self, value: f64) -> Pose {
+        match self.kind {
+            JointKind::Revolute => Pose::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&self.axis, value),
+            ),
+            JointKind::Prismatic => Pose::from_parts(
+                Translation3::from(self.axis.into_inner() * value),
+                UnitQuaternion::identity(),
+            ),
+        }
+    }
+}
+
 /// One step of the chain: a fixed origin transform, then optionally a joint's motion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
@@ -156,19 +173,6 @@ impl Chain {
         Ok(())
     }
 
-    fn joint_motion(joint: &ChainJoint, value: f64) -> Pose {
-        match joint.kind {
-            JointKind::Revolute => Pose::from_parts(
-                Translation3::identity(),
-                UnitQuaternion::from_axis_angle(&joint.axis, value),
-            ),
-            JointKind::Prismatic => Pose::from_parts(
-                Translation3::from(joint.axis.into_inner() * value),
-                UnitQuaternion::identity(),
-            ),
-        }
-    }
-
     /// Forward kinematics: `base_from_tip` at joint values `q`.
     pub fn forward(&self, q: &[f64]) -> Result<Pose> {
         self.check_len(q)?;
@@ -176,7 +180,7 @@ impl Chain {
         for segment in &self.segments {
             base_from_link *= segment.parent_from_joint;
             if let Some(index) = segment.moving {
-                base_from_link *= Self::joint_motion(&self.joints[index], q[index]);
+                base_from_link *= self.joints[index].motion(q[index]);
             }
         }
         Ok(base_from_link)
@@ -197,7 +201,7 @@ impl Chain {
                 let joint = &self.joints[index];
                 let axis_base = base_from_link.rotation * joint.axis.into_inner();
                 axes.push((joint.kind, axis_base, base_from_link.translation.vector));
-                base_from_link *= Self::joint_motion(joint, q[index]);
+                base_from_link *= joint.motion(q[index]);
             }
         }
         let tip = base_from_link.translation.vector;
@@ -222,7 +226,7 @@ impl Chain {
         for segment in &mut corrected.segments {
             let Some(index) = segment.moving else { continue };
             segment.parent_from_joint.translation.vector += correction.origin_of(index);
-            segment.parent_from_joint *= Self::joint_motion(&self.joints[index], correction.zero_of(index));
+            segment.parent_from_joint *= self.joints[index].motion(correction.zero_of(index));
         }
         corrected
     }
@@ -245,7 +249,7 @@ impl Chain {
                     let joint = &self.joints[index];
                     let axis_base = base_from_link.rotation * joint.axis.into_inner();
                     axes.push((joint.kind, axis_base, base_from_link.translation.vector));
-                    base_from_link *= Self::joint_motion(joint, q[index] + correction.zero_of(index));
+                    base_from_link *= joint.motion(q[index] + correction.zero_of(index));
                 }
                 None => base_from_link *= segment.parent_from_joint,
             }
@@ -303,7 +307,7 @@ impl Chain {
                     base_from_link.rotation * joint.axis.into_inner(),
                     base_from_link.translation.vector,
                 ));
-                base_from_link *= Self::joint_motion(joint, q[index]);
+                base_from_link *= joint.motion(q[index]);
             }
             add_link(&base_from_link, &segment.child_link, &axes);
         }
@@ -388,6 +392,30 @@ impl Chain {
     }
 }
 
+/// Joint values that put the needle tip at `tip_base_m` (base frame, m)
+/// with the needle along `-needle_axis_base` (into the cup; spin about it
+/// free) for arms of 6 or more axes, or anywhere (position only) for fewer:
+/// the controllers' IK, to 1e-9 m and 1e-9 rad, from `start`.
+pub fn needle_joints(
+    chain: &Chain,
+    tip_base_m: &Vector3<f64>,
+    needle_axis_base: &Vector3<f64>,
+    start: &[f64],
+) -> Result<Vec<f64>> {
+    let full_pose = chain.dof() >= 6;
+    let rotation = UnitQuaternion::rotation_between(&Vector3::z(), &(-needle_axis_base))
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let target = Pose::from_parts((*tip_base_m).into(), rotation);
+    let options = IkOptions {
+        position_only: !full_pose,
+        free_spin_about_tip_z: true,
+        tolerance_m: 1e-9,
+        tolerance_rad: 1e-9,
+        ..IkOptions::default()
+    };
+    chain.inverse_kinematics(&target, start, &options)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -469,7 +497,7 @@ mod tests {
             for segment in &chain.segments {
                 pose *= segment.parent_from_joint;
                 if let Some(i) = segment.moving {
-                    pose *= Chain::joint_motion(&chain.joints[i], q[i]);
+                    pose *= chain.joints[i].motion(q[i]);
                 }
                 if let Some((com, mass)) = mass_of(&segment.child_link) {
                     energy -= mass * gravity.dot(&pose.transform_point(&com.into()).coords);

@@ -30,11 +30,11 @@ use super::sweep::{Case, Mode, SweepSpec, run_cases};
 use crate::error::{Error, Result};
 use crate::pose::{rpy_from_rotation, wrap_angle_rad};
 use crate::readings::{Measurement, Readings};
+use crate::robot::needle_joints;
 use crate::scene::{PlanRanges, Scene, SensorFile};
 use crate::solve::kinematics::Calibration;
 use crate::solve::{Method, SolveOptions, TransformEstimate, solve_calibrated};
 use crate::stand::CupReading;
-use crate::twin::needle_joints;
 
 /// An error source of the budget.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -392,10 +392,7 @@ fn stand_readings(scene: &Scene, model: &FastModel, base: &Readings) -> Result<R
     touched_readings(scene, model, base, |contact| {
         let robot = &scene.robots[contact.robot];
         let physical = physical_reading(scene, &contact.reading);
-        let base_from_stand = robot.world_from_base.inverse() * scene.world_from_stand;
-        let seat = base_from_stand
-            .transform_point(&scene.physical_seat_point(&physical).into())
-            .coords;
+        let seat = scene.physical_seat_point_in(&scene.base_from_stand(contact.robot), &physical);
         (&robot.nominal.chain, seat, "on the as-built stand, robot")
     })
 }

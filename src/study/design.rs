@@ -18,12 +18,11 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::budget::{DimensionLaw, linear_budget};
-use super::fast::seat_in_base;
 use super::overrides::{Override, load_scene_with};
 use crate::error::Result;
+use crate::robot::needle_joints;
 use crate::scene::{PlanRanges, PlannedContact, Scene};
 use crate::stand::CupReading;
-use crate::twin::needle_joints;
 use crate::twin::world::TwinWorld;
 
 /// The outcome of one check.
@@ -153,7 +152,7 @@ pub fn check_contact(scene: &Scene, planned: &PlannedContact, subject: &str, sta
 
     // Reach: the seat point and the approach point above it.
     let chain = &robot.nominal.chain;
-    let (seat, axis) = seat_in_base(scene, planned.robot, &planned.reading);
+    let (seat, axis) = scene.seat_in_base(planned.robot, &planned.reading);
     let above = seat + axis * scene.simulation.approach_height_m;
     let needle = scene.needle_axis_base(planned.robot, planned);
     let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &needle, start);

@@ -18,10 +18,10 @@ use rand::Rng;
 use crate::error::{Error, Result};
 use crate::pose::Pose;
 use crate::readings::{Contact, Measurement, Readings, Sigma};
+use crate::robot::needle_joints;
 use crate::scene::Scene;
+use crate::sensors::{self, gaussian, solver_sigma};
 use crate::stand::CupReading;
-use crate::synthetic::gaussian;
-use crate::twin::{needle_joints, sensors, solver_sigma};
 
 /// The label every fast-mode output carries.
 pub const FAST_LABEL: &str = "fast (not simulated)";
@@ -61,8 +61,7 @@ pub struct FastModel {
     template: Readings,
     seating_sigma_m: f64,
     robots: Robots,
-    joint_model: crate::scene::SensorFile,
-    stand_models: [crate::scene::SensorFile; 3],
+    sensors: crate::scene::SensorsFile,
 }
 
 /// The solver weights of fast readings: the scene's sensor models and the
@@ -72,15 +71,6 @@ pub fn fast_sigma(scene: &Scene) -> Sigma {
         seat_m: scene.design.seating_sigma_m.max(1e-9),
         ..solver_sigma(scene)
     }
-}
-
-/// The seat point of a reading and the cup axis, in `robot`'s base frame.
-pub fn seat_in_base(scene: &Scene, robot: usize, reading: &CupReading) -> (Vector3<f64>, Vector3<f64>) {
-    let base_from_stand = scene.robots[robot].world_from_base.inverse() * scene.world_from_stand;
-    let seat = base_from_stand
-        .transform_point(&scene.stand.seat_point(reading).into())
-        .coords;
-    (seat, base_from_stand.rotation * Vector3::z())
 }
 
 /// The true `reference_from_robot` of every robot but the reference, by name.
@@ -125,7 +115,7 @@ pub fn contact_joints(scene: &Scene, robots: Robots) -> Result<Vec<Vec<f64>>> {
     let mut joints = Vec::with_capacity(scene.contacts.len());
     for (index, planned) in scene.contacts.iter().enumerate() {
         let robot = &scene.robots[planned.robot];
-        let (seat, _) = seat_in_base(scene, planned.robot, &planned.reading);
+        let (seat, _) = scene.seat_in_base(planned.robot, &planned.reading);
         let axis = scene.needle_axis_base(planned.robot, planned);
         let chain = touching_chain(robot, robots);
         // From the previous contact; from home (where the twin starts each
@@ -159,7 +149,7 @@ impl FastModel {
             .iter()
             .zip(nominal)
             .map(|(planned, nominal_joints)| {
-                let (seat_base_m, axis_base) = seat_in_base(scene, planned.robot, &planned.reading);
+                let (seat_base_m, axis_base) = scene.seat_in_base(planned.robot, &planned.reading);
                 PreparedContact {
                     robot: planned.robot,
                     reading: planned.reading,
@@ -193,8 +183,7 @@ impl FastModel {
             template,
             seating_sigma_m: scene.design.seating_sigma_m,
             robots,
-            joint_model: scene.sensors.joint,
-            stand_models: [scene.sensors.laser, scene.sensors.angle, scene.sensors.displacement],
+            sensors: scene.sensors,
         })
     }
 
@@ -255,23 +244,9 @@ impl FastModel {
             };
             let joints = q_true
                 .iter()
-                .map(|q| sensors::read(&self.joint_model, *q, rng))
+                .map(|q| sensors::read(&self.sensors.joint, *q, rng))
                 .collect();
-            let [laser, angle, displacement] = &self.stand_models;
-            let reading = match contact.reading {
-                CupReading::Slide { slide_m } => CupReading::Slide {
-                    slide_m: sensors::read(laser, slide_m, rng),
-                },
-                CupReading::Rod {
-                    slide_m,
-                    rod_angle_rad,
-                    rod_length_m,
-                } => CupReading::Rod {
-                    slide_m: sensors::read(laser, slide_m, rng),
-                    rod_angle_rad: sensors::read(angle, rod_angle_rad, rng),
-                    rod_length_m: sensors::read(displacement, rod_length_m, rng),
-                },
-            };
+            let reading = sensors::read_cup(&self.sensors, &contact.reading, rng);
             readings.contacts.push(Contact {
                 robot: robot.name.clone(),
                 reading,

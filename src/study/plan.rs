@@ -37,7 +37,7 @@ use rayon::prelude::*;
 
 use super::budget::{located, predicted_rms};
 use super::design::check_contact;
-use super::fast::{FAST_LABEL, FastModel, seat_in_base};
+use super::fast::{FAST_LABEL, FastModel};
 use super::overrides::{Override, load_scene_with};
 use crate::error::{Error, Result};
 use crate::readings::{Contact, Measurement, Readings, check_outputs, write_new_file};
@@ -299,7 +299,7 @@ fn grid_in_reach(scene: &Scene, robot: usize, slide_step_m: f64) -> Vec<PlannedC
     };
     poses
         .into_iter()
-        .filter(|reading| seat_in_base(scene, robot, reading).0.norm() <= reach)
+        .filter(|reading| scene.seat_in_base(robot, reading).0.norm() <= reach)
         .flat_map(|reading| {
             tilts.iter().map(move |&needle_tilt_rad| PlannedContact {
                 robot,

@@ -24,21 +24,21 @@
 //! does not finish, and an arm link touching the stand is an error.
 
 pub mod profile;
-pub mod sensors;
 pub mod world;
 
 use std::path::Path;
 use std::time::Instant;
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
-use crate::pose::{Pose, PoseRecord};
-use crate::readings::{KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma, SigmaEntry, TruthEntry};
-use crate::robot::IkOptions;
+use crate::pose::PoseRecord;
+use crate::readings::{KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, SigmaEntry, TruthEntry};
+use crate::robot::needle_joints;
 use crate::scene::{FINE_STEP_CLEARANCE_M, PressMode, Scene};
+use crate::sensors::{self, solver_sigma};
 use crate::stand::CupReading;
 use crate::synthetic::contact_entry;
 pub use profile::Profile;
@@ -645,9 +645,7 @@ impl Runner<'_> {
     fn seat_world_m(&self, cup: &CupReading) -> Vector3<f64> {
         let reading = cup.at_coordinates(self.world.stand_coordinates());
         self.scene
-            .world_from_stand
-            .transform_point(&self.scene.physical_seat_point(&reading).into())
-            .coords
+            .physical_seat_point_in(&self.scene.world_from_stand, &reading)
     }
 
     /// Holds the servo targets until the arm is at rest (tip slower than
@@ -975,50 +973,6 @@ struct Taught {
     axis_base: Vector3<f64>,
     /// The needle's direction in the base frame (the cup axis, tilted as planned).
     needle_base: Vector3<f64>,
-}
-
-/// Joint values that put the needle tip at `base_point` (base frame, m)
-/// with the needle along `-axis_base` (into the cup; spin about it free)
-/// for arms of 6 or more axes, or anywhere (position only) for fewer: the
-/// controllers' IK on the nominal model, to 1e-9 m and 1e-9 rad.
-pub fn needle_joints(
-    chain: &crate::robot::Chain,
-    base_point: &Vector3<f64>,
-    axis_base: &Vector3<f64>,
-    start: &[f64],
-) -> Result<Vec<f64>> {
-    let full_pose = chain.dof() >= 6;
-    let rotation = UnitQuaternion::rotation_between(&Vector3::z(), &(-axis_base))
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
-    let target = Pose::from_parts((*base_point).into(), rotation);
-    let options = IkOptions {
-        position_only: !full_pose,
-        free_spin_about_tip_z: true,
-        tolerance_m: 1e-9,
-        tolerance_rad: 1e-9,
-        ..IkOptions::default()
-    };
-    chain.inverse_kinematics(&target, start, &options)
-}
-
-/// The solver weights of a scene's sensor models: each joint's 1σ has an
-/// absolute part and, for Eq. 12, a part proportional to its reading; the
-/// stand sensors' Eq. 12 noise is weighted as at a 1 m (1 rad) reading.
-pub fn solver_sigma(scene: &Scene) -> Sigma {
-    let floor = |value: f64| value.max(1e-9);
-    let defaults = Sigma::default();
-    Sigma {
-        joint_rad: floor(scene.sensors.joint.absolute_sigma()),
-        joint_m: floor(scene.sensors.joint.absolute_sigma()),
-        joint_relative: scene.sensors.joint.relative_sigma(),
-        tip_m: defaults.tip_m,
-        stand: crate::stand::StandSigma {
-            slide_m: floor(scene.sensors.laser.sigma_of(1.0)),
-            rod_angle_rad: floor(scene.sensors.angle.sigma_of(1.0)),
-            rod_length_m: floor(scene.sensors.displacement.sigma_of(1.0)),
-        },
-        seat_m: defaults.seat_m,
-    }
 }
 
 fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> Result<ReadingsFile> {

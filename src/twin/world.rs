@@ -335,16 +335,7 @@ impl TwinWorld {
                     let parent_from_joint = body_from_frame * segment.parent_from_joint;
                     let axis_frame = frame_with_x_along(&joint.axis);
                     let home = robot.home_joints[index];
-                    let motion = match joint.kind {
-                        JointKind::Revolute => NaPose::from_parts(
-                            na::Translation3::identity(),
-                            na::UnitQuaternion::from_axis_angle(&joint.axis, home),
-                        ),
-                        JointKind::Prismatic => NaPose::from_parts(
-                            na::Translation3::from(joint.axis.into_inner() * home),
-                            na::UnitQuaternion::identity(),
-                        ),
-                    };
+                    let motion = joint.motion(home);
                     world_from_body = world_from_body * parent_from_joint * motion;
                     let child = self
                         .bodies

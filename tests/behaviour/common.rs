@@ -52,9 +52,8 @@ impl Setup {
 
     /// The exact tip of a contact in its robot's base frame.
     pub fn tip(&self, robot: &str, reading: &CupReading) -> nalgebra::Vector3<f64> {
-        let seat = self.stand.seat_point(reading);
         let base_from_stand = self.world_from_base[robot].inverse() * self.world_from_stand;
-        base_from_stand.transform_point(&seat.into()).coords
+        self.stand.seat_point_in(&base_from_stand, reading, None)
     }
 
     /// A readings file with exact `tip_m` measurements and the truths.

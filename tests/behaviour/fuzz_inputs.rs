@@ -3969,7 +3969,7 @@ fn bug_subnormal_sensor_resolution_gives_infinite_readings() {
         resolution: 5e-324,
         ..SensorFile::default()
     };
-    let reading = basecal::twin::sensors::read(&model, 0.6283, &mut rng(1));
+    let reading = basecal::sensors::read(&model, 0.6283, &mut rng(1));
     // Either the scene refuses such a resolution, or the reading stays finite.
     let base = std::fs::read_to_string(repo().join("scenes/paper-exp1.toml")).expect("paper-exp1.toml");
     let text = base.replace(
