@@ -23,15 +23,16 @@
 // The paper's printed, rounded values (1.5708, 1.0472) are data, not π/2, π/3.
 #![allow(clippy::approx_constant)]
 
-use std::collections::BTreeMap;
 use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use crate::error::Result;
 use crate::pose::{PoseRecord, pose_from_xyz_rpy};
-use crate::readings::{ContactEntry, CupName, READINGS_FORMAT, ReadingsFile, RobotEntry, SigmaEntry};
+use crate::readings::build::ReadingsBuilder;
+use crate::readings::{Contact, Measurement, ReadingsFile, RobotEntry, SigmaEntry};
 use crate::robot::urdf::load_chain;
+use crate::stand::CupReading;
 
 /// The paper's zero reference of E: our `slide_m` = E + this, m.
 pub const PAPER_E_OFFSET_M: f64 = 1.2614;
@@ -234,69 +235,44 @@ pub fn readings_file(
             ),
         ),
     };
-    let robots = BTreeMap::from([
-        (
-            "arm6".to_string(),
-            RobotEntry {
-                urdf: Some(arm6_urdf_in_file.to_string()),
-                tip_link: Some("needle_tip".to_string()),
-            },
-        ),
-        (
-            "scara".to_string(),
-            RobotEntry {
-                urdf: Some(scara_urdf_in_file.to_string()),
-                tip_link: Some("needle_tip".to_string()),
-            },
-        ),
-    ]);
-    let rod_contact = |robot: &str, reading: RodReading, q: Vec<f64>| ContactEntry {
+    let rod_contact = |robot: &str, (slide_m, rod_angle_rad, rod_length_m): RodReading, q: Vec<f64>| Contact {
         robot: robot.to_string(),
-        cup: CupName::Rod,
-        slide_m: reading.0,
-        rod_angle_rad: Some(reading.1),
-        rod_length_m: Some(reading.2),
-        joints: Some(q),
-        tip_m: None,
-        meta: None,
+        reading: CupReading::Rod {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+        },
+        measurement: Measurement::Joints(q),
     };
-    let contacts = vec![
+    let contacts = [
         rod_contact("arm6", (0.0, 0.0, placement.p1_rod_length_m), joints.p1.to_vec()),
-        ContactEntry {
+        Contact {
             robot: "arm6".to_string(),
-            cup: CupName::Slide,
-            slide_m: 0.0,
-            rod_angle_rad: None,
-            rod_length_m: None,
-            joints: Some(joints.p2.to_vec()),
-            tip_m: None,
-            meta: None,
+            reading: CupReading::Slide { slide_m: 0.0 },
+            measurement: Measurement::Joints(joints.p2.to_vec()),
         },
         rod_contact("scara", placement.scara_rod[0], joints.r1.to_vec()),
         rod_contact("scara", placement.scara_rod[1], joints.r2.to_vec()),
     ];
-    let truth = crate::readings::TruthEntry::from([(
-        "arm6_from_scara".to_string(),
-        PoseRecord {
-            xyz_m: experiment.truth_xyz_m,
-            rpy_rad: [0.0, 0.0, experiment.truth_yaw_rad],
-        },
-    )]);
-    ReadingsFile {
-        format: READINGS_FORMAT.to_string(),
-        reference: "arm6".to_string(),
-        robots,
-        stand: Default::default(),
-        sigma,
-        contacts,
-        truth,
-        meta: Some(serde_json::json!({
+    ReadingsBuilder::new("arm6")
+        .robot("arm6", RobotEntry::with_urdf(arm6_urdf_in_file, "needle_tip"))
+        .robot("scara", RobotEntry::with_urdf(scara_urdf_in_file, "needle_tip"))
+        .sigma(sigma)
+        .contacts(contacts.map(|contact| (contact, None)))
+        .truth(
+            "scara",
+            PoseRecord {
+                xyz_m: experiment.truth_xyz_m,
+                rpy_rad: [0.0, 0.0, experiment.truth_yaw_rad],
+            },
+        )
+        .meta(serde_json::json!({
             "scene": format!("paper-exp{}", experiment.number),
             "source": "Zhong et al. 2022, Manufacturing Technology & Machine Tool 2022(12), section 4",
             "joints": label,
             "stand_readings": "derived from the stand model; see src/paper.rs",
-        })),
-    }
+        }))
+        .build()
 }
 
 /// File name of a variant, e.g. `paper-exp1-lambda0.5-literal.json`.

@@ -3,15 +3,15 @@
 //! every sensor and on the seating. Used by tests, benchmarks and fast
 //! studies; it is not the twin (no contact, no servo, no as-built error).
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 
 use crate::error::Result;
-use crate::pose::{Pose, PoseRecord, pose_from_xyz_rpy, rotation_from_rpy};
-use crate::readings::{ContactEntry, KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma};
+use crate::pose::{Pose, pose_from_xyz_rpy, rotation_from_rpy};
+use crate::readings::build::{ReadingsBuilder, reference_from_robot};
+use crate::readings::{Contact, KinematicsTruthEntry, Measurement, ReadingsFile, RobotEntry, Sigma};
 use crate::robot::urdf::load_chain;
 use crate::robot::{Chain, IkOptions, JointKind, KinematicCorrection};
 use crate::sensors::gaussian;
@@ -51,7 +51,7 @@ pub struct SyntheticSetup {
 impl SyntheticSetup {
     /// The true `reference_from_robot` of robot `index`.
     pub fn truth(&self, index: usize) -> Pose {
-        self.robots[0].world_from_base.inverse() * self.robots[index].world_from_base
+        reference_from_robot(&self.robots[0].world_from_base, &self.robots[index].world_from_base)
     }
 
     /// The joint values that put the needle tip on `world_point` (m).
@@ -128,45 +128,28 @@ impl SyntheticSetup {
                     (joints, measured)
                 }
             };
-            contacts.push(contact_entry(&robot.name, &measured, joints));
+            let contact = Contact {
+                robot: robot.name.clone(),
+                reading: measured,
+                measurement: Measurement::Joints(joints),
+            };
+            contacts.push((contact, None));
         }
-        let reference = &self.robots[0].name;
-        let truth = (1..self.robots.len())
-            .map(|i| {
-                (
-                    format!("{reference}_from_{}", self.robots[i].name),
-                    PoseRecord::from_pose(&self.truth(i)),
-                )
-            })
-            .collect();
-        let robots = self
-            .robots
-            .iter()
-            .map(|robot| {
-                let entry = RobotEntry {
-                    urdf: Some(robot.urdf_path.display().to_string()),
-                    tip_link: Some(robot.chain.tip_link.clone()),
-                };
-                (robot.name.clone(), entry)
-            })
-            .collect::<BTreeMap<_, _>>();
         let sigma = noise.map(|(sigma, _)| *sigma).unwrap_or_default();
-        Ok(ReadingsFile {
-            format: READINGS_FORMAT.to_string(),
-            reference: reference.clone(),
-            robots,
-            stand: self.stand,
-            sigma: sigma.to_entry(),
-            contacts,
-            truth,
-            meta: Some(serde_json::json!({ "source": "synthetic (no physics)" })),
-        })
+        let mut builder = ReadingsBuilder::new(&self.robots[0].name)
+            .stand(self.stand)
+            .sigma(sigma.to_entry())
+            .contacts(contacts)
+            .meta(serde_json::json!({ "source": "synthetic (no physics)" }));
+        for (index, robot) in self.robots.iter().enumerate() {
+            let entry = RobotEntry::with_urdf(robot.urdf_path.display().to_string(), &robot.chain.tip_link);
+            builder = builder.robot(&robot.name, entry);
+            if index > 0 {
+                builder = builder.truth_pose(&robot.name, &self.truth(index));
+            }
+        }
+        Ok(builder.build())
     }
-}
-
-/// A contact entry with joint readings.
-pub fn contact_entry(robot: &str, reading: &CupReading, joints: Vec<f64>) -> ContactEntry {
-    ContactEntry::from_reading(robot, reading, Some(joints), None)
 }
 
 /// A UR5e (reference) and a 0.65 m SCARA about 3 m apart on a stand tilted
@@ -366,10 +349,8 @@ pub fn calibration_readings<R: Rng>(
     }
     let mut file = setup.readings(&starts, noise)?;
     for (robot, error) in setup.robots.iter().zip(errors) {
-        file.truth.kinematics.insert(
-            robot.name.clone(),
-            KinematicsTruthEntry::from_correction(error, robot.chain.dof()),
-        );
+        let entry = KinematicsTruthEntry::from_correction(error, robot.chain.dof());
+        file.truth.kinematics.insert(robot.name.clone(), entry);
     }
     Ok(file)
 }

@@ -10,13 +10,11 @@
 //! Everything in a trial is drawn from one seeded generator, so a trial
 //! depends only on its seed.
 
-use std::collections::BTreeMap;
-
 use nalgebra::Vector3;
 use rand::Rng;
 
 use crate::error::{Error, Result};
-use crate::pose::Pose;
+use crate::readings::build::scene_readings;
 use crate::readings::{Contact, Measurement, Readings, Sigma};
 use crate::robot::needle_joints;
 use crate::scene::Scene;
@@ -71,23 +69,6 @@ pub fn fast_sigma(scene: &Scene) -> Sigma {
         seat_m: scene.design.seating_sigma_m.max(1e-9),
         ..solver_sigma(scene)
     }
-}
-
-/// The true `reference_from_robot` of every robot but the reference, by name.
-pub fn truths(scene: &Scene) -> BTreeMap<String, Pose> {
-    let reference = &scene.robots[scene.reference];
-    scene
-        .robots
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != scene.reference)
-        .map(|(_, robot)| {
-            (
-                robot.name.clone(),
-                reference.world_from_base.inverse() * robot.world_from_base,
-            )
-        })
-        .collect()
 }
 
 /// Joint values with the needle on every planned seat point (nominal model),
@@ -160,24 +141,7 @@ impl FastModel {
                 }
             })
             .collect();
-        let template = Readings {
-            path: scene.path.clone(),
-            reference: scene.robots[scene.reference].name.clone(),
-            robots: scene
-                .robots
-                .iter()
-                .map(|r| (r.name.clone(), Some(r.nominal.clone())))
-                .collect(),
-            stand: scene.stand,
-            sigma: fast_sigma(scene),
-            contacts: Vec::new(),
-            truth: truths(scene),
-            kinematics_truth: scene
-                .robots
-                .iter()
-                .map(|r| (r.name.clone(), r.as_built_correction.clone()))
-                .collect(),
-        };
+        let template = scene_readings(scene, fast_sigma(scene));
         Ok(FastModel {
             contacts,
             template,

@@ -34,13 +34,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
-use crate::pose::PoseRecord;
-use crate::readings::{KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, SigmaEntry, TruthEntry};
+use crate::readings::build::scene_document;
+use crate::readings::{Contact, Measurement, ReadingsFile};
 use crate::robot::needle_joints;
 use crate::scene::{FINE_STEP_CLEARANCE_M, PressMode, Scene};
 use crate::sensors::{self, solver_sigma};
 use crate::stand::CupReading;
-use crate::synthetic::contact_entry;
 pub use profile::Profile;
 use world::TwinWorld;
 
@@ -193,7 +192,7 @@ pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observe
         }
     }
     let profile = runner.profile;
-    let readings = readings_file(scene, &outcomes, seed)?;
+    let readings = readings_file(scene, &outcomes, seed);
     let episode = Episode {
         readings,
         contacts: outcomes,
@@ -975,86 +974,44 @@ struct Taught {
     needle_base: Vector3<f64>,
 }
 
-fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> Result<ReadingsFile> {
-    let reference = &scene.robots[scene.reference];
-    let robots = scene
-        .robots
-        .iter()
-        .map(|robot| {
-            let path = robot
-                .nominal
-                .urdf_path
-                .canonicalize()
-                .unwrap_or_else(|_| robot.nominal.urdf_path.clone());
-            let entry = RobotEntry {
-                urdf: Some(path.display().to_string()),
-                tip_link: Some(robot.nominal.chain.tip_link.clone()),
-            };
-            (robot.name.clone(), entry)
+impl ContactOutcome {
+    /// The contact as its readings record it: the planned cup at the stand's
+    /// read values, and the joint readings.
+    pub fn contact(&self, scene: &Scene) -> Contact {
+        Contact {
+            robot: scene.robots[self.robot].name.clone(),
+            reading: scene.contacts[self.index].reading.at_coordinates(self.stand_read),
+            measurement: Measurement::Joints(self.joints_read.clone()),
+        }
+    }
+
+    /// What the twin knows of the contact beyond its readings (a contact's
+    /// `meta`): true tip, seat and taught points (world, m), seating error,
+    /// forces, settle time, the stand's give, true joints and stand coordinates.
+    pub fn meta(&self) -> serde_json::Value {
+        let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
+        serde_json::json!({
+            "true_tip_world_m": v(&self.tip_world_m),
+            "seat_point_world_m": v(&self.seat_world_m),
+            "taught_point_world_m": v(&self.taught_world_m),
+            "seating_error_m": self.seating_error_m(),
+            "contact_force_n": self.contact_force_n,
+            "settle_time_s": self.settle_time_s,
+            "retract_peak_force_n": self.retract_peak_force_n,
+            "stand_give": self.stand_give,
+            "true_joints": self.joints_true,
+            "true_stand": self.stand_true,
         })
-        .collect();
-    let contacts = outcomes
-        .iter()
-        .map(|outcome| {
-            let planned = scene.contacts[outcome.index];
-            let [slide_m, rod_angle_rad, rod_length_m] = outcome.stand_read;
-            let reading = match planned.reading {
-                CupReading::Slide { .. } => CupReading::Slide { slide_m },
-                CupReading::Rod { .. } => CupReading::Rod {
-                    slide_m,
-                    rod_angle_rad,
-                    rod_length_m,
-                },
-            };
-            let mut entry = contact_entry(&scene.robots[outcome.robot].name, &reading, outcome.joints_read.clone());
-            let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
-            entry.meta = Some(serde_json::json!({
-                "true_tip_world_m": v(&outcome.tip_world_m),
-                "seat_point_world_m": v(&outcome.seat_world_m),
-                "taught_point_world_m": v(&outcome.taught_world_m),
-                "seating_error_m": outcome.seating_error_m(),
-                "contact_force_n": outcome.contact_force_n,
-                "settle_time_s": outcome.settle_time_s,
-                "retract_peak_force_n": outcome.retract_peak_force_n,
-                "stand_give": outcome.stand_give,
-                "true_joints": outcome.joints_true,
-                "true_stand": outcome.stand_true,
-            }));
-            entry
-        })
-        .collect();
-    let mut truth: TruthEntry = scene
-        .robots
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != scene.reference)
-        .map(|(_, robot)| {
-            let pose = reference.world_from_base.inverse() * robot.world_from_base;
-            (
-                format!("{}_from_{}", reference.name, robot.name),
-                PoseRecord::from_pose(&pose),
-            )
-        })
-        .collect();
-    truth.kinematics = scene
-        .robots
-        .iter()
-        .map(|robot| {
-            let entry = KinematicsTruthEntry::from_correction(&robot.as_built_correction, robot.nominal.chain.dof());
-            (robot.name.clone(), entry)
-        })
-        .collect();
-    let sigma: SigmaEntry = solver_sigma(scene).to_entry();
-    Ok(ReadingsFile {
-        format: READINGS_FORMAT.to_string(),
-        reference: reference.name.clone(),
-        robots,
-        stand: scene.stand,
-        sigma,
-        contacts,
-        truth,
-        meta: Some(serde_json::json!({ "scene": scene.name, "seed": seed, "source": "basecal twin (rapier physics)" })),
-    })
+    }
+}
+
+/// An episode's readings file: the scene's document ([`scene_document`],
+/// weighted by the scene's sensor models) with one entry per contact.
+fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> ReadingsFile {
+    scene_document(scene, &solver_sigma(scene))
+        .contacts(outcomes.iter().map(|o| (o.contact(scene), Some(o.meta()))))
+        .meta(serde_json::json!({ "scene": scene.name, "seed": seed, "source": "basecal twin (rapier physics)" }))
+        .build()
 }
 
 /// Writes an episode's readings with URDF paths relative to the file's folder.

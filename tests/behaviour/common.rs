@@ -5,8 +5,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use basecal::pose::{Pose, PoseRecord, pose_from_xyz_rpy};
-use basecal::readings::{ContactEntry, READINGS_FORMAT, Readings, ReadingsFile, RobotEntry, SigmaEntry};
+use basecal::pose::{Pose, pose_from_xyz_rpy};
+use basecal::readings::build::{ReadingsBuilder, reference_from_robot};
+use basecal::readings::{Contact, Measurement, Readings, ReadingsFile, RobotEntry};
 use basecal::stand::{CupReading, StandGeometry};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -47,7 +48,7 @@ pub struct Setup {
 impl Setup {
     /// The true `reference_from_robot`.
     pub fn truth(&self, reference: &str, robot: &str) -> Pose {
-        self.world_from_base[reference].inverse() * self.world_from_base[robot]
+        reference_from_robot(&self.world_from_base[reference], &self.world_from_base[robot])
     }
 
     /// The exact tip of a contact in its robot's base frame.
@@ -58,48 +59,28 @@ impl Setup {
 
     /// A readings file with exact `tip_m` measurements and the truths.
     pub fn readings_file(&self, reference: &str) -> ReadingsFile {
-        let robots = self
-            .world_from_base
-            .keys()
-            .map(|name| (name.clone(), RobotEntry::default()))
-            .collect();
         let contacts = self
             .contacts
             .iter()
-            .map(|(robot, reading)| contact_entry(robot, reading, None, Some(self.tip(robot, reading).into())))
-            .collect();
-        let truth = self
-            .world_from_base
-            .keys()
-            .filter(|name| *name != reference)
-            .map(|name| {
-                (
-                    format!("{reference}_from_{name}"),
-                    PoseRecord::from_pose(&self.truth(reference, name)),
-                )
-            })
-            .collect();
-        ReadingsFile {
-            format: READINGS_FORMAT.to_string(),
-            reference: reference.to_string(),
-            robots,
-            stand: self.stand,
-            sigma: SigmaEntry::default(),
-            contacts,
-            truth,
-            meta: None,
+            .map(|(robot, reading)| (tip_contact(robot, reading, self.tip(robot, reading).into()), None));
+        let mut builder = ReadingsBuilder::new(reference).stand(self.stand).contacts(contacts);
+        for name in self.world_from_base.keys() {
+            builder = builder.robot(name, RobotEntry::default());
+            if name != reference {
+                builder = builder.truth_pose(name, &self.truth(reference, name));
+            }
         }
+        builder.build()
     }
 }
 
-/// A contact entry from a typed reading.
-pub fn contact_entry(
-    robot: &str,
-    reading: &CupReading,
-    joints: Option<Vec<f64>>,
-    tip_m: Option<[f64; 3]>,
-) -> ContactEntry {
-    ContactEntry::from_reading(robot, reading, joints, tip_m)
+/// A contact that measured the tip (base frame, m).
+pub fn tip_contact(robot: &str, reading: &CupReading, tip_m: [f64; 3]) -> Contact {
+    Contact {
+        robot: robot.to_string(),
+        reading: *reading,
+        measurement: Measurement::Tip(tip_m),
+    }
 }
 
 /// Validates an in-memory readings file (URDF paths resolve against the repository root).

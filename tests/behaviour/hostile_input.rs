@@ -16,8 +16,9 @@ use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use basecal::pose::{Pose, PoseRecord, pose_from_xyz_rpy};
-use basecal::readings::{READINGS_FORMAT, Readings, ReadingsFile, RobotEntry, SigmaEntry};
+use basecal::pose::{Pose, pose_from_xyz_rpy};
+use basecal::readings::build::{ReadingsBuilder, contact_entry};
+use basecal::readings::{READINGS_FORMAT, Readings, ReadingsFile, RobotEntry};
 use basecal::report;
 use basecal::solve::{Dof, Method, SolveOptions, solve};
 use basecal::stand::{CupReading, StandGeometry};
@@ -365,28 +366,25 @@ fn hostile_tip_file(rng: &mut ChaCha8Rng, case: usize) -> (ReadingsFile, [Layout
         let tilt = if rng.random_bool(0.5) { 0.0 } else { 0.3 };
         let pose = random_pose(rng, 3.0, tilt);
         for reading in layout_contacts(rng, layout) {
-            let seat = stand.seat_point(&reading);
-            let mut tip = pose.transform_point(&seat.into()).coords;
+            let mut tip = stand.seat_point_in(&pose, &reading, None);
             if noise_m > 0.0 {
                 for axis in 0..3 {
                     tip[axis] += uniform(rng, -noise_m, noise_m);
                 }
             }
-            contacts.push(contact_entry(name, &reading, None, Some(tip.into())));
+            contacts.push((tip_contact(name, &reading, tip.into()), None));
         }
         robot_from_stand.insert(name.to_string(), pose);
     }
+    // reference_from_robot = reference_from_stand · inverse(robot_from_stand).
     let truth: Pose = robot_from_stand["arm6"] * robot_from_stand["scara"].inverse();
-    let file = ReadingsFile {
-        format: READINGS_FORMAT.to_string(),
-        reference: "arm6".to_string(),
-        robots: names.iter().map(|n| (n.to_string(), RobotEntry::default())).collect(),
-        stand,
-        sigma: SigmaEntry::default(),
-        contacts,
-        truth: [("arm6_from_scara".to_string(), PoseRecord::from_pose(&truth))].into(),
-        meta: None,
-    };
+    let file = ReadingsBuilder::new("arm6")
+        .robot("arm6", RobotEntry::default())
+        .robot("scara", RobotEntry::default())
+        .stand(stand)
+        .contacts(contacts)
+        .truth_pose("scara", &truth)
+        .build();
     (file, layouts, noise_m)
 }
 
@@ -830,8 +828,8 @@ fn tip_readings(contacts: &[(&str, CupReading)], robot_from_stand: &BTreeMap<&st
     let contacts: Vec<Value> = contacts
         .iter()
         .map(|(robot, reading)| {
-            let tip = robot_from_stand[robot].transform_point(&stand.seat_point(reading).into());
-            serde_json::to_value(contact_entry(robot, reading, None, Some(tip.coords.into()))).unwrap()
+            let tip = stand.seat_point_in(&robot_from_stand[robot], reading, None);
+            serde_json::to_value(contact_entry(tip_contact(robot, reading, tip.into()))).unwrap()
         })
         .collect();
     json!({

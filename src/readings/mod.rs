@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+pub mod build;
+
 use crate::error::{Error, Result};
 use crate::pose::{Pose, PoseRecord};
 use crate::robot::urdf::{RobotModel, load_chain};
@@ -185,6 +187,16 @@ pub struct RobotEntry {
     /// The link whose origin is the needle tip centre.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip_link: Option<String>,
+}
+
+impl RobotEntry {
+    /// A robot with its URDF path, as it is to be written, and its tip link.
+    pub fn with_urdf(urdf: impl Into<String>, tip_link: impl Into<String>) -> RobotEntry {
+        RobotEntry {
+            urdf: Some(urdf.into()),
+            tip_link: Some(tip_link.into()),
+        }
+    }
 }
 
 /// The optional `sigma` object; missing values take the defaults of [`Sigma`].
