@@ -8,14 +8,14 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::Result;
-use crate::readings::Readings;
+use crate::readings::{Readings, write_readings_relative};
 use crate::record::Recorder;
 use crate::report;
 use crate::scene::Scene;
 use crate::solve::kinematics::Calibration;
 use crate::solve::{Method, SolveOptions, solve_calibrated};
 use crate::twin::world::TwinWorld;
-use crate::twin::{ContactOutcome, Episode, Observer, Phase, run_episode, write_episode_readings};
+use crate::twin::{ContactOutcome, Episode, Observer, Phase, run_episode};
 
 /// Shows the episode's progress (contacts done, current phase) on a terminal.
 struct Progress {
@@ -131,7 +131,7 @@ pub fn run_and_report<'a>(scene: &Scene, options: &RunOptions<'a>) -> Result<Run
     };
     let (episode, wall_s) = run_timed(scene, seed, recorder.as_mut().map(|r| r as &mut dyn Observer))?;
     if let Some(path) = options.readings_out {
-        write_episode_readings(&episode, path, options.overwrite)?;
+        write_readings_relative(&episode.readings, path, options.overwrite)?;
     }
     let readings = Readings::from_file(&episode.readings, &scene.path, Path::new("."))?;
     let mut solutions = Vec::with_capacity(options.methods.len());

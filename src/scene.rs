@@ -407,7 +407,7 @@ pub struct ContactFile {
     /// Which robot.
     pub robot: String,
     /// `rod` or `slide`.
-    pub cup: crate::readings::CupName,
+    pub cup: crate::stand::CupName,
     /// Table position, m.
     pub slide_m: f64,
     /// Rod angle, rad (rod cup).
@@ -1261,13 +1261,13 @@ fn validate_contact(
         ));
     }
     let reading = match contact.cup {
-        crate::readings::CupName::Slide => {
+        crate::stand::CupName::Slide => {
             if contact.rod_angle_rad.is_some() || contact.rod_angle_deg.is_some() || contact.rod_length_m.is_some() {
                 return Err(at.err(key("cup"), "the slide cup takes no rod angle or length"));
             }
             CupReading::Slide { slide_m }
         }
-        crate::readings::CupName::Rod => {
+        crate::stand::CupName::Rod => {
             let rod_angle_rad = match (contact.rod_angle_rad, contact.rod_angle_deg) {
                 (Some(rad), None) => rad,
                 (None, Some(deg)) => deg.to_radians(),

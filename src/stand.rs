@@ -26,6 +26,16 @@ pub struct StandGeometry {
     pub rod_cup_rise_m: f64,
 }
 
+/// The cup a contact touched, by name (a readings file's and a scene's `cup`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CupName {
+    /// The cup at the rod tip.
+    Rod,
+    /// The cup on the sliding table.
+    Slide,
+}
+
 /// Which cup a needle touched, with the stand readings that locate it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CupReading {

@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::pose::{Pose, PoseRecord};
 use crate::robot::urdf::{RobotModel, load_chain};
 use crate::robot::{JointKind, KinematicCorrection};
+pub use crate::stand::CupName;
 use crate::stand::{CupReading, StandGeometry, StandSigma};
 
 /// The `format` value of a readings file.
@@ -228,16 +229,6 @@ pub struct SigmaEntry {
     /// paper's Eq. 12), 1σ per unit of the joint value; default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub joint_relative: Option<f64>,
-}
-
-/// The cup a contact touched.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CupName {
-    /// The cup at the rod tip.
-    Rod,
-    /// The cup on the sliding table.
-    Slide,
 }
 
 /// One touch as written in a readings file.
@@ -555,6 +546,42 @@ fn strip_position(message: &str) -> String {
 pub fn write_readings(file: &ReadingsFile, path: &Path, overwrite: bool) -> Result<()> {
     let text = serde_json::to_string_pretty(file).map_err(|e| Error::invalid(path, "", e.to_string()))?;
     write_new_file(path, &(text + "\n"), overwrite)
+}
+
+/// [`write_readings`] with every URDF path rewritten relative to the
+/// file's folder (a readings file written next to its robots stays valid
+/// when the folder moves); absolute paths go in, as the twin assembles them.
+pub fn write_readings_relative(file: &ReadingsFile, path: &Path, overwrite: bool) -> Result<()> {
+    let mut file = file.clone();
+    let folder = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let folder = folder.canonicalize().map_err(|error| Error::Io {
+        path: folder.to_path_buf(),
+        error,
+    })?;
+    for entry in file.robots.values_mut() {
+        if let Some(urdf) = &entry.urdf {
+            entry.urdf = Some(relative_path(&folder, Path::new(urdf)).display().to_string());
+        }
+    }
+    write_readings(&file, path, overwrite)
+}
+
+/// `target` relative to the folder `from` (both absolute).
+fn relative_path(from: &Path, target: &Path) -> PathBuf {
+    let from: Vec<_> = from.components().collect();
+    let to: Vec<_> = target.components().collect();
+    let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+    let mut relative = PathBuf::new();
+    for _ in common..from.len() {
+        relative.push("..");
+    }
+    for component in &to[common..] {
+        relative.push(component);
+    }
+    relative
 }
 
 /// Where a path points once resolved (symbolic links and `..` followed);

@@ -26,7 +26,6 @@
 pub mod profile;
 pub mod world;
 
-use std::path::Path;
 use std::time::Instant;
 
 use nalgebra::Vector3;
@@ -1012,38 +1011,4 @@ fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> Readi
         .contacts(outcomes.iter().map(|o| (o.contact(scene), Some(o.meta()))))
         .meta(serde_json::json!({ "scene": scene.name, "seed": seed, "source": "basecal twin (rapier physics)" }))
         .build()
-}
-
-/// Writes an episode's readings with URDF paths relative to the file's folder.
-pub fn write_episode_readings(episode: &Episode, path: &Path, overwrite: bool) -> Result<()> {
-    let mut file = episode.readings.clone();
-    let folder = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let folder = folder.canonicalize().map_err(|error| Error::Io {
-        path: folder.to_path_buf(),
-        error,
-    })?;
-    for entry in file.robots.values_mut() {
-        if let Some(urdf) = &entry.urdf {
-            entry.urdf = Some(relative_path(&folder, Path::new(urdf)).display().to_string());
-        }
-    }
-    crate::readings::write_readings(&file, path, overwrite)
-}
-
-/// `target` relative to the folder `from` (both absolute).
-fn relative_path(from: &Path, target: &Path) -> std::path::PathBuf {
-    let from: Vec<_> = from.components().collect();
-    let to: Vec<_> = target.components().collect();
-    let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
-    let mut relative = std::path::PathBuf::new();
-    for _ in common..from.len() {
-        relative.push("..");
-    }
-    for component in &to[common..] {
-        relative.push(component);
-    }
-    relative
 }
