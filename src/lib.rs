@@ -24,6 +24,7 @@ pub mod sensors;
 pub mod solve;
 pub mod stand;
 pub mod study;
+pub mod sweep_command;
 pub mod synthetic;
 pub mod twin;
 

@@ -13,7 +13,8 @@ use basecal::solve::kinematics::Calibration;
 use basecal::solve::{Method, SolveOptions, solve_calibrated};
 use basecal::study::overrides::{Override, Vary};
 use basecal::study::plan::{ContactCounts, PlanOutputs, PlanSpec, plan_command};
-use basecal::study::sweep::{Mode, Outputs, Shard, SweepSpec, merge_command, sweep_command};
+use basecal::study::sweep::{Mode, Shard, SweepSpec};
+use basecal::sweep_command::{Outputs, merge_command, sweep_command};
 
 /// Locate one robot's base in another's from calibration-stand readings.
 #[derive(Debug, Parser)]
