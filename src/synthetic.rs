@@ -1,7 +1,8 @@
 //! Synthetic readings without physics: tips from the nominal models by IK,
 //! stand readings from the stand model, and optional seeded Gaussian noise on
-//! every sensor and on the seating. Used by tests, benchmarks and fast
-//! studies; it is not the twin (no contact, no servo, no as-built error).
+//! every sensor and on the seating, assembled by [`crate::readings::build`].
+//! Used by tests, benchmarks and examples; it is not the twin (no contact,
+//! no servo, no as-built error).
 
 use std::path::{Path, PathBuf};
 
