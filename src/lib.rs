@@ -20,9 +20,11 @@ pub mod record;
 pub mod report;
 pub mod robot;
 pub mod scene;
+pub mod sensors;
 pub mod solve;
 pub mod stand;
 pub mod study;
+pub mod sweep_command;
 pub mod synthetic;
 pub mod twin;
 

@@ -412,7 +412,7 @@ pub struct ContactFile {
     /// Which robot.
     pub robot: String,
     /// `rod` or `slide`.
-    pub cup: crate::readings::CupName,
+    pub cup: crate::stand::CupName,
     /// Table position, m.
     pub slide_m: f64,
     /// Rod angle, rad (rod cup).
@@ -618,8 +618,22 @@ impl Scene {
     /// the contact's `needle_tilt_rad`.
     pub fn needle_axis_base(&self, robot: usize, planned: &PlannedContact) -> Vector3<f64> {
         let tilt = tilt_rotation(planned.needle_tilt_rad);
-        let base_from_stand = self.robots[robot].world_from_base.inverse() * self.world_from_stand;
-        base_from_stand.rotation * (tilt * Vector3::z())
+        self.base_from_stand(robot).rotation * (tilt * Vector3::z())
+    }
+
+    /// `base_from_stand` of `robot`: where the stand truly is in its base frame.
+    pub fn base_from_stand(&self, robot: usize) -> Pose {
+        self.robots[robot].world_from_base.inverse() * self.world_from_stand
+    }
+
+    /// The seat point of a reading on the stand as drawn (`stand`, pivot
+    /// vertical), m, and the cup axis (out of the cup), both in `robot`'s
+    /// base frame: where the fast studies, the design check and the plan put
+    /// the needle.
+    pub fn seat_in_base(&self, robot: usize, reading: &CupReading) -> (Vector3<f64>, Vector3<f64>) {
+        let base_from_stand = self.base_from_stand(robot);
+        let seat = self.stand.seat_point_in(&base_from_stand, reading, None);
+        (seat, base_from_stand.rotation * Vector3::z())
     }
 
     /// Builds the stand exactly as drawn: every `[stand.as_built]` error off.
@@ -654,14 +668,16 @@ impl Scene {
     }
 
     /// The seat point of a cup on the stand as built, at physical stand
-    /// coordinates (see [`Scene::physical_stand`]), in the stand frame, m:
-    /// the as-built offsets, the rod turning about the tilted pivot, the
-    /// table carried by the bowed rail.
-    pub fn physical_seat_point(&self, physical: &CupReading) -> Vector3<f64> {
+    /// coordinates (see [`Scene::physical_stand`]), in the frame of
+    /// `frame_from_stand` (the world, or a robot's base), m: the as-built
+    /// offsets, the rod turning about the tilted pivot, the table carried by
+    /// the bowed rail.
+    pub fn physical_seat_point_in(&self, frame_from_stand: &Pose, physical: &CupReading) -> Vector3<f64> {
         let on_straight_rail = self
             .stand_as_built
             .seat_point_with_pivot(physical, Some(&self.pivot_tilt()));
-        self.rail_bow().carry(physical.slide_m(), on_straight_rail)
+        let in_stand = self.rail_bow().carry(physical.slide_m(), on_straight_rail);
+        frame_from_stand.transform_point(&in_stand.into()).coords
     }
 
     /// What the as-built stand's sensors read (before their noise models) at
@@ -1279,13 +1295,13 @@ fn validate_contact(
         ));
     }
     let reading = match contact.cup {
-        crate::readings::CupName::Slide => {
+        crate::stand::CupName::Slide => {
             if contact.rod_angle_rad.is_some() || contact.rod_angle_deg.is_some() || contact.rod_length_m.is_some() {
                 return Err(at.err(key("cup"), "the slide cup takes no rod angle or length"));
             }
             CupReading::Slide { slide_m }
         }
-        crate::readings::CupName::Rod => {
+        crate::stand::CupName::Rod => {
             let rod_angle_rad = match (contact.rod_angle_rad, contact.rod_angle_deg) {
                 (Some(rad), None) => rad,
                 (None, Some(deg)) => deg.to_radians(),

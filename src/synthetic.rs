@@ -1,20 +1,21 @@
 //! Synthetic readings without physics: tips from the nominal models by IK,
 //! stand readings from the stand model, and optional seeded Gaussian noise on
-//! every sensor and on the seating. Used by tests, benchmarks and fast
-//! studies; it is not the twin (no contact, no servo, no as-built error).
+//! every sensor and on the seating, assembled by [`crate::readings::build`].
+//! Used by tests, benchmarks and examples; it is not the twin (no contact,
+//! no servo, no as-built error).
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::Result;
-use crate::pose::{Pose, PoseRecord, pose_from_xyz_rpy, rotation_from_rpy};
-use crate::readings::{ContactEntry, KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma};
+use crate::pose::{Pose, pose_from_xyz_rpy, rotation_from_rpy};
+use crate::readings::build::{ReadingsBuilder, reference_from_robot};
+use crate::readings::{Contact, KinematicsTruthEntry, Measurement, ReadingsFile, RobotEntry, Sigma};
 use crate::robot::urdf::load_chain;
 use crate::robot::{Chain, IkOptions, JointKind, KinematicCorrection};
+use crate::sensors::gaussian;
 use crate::stand::{CupReading, StandGeometry};
 
 /// A robot of a synthetic set-up.
@@ -48,16 +49,10 @@ pub struct SyntheticSetup {
     pub plan: Vec<(usize, CupReading)>,
 }
 
-/// A zero-mean Gaussian draw with standard deviation `sigma`.
-pub(crate) fn gaussian<R: Rng>(rng: &mut R, sigma: f64) -> f64 {
-    let unit: f64 = StandardNormal.sample(rng);
-    sigma * unit
-}
-
 impl SyntheticSetup {
     /// The true `reference_from_robot` of robot `index`.
     pub fn truth(&self, index: usize) -> Pose {
-        self.robots[0].world_from_base.inverse() * self.robots[index].world_from_base
+        reference_from_robot(&self.robots[0].world_from_base, &self.robots[index].world_from_base)
     }
 
     /// The joint values that put the needle tip on `world_point` (m).
@@ -78,9 +73,7 @@ impl SyntheticSetup {
 
     /// The seat point of a planned contact in the world frame, m.
     pub fn world_seat_point(&self, reading: &CupReading) -> Vector3<f64> {
-        self.world_from_stand
-            .transform_point(&self.stand.seat_point(reading).into())
-            .coords
+        self.stand.seat_point_in(&self.world_from_stand, reading, None)
     }
 
     /// Joint values at the exact seat point of every planned contact.
@@ -136,45 +129,28 @@ impl SyntheticSetup {
                     (joints, measured)
                 }
             };
-            contacts.push(contact_entry(&robot.name, &measured, joints));
+            let contact = Contact {
+                robot: robot.name.clone(),
+                reading: measured,
+                measurement: Measurement::Joints(joints),
+            };
+            contacts.push((contact, None));
         }
-        let reference = &self.robots[0].name;
-        let truth = (1..self.robots.len())
-            .map(|i| {
-                (
-                    format!("{reference}_from_{}", self.robots[i].name),
-                    PoseRecord::from_pose(&self.truth(i)),
-                )
-            })
-            .collect();
-        let robots = self
-            .robots
-            .iter()
-            .map(|robot| {
-                let entry = RobotEntry {
-                    urdf: Some(robot.urdf_path.display().to_string()),
-                    tip_link: Some(robot.chain.tip_link.clone()),
-                };
-                (robot.name.clone(), entry)
-            })
-            .collect::<BTreeMap<_, _>>();
         let sigma = noise.map(|(sigma, _)| *sigma).unwrap_or_default();
-        Ok(ReadingsFile {
-            format: READINGS_FORMAT.to_string(),
-            reference: reference.clone(),
-            robots,
-            stand: self.stand,
-            sigma: sigma.to_entry(),
-            contacts,
-            truth,
-            meta: Some(serde_json::json!({ "source": "synthetic (no physics)" })),
-        })
+        let mut builder = ReadingsBuilder::new(&self.robots[0].name)
+            .stand(self.stand)
+            .sigma(sigma.to_entry())
+            .contacts(contacts)
+            .meta(serde_json::json!({ "source": "synthetic (no physics)" }));
+        for (index, robot) in self.robots.iter().enumerate() {
+            let entry = RobotEntry::with_urdf(robot.urdf_path.display().to_string(), &robot.chain.tip_link);
+            builder = builder.robot(&robot.name, entry);
+            if index > 0 {
+                builder = builder.truth_pose(&robot.name, &self.truth(index));
+            }
+        }
+        Ok(builder.build())
     }
-}
-
-/// A contact entry with joint readings.
-pub fn contact_entry(robot: &str, reading: &CupReading, joints: Vec<f64>) -> ContactEntry {
-    ContactEntry::from_reading(robot, reading, Some(joints), None)
 }
 
 /// A UR5e (reference) and a 0.65 m SCARA about 3 m apart on a stand tilted
@@ -293,12 +269,12 @@ pub fn calibration_readings<R: Rng>(
         let urdf_path = robots_folder.join(arm.model).join("robot.urdf");
         let nominal = load_chain(&urdf_path, "needle_tip")?.chain;
         let tip0 = nominal.forward(arm.q0)?.translation.vector;
-        let centre = stand.seat_point(&CupReading::Rod {
+        let centre = CupReading::Rod {
             slide_m: arm.slide_m,
             rod_angle_rad: 0.0,
             rod_length_m: 0.0,
-        });
-        let world_centre = world_from_stand.transform_point(&centre.into()).coords;
+        };
+        let world_centre = stand.seat_point_in(&world_from_stand, &centre, None);
         let rotation = rotation_from_rpy([uniform(-0.01, 0.01), uniform(-0.01, 0.01), arm.base_yaw_rad]);
         let world_from_base = Pose::from_parts((world_centre - rotation * tip0).into(), rotation);
         robots.push(SyntheticRobot {
@@ -374,10 +350,8 @@ pub fn calibration_readings<R: Rng>(
     }
     let mut file = setup.readings(&starts, noise)?;
     for (robot, error) in setup.robots.iter().zip(errors) {
-        file.truth.kinematics.insert(
-            robot.name.clone(),
-            KinematicsTruthEntry::from_correction(error, robot.chain.dof()),
-        );
+        let entry = KinematicsTruthEntry::from_correction(error, robot.chain.dof());
+        file.truth.kinematics.insert(robot.name.clone(), entry);
     }
     Ok(file)
 }

@@ -24,23 +24,21 @@
 //! does not finish, and an arm link touching the stand is an error.
 
 pub mod profile;
-pub mod sensors;
 pub mod world;
 
-use std::path::Path;
 use std::time::Instant;
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
-use crate::pose::{Pose, PoseRecord};
-use crate::readings::{KinematicsTruthEntry, READINGS_FORMAT, ReadingsFile, RobotEntry, Sigma, SigmaEntry, TruthEntry};
-use crate::robot::IkOptions;
+use crate::readings::build::scene_document;
+use crate::readings::{Contact, Measurement, ReadingsFile};
+use crate::robot::needle_joints;
 use crate::scene::{FINE_STEP_CLEARANCE_M, PressMode, Scene};
+use crate::sensors::{self, solver_sigma};
 use crate::stand::CupReading;
-use crate::synthetic::contact_entry;
 pub use profile::Profile;
 use world::TwinWorld;
 
@@ -193,7 +191,7 @@ pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observe
         }
     }
     let profile = runner.profile;
-    let readings = readings_file(scene, &outcomes, seed)?;
+    let readings = readings_file(scene, &outcomes, seed);
     let episode = Episode {
         readings,
         contacts: outcomes,
@@ -664,9 +662,7 @@ impl Runner<'_> {
     fn seat_world_m(&self, cup: &CupReading) -> Vector3<f64> {
         let reading = cup.at_coordinates(self.world.stand_coordinates());
         self.scene
-            .world_from_stand
-            .transform_point(&self.scene.physical_seat_point(&reading).into())
-            .coords
+            .physical_seat_point_in(&self.scene.world_from_stand, &reading)
     }
 
     /// Holds the servo targets until the arm is at rest (tip slower than
@@ -1002,162 +998,42 @@ struct Taught {
     needle_base: Vector3<f64>,
 }
 
-/// Joint values that put the needle tip at `base_point` (base frame, m)
-/// with the needle along `-axis_base` (into the cup; spin about it free)
-/// for arms of 6 or more axes, or anywhere (position only) for fewer: the
-/// controllers' IK on the nominal model, to 1e-9 m and 1e-9 rad.
-pub fn needle_joints(
-    chain: &crate::robot::Chain,
-    base_point: &Vector3<f64>,
-    axis_base: &Vector3<f64>,
-    start: &[f64],
-) -> Result<Vec<f64>> {
-    let full_pose = chain.dof() >= 6;
-    let rotation = UnitQuaternion::rotation_between(&Vector3::z(), &(-axis_base))
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
-    let target = Pose::from_parts((*base_point).into(), rotation);
-    let options = IkOptions {
-        position_only: !full_pose,
-        free_spin_about_tip_z: true,
-        tolerance_m: 1e-9,
-        tolerance_rad: 1e-9,
-        ..IkOptions::default()
-    };
-    chain.inverse_kinematics(&target, start, &options)
-}
-
-/// The solver weights of a scene's sensor models: each joint's 1σ has an
-/// absolute part and, for Eq. 12, a part proportional to its reading; the
-/// stand sensors' Eq. 12 noise is weighted as at a 1 m (1 rad) reading.
-pub fn solver_sigma(scene: &Scene) -> Sigma {
-    let floor = |value: f64| value.max(1e-9);
-    let defaults = Sigma::default();
-    Sigma {
-        joint_rad: floor(scene.sensors.joint.absolute_sigma()),
-        joint_m: floor(scene.sensors.joint.absolute_sigma()),
-        joint_relative: scene.sensors.joint.relative_sigma(),
-        tip_m: defaults.tip_m,
-        stand: crate::stand::StandSigma {
-            slide_m: floor(scene.sensors.laser.sigma_of(1.0)),
-            rod_angle_rad: floor(scene.sensors.angle.sigma_of(1.0)),
-            rod_length_m: floor(scene.sensors.displacement.sigma_of(1.0)),
-        },
-        seat_m: defaults.seat_m,
-    }
-}
-
-fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> Result<ReadingsFile> {
-    let reference = &scene.robots[scene.reference];
-    let robots = scene
-        .robots
-        .iter()
-        .map(|robot| {
-            let path = robot
-                .nominal
-                .urdf_path
-                .canonicalize()
-                .unwrap_or_else(|_| robot.nominal.urdf_path.clone());
-            let entry = RobotEntry {
-                urdf: Some(path.display().to_string()),
-                tip_link: Some(robot.nominal.chain.tip_link.clone()),
-            };
-            (robot.name.clone(), entry)
-        })
-        .collect();
-    let contacts = outcomes
-        .iter()
-        .map(|outcome| {
-            let planned = scene.contacts[outcome.index];
-            let [slide_m, rod_angle_rad, rod_length_m] = outcome.stand_read;
-            let reading = match planned.reading {
-                CupReading::Slide { .. } => CupReading::Slide { slide_m },
-                CupReading::Rod { .. } => CupReading::Rod {
-                    slide_m,
-                    rod_angle_rad,
-                    rod_length_m,
-                },
-            };
-            let mut entry = contact_entry(&scene.robots[outcome.robot].name, &reading, outcome.joints_read.clone());
-            let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
-            entry.meta = Some(serde_json::json!({
-                "true_tip_world_m": v(&outcome.tip_world_m),
-                "seat_point_world_m": v(&outcome.seat_world_m),
-                "taught_point_world_m": v(&outcome.taught_world_m),
-                "seating_error_m": outcome.seating_error_m(),
-                "contact_force_n": outcome.contact_force_n,
-                "settle_time_s": outcome.settle_time_s,
-                "retract_peak_force_n": outcome.retract_peak_force_n,
-                "stand_give": outcome.stand_give,
-                "true_joints": outcome.joints_true,
-                "true_stand": outcome.stand_true,
-            }));
-            entry
-        })
-        .collect();
-    let mut truth: TruthEntry = scene
-        .robots
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != scene.reference)
-        .map(|(_, robot)| {
-            let pose = reference.world_from_base.inverse() * robot.world_from_base;
-            (
-                format!("{}_from_{}", reference.name, robot.name),
-                PoseRecord::from_pose(&pose),
-            )
-        })
-        .collect();
-    truth.kinematics = scene
-        .robots
-        .iter()
-        .map(|robot| {
-            let entry = KinematicsTruthEntry::from_correction(&robot.as_built_correction, robot.nominal.chain.dof());
-            (robot.name.clone(), entry)
-        })
-        .collect();
-    let sigma: SigmaEntry = solver_sigma(scene).to_entry();
-    Ok(ReadingsFile {
-        format: READINGS_FORMAT.to_string(),
-        reference: reference.name.clone(),
-        robots,
-        stand: scene.stand,
-        sigma,
-        contacts,
-        truth,
-        meta: Some(serde_json::json!({ "scene": scene.name, "seed": seed, "source": "basecal twin (rapier physics)" })),
-    })
-}
-
-/// Writes an episode's readings with URDF paths relative to the file's folder.
-pub fn write_episode_readings(episode: &Episode, path: &Path, overwrite: bool) -> Result<()> {
-    let mut file = episode.readings.clone();
-    let folder = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let folder = folder.canonicalize().map_err(|error| Error::Io {
-        path: folder.to_path_buf(),
-        error,
-    })?;
-    for entry in file.robots.values_mut() {
-        if let Some(urdf) = &entry.urdf {
-            entry.urdf = Some(relative_path(&folder, Path::new(urdf)).display().to_string());
+impl ContactOutcome {
+    /// The contact as its readings record it: the planned cup at the stand's
+    /// read values, and the joint readings.
+    pub fn contact(&self, scene: &Scene) -> Contact {
+        Contact {
+            robot: scene.robots[self.robot].name.clone(),
+            reading: scene.contacts[self.index].reading.at_coordinates(self.stand_read),
+            measurement: Measurement::Joints(self.joints_read.clone()),
         }
     }
-    crate::readings::write_readings(&file, path, overwrite)
+
+    /// What the twin knows of the contact beyond its readings (a contact's
+    /// `meta`): true tip, seat and taught points (world, m), seating error,
+    /// forces, settle time, the stand's give, true joints and stand coordinates.
+    pub fn meta(&self) -> serde_json::Value {
+        let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
+        serde_json::json!({
+            "true_tip_world_m": v(&self.tip_world_m),
+            "seat_point_world_m": v(&self.seat_world_m),
+            "taught_point_world_m": v(&self.taught_world_m),
+            "seating_error_m": self.seating_error_m(),
+            "contact_force_n": self.contact_force_n,
+            "settle_time_s": self.settle_time_s,
+            "retract_peak_force_n": self.retract_peak_force_n,
+            "stand_give": self.stand_give,
+            "true_joints": self.joints_true,
+            "true_stand": self.stand_true,
+        })
+    }
 }
 
-/// `target` relative to the folder `from` (both absolute).
-fn relative_path(from: &Path, target: &Path) -> std::path::PathBuf {
-    let from: Vec<_> = from.components().collect();
-    let to: Vec<_> = target.components().collect();
-    let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
-    let mut relative = std::path::PathBuf::new();
-    for _ in common..from.len() {
-        relative.push("..");
-    }
-    for component in &to[common..] {
-        relative.push(component);
-    }
-    relative
+/// An episode's readings file: the scene's document ([`scene_document`],
+/// weighted by the scene's sensor models) with one entry per contact.
+fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u64) -> ReadingsFile {
+    scene_document(scene, &solver_sigma(scene))
+        .contacts(outcomes.iter().map(|o| (o.contact(scene), Some(o.meta()))))
+        .meta(serde_json::json!({ "scene": scene.name, "seed": seed, "source": "basecal twin (rapier physics)" }))
+        .build()
 }
