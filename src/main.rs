@@ -14,6 +14,7 @@ use basecal::solve::{Method, SolveOptions, solve_calibrated};
 use basecal::study::overrides::{Override, Vary};
 use basecal::study::plan::{ContactCounts, PlanOutputs, PlanSpec, plan_command};
 use basecal::study::sweep::{Mode, Outputs, Shard, SweepSpec, merge_command, sweep_command};
+use basecal::study::sweep_report::{merge_report, sweep_report};
 
 /// Locate one robot's base in another's from calibration-stand readings.
 #[derive(Debug, Parser)]
@@ -225,6 +226,9 @@ struct SweepOutputs {
     /// Replace existing output files.
     #[arg(long)]
     force: bool,
+    /// `text` (the summary) or `json` (basecal/sweep@1: per case and method the statistics, and the files written).
+    #[arg(long, value_enum, default_value = "text")]
+    format: ReportFormat,
 }
 
 impl SweepOutputs {
@@ -339,10 +343,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 jobs: jobs.unwrap_or_else(default_jobs),
                 progress: true,
             };
-            emit(&sweep_command(&spec, &outputs.as_outputs())?)?;
+            emit(&match outputs.format {
+                ReportFormat::Text => sweep_command(&spec, &outputs.as_outputs())?,
+                ReportFormat::Json => sweep_report(&spec, &outputs.as_outputs())?.to_json()?,
+            })?;
         }
         Command::Merge { inputs, outputs } => {
-            emit(&merge_command(&inputs, &outputs.as_outputs())?)?;
+            emit(&match outputs.format {
+                ReportFormat::Text => merge_command(&inputs, &outputs.as_outputs())?,
+                ReportFormat::Json => merge_report(&inputs, &outputs.as_outputs())?.to_json()?,
+            })?;
         }
         Command::Budget {
             scene,

@@ -8,3 +8,4 @@ pub mod overrides;
 pub mod plan;
 pub mod plot;
 pub mod sweep;
+pub mod sweep_report;

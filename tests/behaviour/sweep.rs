@@ -350,3 +350,217 @@ fn seed_flag_sets_the_base_seed() {
     let budget = basecal(&["budget", "scenes/paper-exp1.toml", "--seed", "5"]);
     assert!(budget.status.success(), "{}", String::from_utf8_lossy(&budget.stderr));
 }
+
+/// The statistics `basecal/sweep@1` gives for one list of values, computed
+/// here from the trials (mean, median, p95 by `percentile`, max).
+fn assert_stats(json: &serde_json::Value, values: &[f64], what: &str) {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    assert_eq!(json["count"].as_u64(), Some(sorted.len() as u64), "{what}: {json}");
+    let close = |key: &str, expected: f64| {
+        let got = json[key].as_f64().unwrap();
+        assert!(
+            (got - expected).abs() <= 1e-12 * expected.abs().max(1e-9),
+            "{what}.{key}: {got} against {expected} from the trials"
+        );
+    };
+    close("mean", sorted.iter().sum::<f64>() / sorted.len() as f64);
+    close("median", basecal::study::plot::percentile(&sorted, 50.0));
+    close("p95", basecal::study::plot::percentile(&sorted, 95.0));
+    close("max", *sorted.last().unwrap());
+}
+
+/// `sweep --format json` (basecal/sweep@1): per case its varied value and
+/// per method the text summary's statistics, computed here from the rows
+/// of the CSV the same run wrote; `ml`'s prediction against the Monte
+/// Carlo; the seating; where the files went. The text summary prints the
+/// same numbers, and `merge --format json` of two shards gives the same cases.
+#[test]
+fn sweep_json_summarises_the_trials_of_its_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let csv = path("all.csv");
+    let common = [
+        "sweep",
+        "scenes/paper-exp1.toml",
+        "--fast",
+        "--trials",
+        "40",
+        "--vary",
+        "sensors.joint.lambda=0.1,0.5",
+        "--jobs",
+        "1",
+    ];
+    let run = |extra: &[&str]| {
+        let mut args = common.to_vec();
+        args.extend_from_slice(extra);
+        let output = basecal(&args);
+        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+        String::from_utf8(output.stdout).unwrap()
+    };
+    let report: serde_json::Value = serde_json::from_str(&run(&["--format", "json", "--out", &csv])).unwrap();
+    assert_eq!(report["format"], "basecal/sweep@1");
+    assert_eq!(report["command"], "sweep");
+    assert_eq!(report["scene"], "paper-exp1");
+    assert_eq!(report["mode"], "fast (not simulated)");
+    assert_eq!(report["simulated"], false);
+    assert_eq!(report["calibration"], serde_json::Value::Null);
+    assert_eq!(report["trials"], 80);
+    assert_eq!(report["jobs"], 1);
+    assert_eq!(report["methods"], serde_json::json!(["paper", "rigid", "ml"]));
+    assert_eq!(report["vary_keys"], serde_json::json!(["sensors.joint.lambda"]));
+    assert_eq!(report["written"]["csv"], csv.as_str());
+    assert_eq!(report["written"]["plot"], serde_json::Value::Null);
+
+    let table = SweepTable::from_csv(&std::fs::read_to_string(&csv).unwrap(), Path::new(&csv)).unwrap();
+    let cases = report["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    let text = run(&[]);
+    for (index, (case, value)) in cases.iter().zip(["0.1", "0.5"]).enumerate() {
+        let rows: Vec<_> = table.case_rows(index).collect();
+        assert_eq!(case["index"], index);
+        assert_eq!(case["values"][0]["key"], "sensors.joint.lambda");
+        assert_eq!(case["values"][0]["value"], value);
+        assert_eq!(case["label"], format!("sensors.joint.lambda={value}"));
+        assert_eq!(case["trials"].as_u64(), Some(rows.len() as u64));
+        assert_eq!(case["failed"], 0);
+        for (m, method) in case["methods"].as_array().unwrap().iter().enumerate() {
+            let name = method["method"].as_str().unwrap();
+            let tran: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_tran_mm)).collect();
+            let rot: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_rot_mrad)).collect();
+            assert_eq!(method["solved"].as_u64(), Some(tran.len() as u64));
+            assert_stats(&method["e_tran_mm"], &tran, &format!("case {index} {name} e_tran_mm"));
+            assert_stats(&method["e_rot_mrad"], &rot, &format!("case {index} {name} e_rot_mrad"));
+            // The text summary's row of this method shows the same numbers.
+            let number =
+                |stat: &str, key: &str, digits: usize| format!("{:.digits$}", method[stat][key].as_f64().unwrap());
+            let line = text
+                .split("\ncase ")
+                .nth(index + 1)
+                .and_then(|block| block.lines().find(|l| l.trim_start().starts_with(&format!("{name} "))))
+                .unwrap();
+            let expected: Vec<String> = vec![
+                method["solved"].to_string(),
+                number("e_tran_mm", "mean", 4),
+                number("e_tran_mm", "median", 4),
+                number("e_tran_mm", "p95", 4),
+                number("e_tran_mm", "max", 4),
+                number("e_rot_mrad", "mean", 5),
+                number("e_rot_mrad", "median", 5),
+                number("e_rot_mrad", "p95", 5),
+                number("e_rot_mrad", "max", 5),
+            ];
+            assert_eq!(line.split_whitespace().skip(1).collect::<Vec<_>>(), expected, "{text}");
+        }
+        // ml's prediction: RMS of the predicted against RMS of the observed errors.
+        let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+        let observed: Vec<f64> = rows.iter().map(|r| r.methods[2].unwrap().e_tran_mm).collect();
+        let predicted: Vec<f64> = rows.iter().map(|r| r.ml_pred_tran_mm.unwrap()).collect();
+        let prediction = &case["ml_prediction"];
+        assert_eq!(prediction["trials"].as_u64(), Some(rows.len() as u64));
+        let close =
+            |got: &serde_json::Value, expected: f64| (got.as_f64().unwrap() - expected).abs() <= 1e-12 * expected.abs();
+        assert!(close(&prediction["observed_tran_mm"], rms(&observed)), "{prediction}");
+        assert!(close(&prediction["predicted_tran_mm"], rms(&predicted)), "{prediction}");
+        assert!(
+            close(&prediction["ratio_tran"], rms(&observed) / rms(&predicted)),
+            "{prediction}"
+        );
+        let seating: Vec<f64> = rows.iter().map(|r| r.seating_mean_mm.unwrap()).collect();
+        assert_stats(&case["seating_mean_mm"], &seating, "seating_mean_mm");
+        let worst = rows.iter().map(|r| r.seating_max_mm.unwrap()).fold(0.0, f64::max);
+        assert_eq!(case["seating_max_mm"].as_f64(), Some(worst));
+        assert_eq!(case["kinematics"], serde_json::Value::Null);
+        assert_eq!(case["statuses"], serde_json::json!([]));
+    }
+
+    // merge --format json: the shards merged give the single run's cases.
+    let shards = [path("s1.csv"), path("s2.csv")];
+    run(&["--shard", "1/2", "--out", &shards[0]]);
+    let shard_two: serde_json::Value =
+        serde_json::from_str(&run(&["--shard", "2/2", "--out", &shards[1], "--format", "json"])).unwrap();
+    assert_eq!(shard_two["shard"], serde_json::json!({"index": 2, "count": 2}));
+    assert_eq!(shard_two["trials"], 40);
+    let merged_csv = path("merged.csv");
+    let output = basecal(&[
+        "merge",
+        &shards[0],
+        &shards[1],
+        "--out",
+        &merged_csv,
+        "--format",
+        "json",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let merged: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(merged["format"], "basecal/sweep@1");
+    assert_eq!(merged["command"], "merge");
+    assert_eq!(merged["inputs"], serde_json::json!(shards));
+    assert_eq!(merged["written"]["csv"], merged_csv.as_str());
+    assert_eq!(merged["wall_s"], serde_json::Value::Null);
+    assert_eq!(merged["trials"], 80);
+    assert_eq!(merged["cases"], report["cases"]);
+    // The text format of merge: the same summary as the sweep's.
+    let output = basecal(&["merge", &shards[0], &shards[1]]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let merged_text = String::from_utf8(output.stdout).unwrap();
+    assert!(merged_text.starts_with("merged 2 files: 80 trials\n"), "{merged_text}");
+    assert_eq!(
+        merged_text.split_once("\ncase ").unwrap().1,
+        text.split_once("\ncase ").unwrap().1,
+        "merge's summary differs from the sweep's"
+    );
+}
+
+/// `sweep --calibrate --format json`: each case's kinematic summary is the
+/// identified parameters' errors of the CSV's rows.
+#[test]
+fn calibrated_sweep_json_carries_the_kinematic_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("cal.csv").display().to_string();
+    let output = basecal(&[
+        "sweep",
+        "scenes/ur5e-scara-6m-kincal.toml",
+        "--fast",
+        "--trials",
+        "6",
+        "--method",
+        "ml",
+        "--calibrate",
+        "offsets",
+        "--out",
+        &csv,
+        "--format",
+        "json",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["calibration"], "offsets");
+    assert_eq!(report["methods"], serde_json::json!(["ml"]));
+    let table = SweepTable::from_csv(&std::fs::read_to_string(&csv).unwrap(), Path::new(&csv)).unwrap();
+    let kinematics: Vec<_> = table.rows.iter().filter_map(|r| r.kinematics).collect();
+    assert_eq!(kinematics.len(), 6);
+    let case = &report["cases"][0];
+    assert_eq!(case["label"], "(base scene)");
+    assert_eq!(case["values"], serde_json::json!([]));
+    let k = &case["kinematics"];
+    assert_eq!(k["trials"], 6);
+    let zeros: Vec<f64> = kinematics.iter().filter_map(|k| k.zero_rad_max).collect();
+    assert!(!zeros.is_empty());
+    assert_stats(&k["zero_error_rad"], &zeros, "zero_error_rad");
+    let origins: Vec<f64> = kinematics.iter().filter_map(|k| k.origin_m_max).collect();
+    if origins.is_empty() {
+        assert_eq!(k["origin_error_m"], serde_json::Value::Null);
+    } else {
+        assert_stats(&k["origin_error_m"], &origins, "origin_error_m");
+    }
+    let estimates: usize = kinematics.iter().map(|k| k.identified).sum();
+    assert_eq!(k["estimates"].as_u64(), Some(estimates as u64));
+    let z = (kinematics
+        .iter()
+        .map(|k| k.z_rms.unwrap().powi(2) * k.identified as f64)
+        .sum::<f64>()
+        / estimates as f64)
+        .sqrt();
+    assert!((k["z_rms"].as_f64().unwrap() - z).abs() < 1e-9 * z, "{k}");
+}
