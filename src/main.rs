@@ -12,7 +12,7 @@ use basecal::robot::urdf::load_chain;
 use basecal::solve::kinematics::Calibration;
 use basecal::solve::{Method, SolveOptions, solve_calibrated};
 use basecal::study::overrides::{Override, Vary};
-use basecal::study::plan::{ContactCounts, PlanOutputs, PlanSpec, plan_command};
+use basecal::study::plan::{ContactCounts, PlanOutputs, PlanSpec, plan_command, plan_command_json};
 use basecal::study::sweep::{Mode, Outputs, Shard, SweepSpec, merge_command, sweep_command};
 use basecal::study::sweep_report::{merge_report, sweep_report};
 
@@ -28,7 +28,7 @@ struct Cli {
 enum Command {
     /// Solve a readings file (basecal/readings@1) for the base transforms.
     #[command(
-        after_help = "Examples:\n  basecal solve scenes/readings/paper-exp1-lambda0.1.json\n  basecal solve readings.json --method rigid --json\n  basecal solve readings.json --format ros2\n  basecal solve cal.json --calibrate offsets,lengths --format ur-calibration"
+        after_help = "Examples:\n  basecal solve scenes/readings/paper-exp1-lambda0.1.json\n  basecal solve readings.json --method rigid --format json   # basecal/solution@1 (--json is the same)\n  basecal solve readings.json --format ros2\n  basecal solve cal.json --calibrate offsets,lengths --format ur-calibration"
     )]
     Solve {
         /// The readings file.
@@ -36,7 +36,7 @@ enum Command {
         /// The solver.
         #[arg(long, value_enum, default_value = "ml")]
         method: Method,
-        /// Print the basecal/solution@1 JSON instead of a table.
+        /// Print the basecal/solution@1 JSON instead of a table (`--format json`).
         #[arg(long, conflicts_with = "format")]
         json: bool,
         /// Output format.
@@ -84,7 +84,7 @@ enum Command {
     },
     /// Monte Carlo sweep of a scene: N trials per varied value, one CSV row per trial, a summary per value.
     #[command(
-        after_help = "Examples:\n  basecal sweep scenes/ur5e-scara-6m.toml --trials 20 --vary stand.cup.friction=0.05,0.15,0.3 --out friction.csv --plot friction.svg\n  basecal sweep scenes/paper-exp1.toml --fast --trials 1000 --vary sensors.joint.lambda=0.1,0.5\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv   # then basecal merge part*.csv --out all.csv"
+        after_help = "Examples:\n  basecal sweep scenes/ur5e-scara-6m.toml --trials 20 --vary stand.cup.friction=0.05,0.15,0.3 --out friction.csv --plot friction.svg\n  basecal sweep scenes/paper-exp1.toml --fast --trials 1000 --vary sensors.joint.lambda=0.1,0.5\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv   # then basecal merge part*.csv --out all.csv\n  basecal sweep scenes/paper-exp1.toml --fast --trials 200 --format json   # basecal/sweep@1"
     )]
     Sweep {
         /// The scene file.
@@ -121,6 +121,9 @@ enum Command {
         outputs: SweepOutputs,
     },
     /// Merge the CSV files of a sharded sweep into one (checks that every trial is there once).
+    #[command(
+        after_help = "Examples:\n  basecal merge part1.csv part2.csv part3.csv part4.csv --out all.csv --plot all.svg\n  basecal merge part*.csv --format json   # basecal/sweep@1 of the merged trials"
+    )]
     Merge {
         /// The shards' CSV files.
         #[arg(required = true)]
@@ -169,6 +172,9 @@ enum Command {
         format: ReportFormat,
     },
     /// Plan N contacts per robot: D-optimal over the design-checked stand poses, against random plans.
+    #[command(
+        after_help = "Examples:\n  basecal plan scenes/ur5e-scara-6m.toml --contacts 3\n  basecal plan scenes/ur5e-scara-6m-kincal.toml --contacts 16,12 --calibrate offsets,lengths --out plan.toml --random-out random.toml\n  basecal plan scenes/ur5e-scara-6m.toml --contacts 3 --format json   # basecal/plan@1"
+    )]
     Plan {
         /// The scene file.
         scene: PathBuf,
@@ -193,10 +199,13 @@ enum Command {
         /// Change a scene key, e.g. `design.min_joint_margin=0.05` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Override::parse)]
         set: Vec<Override>,
+        /// `text` (the report, then the contacts' TOML without --out) or `json` (basecal/plan@1).
+        #[arg(long, value_enum, default_value = "text")]
+        format: ReportFormat,
     },
     /// Print the tip pose of a URDF chain at the given joint values (rad, m).
     #[command(
-        after_help = "Example:\n  basecal fk assets/robots/ur5e/robot.urdf --tip needle_tip 0 -1.57 1.57 0 1.57 0"
+        after_help = "Examples:\n  basecal fk assets/robots/ur5e/robot.urdf --tip needle_tip 0 -1.57 1.57 0 1.57 0\n  basecal fk assets/robots/ur5e/robot.urdf --tip needle_tip --format json 0 -1.57 1.57 0 1.57 0   # basecal/fk@1"
     )]
     Fk {
         /// The URDF file.
@@ -204,6 +213,9 @@ enum Command {
         /// The tip link.
         #[arg(long)]
         tip: String,
+        /// `text` (the pose) or `json` (basecal/fk@1: the joints and the pose as xyz, RPY, quaternion, matrix).
+        #[arg(long, value_enum, default_value = "text")]
+        format: ReportFormat,
         /// Joint values from base to tip (finite, within the URDF limits); put
         /// options before them, as a value may start with '-' (`-1e-3`, `-.5`).
         #[arg(allow_hyphen_values = true, value_name = "JOINT")]
@@ -255,6 +267,8 @@ enum ReportFormat {
 enum OutputFormat {
     /// A readable table.
     Text,
+    /// The basecal/solution@1 JSON (as `--json`).
+    Json,
     /// A URDF fixed `<joint>` per transform.
     Urdf,
     /// ROS 2 static_transform_publisher commands.
@@ -278,7 +292,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let solution = solve_calibrated(&readings, method, &SolveOptions { assume_levelled }, calibrate)
                 .with_context(|| format!("{}", file.display()))?;
             let text = match (json, format) {
-                (true, _) => report::to_json(&solution) + "\n",
+                (true, _) | (false, OutputFormat::Json) => report::to_json(&solution) + "\n",
                 (false, OutputFormat::Text) => report::to_text(&solution),
                 (false, OutputFormat::Urdf) => report::to_urdf(&solution, &readings),
                 (false, OutputFormat::Ros2) => report::to_ros2(&solution, &readings),
@@ -393,6 +407,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             force,
             seed,
             set,
+            format,
         } => {
             let spec = PlanSpec {
                 scene_path: scene,
@@ -406,9 +421,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 random: random_out.as_deref(),
                 overwrite: force,
             };
-            emit(&plan_command(&spec, &outputs)?)?;
+            emit(&match format {
+                ReportFormat::Text => plan_command(&spec, &outputs)?,
+                ReportFormat::Json => plan_command_json(&spec, &outputs)?,
+            })?;
         }
-        Command::Fk { urdf, tip, joints } => {
+        Command::Fk {
+            urdf,
+            tip,
+            format,
+            joints,
+        } => {
             let joints = report::parse_fk_joints(&joints).unwrap_or_else(|message| {
                 clap::Error::raw(clap::error::ErrorKind::InvalidValue, message + "\n").exit()
             });
@@ -420,7 +443,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             report::check_fk_limits(&model.chain, &joints)
                 .map_err(anyhow::Error::msg)
                 .with_context(|| format!("{}", urdf.display()))?;
-            emit(&report::fk_text(&model.chain, &joints, &pose))?;
+            emit(&match format {
+                ReportFormat::Text => report::fk_text(&model.chain, &joints, &pose),
+                ReportFormat::Json => report::fk_json(&model.chain, &joints, &pose),
+            })?;
         }
     }
     Ok(())

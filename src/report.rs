@@ -547,3 +547,58 @@ pub fn fk_text(chain: &Chain, joints: &[f64], base_from_tip: &crate::pose::Pose)
     }
     out
 }
+
+/// The format tag of [`fk_json`].
+pub const FK_FORMAT: &str = "basecal/fk@1";
+
+/// One joint value of an `fk` query.
+#[derive(Debug, Clone, Serialize)]
+pub struct FkJoint {
+    /// The URDF joint name.
+    pub name: String,
+    /// `revolute` (value in rad) or `prismatic` (value in m).
+    pub kind: &'static str,
+    /// The joint value given.
+    pub value: f64,
+}
+
+/// The `fk` result as data (`basecal/fk@1`).
+#[derive(Debug, Clone, Serialize)]
+pub struct FkRecord {
+    /// [`FK_FORMAT`].
+    pub format: &'static str,
+    /// The chain's root link.
+    pub base_link: String,
+    /// The tip link.
+    pub tip_link: String,
+    /// The moving joints from base to tip, with the values given.
+    pub joints: Vec<FkJoint>,
+    /// `base_link_from_tip_link`.
+    pub pose: PoseOutput,
+}
+
+/// The `fk` printout as `basecal/fk@1` JSON: the chain's links, the joints
+/// with their values and the tip pose (xyz, RPY, quaternion, matrix).
+pub fn fk_json(chain: &Chain, joints: &[f64], base_from_tip: &crate::pose::Pose) -> String {
+    let record = FkRecord {
+        format: FK_FORMAT,
+        base_link: chain.base_link.clone(),
+        tip_link: chain.tip_link.clone(),
+        joints: chain
+            .joints
+            .iter()
+            .zip(joints)
+            .map(|(joint, value)| FkJoint {
+                name: joint.name.clone(),
+                kind: match joint.kind {
+                    JointKind::Revolute => "revolute",
+                    JointKind::Prismatic => "prismatic",
+                },
+                value: *value,
+            })
+            .collect(),
+        pose: PoseOutput::from_pose(base_from_tip),
+    };
+    // Serialising plain structs of numbers and strings cannot fail.
+    serde_json::to_string_pretty(&record).unwrap_or_default() + "\n"
+}

@@ -766,8 +766,7 @@ pub fn plan(scene: &Scene, counts: &[usize], calibration: Option<Calibration>, s
 
 /// A number as TOML writes it: rounded to 1e-6, shortest form that reads back the same.
 fn toml_number(value: f64) -> String {
-    let rounded = (value * 1e6).round() / 1e6;
-    format!("{}", if rounded == 0.0 { 0.0 } else { rounded })
+    rounded(value).to_string()
 }
 
 /// The contacts as scene `[[contacts]]` tables (rod angles in degrees).
@@ -945,13 +944,23 @@ pub fn to_text(plan: &Plan) -> String {
     out
 }
 
-/// `basecal plan`: plans, writes the contacts to `outputs.plan` (never over
-/// an input; an existing file only with `overwrite`) and returns the
-/// report; without a plan file the report is followed by the contacts' TOML.
-pub fn plan_command(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<String> {
+/// What `basecal plan` did: the plan and the files it wrote.
+#[derive(Debug, Clone)]
+pub struct PlanRun {
+    /// The plan.
+    pub plan: Plan,
+    /// The plan's `[[contacts]]` file, if `--out` was given.
+    pub plan_file: Option<PathBuf>,
+    /// The first random plan's `[[contacts]]` file, if `--random-out` was given.
+    pub random_file: Option<PathBuf>,
+}
+
+/// Plans (see [`plan`]) and writes the contacts to `outputs.plan` and the
+/// first random plan to `outputs.random` (never over an input; an existing
+/// file only with `overwrite`).
+pub fn plan_run(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<PlanRun> {
     let scene = load_scene_with(&spec.scene_path, &spec.overrides, PlanRanges::Accept)?;
     let overwrite = outputs.overwrite;
-    let out = outputs.plan;
     let files: Vec<&Path> = [outputs.plan, outputs.random].into_iter().flatten().collect();
     let mut inputs: Vec<&Path> = vec![spec.scene_path.as_path()];
     inputs.extend(scene.robots.iter().map(|r| r.nominal.urdf_path.as_path()));
@@ -965,11 +974,36 @@ pub fn plan_command(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<String> {
         spec.calibration,
         spec.seed.unwrap_or(scene.seed),
     )?;
-    let mut text = to_text(&plan);
-    let toml = plan_toml(&plan);
-    match out {
+    if let Some(out) = outputs.plan {
+        write_new_file(out, &plan_toml(&plan), overwrite)?;
+    }
+    if let Some(random) = outputs.random {
+        write_new_file(random, &random_toml(&plan), overwrite)?;
+    }
+    Ok(PlanRun {
+        plan,
+        plan_file: outputs.plan.map(Path::to_path_buf),
+        random_file: outputs.random.map(Path::to_path_buf),
+    })
+}
+
+/// The first random comparison plan's file.
+fn random_toml(plan: &Plan) -> String {
+    format!(
+        "# The first random comparison plan of `basecal plan` (seed {}) for {}.\n{}",
+        plan.seed,
+        crate::names::text_escape(&plan.scene.name),
+        contacts_toml(&plan.scene, &plan.first_random)
+    )
+}
+
+/// The readable report of a run of `basecal plan`: without a plan file the
+/// report is followed by the contacts' TOML.
+pub fn run_text(run: &PlanRun) -> String {
+    let plan = &run.plan;
+    let mut text = to_text(plan);
+    match &run.plan_file {
         Some(out) => {
-            write_new_file(out, &toml, overwrite)?;
             let _ = writeln!(
                 text,
                 "\nwrote {} contacts to {}",
@@ -979,20 +1013,362 @@ pub fn plan_command(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<String> {
         }
         None => {
             text.push('\n');
-            text.push_str(&toml);
+            text.push_str(&plan_toml(plan));
         }
     }
-    if let Some(random) = outputs.random {
-        let toml = format!(
-            "# The first random comparison plan of `basecal plan` (seed {}) for {}.\n{}",
-            plan.seed,
-            crate::names::text_escape(&plan.scene.name),
-            contacts_toml(&plan.scene, &plan.first_random)
-        );
-        write_new_file(random, &toml, overwrite)?;
+    if let Some(random) = &run.random_file {
         let _ = writeln!(text, "wrote the first random plan to {}", random.display());
     }
-    Ok(text)
+    text
+}
+
+/// `basecal plan`: plans, writes the files ([`plan_run`]) and returns the
+/// report; without a plan file the report is followed by the contacts' TOML.
+pub fn plan_command(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<String> {
+    Ok(run_text(&plan_run(spec, outputs)?))
+}
+
+/// `basecal plan --format json`: plans, writes the files ([`plan_run`]) and
+/// returns the `basecal/plan@1` report (the contacts are in it; no TOML on stdout).
+pub fn plan_command_json(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<String> {
+    PlanReport::of(&plan_run(spec, outputs)?).to_json()
+}
+
+/// The format tag of [`PlanReport`]'s JSON.
+pub const PLAN_FORMAT: &str = "basecal/plan@1";
+
+/// A number as the plan's TOML writes it (rounded to 1e-6, no `-0`).
+fn rounded(value: f64) -> f64 {
+    let rounded = (value * 1e6).round() / 1e6;
+    if rounded == 0.0 { 0.0 } else { rounded }
+}
+
+/// One planned contact with the fields of a scene's `[[contacts]]` table
+/// (rounded to 1e-6, as the TOML writes them).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ContactRecord {
+    /// The robot's name.
+    pub robot: String,
+    /// `slide` or `rod`.
+    pub cup: &'static str,
+    /// The rail position, m.
+    pub slide_m: f64,
+    /// The rod angle, degrees (rod cup only; absent for the slide cup).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rod_angle_deg: Option<f64>,
+    /// The rod length, m (rod cup only; absent for the slide cup).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rod_length_m: Option<f64>,
+    /// The needle's tilt `[about x, about y]` of the stand frame, degrees.
+    pub needle_tilt_deg: [f64; 2],
+}
+
+impl ContactRecord {
+    /// The record of a planned contact of `scene`.
+    pub fn of(scene: &Scene, contact: &PlannedContact) -> ContactRecord {
+        let (slide_m, rod_angle_deg, rod_length_m) = match contact.reading {
+            CupReading::Slide { slide_m } => (slide_m, None, None),
+            CupReading::Rod {
+                slide_m,
+                rod_angle_rad,
+                rod_length_m,
+            } => (
+                slide_m,
+                Some(rounded(rod_angle_rad.to_degrees())),
+                Some(rounded(rod_length_m)),
+            ),
+        };
+        let [x, y] = contact.needle_tilt_rad;
+        ContactRecord {
+            robot: scene.robots[contact.robot].name.clone(),
+            cup: contact.reading.cup_name(),
+            slide_m: rounded(slide_m),
+            rod_angle_deg,
+            rod_length_m,
+            needle_tilt_deg: [rounded(x.to_degrees()), rounded(y.to_degrees())],
+        }
+    }
+}
+
+/// One robot's pool and selection in the report.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SelectionRecord {
+    /// The robot's name.
+    pub robot: String,
+    /// Contacts chosen.
+    pub contacts: usize,
+    /// Grid poses whose seat point is within the chain's reach.
+    pub poses_in_reach: usize,
+    /// Rail step of the grid after thinning, m.
+    pub slide_step_m: f64,
+    /// Candidates passing every design check (the pool).
+    pub candidates: usize,
+    /// Columns of the information matrix (pose and identified parameters).
+    pub information_columns: usize,
+    /// Kinematic parameters the whole pool does not identify, with the reason.
+    pub held: Vec<HeldRecord>,
+    /// `log det` of the plan's unit-scaled information matrix (with the ridge).
+    pub log_det: f64,
+    /// Mean `log det` of the random plans (`null` when one is singular).
+    pub random_log_det: Option<f64>,
+    /// Swaps made by the exchange refinement.
+    pub exchanges: usize,
+    /// Exchange passes run.
+    pub exchange_passes: usize,
+}
+
+/// A kinematic parameter held at 0 and why.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct HeldRecord {
+    /// The parameter (`<joint>.zero_rad`, `<joint>.origin_x_m`, ...).
+    pub parameter: String,
+    /// Why it is held.
+    pub reason: String,
+}
+
+/// `ml`'s predicted RMS errors (1σ) of one `reference_from_robot`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PredictedErrors {
+    /// `sqrt(σx² + σy² + σz²)`, mm.
+    pub e_tran_mm: f64,
+    /// `sqrt(σroll² + σpitch² + σyaw²)`, mrad.
+    pub e_rot_mrad: f64,
+}
+
+/// One located robot's predicted accuracy: the plan, the random plans, the scene's contacts.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RobotAccuracy {
+    /// The robot located.
+    pub robot: String,
+    /// The reference robot.
+    pub reference: String,
+    /// The plan's prediction.
+    pub plan: PredictedErrors,
+    /// The mean over the solved random plans (`null` when none was solved).
+    pub random: Option<PredictedErrors>,
+    /// The scene's own contacts (`null` when not predicted; see `scene_contacts_error`).
+    pub scene_contacts: Option<PredictedErrors>,
+}
+
+/// One robot's calibration figures from one set of contacts.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct KinematicFigures {
+    /// Kinematic parameters identified.
+    pub identified: usize,
+    /// Kinematic parameters held at 0.
+    pub held: usize,
+    /// Condition number of the scaled identification Jacobian.
+    pub condition_number: f64,
+}
+
+impl From<&CalibrationFigures> for KinematicFigures {
+    fn from(c: &CalibrationFigures) -> KinematicFigures {
+        KinematicFigures {
+            identified: c.identified,
+            held: c.held,
+            condition_number: c.condition_number,
+        }
+    }
+}
+
+/// The random plans' mean calibration figures of one robot.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct MeanCalibrationFigures {
+    /// Mean count of identified kinematic parameters.
+    pub identified: f64,
+    /// Mean count of held ones.
+    pub held: f64,
+    /// Mean condition number.
+    pub condition_number: f64,
+}
+
+/// With `--calibrate`: one robot's calibration as `ml` makes it from each set of contacts.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RobotCalibrationRecord {
+    /// The robot.
+    pub robot: String,
+    /// From the plan.
+    pub plan: KinematicFigures,
+    /// Means over the solved random plans (`null` when none was solved).
+    pub random: Option<MeanCalibrationFigures>,
+    /// From the scene's own contacts (`null` when not predicted).
+    pub scene_contacts: Option<KinematicFigures>,
+}
+
+/// The random comparison plans.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RandomPlansRecord {
+    /// Plans drawn.
+    pub plans: usize,
+    /// Their seed.
+    pub seed: u64,
+    /// Plans `ml` solved (the means are over these).
+    pub solved: usize,
+    /// Plans `ml` could not solve.
+    pub failed: usize,
+    /// The first failure (`null` when none failed).
+    pub first_failure: Option<String>,
+}
+
+/// The files `basecal plan` wrote (`null`: not asked for).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct PlanFiles {
+    /// `--out`: the plan's `[[contacts]]`.
+    pub plan: Option<String>,
+    /// `--random-out`: the first random plan's `[[contacts]]`.
+    pub random: Option<String>,
+}
+
+/// A plan as data (`basecal plan --format json`, `basecal/plan@1`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PlanReport {
+    /// [`PLAN_FORMAT`].
+    pub format: &'static str,
+    /// The scene's name.
+    pub scene: String,
+    /// The scene file.
+    pub scene_path: String,
+    /// The reference robot.
+    pub reference: String,
+    /// `ml`, or `ml --calibrate <mode>`: what the plan is D-optimal for.
+    pub method: String,
+    /// `--calibrate` (`null` without it).
+    pub calibration: Option<&'static str>,
+    /// The planned contacts in file order: the scene's `[[contacts]]`.
+    pub contacts: Vec<ContactRecord>,
+    /// Per robot, in scene order: the pool and the selection.
+    pub selections: Vec<SelectionRecord>,
+    /// Per located robot: the predicted accuracy.
+    pub accuracy: Vec<RobotAccuracy>,
+    /// Why the scene's own contacts have no prediction (`null` when they have).
+    pub scene_contacts_error: Option<String>,
+    /// With `--calibrate`, per robot; empty otherwise.
+    pub calibration_figures: Vec<RobotCalibrationRecord>,
+    /// The random comparison plans.
+    pub random_plans: RandomPlansRecord,
+    /// Planned contacts that, posed from the previous contact, land on other joints than from home.
+    pub other_branch: usize,
+    /// The files written.
+    pub written: PlanFiles,
+}
+
+impl PlanReport {
+    /// The report of a run of `basecal plan`.
+    pub fn of(run: &PlanRun) -> PlanReport {
+        let plan = &run.plan;
+        let scene = &plan.scene;
+        let random = &plan.random;
+        let solved = random.solved > 0;
+        let current = plan.current.as_ref().ok();
+        let errors = |tran: f64, rot: f64| PredictedErrors {
+            e_tran_mm: tran,
+            e_rot_mrad: rot,
+        };
+        let accuracy = plan
+            .accuracy
+            .located
+            .iter()
+            .map(|(name, tran, rot)| RobotAccuracy {
+                robot: name.clone(),
+                reference: scene.robots[scene.reference].name.clone(),
+                plan: errors(*tran, *rot),
+                random: random
+                    .located
+                    .iter()
+                    .find(|(n, _, _)| n == name)
+                    .filter(|_| solved)
+                    .map(|(_, t, r)| errors(*t, *r)),
+                scene_contacts: current
+                    .and_then(|c| c.located.iter().find(|(n, _, _)| n == name))
+                    .map(|(_, t, r)| errors(*t, *r)),
+            })
+            .collect();
+        let calibration_figures = plan
+            .accuracy
+            .calibration
+            .iter()
+            .map(|c| RobotCalibrationRecord {
+                robot: c.robot.clone(),
+                plan: c.into(),
+                random: random
+                    .calibration
+                    .iter()
+                    .find(|(n, _, _, _)| *n == c.robot)
+                    .filter(|_| solved)
+                    .map(|(_, identified, held, condition_number)| MeanCalibrationFigures {
+                        identified: *identified,
+                        held: *held,
+                        condition_number: *condition_number,
+                    }),
+                scene_contacts: current
+                    .and_then(|a| a.calibration.iter().find(|k| k.robot == c.robot))
+                    .map(KinematicFigures::from),
+            })
+            .collect();
+        let selections = plan
+            .selections
+            .iter()
+            .map(|s| SelectionRecord {
+                robot: s.robot.clone(),
+                contacts: s.chosen.len(),
+                poses_in_reach: s.in_reach,
+                slide_step_m: s.slide_step_m,
+                candidates: s.candidates.len(),
+                information_columns: s.columns,
+                held: s
+                    .held
+                    .iter()
+                    .map(|(parameter, reason)| HeldRecord {
+                        parameter: parameter.clone(),
+                        reason: reason.clone(),
+                    })
+                    .collect(),
+                log_det: s.log_det,
+                random_log_det: Some(s.random_log_det).filter(|v| v.is_finite()),
+                exchanges: s.exchanges,
+                exchange_passes: s.passes,
+            })
+            .collect();
+        let file = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+        PlanReport {
+            format: PLAN_FORMAT,
+            scene: scene.name.clone(),
+            scene_path: scene.path.display().to_string(),
+            reference: scene.robots[scene.reference].name.clone(),
+            method: match plan.calibration {
+                Some(c) => format!("ml --calibrate {}", c.name()),
+                None => "ml".to_string(),
+            },
+            calibration: plan.calibration.map(|c| c.name()),
+            contacts: scene.contacts.iter().map(|c| ContactRecord::of(scene, c)).collect(),
+            selections,
+            accuracy,
+            scene_contacts_error: plan.current.as_ref().err().cloned(),
+            calibration_figures,
+            random_plans: RandomPlansRecord {
+                plans: RANDOM_PLANS,
+                seed: plan.seed,
+                solved: random.solved,
+                failed: random.failed,
+                first_failure: random.first_failure.clone(),
+            },
+            other_branch: plan.other_branch,
+            written: PlanFiles {
+                plan: file(&run.plan_file),
+                random: file(&run.random_file),
+            },
+        }
+    }
+
+    /// The report as pretty JSON, with a final newline.
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string_pretty(self)
+            .map(|text| text + "\n")
+            .map_err(|e| Error::NotApplicable {
+                method: "plan".into(),
+                message: format!("JSON: {e}"),
+            })
+    }
 }
 
 #[cfg(test)]

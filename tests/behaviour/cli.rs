@@ -137,7 +137,7 @@ fn run_takes_set_like_sweep() {
 /// file that exists in the repository (so the examples stay runnable).
 #[test]
 fn every_command_help_has_runnable_examples() {
-    for command in ["solve", "run", "sweep", "budget", "design", "fk"] {
+    for command in ["solve", "run", "sweep", "merge", "budget", "design", "plan", "fk"] {
         let output = basecal(&[command, "--help"]);
         assert!(output.status.success());
         let help = String::from_utf8(output.stdout).unwrap();
@@ -191,4 +191,138 @@ fn run_json_has_the_episode_and_every_solution() {
     assert_eq!(solutions.len(), 3);
     let ml = solutions.iter().find(|s| s["method"] == "ml").unwrap();
     assert_eq!(ml["solution"]["format"], "basecal/solution@1");
+}
+
+/// The `--format` values a command's `-h` lists.
+fn format_values(command: &str) -> Vec<String> {
+    let help = stdout_of(&[command, "-h"]);
+    let after = help
+        .split_once("--format <FORMAT>")
+        .unwrap_or_else(|| panic!("{command} has no --format:\n{help}"))
+        .1;
+    let list = after.split_once("[possible values: ").unwrap().1;
+    list[..list.find(']').unwrap()]
+        .split(", ")
+        .map(str::to_string)
+        .collect()
+}
+
+/// Every command that prints a result takes `--format text|json` (issue
+/// 13): each value its `-h` lists runs, `json` prints one JSON document
+/// tagged with the command's format, and a value not listed is a usage
+/// error (exit 2) naming the possible values. A new command or format
+/// value fails here until it is added (`solve`'s `urdf`, `ros2` and
+/// `ur-calibration` are checked in this file and in
+/// `kinematic_calibration.rs`).
+#[test]
+fn every_command_that_prints_a_result_takes_format_text_or_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("shard.csv").display().to_string();
+    stdout_of(&[
+        "sweep",
+        "scenes/paper-exp1.toml",
+        "--fast",
+        "--trials",
+        "4",
+        "--out",
+        &csv,
+    ]);
+    let urdf = "assets/robots/ur5e/robot.urdf";
+    // (command, arguments before --format, after it, the JSON's format tag)
+    let commands: Vec<(&str, Vec<&str>, Vec<&str>, &str)> = vec![
+        (
+            "solve",
+            vec!["scenes/readings/paper-exp1.json"],
+            vec![],
+            "basecal/solution@1",
+        ),
+        (
+            "run",
+            vec!["scenes/paper-exp1.toml", "--method", "ml"],
+            vec![],
+            "basecal/run@1",
+        ),
+        (
+            "sweep",
+            vec!["scenes/paper-exp1.toml", "--fast", "--trials", "4"],
+            vec![],
+            "basecal/sweep@1",
+        ),
+        ("merge", vec![&csv], vec![], "basecal/sweep@1"),
+        ("budget", vec!["scenes/paper-exp1.toml"], vec![], "basecal/budget@1"),
+        ("design", vec!["scenes/paper-exp1.toml"], vec![], "basecal/design@1"),
+        (
+            "plan",
+            vec!["scenes/ur5e-scara-6m.toml", "--contacts", "3"],
+            vec![],
+            "basecal/plan@1",
+        ),
+        (
+            "fk",
+            vec![urdf, "--tip", "needle_tip"],
+            vec!["0", "-1.57", "1.57", "0", "1.57", "0"],
+            "basecal/fk@1",
+        ),
+    ];
+    // Every subcommand is in the list.
+    let help = stdout_of(&["--help"]);
+    let listed: Vec<&str> = help
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .collect();
+    assert_eq!(listed, commands.iter().map(|c| c.0).collect::<Vec<_>>(), "{help}");
+    for (command, before, after, tag) in &commands {
+        let args = |format: &'static str| {
+            let mut args = vec![*command];
+            args.extend(before.iter().copied());
+            args.extend(["--format", format]);
+            args.extend(after.iter().copied());
+            args
+        };
+        let values = format_values(command);
+        let mut expected = vec!["text", "json"];
+        if *command == "solve" {
+            expected = vec!["text", "json", "urdf", "ros2", "ur-calibration"];
+        }
+        assert_eq!(values, expected, "{command}");
+        for format in ["text", "json"] {
+            let output = basecal(&args(format));
+            assert!(
+                output.status.success(),
+                "{command} --format {format}: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+            let stdout = String::from_utf8(output.stdout).unwrap();
+            let parsed = serde_json::from_str::<Value>(&stdout);
+            if format == "json" {
+                let value = parsed.unwrap_or_else(|e| panic!("{command} --format json: {e}\n{stdout}"));
+                assert_eq!(value["format"], *tag, "{command}");
+            } else {
+                assert!(parsed.is_err(), "{command} --format text printed JSON");
+                assert!(!stdout.trim().is_empty(), "{command} --format text printed nothing");
+            }
+        }
+        let output = basecal(&args("xml"));
+        assert_eq!(output.status.code(), Some(2), "{command} --format xml");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            stderr.starts_with("error: invalid value 'xml' for '--format <FORMAT>'")
+                && stderr.contains("[possible values: "),
+            "{command}: {stderr}"
+        );
+    }
+}
+
+/// `solve --format json` is `solve --json`: the same basecal/solution@1 document.
+#[test]
+fn solve_format_json_is_solve_json() {
+    let file = "scenes/readings/paper-exp1-lambda0.1.json";
+    let json: Value = serde_json::from_str(&stdout_of(&["solve", file, "--json"])).unwrap();
+    let format: Value = serde_json::from_str(&stdout_of(&["solve", file, "--format", "json"])).unwrap();
+    assert_eq!(json, format);
+    assert_eq!(format["format"], "basecal/solution@1");
 }

@@ -145,3 +145,46 @@ fn prismatic_limits_are_in_metres() {
 fn the_joint_count_is_checked_before_the_limits() {
     assert_fails(&fk(&["9", "0"]), 1, "chain to 'needle_tip' has 6 joints, got 2 values");
 }
+
+/// `fk --format json` (basecal/fk@1): the chain's links, each joint with
+/// its kind and value, and the tip pose of the library's FK (xyz, RPY,
+/// quaternion, matrix); the text printout shows the same pose.
+#[test]
+fn fk_json_is_the_pose_of_the_chain() {
+    use basecal::pose::PoseOutput;
+    let joints = ["0.3", "-1.2", "0.5", "0", "1.1", "-0.4"];
+    let mut args = vec!["fk", URDF, "--tip", "needle_tip", "--format", "json"];
+    args.extend_from_slice(&joints);
+    let text = stdout_ok(&basecal(&args));
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(value["format"], "basecal/fk@1");
+    assert_eq!(value["tip_link"], "needle_tip");
+    let model = basecal::robot::urdf::load_chain(&crate::common::repo().join(URDF), "needle_tip").unwrap();
+    assert_eq!(value["base_link"].as_str(), Some(model.chain.base_link.as_str()));
+    let listed = value["joints"].as_array().unwrap();
+    assert_eq!(listed.len(), model.chain.joints.len());
+    let q: Vec<f64> = joints.iter().map(|j| j.parse().unwrap()).collect();
+    for ((json, joint), q) in listed.iter().zip(&model.chain.joints).zip(&q) {
+        assert_eq!(json["name"].as_str(), Some(joint.name.as_str()));
+        assert_eq!(json["kind"], "revolute");
+        assert_eq!(json["value"].as_f64(), Some(*q));
+    }
+    let pose: PoseOutput = serde_json::from_value(value["pose"].clone()).unwrap();
+    let expected = PoseOutput::from_pose(&model.chain.forward(&q).unwrap());
+    // serde_json reads a number back to within an ulp.
+    let flat = |p: &PoseOutput| -> Vec<f64> {
+        let mut all = [p.xyz_m.to_vec(), p.rpy_rad.to_vec(), p.quat_xyzw.to_vec()].concat();
+        all.extend(p.matrix.iter().flatten());
+        all
+    };
+    for (got, exact) in flat(&pose).iter().zip(flat(&expected)) {
+        assert!((got - exact).abs() <= 1e-14, "{pose:?} against {expected:?}");
+    }
+    // The text printout: the same translation to its 6 decimals.
+    let text = stdout_ok(&fk(&joints));
+    let xyz = text.lines().find(|l| l.starts_with("xyz_m")).unwrap();
+    let printed: Vec<f64> = xyz.split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect();
+    for (printed, exact) in printed.iter().zip(expected.xyz_m) {
+        assert!((printed - exact).abs() <= 5e-7, "{xyz} against {:?}", expected.xyz_m);
+    }
+}

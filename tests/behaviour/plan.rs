@@ -186,3 +186,154 @@ fn tilted_needles_identify_more_wrist_parameters() {
     let text = basecal::study::plan::contacts_toml(&tilted.scene, &tilted.scene.contacts);
     assert!(text.contains("needle_tilt_deg = ["), "{text}");
 }
+
+/// `plan --format json` (basecal/plan@1): the contacts carry the fields of
+/// the `[[contacts]]` TOML the same run wrote; the predicted accuracy, the
+/// random plans and each robot's `log det` are those of the library's
+/// [`plan`] with the same seed, and the text report prints the same numbers.
+#[test]
+fn plan_json_is_the_plan_as_data() {
+    let folder = tempfile::tempdir().unwrap();
+    let out = folder.path().join("plan.toml");
+    let random_out = folder.path().join("random.toml");
+    let output = basecal(&[
+        "plan",
+        SCENE,
+        "--contacts",
+        "4,3",
+        "--out",
+        out.to_str().unwrap(),
+        "--random-out",
+        random_out.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["format"], "basecal/plan@1");
+    assert_eq!(report["scene"], "ur5e-scara-6m");
+    assert_eq!(report["reference"], "ur5e");
+    assert_eq!(report["method"], "ml");
+    assert_eq!(report["calibration"], serde_json::Value::Null);
+    assert_eq!(report["written"]["plan"], out.to_str().unwrap());
+    assert_eq!(report["written"]["random"], random_out.to_str().unwrap());
+    assert!(random_out.exists());
+
+    // The contacts: every field of the written [[contacts]] tables, in file order.
+    let written: toml::Table = std::fs::read_to_string(&out).unwrap().parse().unwrap();
+    let tables = written["contacts"].as_array().unwrap();
+    let contacts = report["contacts"].as_array().unwrap();
+    assert_eq!(contacts.len(), 7);
+    assert_eq!(tables.len(), contacts.len());
+    for (table, contact) in tables.iter().zip(contacts) {
+        let table = table.as_table().unwrap();
+        assert_eq!(contact["robot"].as_str(), table["robot"].as_str());
+        assert_eq!(contact["cup"].as_str(), table["cup"].as_str());
+        let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap();
+        for key in ["slide_m", "rod_angle_deg", "rod_length_m"] {
+            match table.get(key) {
+                Some(value) => assert_eq!(contact[key].as_f64(), Some(number(value)), "{key}: {contact}"),
+                None => assert!(contact.get(key).is_none(), "{key}: {contact}"),
+            }
+        }
+        assert_eq!(contact["needle_tilt_deg"], serde_json::json!([0.0, 0.0]));
+    }
+
+    // The numbers: those of the library's plan.
+    let scene = load_scene(&repo().join(SCENE)).unwrap();
+    let planned = plan(&scene, &[4, 3], None, scene.seed).unwrap();
+    let close = |got: &serde_json::Value, expected: f64| {
+        let got = got.as_f64().unwrap();
+        assert!(
+            (got - expected).abs() <= 1e-9 * expected.abs().max(1e-9),
+            "{got} against {expected}"
+        );
+    };
+    let (robot, tran, rot) = &planned.accuracy.located[0];
+    let accuracy = &report["accuracy"][0];
+    assert_eq!(accuracy["robot"].as_str(), Some(robot.as_str()));
+    assert_eq!(accuracy["reference"], "ur5e");
+    close(&accuracy["plan"]["e_tran_mm"], *tran);
+    close(&accuracy["plan"]["e_rot_mrad"], *rot);
+    let (_, random_tran, random_rot) = &planned.random.located[0];
+    close(&accuracy["random"]["e_tran_mm"], *random_tran);
+    close(&accuracy["random"]["e_rot_mrad"], *random_rot);
+    let (_, scene_tran, _) = planned.current.as_ref().unwrap().located[0];
+    close(&accuracy["scene_contacts"]["e_tran_mm"], scene_tran);
+    assert_eq!(report["scene_contacts_error"], serde_json::Value::Null);
+    let random = &report["random_plans"];
+    assert_eq!(random["plans"], 20);
+    assert_eq!(random["seed"], scene.seed);
+    assert_eq!(random["solved"].as_u64(), Some(planned.random.solved as u64));
+    assert_eq!(random["failed"].as_u64(), Some(planned.random.failed as u64));
+    let selections = report["selections"].as_array().unwrap();
+    assert_eq!(selections.len(), planned.selections.len());
+    for (json, selection) in selections.iter().zip(&planned.selections) {
+        assert_eq!(json["robot"].as_str(), Some(selection.robot.as_str()));
+        assert_eq!(json["contacts"].as_u64(), Some(selection.chosen.len() as u64));
+        assert_eq!(json["candidates"].as_u64(), Some(selection.candidates.len() as u64));
+        assert_eq!(json["information_columns"], 6);
+        close(&json["log_det"], selection.log_det);
+        close(&json["random_log_det"], selection.random_log_det);
+    }
+    assert_eq!(report["calibration_figures"], serde_json::json!([]));
+    assert_eq!(report["other_branch"].as_u64(), Some(planned.other_branch as u64));
+
+    // The text report's accuracy row shows the same numbers.
+    let output = basecal(&["plan", SCENE, "--contacts", "4,3"]);
+    let text = String::from_utf8(output.stdout).unwrap();
+    let row = format!(
+        "| scara in ur5e's frame | {tran:.4} | {random_tran:.4} | {scene_tran:.4} | {rot:.5} | {random_rot:.5} |"
+    );
+    assert!(text.contains(&row), "{row} not in\n{text}");
+}
+
+/// `plan --calibrate --format json`: each robot's identified and held
+/// counts and condition number, for the plan, the random plans and the
+/// scene's contacts, and the parameters the pool holds with their reasons.
+#[test]
+fn calibrated_plan_json_has_the_calibration_figures() {
+    let output = basecal(&[
+        "plan",
+        KINCAL,
+        "--contacts",
+        "8,6",
+        "--calibrate",
+        "offsets",
+        "--format",
+        "json",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["method"], "ml --calibrate offsets");
+    assert_eq!(report["calibration"], "offsets");
+    assert_eq!(report["written"]["plan"], serde_json::Value::Null);
+    let scene = load_scene(&repo().join(KINCAL)).unwrap();
+    let planned = plan(&scene, &[8, 6], Some(Calibration::Offsets), scene.seed).unwrap();
+    let figures = report["calibration_figures"].as_array().unwrap();
+    assert_eq!(figures.len(), planned.accuracy.calibration.len());
+    for (json, expected) in figures.iter().zip(&planned.accuracy.calibration) {
+        assert_eq!(json["robot"].as_str(), Some(expected.robot.as_str()));
+        assert_eq!(json["plan"]["identified"].as_u64(), Some(expected.identified as u64));
+        assert_eq!(json["plan"]["held"].as_u64(), Some(expected.held as u64));
+        let condition = json["plan"]["condition_number"].as_f64().unwrap();
+        assert!((condition - expected.condition_number).abs() <= 1e-9 * expected.condition_number);
+        assert!(json["random"]["condition_number"].as_f64().unwrap() > 0.0);
+        assert!(json["scene_contacts"]["identified"].is_u64());
+    }
+    for (json, selection) in report["selections"].as_array().unwrap().iter().zip(&planned.selections) {
+        let held: Vec<(String, String)> = json["held"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|h| {
+                (
+                    h["parameter"].as_str().unwrap().into(),
+                    h["reason"].as_str().unwrap().into(),
+                )
+            })
+            .collect();
+        assert_eq!(held, selection.held);
+        assert_eq!(json["information_columns"].as_u64(), Some(selection.columns as u64));
+    }
+}
