@@ -1,6 +1,7 @@
 //! The examples of docs/formats.md (the contract) are accepted as written: the
 //! readings example parses with the strict schema, and a solution file
-//! carries every field of the solution example with the same types.
+//! carries every field of the solution example with the same types; so do
+//! the sweep, plan and fk reports of the commands their examples name.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -68,7 +69,10 @@ fn same_shape(example: &Value, ours: &Value, at: &str) {
                 same_shape(first, ours_first, &format!("{at}[0]"));
             }
         }
-        (Value::Number(_), Value::Number(_)) | (Value::String(_), Value::String(_)) => {}
+        (Value::Number(_), Value::Number(_))
+        | (Value::String(_), Value::String(_))
+        | (Value::Bool(_), Value::Bool(_))
+        | (Value::Null, Value::Null) => {}
         _ => panic!("{at}: {example} vs {ours}"),
     }
 }
@@ -85,4 +89,85 @@ fn solution_output_has_the_example_fields() {
     let ours: Value = serde_json::from_slice(&output.stdout).unwrap();
     let example: Value = serde_json::from_str(SOLUTION_EXAMPLE).unwrap();
     same_shape(&example, &ours, "solution");
+}
+
+/// The ```json block that follows the heading naming `tag` in docs/formats.md.
+fn formats_md_example(tag: &str) -> Value {
+    let text = std::fs::read_to_string(crate::common::repo().join("docs/formats.md")).unwrap();
+    let heading = text
+        .lines()
+        .position(|l| l.starts_with('#') && l.contains(&format!("\"format\": \"{tag}\"")))
+        .unwrap_or_else(|| panic!("no heading for {tag} in docs/formats.md"));
+    let block: Vec<&str> = text
+        .lines()
+        .skip(heading)
+        .skip_while(|l| *l != "```json")
+        .skip(1)
+        .take_while(|l| *l != "```")
+        .collect();
+    serde_json::from_str(&block.join("\n")).unwrap_or_else(|e| panic!("{tag} example: {e}"))
+}
+
+/// The output of a command run in the repository.
+fn json_of(args: &[&str]) -> Value {
+    let output = crate::common::basecal(args);
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
+#[test]
+fn sweep_plan_and_fk_reports_have_the_example_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("lambda.csv").display().to_string();
+    let sweep = json_of(&[
+        "sweep",
+        "scenes/paper-exp1.toml",
+        "--fast",
+        "--trials",
+        "200",
+        "--vary",
+        "sensors.joint.lambda=0.1,0.5",
+        "--method",
+        "ml",
+        "--out",
+        &csv,
+        "--format",
+        "json",
+    ]);
+    same_shape(&formats_md_example("basecal/sweep@1"), &sweep, "sweep");
+    let plan_toml = dir.path().join("plan.toml").display().to_string();
+    let plan = json_of(&[
+        "plan",
+        "scenes/ur5e-scara-6m-kincal.toml",
+        "--contacts",
+        "8,6",
+        "--calibrate",
+        "offsets",
+        "--out",
+        &plan_toml,
+        "--format",
+        "json",
+    ]);
+    same_shape(&formats_md_example("basecal/plan@1"), &plan, "plan");
+    let fk = json_of(&[
+        "fk",
+        "assets/robots/paper-6r/robot.urdf",
+        "--tip",
+        "needle_tip",
+        "--format",
+        "json",
+        "0.3",
+        "-1.2",
+        "0.5",
+        "0",
+        "1.1",
+        "-0.4",
+    ]);
+    let example = formats_md_example("basecal/fk@1");
+    same_shape(&example, &fk, "fk");
+    assert_eq!(example["joints"][1], fk["joints"][1]);
 }
