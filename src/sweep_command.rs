@@ -1,15 +1,18 @@
 //! `basecal sweep` and `basecal merge` as commands (beside `episode`, the
 //! `run` command): run (or merge) the sweep of [`crate::study::sweep`], then
 //! write its output files — the CSV, the SVG box plots and the Rerun
-//! recording ([`crate::record::write_sweep`]) — and return the summary. The
-//! recording writer is called from here, so that the studies do not depend
-//! on [`crate::record`] (which reads the sweep's [`SweepTable`]).
+//! recording ([`crate::record::write_sweep`]) — and return the summary as
+//! text or as the `basecal/sweep@1` report
+//! ([`crate::study::sweep_report`]), both from the same run. The recording
+//! writer is called from here, so that the studies do not depend on
+//! [`crate::record`] (which reads the sweep's [`SweepTable`]).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::study::sweep::{SweepSpec, SweepTable, merge, plot_svg, run_sweep};
+use crate::study::sweep_report::{ShardRecord, SweepReport, WrittenFiles};
 
 /// Output files of a sweep or a merge.
 #[derive(Debug, Clone, Copy)]
@@ -52,6 +55,16 @@ impl Outputs<'_> {
         Ok(())
     }
 
+    /// The paths written (once [`Outputs::write`] has written them).
+    pub fn written(&self) -> WrittenFiles {
+        let text = |p: Option<&Path>| p.map(|p| p.display().to_string());
+        WrittenFiles {
+            csv: text(self.csv),
+            plot: text(self.plot),
+            recording: text(self.rrd),
+        }
+    }
+
     /// Writes the table and its plot; returns lines saying where.
     pub fn write(&self, table: &SweepTable) -> Result<String> {
         let mut out = String::new();
@@ -76,10 +89,42 @@ impl Outputs<'_> {
     }
 }
 
-/// `basecal sweep`: runs the sweep, writes its outputs, returns the summary.
-pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
+/// A sweep run and its outputs written.
+struct SweepRun {
+    table: SweepTable,
+    wall_s: f64,
+    /// Lines saying where the outputs went.
+    written: String,
+}
+
+fn run_and_write(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepRun> {
     outputs.check(&[spec.scene_path.as_path()])?;
     let (table, wall_s) = run_sweep(spec)?;
+    let written = outputs.write(&table)?;
+    Ok(SweepRun { table, wall_s, written })
+}
+
+fn merge_and_write(inputs: &[PathBuf], outputs: &Outputs) -> Result<(SweepTable, String)> {
+    let input_paths: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    outputs.check(&input_paths)?;
+    let tables = inputs
+        .iter()
+        .map(|path| {
+            let text = std::fs::read_to_string(path).map_err(|error| Error::Io {
+                path: path.clone(),
+                error,
+            })?;
+            Ok((path.clone(), SweepTable::from_csv(&text, path)?))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let table = merge(&tables)?;
+    let written = outputs.write(&table)?;
+    Ok((table, written))
+}
+
+/// `basecal sweep`: runs the sweep, writes its outputs, returns the summary.
+pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
+    let SweepRun { table, wall_s, written } = run_and_write(spec, outputs)?;
     let mut out = String::new();
     let shard = spec
         .shard
@@ -97,29 +142,41 @@ pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
     );
     out.push_str(&table.summary());
     out.push('\n');
-    out.push_str(&outputs.write(&table)?);
+    out.push_str(&written);
     Ok(out)
+}
+
+/// `basecal sweep --format json`: runs the sweep, writes its outputs (the
+/// same files as the text format), returns the `basecal/sweep@1` report.
+pub fn sweep_report(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepReport> {
+    let SweepRun { table, wall_s, .. } = run_and_write(spec, outputs)?;
+    let mut report = SweepReport::of(&table, "sweep", outputs.written());
+    report.scene_path = Some(spec.scene_path.display().to_string());
+    report.shard = spec.shard.map(|s| ShardRecord {
+        index: s.index,
+        count: s.count,
+    });
+    report.jobs = Some(spec.jobs);
+    report.wall_s = Some(wall_s);
+    Ok(report)
 }
 
 /// `basecal merge`: reads shard results files, merges them, writes the
 /// outputs, returns the summary.
 pub fn merge_command(inputs: &[PathBuf], outputs: &Outputs) -> Result<String> {
-    let input_paths: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-    outputs.check(&input_paths)?;
-    let tables = inputs
-        .iter()
-        .map(|path| {
-            let text = std::fs::read_to_string(path).map_err(|error| Error::Io {
-                path: path.clone(),
-                error,
-            })?;
-            Ok((path.clone(), SweepTable::from_csv(&text, path)?))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let table = merge(&tables)?;
+    let (table, written) = merge_and_write(inputs, outputs)?;
     let mut out = format!("merged {} files: {} trials\n", inputs.len(), table.rows.len());
     out.push_str(&table.summary());
     out.push('\n');
-    out.push_str(&outputs.write(&table)?);
+    out.push_str(&written);
     Ok(out)
+}
+
+/// `basecal merge --format json`: reads and merges the shards' results
+/// files, writes the outputs, returns the `basecal/sweep@1` report.
+pub fn merge_report(inputs: &[PathBuf], outputs: &Outputs) -> Result<SweepReport> {
+    let (table, _) = merge_and_write(inputs, outputs)?;
+    let mut report = SweepReport::of(&table, "merge", outputs.written());
+    report.inputs = inputs.iter().map(|p| p.display().to_string()).collect();
+    Ok(report)
 }

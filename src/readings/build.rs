@@ -1,5 +1,5 @@
 //! Assembling readings: a reference robot, its robots, the stand, the 1σ
-//! weights, one entry per contact (the stand's values as a [`CupReading`],
+//! weights, one entry per contact (the stand's values as a [`crate::stand::CupReading`],
 //! the robot's joints or tip) and the truth, into a `basecal/readings@1`
 //! document ([`ReadingsFile`], through [`ReadingsBuilder`]) or, for a scene's
 //! fast studies, straight into its validated form ([`scene_readings`]).
