@@ -424,23 +424,90 @@ pub struct StandSensitivity {
     pub rot_per_unit: f64,
 }
 
-/// The stand dimensions `design` gives tolerances for, with the step used to
-/// difference them (m or rad).
-const STAND_DIMENSIONS: [(&str, f64, DimensionLaw); 13] = [
-    ("slide_cup_m[0]", 1e-5, DimensionLaw::Length),
-    ("slide_cup_m[1]", 1e-5, DimensionLaw::Length),
-    ("slide_cup_m[2]", 1e-5, DimensionLaw::Length),
-    ("rod_pivot_m[0]", 1e-5, DimensionLaw::Length),
-    ("rod_pivot_m[1]", 1e-5, DimensionLaw::Length),
-    ("rod_pivot_m[2]", 1e-5, DimensionLaw::Length),
-    ("rod_cup_rise_m", 1e-5, DimensionLaw::Length),
-    ("rod_length_zero_m", 1e-5, DimensionLaw::Length),
-    ("laser_cosine_error_rad", 1e-3, DimensionLaw::QuadraticAngle),
-    ("pivot_tilt_rad[0]", 1e-5, DimensionLaw::Angle),
-    ("pivot_tilt_rad[1]", 1e-5, DimensionLaw::Angle),
-    ("rail_bow_m[0]", 1e-5, DimensionLaw::Length),
-    ("rail_bow_m[1]", 1e-5, DimensionLaw::Length),
-];
+/// A stand dimension `design` gives a tolerance for: one value under
+/// `[stand.as_built]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StandDimension {
+    /// `slide_cup_m[axis]`.
+    SlideCup(usize),
+    /// `rod_pivot_m[axis]`.
+    RodPivot(usize),
+    /// `rod_cup_rise_m`.
+    RodCupRise,
+    /// `rod_length_zero_m`.
+    RodLengthZero,
+    /// `laser_cosine_error_rad`.
+    LaserCosineError,
+    /// `pivot_tilt_rad[about]` (0: about x, 1: about y).
+    PivotTilt(usize),
+    /// `rail_bow_m[direction]` (0: lateral, 1: vertical).
+    RailBow(usize),
+}
+
+impl StandDimension {
+    /// Every dimension, in the order `design` prints them.
+    const ALL: [StandDimension; 13] = [
+        StandDimension::SlideCup(0),
+        StandDimension::SlideCup(1),
+        StandDimension::SlideCup(2),
+        StandDimension::RodPivot(0),
+        StandDimension::RodPivot(1),
+        StandDimension::RodPivot(2),
+        StandDimension::RodCupRise,
+        StandDimension::RodLengthZero,
+        StandDimension::LaserCosineError,
+        StandDimension::PivotTilt(0),
+        StandDimension::PivotTilt(1),
+        StandDimension::RailBow(0),
+        StandDimension::RailBow(1),
+    ];
+
+    /// Its key under `stand.as_built`.
+    fn key(self) -> &'static str {
+        const SLIDE_CUP: [&str; 3] = ["slide_cup_m[0]", "slide_cup_m[1]", "slide_cup_m[2]"];
+        const ROD_PIVOT: [&str; 3] = ["rod_pivot_m[0]", "rod_pivot_m[1]", "rod_pivot_m[2]"];
+        match self {
+            StandDimension::SlideCup(axis) => SLIDE_CUP[axis],
+            StandDimension::RodPivot(axis) => ROD_PIVOT[axis],
+            StandDimension::RodCupRise => "rod_cup_rise_m",
+            StandDimension::RodLengthZero => "rod_length_zero_m",
+            StandDimension::LaserCosineError => "laser_cosine_error_rad",
+            StandDimension::PivotTilt(about) => ["pivot_tilt_rad[0]", "pivot_tilt_rad[1]"][about],
+            StandDimension::RailBow(direction) => ["rail_bow_m[0]", "rail_bow_m[1]"][direction],
+        }
+    }
+
+    /// How its error acts.
+    fn law(self) -> DimensionLaw {
+        match self {
+            StandDimension::LaserCosineError => DimensionLaw::QuadraticAngle,
+            StandDimension::PivotTilt(_) => DimensionLaw::Angle,
+            _ => DimensionLaw::Length,
+        }
+    }
+
+    /// The step its effect is differenced over, m or rad (the laser's
+    /// cosine error at 1 mrad: it is quadratic).
+    fn step(self) -> f64 {
+        match self {
+            StandDimension::LaserCosineError => 1e-3,
+            _ => 1e-5,
+        }
+    }
+
+    /// Builds `scene`'s stand off by `step` in this dimension.
+    fn add(self, scene: &mut Scene, step: f64) {
+        match self {
+            StandDimension::SlideCup(axis) => scene.stand_as_built.slide_cup_m[axis] += step,
+            StandDimension::RodPivot(axis) => scene.stand_as_built.rod_pivot_m[axis] += step,
+            StandDimension::RodCupRise => scene.stand_as_built.rod_cup_rise_m += step,
+            StandDimension::RodLengthZero => scene.rod_length_zero_m += step,
+            StandDimension::LaserCosineError => scene.laser_cosine_error_rad += step,
+            StandDimension::PivotTilt(about) => scene.pivot_tilt_rad[about] += step,
+            StandDimension::RailBow(direction) => scene.rail_bow_m[direction] += step,
+        }
+    }
+}
 
 /// How much each stand dimension, built off its nominal value, moves each
 /// robot's answer (linear, from exact readings on a stand off in that
@@ -458,29 +525,16 @@ pub fn stand_sensitivities(scene: &Scene) -> Result<Vec<StandSensitivity>> {
         }
         let robot = robot_scene.name.as_str();
         let (truth_p, _, _) = estimate(&base, robot, None)?;
-        for (dimension, step, law) in STAND_DIMENSIONS {
+        for dimension in StandDimension::ALL {
+            let step = dimension.step();
             let mut off = nominal.clone();
-            match dimension {
-                "slide_cup_m[0]" => off.stand_as_built.slide_cup_m[0] += step,
-                "slide_cup_m[1]" => off.stand_as_built.slide_cup_m[1] += step,
-                "slide_cup_m[2]" => off.stand_as_built.slide_cup_m[2] += step,
-                "rod_pivot_m[0]" => off.stand_as_built.rod_pivot_m[0] += step,
-                "rod_pivot_m[1]" => off.stand_as_built.rod_pivot_m[1] += step,
-                "rod_pivot_m[2]" => off.stand_as_built.rod_pivot_m[2] += step,
-                "rod_cup_rise_m" => off.stand_as_built.rod_cup_rise_m += step,
-                "rod_length_zero_m" => off.rod_length_zero_m += step,
-                "pivot_tilt_rad[0]" => off.pivot_tilt_rad[0] += step,
-                "pivot_tilt_rad[1]" => off.pivot_tilt_rad[1] += step,
-                "rail_bow_m[0]" => off.rail_bow_m[0] += step,
-                "rail_bow_m[1]" => off.rail_bow_m[1] += step,
-                _ => off.laser_cosine_error_rad += step,
-            }
+            dimension.add(&mut off, step);
             let readings = stand_readings(&off, &model, &base)?;
             let (p, _, _) = estimate(&readings, robot, None)?;
             let bias = difference(&p, &truth_p);
             out.push(StandSensitivity {
-                dimension,
-                law,
+                dimension: dimension.key(),
+                law: dimension.law(),
                 robot: robot.to_string(),
                 tran_per_unit: bias.fixed_rows::<3>(0).norm() / step,
                 rot_per_unit: bias.fixed_rows::<3>(3).norm() / step,
