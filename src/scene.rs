@@ -222,7 +222,9 @@ pub struct CupFile {
     pub rim_radius_m: f64,
     /// Coulomb friction coefficient between needle and cup (default 0.15).
     pub friction: f64,
-    /// Triangles around the cone (default 48).
+    /// Facets around the cone, each tangent to the true cone along its
+    /// centre line (default 24: within 8 µm of 96 facets wherever a ball
+    /// comes to rest off the axis, `examples/cone_facets.rs`).
     pub segments: usize,
 }
 
@@ -232,7 +234,7 @@ impl Default for CupFile {
             half_angle_deg: 45.0,
             rim_radius_m: 0.008,
             friction: 0.15,
-            segments: 48,
+            segments: 24,
         }
     }
 }

@@ -500,10 +500,20 @@ impl TwinWorld {
         // The ball centre seats r / sin(α) above the apex.
         let apex_below_seat = scene.needle.tip_radius_m / half_angle.sin();
         let n = scene.cup.segments as u32;
+        // The facets are tangent to the true cone along their centre lines
+        // (the ring's corners outside it), so a ball on the axis touches
+        // each facet where it would touch the cone and seats at the seat
+        // point; with the corners on the cone it would sit r·(1/sin α′ −
+        // 1/sin α) high, tan α′ = tan α·cos(π/n): 2.3 µm for 48 facets.
+        let corner_radius = rim / (std::f64::consts::PI / n as f64).cos();
         let mut vertices = vec![[0.0, 0.0, -apex_below_seat]];
         for i in 0..n {
-            let angle = i as f64 / n as f64 * std::f64::consts::TAU;
-            vertices.push([rim * angle.cos(), rim * angle.sin(), height - apex_below_seat]);
+            let angle = (i as f64 + 0.5) / n as f64 * std::f64::consts::TAU;
+            vertices.push([
+                corner_radius * angle.cos(),
+                corner_radius * angle.sin(),
+                height - apex_below_seat,
+            ]);
         }
         // [apex, ring_i, ring_i+1] with the ring counter-clockwise from above: normals face into the cup.
         let triangles: Vec<[u32; 3]> = (0..n).map(|i| [0, 1 + i, 1 + (i + 1) % n]).collect();
