@@ -95,8 +95,12 @@ pub struct ContactOutcome {
     pub index: usize,
     /// Robot index in the scene.
     pub robot: usize,
-    /// The needle tip centre after settling (world, m).
+    /// The needle tip centre after settling (world, m): its mean over the
+    /// settle's last window.
     pub tip_world_m: Vector3<f64>,
+    /// Force mode: the needle tip centre when the cup first pushed back
+    /// (world, m); `None` for the position press.
+    pub landing_world_m: Option<Vector3<f64>>,
     /// The cup's seat point (world, m), from the stand's physical state.
     pub seat_world_m: Vector3<f64>,
     /// The point the robot was taught (world, m).
@@ -266,6 +270,9 @@ struct Settled {
     tip_world_m: Vector3<f64>,
     /// The arm's joints (rad, m), in chain order.
     joints: Vec<f64>,
+    /// Force mode: the needle tip centre when the cup first pushed back
+    /// (world, m).
+    landing_world_m: Option<Vector3<f64>>,
 }
 
 /// One seeded random stream per source, so that changing one source's
@@ -579,8 +586,12 @@ impl Runner<'_> {
     /// Force mode: the controller's impedance law in the cup frame, every
     /// step, from the nominal model and the joint readings:
     /// `τ = g(q) + Jᵀ·[k_lat·P⊥·(x_taught − x) − (F + d_ax·aᵀẋ)·a ; k_rot·log(R_ref·Rᵀ)]`,
-    /// applied as joint torques (the servo's spring off). The needle
-    /// descends at `F/d_ax` until the cup pushes back, then settles.
+    /// applied as joint torques (the servo's spring off), plus, while it
+    /// descends, `d_joint·J⁺·v_descent`: the drag of the drives' own damping
+    /// at the planned descent velocity, fed forward. Without it that drag,
+    /// held only by the lateral spring, put the ur5e's needle down 3.9 mm
+    /// off its taught point, and the ball took 1.4 s to slide to the centre.
+    /// The needle descends at `F/d_ax` until the cup pushes back, then settles.
     fn press_in_force_mode(
         &mut self,
         index: usize,
@@ -607,7 +618,12 @@ impl Runner<'_> {
             .unwrap_or(sim.press_force_n / sim.descent_speed_m_per_s);
         let axis = *axis_base;
         let taught = *taught_base;
-        let mut law = move |runner: &mut Runner| -> Result<()> {
+        let kept_joint_damping = robot_scene.servo.damping * FORCE_MODE_JOINT_DAMPING_FRACTION;
+        // `descending`: the controller feeds forward the torque its drives'
+        // own damping takes at the planned descent velocity (as a controller
+        // feeds forward its known friction), so the drag does not push the
+        // needle across the axis before it lands; off once the cup pushes back.
+        let law = move |runner: &mut Runner, descending: bool| -> Result<()> {
             let q = runner.world.arm_joints(robot);
             let q_dot = runner.world.arm_joint_velocities(robot);
             let (pose, jacobian) = chain.forward_with_jacobian(&q)?;
@@ -625,22 +641,55 @@ impl Runner<'_> {
             let wrench = nalgebra::Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
             let task = jacobian.transpose() * wrench;
             let gravity = runner.gravity_torques(robot, &q)?;
-            let torques: Vec<f64> = (0..q.len()).map(|j| gravity[j] + task[j]).collect();
+            let mut torques: Vec<f64> = (0..q.len()).map(|j| gravity[j] + task[j]).collect();
+            if descending {
+                let axial_velocity = axis * axis.dot(&linear_velocity);
+                let twist = nalgebra::DVector::from_column_slice(&[
+                    axial_velocity.x,
+                    axial_velocity.y,
+                    axial_velocity.z,
+                    0.0,
+                    0.0,
+                    0.0,
+                ]);
+                if let Ok(pseudo_inverse) = jacobian.clone().pseudo_inverse(1e-9) {
+                    let planned_q_dot = pseudo_inverse * twist;
+                    for (torque, rate) in torques.iter_mut().zip(planned_q_dot.iter()) {
+                        *torque += kept_joint_damping * rate;
+                    }
+                }
+            }
             runner.world.set_arm_targets(robot, &q);
             runner.world.set_arm_joint_torques(robot, Some(&torques));
             Ok(())
         };
-        // Descend until the cup pushes back.
+        // Descend until the cup pushes back, at most a cup's depth past the
+        // taught point (the controller's search distance).
         let deadline_s = self.world.time_s + sim.watchdog_s;
+        let search_m = scene.cup.rim_radius_m / scene.cup_half_angle_rad.tan();
         let mut touching = false;
-        while self.world.time_s < deadline_s {
+        let mut past_taught_m = 0.0;
+        while self.world.time_s < deadline_s && past_taught_m <= search_m {
             self.plan_step(Phase::Descend);
-            law(self)?;
+            law(self, true)?;
             self.step(index, Phase::Descend)?;
             if self.world.needle_force_n(robot) > CONTACT_FRACTION * sim.press_force_n {
                 touching = true;
                 break;
             }
+            let tip = chain.forward(&self.world.arm_joints(robot))?.translation.vector;
+            past_taught_m = -axis.dot(&(tip - taught));
+        }
+        if !touching && past_taught_m > search_m {
+            return Err(contact_error(
+                index,
+                scene,
+                format!(
+                    "the needle of '{}' descended {:.4} m past its taught point in force mode without touching the cup \
+                     (teaching error {} m against a rim radius of {} m?)",
+                    robot_scene.name, past_taught_m, scene.teaching_error_m, scene.cup.rim_radius_m
+                ),
+            ));
         }
         if !touching {
             return Err(contact_error(
@@ -653,9 +702,13 @@ impl Runner<'_> {
                 ),
             ));
         }
-        let settled = self.settle(index, robot, &mut law)?;
+        let landing_world_m = self.world.tip_pose(robot).translation.vector;
+        let settled = self.settle(index, robot, &mut |runner: &mut Runner| law(runner, false))?;
         self.targets[robot] = self.world.arm_joints(robot);
-        Ok(settled)
+        Ok(Settled {
+            landing_world_m: Some(landing_world_m),
+            ..settled
+        })
     }
 
     /// The seat point of `cup` in the world where the as-built stand is now, m.
@@ -774,6 +827,7 @@ impl Runner<'_> {
                         force_n: force_now,
                         tip_world_m: tip_now,
                         joints: joints_now,
+                        landing_world_m: None,
                     });
                 }
             } else {
@@ -934,6 +988,7 @@ impl Runner<'_> {
             index,
             robot,
             tip_world_m: settled.tip_world_m,
+            landing_world_m: settled.landing_world_m,
             seat_world_m: self.seat_world_m(&scene.contacts[index].reading),
             taught_world_m: taught.world_m,
             contact_force_n: settled.force_n,

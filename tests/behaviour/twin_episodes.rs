@@ -210,7 +210,8 @@ fn unreachable_plans_are_errors_naming_the_contact() {
     missed.teaching_error_m = 3.0 * missed.cup.rim_radius_m;
     let message = episode_error(&missed);
     assert!(
-        message.contains("contacts[0]") && message.contains("without touching the cup"),
+        message.contains("contacts[0]")
+            && message.contains("past its taught point in force mode without touching the cup"),
         "{message}"
     );
 }
