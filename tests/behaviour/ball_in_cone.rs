@@ -68,7 +68,9 @@ fn seating_follows_the_ball_in_cone_law() {
         .iter()
         .map(|text| Override::parse(text).unwrap())
         .collect();
-        let scene = load_scene_with(Path::new("scenes/paper-exp1.toml"), &overrides, PlanRanges::Check).unwrap();
+        let mut scene = load_scene_with(Path::new("scenes/paper-exp1.toml"), &overrides, PlanRanges::Check).unwrap();
+        // Only the first contact is looked at.
+        scene.contacts.truncate(1);
         let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
         let contact = &episode.contacts[0];
         assert_eq!(scene.robots[contact.robot].name, "arm6");

@@ -338,6 +338,13 @@ fn a_tilted_needle_seats_like_an_untilted_one() {
         }
     }
     let (a, b) = (run(&base), run(&tilted));
+    let worst =
+        |episode: &basecal::twin::Episode| episode.contacts.iter().map(|c| c.seating_error_m()).fold(0.0, f64::max);
+    eprintln!(
+        "needle tilted 15° (ur5e): largest seating error {:.2} µm, untilted {:.2} µm",
+        worst(&b) * 1e6,
+        worst(&a) * 1e6
+    );
     for (x, y) in a.contacts.iter().zip(&b.contacts) {
         assert!(
             y.seating_error_m() < 5e-6,
