@@ -36,20 +36,10 @@ impl Outputs<'_> {
         if let Some(path) = self.rrd {
             crate::record::check_available(path)?;
         }
+        // (`check_outputs` refused missing folders and outputs that are inputs.)
         for path in [self.csv, self.plot, self.rrd].into_iter().flatten() {
             if path.exists() && !self.overwrite {
                 return Err(Error::file_exists(path));
-            }
-            let folder = path
-                .parent()
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            if !folder.is_dir() {
-                return Err(Error::invalid(
-                    path,
-                    "",
-                    format!("the folder {} does not exist", folder.display()),
-                ));
             }
         }
         Ok(())
