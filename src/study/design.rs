@@ -106,11 +106,42 @@ impl ContactChecks {
 /// overlap at the approach and contact poses. `subject` starts every check's
 /// name (e.g. `contacts[2] scara rod cup`).
 pub fn check_contact(scene: &Scene, planned: &PlannedContact, subject: &str, start: &[f64]) -> Result<ContactChecks> {
-    let design = scene.design;
-    let robot = &scene.robots[planned.robot];
-    let mut checks = Vec::new();
+    let ranges = stand_ranges_check(scene, planned, subject);
+    let in_range = ranges.verdict == Verdict::Pass;
+    let mut checks = vec![ranges];
+    // Reach: the seat point and the approach point above it.
+    let chain = &scene.robots[planned.robot].nominal.chain;
+    let (seat, axis) = scene.seat_in_base(planned.robot, &planned.reading);
+    let above = seat + axis * scene.simulation.approach_height_m;
+    let needle = scene.needle_axis_base(planned.robot, planned);
+    let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &needle, start);
+    let (q_seat, q_above) = match reach(&above, start).and_then(|q_above| Ok((reach(&seat, &q_above)?, q_above))) {
+        Ok(pair) => pair,
+        Err(error) => {
+            checks.push(check(&format!("{subject}: reach"), false, format!("IK: {error}")));
+            return Ok(ContactChecks {
+                checks,
+                seat_joints: None,
+                reachable: false,
+            });
+        }
+    };
+    let reach = reach_check(scene, planned.robot, subject, &q_seat, &q_above);
+    let reachable = reach.verdict == Verdict::Pass;
+    checks.push(reach);
+    checks.push(singularity_check(scene, planned.robot, subject, &q_seat)?);
+    if in_range {
+        checks.push(collision_check(scene, planned, subject, &q_above, &q_seat)?);
+    }
+    Ok(ContactChecks {
+        checks,
+        seat_joints: Some(q_seat),
+        reachable,
+    })
+}
 
-    // Stand ranges.
+/// The contact's slide, rod angle and rod length within the stand's ranges.
+fn stand_ranges_check(scene: &Scene, planned: &PlannedContact, subject: &str) -> Check {
     let mut problems = Vec::new();
     let within = |v: f64, r: [f64; 2]| v >= r[0] && v <= r[1];
     let slide = planned.reading.slide_m();
@@ -140,7 +171,7 @@ pub fn check_contact(scene: &Scene, planned: &PlannedContact, subject: &str, sta
         }
     }
     let in_range = problems.is_empty();
-    checks.push(check(
+    check(
         &format!("{subject}: stand ranges"),
         in_range,
         if in_range {
@@ -148,34 +179,22 @@ pub fn check_contact(scene: &Scene, planned: &PlannedContact, subject: &str, sta
         } else {
             problems.join("; ")
         },
-    ));
+    )
+}
 
-    // Reach: the seat point and the approach point above it.
-    let chain = &robot.nominal.chain;
-    let (seat, axis) = scene.seat_in_base(planned.robot, &planned.reading);
-    let above = seat + axis * scene.simulation.approach_height_m;
-    let needle = scene.needle_axis_base(planned.robot, planned);
-    let reach = |target: &Vector3<f64>, start: &[f64]| needle_joints(chain, target, &needle, start);
-    let (q_seat, q_above) = match reach(&above, start).and_then(|q_above| Ok((reach(&seat, &q_above)?, q_above))) {
-        Ok(pair) => pair,
-        Err(error) => {
-            checks.push(check(&format!("{subject}: reach"), false, format!("IK: {error}")));
-            return Ok(ContactChecks {
-                checks,
-                seat_joints: None,
-                reachable: false,
-            });
-        }
-    };
-    let (joint, margin) = joint_margin(scene, planned.robot, &q_seat);
-    let (joint_above, margin_above) = joint_margin(scene, planned.robot, &q_above);
+/// The smaller joint margin of the seat and approach configurations against
+/// `design.min_joint_margin`.
+fn reach_check(scene: &Scene, robot: usize, subject: &str, q_seat: &[f64], q_above: &[f64]) -> Check {
+    let design = scene.design;
+    let (joint, margin) = joint_margin(scene, robot, q_seat);
+    let (joint_above, margin_above) = joint_margin(scene, robot, q_above);
     let (joint, margin) = if margin_above < margin {
         (joint_above, margin_above)
     } else {
         (joint, margin)
     };
     let reach_ok = margin >= design.min_joint_margin;
-    checks.push(check(
+    check(
         &format!("{subject}: reach"),
         reach_ok,
         format!(
@@ -184,15 +203,19 @@ pub fn check_contact(scene: &Scene, planned: &PlannedContact, subject: &str, sta
             if reach_ok { "≥" } else { "<" },
             design.min_joint_margin
         ),
-    ));
+    )
+}
 
-    // Distance from singularity.
-    let (_, jacobian) = chain.position_jacobian(&q_seat)?;
+/// The tip position Jacobian's smallest singular value at the seat against
+/// `design.min_singular_value_m`.
+fn singularity_check(scene: &Scene, robot: usize, subject: &str, q_seat: &[f64]) -> Result<Check> {
+    let design = scene.design;
+    let (_, jacobian) = scene.robots[robot].nominal.chain.position_jacobian(q_seat)?;
     let sigma_min = jacobian
         .try_svd(false, false, f64::EPSILON, 1000)
         .map_or(0.0, |svd| svd.singular_values.min());
     let far = sigma_min >= design.min_singular_value_m;
-    checks.push(check(
+    Ok(check(
         &format!("{subject}: singularity"),
         far,
         format!(
@@ -200,37 +223,39 @@ pub fn check_contact(scene: &Scene, planned: &PlannedContact, subject: &str, sta
             if far { "≥" } else { "<" },
             design.min_singular_value_m
         ),
-    ));
+    ))
+}
 
-    // Arm–stand collisions at the approach and contact poses.
-    if in_range {
-        let mut one = scene.clone();
-        one.contacts = vec![*planned];
-        let mut world = TwinWorld::build(&one)?;
-        let mut found = None;
-        for (pose_name, q) in [("approach", &q_above), ("contact", &q_seat)] {
-            world.teleport_arm(planned.robot, q);
-            world.step();
-            world.step();
-            if let Some((arm, link, part)) = world.arm_stand_overlap() {
-                found = Some(format!(
-                    "at the {pose_name} pose robot '{}' link '{link}' overlaps {part}",
-                    scene.robots[arm].name
-                ));
-                break;
-            }
+/// Arm–stand overlaps at the approach and contact poses (rapier's overlap
+/// test on the twin's world, posed without dynamics).
+fn collision_check(
+    scene: &Scene,
+    planned: &PlannedContact,
+    subject: &str,
+    q_above: &[f64],
+    q_seat: &[f64],
+) -> Result<Check> {
+    let mut one = scene.clone();
+    one.contacts = vec![*planned];
+    let mut world = TwinWorld::build(&one)?;
+    let mut found = None;
+    for (pose_name, q) in [("approach", q_above), ("contact", q_seat)] {
+        world.teleport_arm(planned.robot, q);
+        world.step();
+        world.step();
+        if let Some((arm, link, part)) = world.arm_stand_overlap() {
+            found = Some(format!(
+                "at the {pose_name} pose robot '{}' link '{link}' overlaps {part}",
+                scene.robots[arm].name
+            ));
+            break;
         }
-        checks.push(check(
-            &format!("{subject}: collisions"),
-            found.is_none(),
-            found.unwrap_or_else(|| "no arm link overlaps the stand at the approach and contact poses".to_string()),
-        ));
     }
-    Ok(ContactChecks {
-        checks,
-        seat_joints: Some(q_seat),
-        reachable: reach_ok,
-    })
+    Ok(check(
+        &format!("{subject}: collisions"),
+        found.is_none(),
+        found.unwrap_or_else(|| "no arm link overlaps the stand at the approach and contact poses".to_string()),
+    ))
 }
 
 /// Runs every check of a scene's design.
