@@ -587,8 +587,8 @@ impl Runner<'_> {
     /// step, from the nominal model and the joint readings:
     /// `τ = g(q) + Jᵀ·[k_lat·P⊥·(x_taught − x) − (F + d_ax·aᵀẋ)·a ; k_rot·log(R_ref·Rᵀ)]`,
     /// applied as joint torques (the servo's spring off), plus, while it
-    /// descends, `d_joint·J⁺·v_descent`: the drag of the drives' own damping
-    /// at the planned descent velocity, fed forward. Without it that drag,
+    /// descends, `d_joint·J⁺·(a·aᵀẋ)`: the drag of the drives' own damping
+    /// at the tip's axial velocity, fed forward. Without it that drag,
     /// held only by the lateral spring, put the ur5e's needle down 3.9 mm
     /// off its taught point, and the ball took 1.4 s to slide to the centre.
     /// The needle descends at `F/d_ax` until the cup pushes back, then settles.
@@ -620,9 +620,10 @@ impl Runner<'_> {
         let taught = *taught_base;
         let kept_joint_damping = robot_scene.servo.damping * FORCE_MODE_JOINT_DAMPING_FRACTION;
         // `descending`: the controller feeds forward the torque its drives'
-        // own damping takes at the planned descent velocity (as a controller
+        // own damping takes at the tip's axial velocity (as a controller
         // feeds forward its known friction), so the drag does not push the
-        // needle across the axis before it lands; off once the cup pushes back.
+        // needle across the axis before it lands; off once the cup pushes
+        // back. (Cancelling the damping of every joint velocity is unstable.)
         let law = move |runner: &mut Runner, descending: bool| -> Result<()> {
             let q = runner.world.arm_joints(robot);
             let q_dot = runner.world.arm_joint_velocities(robot);
@@ -653,8 +654,8 @@ impl Runner<'_> {
                     0.0,
                 ]);
                 if let Ok(pseudo_inverse) = jacobian.clone().pseudo_inverse(1e-9) {
-                    let planned_q_dot = pseudo_inverse * twist;
-                    for (torque, rate) in torques.iter_mut().zip(planned_q_dot.iter()) {
+                    let axial_q_dot = pseudo_inverse * twist;
+                    for (torque, rate) in torques.iter_mut().zip(axial_q_dot.iter()) {
                         *torque += kept_joint_damping * rate;
                     }
                 }
