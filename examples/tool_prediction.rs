@@ -61,10 +61,13 @@ fn main() -> Result<(), String> {
     let seeds: u64 = args
         .next()
         .map_or(Ok(5), |s| s.parse().map_err(|e| format!("{s}: {e}")))?;
+    if !(1..=1000).contains(&seeds) {
+        return Err(format!("seeds: {seeds} is outside [1, 1000]"));
+    }
     let scene = basecal::scene::load_scene(Path::new(&scene_path)).map_err(|e| e.to_string())?;
     println!("| seed | calibration | robot | base e_tran mm | tip RMS mm | tip max mm |");
     println!("|---|---|---|---|---|---|");
-    for seed in scene.seed..scene.seed + seeds {
+    for seed in scene.seed..scene.seed.saturating_add(seeds) {
         let episode = run_episode(&scene, seed, &mut NoObserver).map_err(|e| e.to_string())?;
         let readings =
             Readings::from_file(&episode.readings, &scene.path, Path::new(".")).map_err(|e| e.to_string())?;
@@ -83,7 +86,7 @@ fn main() -> Result<(), String> {
                 let Some(model) = model else { continue };
                 let dof = model.chain.dof();
                 let (estimated_pose, true_pose, base_error_mm) = if *name == readings.reference {
-                    (Pose::identity(), Pose::identity(), 0.0)
+                    (Pose::identity(), Pose::identity(), "-".to_string())
                 } else {
                     let transform = solution
                         .transforms
@@ -94,7 +97,9 @@ fn main() -> Result<(), String> {
                         .truth
                         .get(name)
                         .ok_or_else(|| format!("the readings carry no truth for {name}"))?;
-                    let error = transform.error.map_or(f64::NAN, |e| e.tran_m * 1e3);
+                    let error = transform
+                        .error
+                        .map_or("-".to_string(), |e| format!("{:.3}", e.tran_m * 1e3));
                     (transform.reference_from_robot, *truth, error)
                 };
                 let true_correction = readings
@@ -109,7 +114,7 @@ fn main() -> Result<(), String> {
                     &mut rng,
                 )?;
                 println!(
-                    "| {seed} | {} | {name} | {base_error_mm:.3} | {:.3} | {:.3} |",
+                    "| {seed} | {} | {name} | {base_error_mm} | {:.3} | {:.3} |",
                     calibration.map_or("none", |c| c.name()),
                     rms * 1e3,
                     max * 1e3

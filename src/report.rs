@@ -119,6 +119,18 @@ pub fn solution_file(solution: &Solution) -> SolutionFile {
     }
 }
 
+/// A command's report as pretty JSON with a final newline; a value that
+/// cannot be written (it cannot happen for the report types) is an error
+/// naming `command`.
+pub fn json_text(value: &impl serde::Serialize, command: &str) -> crate::error::Result<String> {
+    serde_json::to_string_pretty(value)
+        .map(|text| text + "\n")
+        .map_err(|e| crate::error::Error::NotApplicable {
+            method: command.into(),
+            message: format!("JSON: {e}"),
+        })
+}
+
 /// The solution as pretty JSON.
 pub fn to_json(solution: &Solution) -> String {
     // Serialising plain structs of numbers and strings cannot fail.

@@ -199,27 +199,16 @@ pub struct RailBow {
     pub travel_m: [f64; 2],
 }
 
-/// The table's pose on a bowed rail at one slide, relative to a straight rail.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RailGuide {
-    /// Offset along the stand's y, m.
-    pub lateral_m: f64,
-    /// Offset along the stand's z, m.
-    pub vertical_m: f64,
-    /// Turn about the stand's z (first), rad.
-    pub yaw_rad: f64,
-    /// Turn about the turned y (second), rad.
-    pub pitch_rad: f64,
-}
-
 impl RailBow {
     /// A straight rail: no deviation anywhere.
     pub fn is_straight(&self) -> bool {
         self.bow_m == [0.0; 2]
     }
 
-    /// Where the bowed rail guides the table at slide `slide_m`.
-    pub fn guide(&self, slide_m: f64) -> RailGuide {
+    /// The table's deviation from the straight rail at slide `slide_m`:
+    /// its offset `[0, lateral, vertical]` (m) and its rotation
+    /// `Rz(yaw)·Ry(pitch)` (the rail's tangent), both in the stand frame.
+    pub fn table_deviation(&self, slide_m: f64) -> (Vector3<f64>, UnitQuaternion<f64>) {
         let [start_m, end_m] = self.travel_m;
         let span_m = end_m - start_m;
         let fraction = (slide_m - start_m) / span_m;
@@ -227,24 +216,13 @@ impl RailBow {
         // d(shape)/d(slide), 1/m.
         let slope_per_m = 4.0 * (1.0 - 2.0 * fraction) / span_m;
         let [lateral_m, vertical_m] = self.bow_m;
-        RailGuide {
-            lateral_m: lateral_m * shape,
-            vertical_m: vertical_m * shape,
-            yaw_rad: (lateral_m * slope_per_m).atan(),
-            // A rail rising along +x turns the table's x towards +z: a negative turn about y.
-            pitch_rad: -(vertical_m * slope_per_m).atan(),
-        }
-    }
-
-    /// The table's deviation from the straight rail at slide `slide_m`:
-    /// its offset `[0, lateral, vertical]` (m) and its rotation
-    /// `Rz(yaw)·Ry(pitch)` (the rail's tangent), both in the stand frame.
-    pub fn table_deviation(&self, slide_m: f64) -> (Vector3<f64>, UnitQuaternion<f64>) {
-        let guide = self.guide(slide_m);
+        let yaw_rad = (lateral_m * slope_per_m).atan();
+        // A rail rising along +x turns the table's x towards +z: a negative turn about y.
+        let pitch_rad = -(vertical_m * slope_per_m).atan();
         (
-            Vector3::new(0.0, guide.lateral_m, guide.vertical_m),
-            UnitQuaternion::from_euler_angles(0.0, 0.0, guide.yaw_rad)
-                * UnitQuaternion::from_euler_angles(0.0, guide.pitch_rad, 0.0),
+            Vector3::new(0.0, lateral_m * shape, vertical_m * shape),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_rad)
+                * UnitQuaternion::from_euler_angles(0.0, pitch_rad, 0.0),
         )
     }
 

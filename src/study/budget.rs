@@ -784,12 +784,7 @@ pub fn budget_command_json(
 ) -> Result<String> {
     let budgets = budget_tables(scene_path, overrides, physics_trials, jobs, calibration)?;
     let report = serde_json::json!({ "format": BUDGET_FORMAT, "budgets": budgets });
-    serde_json::to_string_pretty(&report)
-        .map(|text| text + "\n")
-        .map_err(|e| Error::NotApplicable {
-            method: "budget".into(),
-            message: format!("JSON: {e}"),
-        })
+    crate::report::json_text(&report, "budget")
 }
 
 /// The budgets of `basecal budget` as data, one per located robot: the

@@ -456,9 +456,5 @@ pub fn design_report(scene_path: &Path, overrides: &[Override]) -> Result<(Scene
 /// [`design_command`] as `basecal/design@1` JSON: the report and the failed count.
 pub fn design_command_json(scene_path: &Path, overrides: &[Override]) -> Result<(String, usize)> {
     let (_, report) = design_report(scene_path, overrides)?;
-    let text = serde_json::to_string_pretty(&report).map_err(|e| crate::error::Error::NotApplicable {
-        method: "design".into(),
-        message: format!("JSON: {e}"),
-    })?;
-    Ok((text + "\n", report.failed))
+    Ok((crate::report::json_text(&report, "design")?, report.failed))
 }

@@ -1362,12 +1362,7 @@ impl PlanReport {
 
     /// The report as pretty JSON, with a final newline.
     pub fn to_json(&self) -> Result<String> {
-        serde_json::to_string_pretty(self)
-            .map(|text| text + "\n")
-            .map_err(|e| Error::NotApplicable {
-                method: "plan".into(),
-                message: format!("JSON: {e}"),
-            })
+        crate::report::json_text(self, "plan")
     }
 }
 

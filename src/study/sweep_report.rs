@@ -12,7 +12,7 @@ use serde::Serialize;
 use super::fast::FAST_LABEL;
 use super::plot::box_stats;
 use super::sweep::SweepTable;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::solve::Method;
 
 /// The format tag of [`SweepReport`]'s JSON.
@@ -312,11 +312,6 @@ impl SweepReport {
 
     /// The report as pretty JSON, with a final newline.
     pub fn to_json(&self) -> Result<String> {
-        serde_json::to_string_pretty(self)
-            .map(|text| text + "\n")
-            .map_err(|e| Error::NotApplicable {
-                method: self.command.into(),
-                message: format!("JSON: {e}"),
-            })
+        crate::report::json_text(self, self.command)
     }
 }

@@ -624,7 +624,8 @@ impl Runner<'_> {
         // feeds forward its known friction), so the drag does not push the
         // needle across the axis before it lands; off once the cup pushes
         // back. (Cancelling the damping of every joint velocity is unstable.)
-        let law = move |runner: &mut Runner, descending: bool| -> Result<()> {
+        // Returns the tip (nominal model) the law acted on.
+        let law = move |runner: &mut Runner, descending: bool| -> Result<Vector3<f64>> {
             let q = runner.world.arm_joints(robot);
             let q_dot = runner.world.arm_joint_velocities(robot);
             let (pose, jacobian) = chain.forward_with_jacobian(&q)?;
@@ -662,7 +663,7 @@ impl Runner<'_> {
             }
             runner.world.set_arm_targets(robot, &q);
             runner.world.set_arm_joint_torques(robot, Some(&torques));
-            Ok(())
+            Ok(tip)
         };
         // Descend until the cup pushes back, at most a cup's depth past the
         // taught point (the controller's search distance).
@@ -670,16 +671,18 @@ impl Runner<'_> {
         let search_m = scene.cup.rim_radius_m / scene.cup_half_angle_rad.tan();
         let mut touching = false;
         let mut past_taught_m = 0.0;
-        while self.world.time_s < deadline_s && past_taught_m <= search_m {
+        while self.world.time_s < deadline_s {
             self.plan_step(Phase::Descend);
-            law(self, true)?;
+            let tip = law(self, true)?;
+            past_taught_m = -axis.dot(&(tip - taught));
+            if past_taught_m > search_m {
+                break;
+            }
             self.step(index, Phase::Descend)?;
             if self.world.needle_force_n(robot) > CONTACT_FRACTION * sim.press_force_n {
                 touching = true;
                 break;
             }
-            let tip = chain.forward(&self.world.arm_joints(robot))?.translation.vector;
-            past_taught_m = -axis.dot(&(tip - taught));
         }
         if !touching && past_taught_m > search_m {
             return Err(contact_error(
@@ -704,7 +707,7 @@ impl Runner<'_> {
             ));
         }
         let landing_world_m = self.world.tip_pose(robot).translation.vector;
-        let settled = self.settle(index, robot, &mut |runner: &mut Runner| law(runner, false))?;
+        let settled = self.settle(index, robot, &mut |runner: &mut Runner| law(runner, false).map(|_| ()))?;
         self.targets[robot] = self.world.arm_joints(robot);
         Ok(Settled {
             landing_world_m: Some(landing_world_m),

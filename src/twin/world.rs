@@ -215,10 +215,10 @@ fn rail_guide_frames(bow: &RailBow, slide_m: f64) -> (Pose, Pose) {
     if bow.is_straight() {
         return (Pose::IDENTITY, Pose::IDENTITY);
     }
-    let guide = bow.guide(slide_m);
+    let (offset, turn) = bow.table_deviation(slide_m);
     (
-        Pose::from_translation(Vector::new(0.0, guide.lateral_m, guide.vertical_m)),
-        Pose::from_rotation(Rotation::from_rotation_z(guide.yaw_rad) * Rotation::from_rotation_y(guide.pitch_rad)),
+        to_pose(&NaPose::from_parts(offset.into(), na::UnitQuaternion::identity())),
+        to_pose(&NaPose::from_parts(na::Translation3::identity(), turn)),
     )
 }
 
