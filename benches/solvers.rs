@@ -4,6 +4,8 @@
 //! including forward kinematics and Jacobians of the six contacts.
 
 #![allow(clippy::expect_used)]
+// `criterion_group!` defines a public function that cannot carry a doc comment.
+#![allow(missing_docs)]
 
 use std::hint::black_box;
 use std::path::Path;
