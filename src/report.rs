@@ -16,7 +16,7 @@ use crate::readings::Readings;
 use crate::robot::KinematicCorrection;
 use crate::robot::{Chain, JointKind};
 use crate::solve::kinematics::{KinematicCalibration, KinematicError, ParameterEstimate};
-use crate::solve::{PoseStd, Solution, SuspectContact};
+use crate::solve::{ModelFramesError, PoseStd, Solution, SuspectContact};
 
 /// The `format` value of a solution file.
 pub const SOLUTION_FORMAT: &str = "basecal/solution@1";
@@ -81,6 +81,10 @@ pub struct TransformRecord {
     /// Errors against the truth.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<PoseError>,
+    /// Errors against the truth between the robots' model bases (the
+    /// as-built errors that are base moves folded in), with what was folded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_model_frames: Option<ModelFramesError>,
 }
 
 /// The solution file of a solution.
@@ -98,6 +102,7 @@ pub fn solution_file(solution: &Solution) -> SolutionFile {
                 pose: PoseOutput::from_pose(&t.reference_from_robot),
                 std: t.std,
                 error: t.error,
+                error_model_frames: t.error_model_frames.clone(),
             })
             .collect(),
         residual_rms_m: solution.residual_rms_m,
@@ -170,6 +175,17 @@ pub fn to_text(solution: &Solution) -> String {
                 e.tran_m * 1e3,
                 e.rot_rad,
                 e.rot_geodesic_rad
+            );
+        }
+        if let Some(m) = &t.error_model_frames {
+            let _ = writeln!(
+                out,
+                "  error vs truth between the model bases: e_tran {:.4} mm, e_rot {:.3e} rad, geodesic {:.3e} rad\n    \
+                 (as-built errors no contact tells from a base move, folded in: {})",
+                m.error.tran_m * 1e3,
+                m.error.rot_rad,
+                m.error.rot_geodesic_rad,
+                text_escape(&m.folded.join(", "))
             );
         }
     }

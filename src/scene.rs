@@ -152,6 +152,8 @@ pub struct PressFile {
     pub lateral_damping_n_s_per_m: f64,
     /// Force mode: stiffness holding the needle's orientation, N·m/rad (default 20 000).
     pub rotational_stiffness_nm_per_rad: f64,
+    /// Force mode: damping of the needle's angular velocity, N·m·s/rad (default 0).
+    pub rotational_damping_nm_s_per_rad: f64,
     /// Force mode: damping along the cup axis, N·s/m (default
     /// `press_force_n / descent_speed_m_per_s`: the free descent runs at
     /// `descent_speed_m_per_s`).
@@ -165,6 +167,7 @@ impl Default for PressFile {
             lateral_stiffness_n_per_m: 2000.0,
             lateral_damping_n_s_per_m: 100.0,
             rotational_stiffness_nm_per_rad: 20000.0,
+            rotational_damping_nm_s_per_rad: 0.0,
             axial_damping_n_s_per_m: None,
         }
     }
@@ -1068,6 +1071,13 @@ fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> R
         1e5,
         " N·m/rad",
     )?;
+    at.within(
+        &key("press.rotational_damping_nm_s_per_rad"),
+        press.rotational_damping_nm_s_per_rad,
+        0.0,
+        1e4,
+        " N·m·s/rad",
+    )?;
     if let Some(damping) = press.axial_damping_n_s_per_m {
         at.positive_up_to(&key("press.axial_damping_n_s_per_m"), damping, 1e6, " N·s/m")?;
     }
@@ -1355,6 +1365,16 @@ fn validate_contact(
             MAX_NEEDLE_TILT_DEG,
             "°",
         )?;
+    }
+    let axes = robots[robot].nominal.chain.dof();
+    if contact.needle_tilt_deg != [0.0, 0.0] && axes < 6 {
+        return Err(at.err(
+            key("needle_tilt_deg"),
+            format!(
+                "robot '{}' has {axes} axes and holds its needle vertical: a needle tilt needs 6 or more",
+                crate::names::text_escape(name)
+            ),
+        ));
     }
     Ok(PlannedContact {
         robot,

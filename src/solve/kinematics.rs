@@ -107,7 +107,8 @@ impl Parameter {
         }
     }
 
-    fn add_to(&self, correction: &mut KinematicCorrection, delta: f64) {
+    /// Adds `delta` to the parameter in `correction`.
+    pub fn add_to(&self, correction: &mut KinematicCorrection, delta: f64) {
         match self.kind {
             ParameterKind::Zero => correction.zero[self.joint] += delta,
             ParameterKind::Origin(axis) => correction.origin_m[self.joint][axis] += delta,
@@ -115,7 +116,7 @@ impl Parameter {
     }
 
     /// `∂tip/∂parameter` (base frame) from the chain's derivatives.
-    fn tip_derivative(&self, derivatives: &crate::robot::TipParameterJacobian) -> Vector3<f64> {
+    pub fn tip_derivative(&self, derivatives: &crate::robot::TipParameterJacobian) -> Vector3<f64> {
         match self.kind {
             ParameterKind::Zero => derivatives.joints.column(self.joint).into_owned(),
             ParameterKind::Origin(axis) => derivatives.base_from_parent[self.joint].column(axis).into_owned(),

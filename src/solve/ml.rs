@@ -275,6 +275,7 @@ pub fn solve_with(readings: &Readings, options: &SolveOptions, calibration: Opti
             reference_from_robot: reference_fit.robot_from_stand * fit.robot_from_stand.inverse(),
             std: Some(composed_std(reference_fit, fit)),
             error: None,
+            error_model_frames: None,
         })
         .collect();
 

@@ -7,11 +7,14 @@
 //! and compose `reference_from_robot = reference_from_stand ·
 //! inverse(robot_from_stand)`; `paper` runs the seed's projection method.
 
+pub mod gauge;
 pub mod kinematics;
 pub mod ml;
 pub mod paper;
 pub mod rigid;
 pub mod stats;
+
+use std::collections::BTreeMap;
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
@@ -163,6 +166,21 @@ pub struct TransformEstimate {
     pub std: Option<PoseStd>,
     /// Errors against the truth, when the readings carry it.
     pub error: Option<PoseError>,
+    /// Errors against the truth between the bases the robots' models imply,
+    /// when the readings carry as-built errors that are base moves
+    /// (`truth.kinematics`; [`gauge`]).
+    pub error_model_frames: Option<ModelFramesError>,
+}
+
+/// Errors against the truth with the as-built errors that no contact can tell
+/// from a base move folded into it ([`gauge::model_frames_truth`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelFramesError {
+    /// The errors.
+    #[serde(flatten)]
+    pub error: PoseError,
+    /// The folded as-built errors, `<robot>.<parameter>`.
+    pub folded: Vec<String>,
 }
 
 /// The contact that fits worst, reported when χ² is implausible.
@@ -237,11 +255,32 @@ pub fn solve_calibrated(
             });
         }
     }
+    let base_moves: BTreeMap<&str, gauge::BaseMove> = readings
+        .kinematics_truth
+        .iter()
+        .filter_map(|(robot, as_built)| {
+            let model = readings.robots.get(robot)?.as_ref()?;
+            Some((robot.as_str(), gauge::base_move(&model.chain, as_built)?))
+        })
+        .collect();
     for estimate in &mut solution.transforms {
-        estimate.error = readings
-            .truth
-            .get(&estimate.robot)
-            .map(|truth| PoseError::between(&estimate.reference_from_robot, truth));
+        let Some(truth) = readings.truth.get(&estimate.robot) else {
+            continue;
+        };
+        estimate.error = Some(PoseError::between(&estimate.reference_from_robot, truth));
+        let moves = [estimate.reference.as_str(), estimate.robot.as_str()].map(|r| base_moves.get(r).map(|m| (r, m)));
+        if moves.iter().any(Option::is_some) {
+            let [reference, robot] = moves.map(|m| m.map(|(_, m)| m));
+            let model_truth = gauge::model_frames_truth(truth, reference, robot);
+            estimate.error_model_frames = Some(ModelFramesError {
+                error: PoseError::between(&estimate.reference_from_robot, &model_truth),
+                folded: moves
+                    .iter()
+                    .flatten()
+                    .flat_map(|(r, m)| m.parameters.iter().map(move |p| format!("{r}.{p}")))
+                    .collect(),
+            });
+        }
     }
     Ok(solution)
 }

@@ -267,6 +267,7 @@ pub fn solve(readings: &Readings) -> Result<Solution> {
             reference_from_robot: parameters.pose(),
             std: None,
             error: None,
+            error_model_frames: None,
         });
     }
     let mut checks = Vec::new();

@@ -17,12 +17,24 @@ const MAX_SVD_ITERATIONS: usize = 1000;
 
 /// Least-squares `robot_from_stand` in 6 DOF: minimises `Σ|R·q + t − p|²`.
 pub fn fit_full(observations: &[Observation]) -> Option<Pose> {
-    let n = observations.len() as f64;
-    let q_mean = observations.iter().map(|o| o.seat_point_stand_m).sum::<Vector3<f64>>() / n;
-    let p_mean = observations.iter().map(|o| o.tip_base_m).sum::<Vector3<f64>>() / n;
-    let cross: Matrix3<f64> = observations
+    let from: Vec<Vector3<f64>> = observations.iter().map(|o| o.seat_point_stand_m).collect();
+    let to: Vec<Vector3<f64>> = observations.iter().map(|o| o.tip_base_m).collect();
+    fit_points(&from, &to)
+}
+
+/// The rigid transform `T` minimising `Σ|T·from_i − to_i|²` (Horn/Umeyama,
+/// closed form); `None` for no points, unequal counts or a failed SVD.
+pub fn fit_points(from: &[Vector3<f64>], to: &[Vector3<f64>]) -> Option<Pose> {
+    if from.is_empty() || from.len() != to.len() {
+        return None;
+    }
+    let n = from.len() as f64;
+    let from_mean = from.iter().sum::<Vector3<f64>>() / n;
+    let to_mean = to.iter().sum::<Vector3<f64>>() / n;
+    let cross: Matrix3<f64> = from
         .iter()
-        .map(|o| (o.seat_point_stand_m - q_mean) * (o.tip_base_m - p_mean).transpose())
+        .zip(to)
+        .map(|(f, t)| (f - from_mean) * (t - to_mean).transpose())
         .sum();
     let svd = cross.try_svd(true, true, f64::EPSILON, MAX_SVD_ITERATIONS)?;
     let u = svd.u?;
@@ -37,7 +49,7 @@ pub fn fit_full(observations: &[Observation]) -> Option<Pose> {
     if !rotation.coords.iter().all(|c| c.is_finite()) {
         return None;
     }
-    let translation = p_mean - rotation * q_mean;
+    let translation = to_mean - rotation * from_mean;
     Some(Pose::from_parts(translation.into(), rotation))
 }
 
@@ -104,6 +116,7 @@ pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
             reference_from_robot: reference_from_stand * robot_from_stand.inverse(),
             std: None,
             error: None,
+            error_model_frames: None,
         })
         .collect();
     let residuals: Vec<(&Pose, &[Observation])> =

@@ -210,16 +210,41 @@ fn reach_check(scene: &Scene, robot: usize, subject: &str, q_seat: &[f64], q_abo
 /// `design.min_singular_value_m`.
 fn singularity_check(scene: &Scene, robot: usize, subject: &str, q_seat: &[f64]) -> Result<Check> {
     let design = scene.design;
-    let (_, jacobian) = scene.robots[robot].nominal.chain.position_jacobian(q_seat)?;
-    let sigma_min = jacobian
-        .try_svd(false, false, f64::EPSILON, 1000)
-        .map_or(0.0, |svd| svd.singular_values.min());
+    let chain = &scene.robots[robot].nominal.chain;
+    let smallest = |jacobian: nalgebra::DMatrix<f64>| {
+        jacobian
+            .try_svd(false, false, f64::EPSILON, 1000)
+            .map_or(0.0, |svd| svd.singular_values.min())
+    };
+    let (_, position) = chain.position_jacobian(q_seat)?;
+    let sigma_position = smallest(nalgebra::DMatrix::from_iterator(
+        3,
+        position.ncols(),
+        position.iter().copied(),
+    ));
+    // An arm of 6 or more axes also holds the needle's orientation (the
+    // press law is a 6-D impedance): near a wrist or elbow singularity of the
+    // full Jacobian it drifts in the nearly free direction and never settles.
+    let sigma_full = if chain.dof() >= 6 {
+        let (_, full) = chain.forward_with_jacobian(q_seat)?;
+        Some(smallest(nalgebra::DMatrix::from_iterator(
+            6,
+            full.ncols(),
+            full.iter().copied(),
+        )))
+    } else {
+        None
+    };
+    let sigma_min = sigma_full.map_or(sigma_position, |f| f.min(sigma_position));
     let far = sigma_min >= design.min_singular_value_m;
+    let full_text = sigma_full.map_or(String::new(), |f| {
+        format!(" and of the full Jacobian (orientation rows in rad/rad, a 1 m lever) {f:.4}")
+    });
     Ok(check(
         &format!("{subject}: singularity"),
         far,
         format!(
-            "smallest singular value of the tip position Jacobian {sigma_min:.4} m/rad {} design.min_singular_value_m {}",
+            "smallest singular value of the tip position Jacobian {sigma_position:.4} m/rad{full_text} {} design.min_singular_value_m {}",
             if far { "≥" } else { "<" },
             design.min_singular_value_m
         ),
@@ -258,6 +283,29 @@ fn collision_check(
     ))
 }
 
+/// The stand moves between the contacts, rehearsed in physics with the arms
+/// at home as the twin makes them: one failed check per move that makes an
+/// arm link overlap the stand, or one passed check.
+fn stand_move_checks(scene: &Scene) -> Vec<Check> {
+    match crate::twin::rehearse_stand_moves(scene) {
+        Ok(overlaps) if overlaps.is_empty() => vec![check(
+            "stand moves",
+            true,
+            "no arm link overlaps the stand while it moves between the contacts (arms at home, rehearsed in physics)"
+                .to_string(),
+        )],
+        Ok(overlaps) => overlaps
+            .into_iter()
+            .map(|o| check(&format!("contacts[{}] stand move", o.contact), false, o.message))
+            .collect(),
+        Err(error) => vec![Check {
+            subject: "stand moves".to_string(),
+            verdict: Verdict::Skip,
+            detail: format!("not rehearsed: {error}"),
+        }],
+    }
+}
+
 /// Runs every check of a scene's design.
 pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
     let design = scene.design;
@@ -279,6 +327,7 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
         }
         checks.extend(found.checks);
     }
+    checks.extend(stand_move_checks(scene));
 
     // Predicted accuracy.
     let targets = [

@@ -141,7 +141,11 @@ impl FastModel {
                 }
             })
             .collect();
-        let template = scene_readings(scene, fast_sigma(scene));
+        let mut template = scene_readings(scene, fast_sigma(scene));
+        if matches!(robots, Robots::Nominal) {
+            // The nominal robots touch: their readings carry no as-built error.
+            template.kinematics_truth.clear();
+        }
         Ok(FastModel {
             contacts,
             template,

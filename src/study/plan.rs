@@ -1,9 +1,9 @@
 //! `basecal plan`: chooses the contacts of a calibration episode.
 //!
 //! Candidate pool, per robot: stand poses on a grid within the scene's
-//! travel (rail slide every [`SLIDE_STEP_M`], rod angle every
-//! [`ROD_ANGLE_STEP_DEG`], [`ROD_LENGTHS`] rod lengths; the slide cup at
-//! every slide), each posed with the nominal model's IK from the robot's
+//! travel (rail slide every [`SLIDE_STEP_M`] at least [`SLIDE_INSET_M`]
+//! from the end stops, rod angle every [`ROD_ANGLE_STEP_DEG`],
+//! [`ROD_LENGTHS`] rod lengths; the slide cup at every slide), each posed with the nominal model's IK from the robot's
 //! home joints and kept only if it passes every `basecal design` check of a
 //! contact ([`super::design::check_contact`]: reach with joint margins,
 //! distance from singularity, arm–stand clearance). Seat points beyond the
@@ -20,7 +20,13 @@
 //! invertible before the plan has full rank), then Fedorov exchange: each
 //! chosen contact is swapped for the pool candidate that raises `log det`
 //! most, while any swap does, for at most [`MAX_EXCHANGE_PASSES`] passes.
-//! Deterministic; the seed drives only the random comparison plans.
+//! Deterministic; the seed drives only the random comparison plans. The
+//! plan in file order is then checked as `basecal design` checks a scene
+//! (each robot's IK from its previous contact, and the stand moves between
+//! the contacts rehearsed in physics with the arms at home,
+//! [`crate::twin::rehearse_stand_moves`]); the contacts that fail are
+//! dropped from the pool and the selection redone, at most [`MAX_REPAIRS`]
+//! times.
 //!
 //! Prediction: `ml`'s own covariance at the plan's exact fast readings
 //! (the nominal robots, [`super::fast::FastModel`]) → RMS `e_tran` and
@@ -63,13 +69,20 @@ pub const ROD_ANGLE_STEP_DEG: f64 = 20.0;
 pub const ROD_LENGTHS: usize = 5;
 /// The grid's rod lengths stay this far inside the rod's range, m.
 pub const ROD_LENGTH_INSET_M: f64 = 0.01;
+/// The grid's slides stay this far inside the rail travel, m: the stand
+/// drives its physical slide to where the laser reads the planned one, which
+/// a laser off the rail's line puts a few µm further out (`basecal run`
+/// refuses a slide past the end stop).
+pub const SLIDE_INSET_M: f64 = 0.01;
 /// Ridge added to the (unit-scaled) information matrix: `log det` stays
 /// finite before a plan has full rank, so the greedy start first adds rank.
 pub const RIDGE: f64 = 1e-8;
 /// Times the slide step may double to bound the pool.
 const MAX_THINNING: usize = 12;
 /// Rounds of dropping candidates that fail `design` in the plan's order.
-const MAX_REPAIRS: usize = 10;
+pub const MAX_REPAIRS: usize = 10;
+/// Most stand-move rehearsals one reordering of the plan may take.
+pub const MAX_ORDER_REHEARSALS: usize = 60;
 /// A `log det` gain below this does not count as an improvement.
 const MIN_GAIN: f64 = 1e-9;
 
@@ -278,7 +291,11 @@ fn grid_in_reach(scene: &Scene, robot: usize, slide_step_m: f64) -> Vec<PlannedC
     );
     let lengths = rod_lengths(scene.rod_length_range_m);
     let mut poses = Vec::new();
-    for slide_m in grid(scene.rail_travel_m, slide_step_m) {
+    let travel = [
+        scene.rail_travel_m[0] + SLIDE_INSET_M,
+        scene.rail_travel_m[1] - SLIDE_INSET_M,
+    ];
+    for slide_m in grid(travel, slide_step_m) {
         poses.push(CupReading::Slide { slide_m });
         for &angle_deg in &angles_deg {
             for &rod_length_m in &lengths {
@@ -292,7 +309,8 @@ fn grid_in_reach(scene: &Scene, robot: usize, slide_step_m: f64) -> Vec<PlannedC
     }
     // The untilted needle, and ± design.plan_needle_tilt_deg about x and y.
     let t = scene.design.plan_needle_tilt_deg.to_radians();
-    let tilts: Vec<[f64; 2]> = if t > 0.0 {
+    // Only an arm of 6 or more axes can hold a tilted needle (`needle_joints`).
+    let tilts: Vec<[f64; 2]> = if t > 0.0 && scene.robots[robot].nominal.chain.dof() >= 6 {
         vec![[0.0, 0.0], [t, 0.0], [-t, 0.0], [0.0, t], [0.0, -t]]
     } else {
         vec![[0.0, 0.0]]
@@ -524,10 +542,50 @@ pub fn predict(readings: &Readings, calibration: Option<Calibration>) -> Result<
     })
 }
 
+/// Reorders `contacts` (each with its pool joints) so that no stand move
+/// between them makes an arm overlap the stand: the first contact whose move
+/// does is swapped with a later contact of the same robot, the first swap
+/// that moves the first overlap later is kept, and so on, within
+/// [`MAX_ORDER_REHEARSALS`] rehearsals. Where no swap helps the order stays,
+/// and the repair rounds replace the contact.
+fn order_for_stand_moves(scene: &Scene, contacts: &mut [(PlannedContact, &[f64])]) -> Result<()> {
+    let mut trial = scene.clone();
+    let mut first_overlap = |contacts: &[(PlannedContact, &[f64])]| -> Result<Option<usize>> {
+        trial.contacts = contacts.iter().map(|(c, _)| *c).collect();
+        Ok(crate::twin::rehearse_stand_moves(&trial)?.first().map(|o| o.contact))
+    };
+    let mut rehearsals = 1;
+    let Some(mut first) = first_overlap(contacts)? else {
+        return Ok(());
+    };
+    'search: loop {
+        for later in first + 1..contacts.len() {
+            if contacts[later].0.robot != contacts[first].0.robot {
+                continue;
+            }
+            if rehearsals >= MAX_ORDER_REHEARSALS {
+                return Ok(());
+            }
+            contacts.swap(first, later);
+            rehearsals += 1;
+            match first_overlap(contacts)? {
+                None => return Ok(()),
+                Some(next) if next > first => {
+                    first = next;
+                    continue 'search;
+                }
+                Some(_) => contacts.swap(first, later),
+            }
+        }
+        return Ok(());
+    }
+}
+
 /// Indices of the contacts that fail a design check when posed in plan
-/// order (each robot's IK from its previous contact, as `design` does), and
+/// order (each robot's IK from its previous contact, as `design` does) or
+/// whose stand move makes an arm overlap the stand (rehearsed), and
 /// how many land on other joints than `expected` (the pool's IK from home).
-fn failures_in_order(scene: &Scene, expected: &[&[f64]]) -> Result<(Vec<usize>, usize)> {
+fn failures_in_order(scene: &Scene, expected: &[&[f64]]) -> Result<(Vec<(usize, String)>, usize)> {
     let mut last: Vec<Vec<f64>> = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
     let mut failed = Vec::new();
     let mut other_branch = 0;
@@ -537,7 +595,12 @@ fn failures_in_order(scene: &Scene, expected: &[&[f64]]) -> Result<(Vec<usize>, 
             found = check_contact(scene, planned, "plan", &scene.robots[planned.robot].home_joints)?;
         }
         if !found.passed() || !found.reachable {
-            failed.push(index);
+            let reason = found
+                .checks
+                .iter()
+                .find(|c| c.verdict == super::design::Verdict::Fail)
+                .map_or_else(|| "not reachable".to_string(), |c| c.detail.clone());
+            failed.push((index, reason));
         }
         if let Some(q) = found.seat_joints {
             let apart = q
@@ -551,6 +614,13 @@ fn failures_in_order(scene: &Scene, expected: &[&[f64]]) -> Result<(Vec<usize>, 
             last[planned.robot] = q;
         }
     }
+    // The stand moves between the contacts, as the twin makes them.
+    for overlap in crate::twin::rehearse_stand_moves(scene)? {
+        if !failed.iter().any(|(index, _)| *index == overlap.contact) {
+            failed.push((overlap.contact, format!("its stand move: {}", overlap.message)));
+        }
+    }
+    failed.sort_by_key(|(index, _)| *index);
     Ok((failed, other_branch))
 }
 
@@ -641,6 +711,7 @@ pub fn plan(scene: &Scene, counts: &[usize], calibration: Option<Calibration>, s
             })
             .collect();
         contacts.sort_by(|a, b| file_order(&a.0, &b.0));
+        order_for_stand_moves(scene, &mut contacts)?;
         planned_scene.contacts = contacts.iter().map(|(c, _)| *c).collect();
         let expected: Vec<&[f64]> = contacts.iter().map(|(_, q)| *q).collect();
         let (failed, branch) = failures_in_order(&planned_scene, &expected)?;
@@ -654,12 +725,15 @@ pub fn plan(scene: &Scene, counts: &[usize], calibration: Option<Calibration>, s
                 "contacts",
                 format!(
                     "{} planned contacts still fail a design check when posed one after another \
-                     (after {MAX_REPAIRS} rounds of replacing them)",
-                    failed.len()
+                     (after {MAX_REPAIRS} rounds of replacing them); the first: contact {} ({}), {}",
+                    failed.len(),
+                    failed[0].0,
+                    scene.robots[planned_scene.contacts[failed[0].0].robot].name,
+                    failed[0].1
                 ),
             ));
         }
-        for index in failed {
+        for (index, _) in failed {
             let contact = planned_scene.contacts[index];
             let selection = &mut selections[contact.robot];
             if let Some(i) = selection.candidates.iter().position(|c| c.planned == contact) {

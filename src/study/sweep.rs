@@ -263,6 +263,9 @@ pub struct TrialRow {
     pub values: Vec<String>,
     /// Per method of the table (None: the method failed; see `status`).
     pub methods: Vec<Option<MethodErrors>>,
+    /// Per method, the errors against the truth between the robots' model
+    /// bases (None where the readings carry no as-built base move).
+    pub model_frames: Vec<Option<MethodErrors>>,
     /// `ml`'s predicted RMS `e_tran` `sqrt(σx² + σy² + σz²)`, mm.
     pub ml_pred_tran_mm: Option<f64>,
     /// `ml`'s predicted RMS `e_rot` `sqrt(σroll² + σpitch² + σyaw²)`, mrad.
@@ -327,6 +330,7 @@ fn row_of(
         seed,
         values: case.values.clone(),
         methods: vec![None; spec.methods.len()],
+        model_frames: vec![None; spec.methods.len()],
         ml_pred_tran_mm: None,
         ml_pred_rot_mrad: None,
         ml_chi2_per_dof: None,
@@ -356,6 +360,15 @@ fn row_of(
                 let rot = largest(solution, |t| t.error.map(|e| e.rot_rad * 1e3));
                 if let (Some(e_tran_mm), Some(e_rot_mrad)) = (tran, rot) {
                     row.methods[slot] = Some(MethodErrors { e_tran_mm, e_rot_mrad });
+                }
+                let model_tran = largest(solution, |t| {
+                    t.error_model_frames.as_ref().map(|e| e.error.tran_m * 1e3)
+                });
+                let model_rot = largest(solution, |t| {
+                    t.error_model_frames.as_ref().map(|e| e.error.rot_rad * 1e3)
+                });
+                if let (Some(e_tran_mm), Some(e_rot_mrad)) = (model_tran, model_rot) {
+                    row.model_frames[slot] = Some(MethodErrors { e_tran_mm, e_rot_mrad });
                 }
                 if *method == Method::Ml {
                     let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -550,6 +563,11 @@ const KINEMATIC: [&str; 5] = [
     "ml_params_identified",
 ];
 
+/// Suffixes of the per-method columns of the errors between the robots' model
+/// bases (`ml_e_tran_model_mm`), written when some row has them.
+const MODEL_TRAN_SUFFIX: &str = "_e_tran_model_mm";
+const MODEL_ROT_SUFFIX: &str = "_e_rot_model_mrad";
+
 fn number(value: Option<f64>) -> String {
     value.map(|v| v.to_string()).unwrap_or_default()
 }
@@ -563,6 +581,12 @@ impl SweepTable {
         for method in &self.methods {
             columns.push(format!("{}_e_tran_mm", method.name()));
             columns.push(format!("{}_e_rot_mrad", method.name()));
+        }
+        if self.has_model_frames() {
+            for method in &self.methods {
+                columns.push(format!("{}{MODEL_TRAN_SUFFIX}", method.name()));
+                columns.push(format!("{}{MODEL_ROT_SUFFIX}", method.name()));
+            }
         }
         if self.calibration.is_some() {
             columns.extend(KINEMATIC.iter().map(|s| s.to_string()));
@@ -589,7 +613,12 @@ impl SweepTable {
                 row.seed.to_string(),
             ];
             fields.extend(row.values.iter().cloned());
-            for errors in &row.methods {
+            let model_frames = if self.has_model_frames() {
+                row.model_frames.as_slice()
+            } else {
+                &[]
+            };
+            for errors in row.methods.iter().chain(model_frames) {
                 fields.push(number(errors.map(|e| e.e_tran_mm)));
                 fields.push(number(errors.map(|e| e.e_rot_mrad)));
             }
@@ -662,7 +691,11 @@ impl SweepTable {
         let vary_keys = columns[LEADING.len() + 1..first_method].to_vec();
         let t = columns.len() - TRAILING.len();
         let calibrated = t >= first_method + KINEMATIC.len() && columns[t - KINEMATIC.len()..t] == KINEMATIC;
-        let methods_end = if calibrated { t - KINEMATIC.len() } else { t };
+        let errors_end = if calibrated { t - KINEMATIC.len() } else { t };
+        let methods_end = columns[first_method..errors_end]
+            .iter()
+            .position(|c| c.ends_with(MODEL_TRAN_SUFFIX))
+            .map_or(errors_end, |p| first_method + p);
         let mut methods = Vec::new();
         let mut calibration = None;
         for pair in columns[first_method..methods_end].chunks(2) {
@@ -673,6 +706,27 @@ impl SweepTable {
                 .filter(|m| pair.get(1).is_some_and(|c| *c == format!("{}_e_rot_mrad", m.name())))
                 .ok_or_else(|| at(1, format!("unexpected columns {pair:?}")))?;
             methods.push(method);
+        }
+        let with_model_frames = methods_end < errors_end;
+        if with_model_frames {
+            let expected: Vec<String> = methods
+                .iter()
+                .flat_map(|m| {
+                    [
+                        format!("{}{MODEL_TRAN_SUFFIX}", m.name()),
+                        format!("{}{MODEL_ROT_SUFFIX}", m.name()),
+                    ]
+                })
+                .collect();
+            if columns[methods_end..errors_end] != expected[..] {
+                return Err(at(
+                    1,
+                    format!(
+                        "model-frame columns {:?}: expected {expected:?}, one pair per method",
+                        &columns[methods_end..errors_end]
+                    ),
+                ));
+            }
         }
         let mut rows = Vec::new();
         for record in records {
@@ -706,16 +760,24 @@ impl SweepTable {
                     format!("mode: '{}' is not physics or {FAST_LABEL}", field(0)),
                 ));
             }
-            let mut row_methods = Vec::with_capacity(methods.len());
-            for m in 0..methods.len() {
-                let i = first_method + 2 * m;
-                row_methods.push(match (optional(i)?, optional(i + 1)?) {
+            let pair_at = |i: usize| -> Result<Option<MethodErrors>> {
+                Ok(match (optional(i)?, optional(i + 1)?) {
                     (Some(e_tran_mm), Some(e_rot_mrad)) => Some(MethodErrors { e_tran_mm, e_rot_mrad }),
                     _ => None,
+                })
+            };
+            let mut row_methods = Vec::with_capacity(methods.len());
+            let mut row_model_frames = Vec::with_capacity(methods.len());
+            for m in 0..methods.len() {
+                row_methods.push(pair_at(first_method + 2 * m)?);
+                row_model_frames.push(if with_model_frames {
+                    pair_at(methods_end + 2 * m)?
+                } else {
+                    None
                 });
             }
             let kinematics = if calibrated {
-                let k = methods_end;
+                let k = errors_end;
                 let mode = Calibration::parse(field(k)).map_err(|e| at(line_number, format!("calibrate: {e}")))?;
                 if calibration.is_some_and(|c| c != mode) {
                     return Err(at(
@@ -767,6 +829,7 @@ impl SweepTable {
                 seed: field(5).parse::<u64>().map_err(|_| parse_err(5))?,
                 values: fields[LEADING.len() + 1..first_method].to_vec(),
                 methods: row_methods,
+                model_frames: row_model_frames,
                 ml_pred_tran_mm: optional(t)?,
                 ml_pred_rot_mrad: optional(t + 1)?,
                 ml_chi2_per_dof: optional(t + 2)?,
@@ -786,6 +849,12 @@ impl SweepTable {
             calibration,
             rows,
         })
+    }
+
+    /// Whether some row has errors between the robots' model bases (then the
+    /// results file has their columns).
+    pub fn has_model_frames(&self) -> bool {
+        self.rows.iter().any(|r| r.model_frames.iter().any(Option::is_some))
     }
 
     /// The rows of one case.
@@ -850,17 +919,16 @@ impl SweepTable {
                 "  {:<7} {:>5}  {:>9} {:>9} {:>9} {:>9}   {:>9} {:>9} {:>9} {:>9}",
                 "method", "n", "e_tran mm", "median", "p95", "max", "e_rot mrad", "median", "p95", "max"
             );
-            for (m, method) in self.methods.iter().enumerate() {
-                let tran: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_tran_mm)).collect();
-                let rot: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_rot_mrad)).collect();
+            let method_row = |out: &mut String, name: &str, errors: &dyn Fn(&TrialRow) -> Option<MethodErrors>| {
+                let tran: Vec<f64> = rows.iter().filter_map(|r| errors(r).map(|e| e.e_tran_mm)).collect();
+                let rot: Vec<f64> = rows.iter().filter_map(|r| errors(r).map(|e| e.e_rot_mrad)).collect();
                 let (Some(t), Some(r)) = (box_stats(&tran), box_stats(&rot)) else {
-                    let _ = writeln!(out, "  {:<7} {:>5}  (no solution)", method.name(), 0);
-                    continue;
+                    let _ = writeln!(out, "  {name:<7} {:>5}  (no solution)", 0);
+                    return;
                 };
                 let _ = writeln!(
                     out,
-                    "  {:<7} {:>5}  {:>9.4} {:>9.4} {:>9.4} {:>9.4}   {:>9.5} {:>9.5} {:>9.5} {:>9.5}",
-                    method.name(),
+                    "  {name:<7} {:>5}  {:>9.4} {:>9.4} {:>9.4} {:>9.4}   {:>9.5} {:>9.5} {:>9.5} {:>9.5}",
                     tran.len(),
                     t.mean,
                     t.median,
@@ -871,12 +939,29 @@ impl SweepTable {
                     r.p95,
                     r.max
                 );
+            };
+            for (m, method) in self.methods.iter().enumerate() {
+                method_row(&mut out, method.name(), &|r| r.methods[m]);
+            }
+            if self.has_model_frames() {
+                let _ = writeln!(
+                    out,
+                    "  between the robots' model bases (as-built errors no contact tells from a base move folded into the truth):"
+                );
+                for (m, method) in self.methods.iter().enumerate() {
+                    method_row(&mut out, method.name(), &|r| r.model_frames[m]);
+                }
             }
             if let Some(check) = self.ml_check(case) {
                 let _ = writeln!(
                     out,
-                    "  ml predicted vs Monte Carlo: RMS e_tran {:.4} mm predicted, {:.4} mm observed (ratio {:.3}); \
+                    "  ml predicted vs Monte Carlo{}: RMS e_tran {:.4} mm predicted, {:.4} mm observed (ratio {:.3}); \
                      RMS e_rot {:.5} mrad predicted, {:.5} mrad observed (ratio {:.3})",
+                    if check.against_model_frames {
+                        " (between the model bases)"
+                    } else {
+                        ""
+                    },
                     check.predicted_tran_mm,
                     check.observed_tran_mm,
                     check.observed_tran_mm / check.predicted_tran_mm,
@@ -937,11 +1022,19 @@ impl SweepTable {
     /// against the RMS of the observed errors, for one case.
     pub fn ml_check(&self, case: usize) -> Option<MlCheck> {
         let slot = self.methods.iter().position(|m| *m == Method::Ml)?;
+        // The solver's σ is of the transform between the bases its models
+        // imply: where the readings carry as-built base moves, the observed
+        // errors are those against that truth.
+        let against_model_frames = self.case_rows(case).any(|r| r.model_frames[slot].is_some());
         // (observed e_tran, predicted e_tran, observed e_rot, predicted e_rot)
         let quads: Vec<[f64; 4]> = self
             .case_rows(case)
             .filter_map(|r| {
-                let e = r.methods[slot]?;
+                let e = if against_model_frames {
+                    r.model_frames[slot]?
+                } else {
+                    r.methods[slot]?
+                };
                 Some([e.e_tran_mm, r.ml_pred_tran_mm?, e.e_rot_mrad, r.ml_pred_rot_mrad?])
             })
             .collect();
@@ -951,6 +1044,7 @@ impl SweepTable {
         let rms = |i: usize| (quads.iter().map(|q| q[i].powi(2)).sum::<f64>() / quads.len() as f64).sqrt();
         Some(MlCheck {
             trials: quads.len(),
+            against_model_frames,
             observed_tran_mm: rms(0),
             predicted_tran_mm: rms(1),
             observed_rot_mrad: rms(2),
@@ -1002,6 +1096,9 @@ impl SweepTable {
 pub struct MlCheck {
     /// Trials with an `ml` solution.
     pub trials: usize,
+    /// Whether the observed errors are against the truth between the robots'
+    /// model bases (the readings carry as-built base moves).
+    pub against_model_frames: bool,
     /// RMS of the observed `e_tran`, mm.
     pub observed_tran_mm: f64,
     /// Root mean of the predicted `e_tran` variances, mm.

@@ -58,6 +58,13 @@ pub struct MethodSummary {
     pub e_tran_mm: Option<Stats>,
     /// `e_rot` (the paper's metric, the largest over the located robots), mrad; `null` when none.
     pub e_rot_mrad: Option<Stats>,
+    /// `e_tran` against the truth between the robots' model bases, mm;
+    /// absent when the readings carry no as-built base move.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_tran_model_mm: Option<Stats>,
+    /// `e_rot` against the truth between the robots' model bases, mrad; absent likewise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub e_rot_model_mrad: Option<Stats>,
 }
 
 /// A varied key and its value in one case, as typed on `--vary`.
@@ -74,6 +81,9 @@ pub struct VariedValue {
 pub struct MlPrediction {
     /// Trials with an `ml` solution.
     pub trials: usize,
+    /// Whether `observed_*` are against the truth between the robots' model
+    /// bases (the readings carry as-built base moves; `e_*_model_*`).
+    pub against_model_frames: bool,
     /// Root mean of the predicted `e_tran` variances, mm.
     pub predicted_tran_mm: f64,
     /// RMS of the observed `e_tran`, mm.
@@ -166,17 +176,28 @@ impl CaseSummary {
             .map(|(m, method)| {
                 let tran: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_tran_mm)).collect();
                 let rot: Vec<f64> = rows.iter().filter_map(|r| r.methods[m].map(|e| e.e_rot_mrad)).collect();
+                let model_tran: Vec<f64> = rows
+                    .iter()
+                    .filter_map(|r| r.model_frames[m].map(|e| e.e_tran_mm))
+                    .collect();
+                let model_rot: Vec<f64> = rows
+                    .iter()
+                    .filter_map(|r| r.model_frames[m].map(|e| e.e_rot_mrad))
+                    .collect();
                 MethodSummary {
                     method: *method,
                     solved: tran.len(),
                     e_tran_mm: Stats::of(&tran),
                     e_rot_mrad: Stats::of(&rot),
+                    e_tran_model_mm: Stats::of(&model_tran),
+                    e_rot_model_mrad: Stats::of(&model_rot),
                 }
             })
             .collect();
         let ratio = |observed: f64, predicted: f64| (predicted > 0.0).then(|| observed / predicted);
         let ml_prediction = table.ml_check(case).map(|c| MlPrediction {
             trials: c.trials,
+            against_model_frames: c.against_model_frames,
             predicted_tran_mm: c.predicted_tran_mm,
             observed_tran_mm: c.observed_tran_mm,
             ratio_tran: ratio(c.observed_tran_mm, c.predicted_tran_mm),

@@ -149,6 +149,39 @@ fn contact_error(index: usize, scene: &Scene, message: impl Into<String>) -> Err
     Error::invalid(&scene.path, format!("contacts[{index}]"), message)
 }
 
+/// Rehearses a scene's stand moves in physics as an episode makes them
+/// (every arm sent home first, then the stand driven to the contact's pose
+/// and locked), without touching: every contact whose stand move makes an arm
+/// link overlap the stand, the first overlap of each. Errors are those of the
+/// moves themselves (a pose outside the stand's ranges, the watchdog).
+pub fn rehearse_stand_moves(scene: &Scene) -> Result<Vec<StandMoveOverlap>> {
+    let mut world = TwinWorld::build(scene)?;
+    let mut observer = NoObserver;
+    let mut runner = Runner {
+        scene,
+        world: &mut world,
+        observer: &mut observer,
+        targets: scene.robots.iter().map(|r| r.home_joints.clone()).collect(),
+        episode_limit_s: episode_limit_s(scene),
+        profile: Profile::default(),
+        step_planned: false,
+        overlaps: Some(Vec::new()),
+    };
+    let mut stand_pose: Option<StandGoal> = None;
+    for (index, planned) in scene.contacts.iter().enumerate() {
+        let goal = stand_goal(&planned.reading, stand_pose);
+        if stand_pose != Some(goal) {
+            for robot in 0..scene.robots.len() {
+                let home = scene.robots[robot].home_joints.clone();
+                runner.move_joints(index, robot, &home, Phase::Retract)?;
+            }
+            runner.move_stand(index, goal)?;
+            stand_pose = Some(goal);
+        }
+    }
+    Ok(runner.overlaps.unwrap_or_default())
+}
+
 /// Runs the episode of `scene` with random draws seeded by `seed`.
 pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Result<Episode> {
     run_episode_profiled(scene, seed, observer).map(|(episode, _)| episode)
@@ -166,6 +199,7 @@ pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observe
         episode_limit_s: episode_limit_s(scene),
         profile: Profile::default(),
         step_planned: false,
+        overlaps: None,
     };
     runner.profile.start();
     runner.targets = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
@@ -260,6 +294,18 @@ struct Runner<'a> {
     profile: Profile,
     /// The next step's time step has been chosen (by [`Runner::plan_step`]).
     step_planned: bool,
+    /// A rehearsal ([`rehearse_stand_moves`]) logs arm–stand overlaps here,
+    /// the first per contact, instead of failing the episode.
+    overlaps: Option<Vec<StandMoveOverlap>>,
+}
+
+/// An arm link overlapping the stand while the stand moved for a contact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StandMoveOverlap {
+    /// The contact whose stand move it was.
+    pub contact: usize,
+    /// What overlapped, where and when.
+    pub message: String,
 }
 
 /// What the settle ends with: the means over its last window.
@@ -367,16 +413,17 @@ impl Runner<'_> {
             awake_bodies: self.world.awake_bodies(),
         });
         if let Some((arm, link, part)) = overlap {
-            return Err(contact_error(
-                contact,
-                self.scene,
-                format!(
-                    "robot '{}' link '{link}' collides with the stand ({part}) during {} at t = {:.3} s",
-                    self.scene.robots[arm].name,
-                    phase.name(),
-                    self.world.time_s
-                ),
-            ));
+            let message = format!(
+                "robot '{}' link '{link}' collides with the stand ({part}) during {} at t = {:.3} s",
+                self.scene.robots[arm].name,
+                phase.name(),
+                self.world.time_s
+            );
+            match &mut self.overlaps {
+                Some(log) if log.last().is_some_and(|o| o.contact == contact) => {}
+                Some(log) => log.push(StandMoveOverlap { contact, message }),
+                None => return Err(contact_error(contact, self.scene, message)),
+            }
         }
         Ok(())
     }
@@ -442,9 +489,16 @@ impl Runner<'_> {
         // the rod stays where it is.
         let now = self.world.stand_coordinates();
         let sensed_length = goal.rod_length_m.unwrap_or_else(|| self.scene.sensed_stand(now)[2]);
-        let goal = self
+        let mut physical = self
             .scene
             .physical_stand([goal.slide_m, goal.rod_angle_rad, sensed_length]);
+        if goal.rod_length_m.is_none() {
+            // The rod stays where it is; a rod resting on its stop sits a few
+            // fm past it (the joint limit is a constraint), which is no move.
+            let [lower, upper] = self.scene.rod_length_range_m;
+            physical[2] = now[2].clamp(lower, upper);
+        }
+        let goal = physical;
         let ranges = [
             ("slide_m", "rail travel", self.scene.rail_travel_m),
             ("rod_angle_rad", "rod angle range", self.scene.rod_angle_range_rad),
@@ -470,7 +524,9 @@ impl Runner<'_> {
             self.step(contact, Phase::StandMove)?;
             let now = self.world.stand_coordinates();
             let close = (0..3).all(|i| (now[i] - goal[i]).abs() < tolerance[i]);
-            if close && self.world.stand_speed() < 1e-5 {
+            // A stand that rapier put to sleep keeps its last joint
+            // velocity on record, but it is still.
+            if close && (self.world.stand_speed() < 1e-5 || self.world.stand_is_sleeping()) {
                 self.world.command_stand(goal, true);
                 return Ok(());
             }
@@ -585,7 +641,7 @@ impl Runner<'_> {
 
     /// Force mode: the controller's impedance law in the cup frame, every
     /// step, from the nominal model and the joint readings:
-    /// `τ = g(q) + Jᵀ·[k_lat·P⊥·(x_taught − x) − (F + d_ax·aᵀẋ)·a ; k_rot·log(R_ref·Rᵀ)]`,
+    /// `τ = g(q) + Jᵀ·[k_lat·P⊥·(x_taught − x) − (F + d_ax·aᵀẋ)·a ; k_rot·log(R_ref·Rᵀ) − d_rot·ω]`,
     /// applied as joint torques (the servo's spring off), plus, while it
     /// descends, `d_joint·J⁺·(a·aᵀẋ)`: the drag of the drives' own damping
     /// at the tip's axial velocity, fed forward. Without it that drag,
@@ -639,7 +695,9 @@ impl Runner<'_> {
                 - lateral_velocity * lateral_damping
                 - axis * (sim.press_force_n + axial_damping * axis.dot(&linear_velocity));
             let rotation_error = (reference_rotation * pose.rotation.inverse()).scaled_axis();
-            let moment = rotation_error * press.rotational_stiffness_nm_per_rad;
+            let angular_velocity = Vector3::new(velocity[3], velocity[4], velocity[5]);
+            let moment = rotation_error * press.rotational_stiffness_nm_per_rad
+                - angular_velocity * press.rotational_damping_nm_s_per_rad;
             let wrench = nalgebra::Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
             let task = jacobian.transpose() * wrench;
             let gravity = runner.gravity_torques(robot, &q)?;
@@ -797,6 +855,9 @@ impl Runner<'_> {
         };
         let mut still = 0;
         let mut drift = f64::INFINITY;
+        // The last window's joint drift (joint, rad/s or m/s) and force change (N).
+        let mut joint_drift_at = (0, f64::INFINITY);
+        let mut force_change_n = f64::INFINITY;
         for _ in 0..limit {
             self.plan_step(Phase::Settle);
             control(self)?;
@@ -817,13 +878,16 @@ impl Runner<'_> {
             let (tip_before, joints_before, force_before) = mean_of(&samples[..window]);
             let (tip_now, joints_now, force_now) = mean_of(&samples[window..]);
             drift = (tip_now - tip_before).norm() / window_s;
-            let joint_drift = joints_now
+            joint_drift_at = joints_now
                 .iter()
                 .zip(&joints_before)
                 .map(|(a, b)| (a - b).abs() / window_s)
-                .fold(0.0, f64::max);
+                .enumerate()
+                .fold((0, 0.0), |best, (j, v)| if v > best.1 { (j, v) } else { best });
+            let joint_drift = joint_drift_at.1;
             let force_scale_n = force_now.abs().max(sim.press_force_n);
-            let force_steady = (force_now - force_before).abs() <= SETTLE_FORCE_TOLERANCE * force_scale_n;
+            force_change_n = (force_now - force_before).abs();
+            let force_steady = force_change_n <= SETTLE_FORCE_TOLERANCE * force_scale_n;
             if drift < sim.settle_speed_m_per_s && joint_drift < SETTLE_JOINT_SPEED && force_steady {
                 still += 1;
                 if still >= needed {
@@ -842,8 +906,15 @@ impl Runner<'_> {
             index,
             scene,
             format!(
-                "watchdog: the needle of '{}' did not settle within {} s (tip drift {drift:.2e} m/s)",
-                scene.robots[robot].name, sim.watchdog_s
+                "watchdog: the needle of '{}' did not settle within {} s (last window: tip drift {drift:.2e} m/s, \
+                 limit {:.0e}; joint {} drift {:.2e} per s, limit {SETTLE_JOINT_SPEED:.0e}; force change {force_change_n:.3} N, \
+                 limit {:.3})",
+                scene.robots[robot].name,
+                sim.watchdog_s,
+                sim.settle_speed_m_per_s,
+                joint_drift_at.0 + 1,
+                joint_drift_at.1,
+                SETTLE_FORCE_TOLERANCE * sim.press_force_n
             ),
         ))
     }

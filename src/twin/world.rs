@@ -1029,6 +1029,16 @@ impl TwinWorld {
         }
     }
 
+    /// Whether rapier has put every moving body of the stand to sleep.
+    pub fn stand_is_sleeping(&self) -> bool {
+        self.stand
+            .bodies
+            .iter()
+            .filter_map(|body| self.bodies.get(*body))
+            .filter(|b| b.is_dynamic())
+            .all(|b| b.is_sleeping())
+    }
+
     /// Speed of the stand's joints (largest of the three, m/s or rad/s).
     pub fn stand_speed(&self) -> f64 {
         self.stand

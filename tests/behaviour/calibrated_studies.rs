@@ -141,9 +141,36 @@ fn calibration_columns_appear_only_with_calibrate_and_read_back() {
     }
     let row = calibrated.rows[0].kinematics.unwrap();
     assert!(row.zero_rad_max.is_some() && row.origin_m_max.is_some() && row.identified > 0);
+    // The as-built robots' base moves: every method's errors between the
+    // model bases too, after the methods' own columns, and ml's prediction
+    // is checked against them.
+    assert!(
+        !plain.has_model_frames(),
+        "nominal fast readings carry no as-built errors"
+    );
+    let columns: Vec<&str> = header.split(',').collect();
+    let at = |name: &str| {
+        columns
+            .iter()
+            .position(|c| *c == name)
+            .unwrap_or_else(|| panic!("{name} in {header}"))
+    };
+    assert!(at("ml_e_rot_mrad") < at("rigid_e_tran_model_mm"));
+    assert_eq!(at("rigid_e_tran_model_mm") + 3, at("ml_e_rot_model_mrad"));
+    assert!(
+        calibrated
+            .rows
+            .iter()
+            .all(|r| r.model_frames.iter().all(Option::is_some))
+    );
+    assert!(calibrated.ml_check(0).unwrap().against_model_frames);
+    assert!(calibrated.summary().contains("between the robots' model bases"));
     let back = SweepTable::from_csv(&csv, Path::new("calibrated.csv")).unwrap();
     assert_eq!(back.calibration, Some(Calibration::OffsetsAndLengths));
     assert_eq!(back.to_csv(), csv);
+    for (read, written) in back.rows.iter().zip(&calibrated.rows) {
+        assert_eq!(read.model_frames, written.model_frames);
+    }
     // A shard swept without --calibrate is not part of the same sweep.
     let error = basecal::study::sweep::merge(&[("a.csv".into(), back), ("b.csv".into(), plain)]).unwrap_err();
     assert!(error.to_string().contains("b.csv"), "{error}");

@@ -1,5 +1,6 @@
-//! `basecal design`: the shipped stands pass; each kind of flaw fails its
-//! own check with the numbers, and the command exits non-zero.
+//! `basecal design`: the shipped stands pass; each kind of flaw (including a
+//! stand move that sweeps the rod through an arm, rehearsed in physics) fails
+//! its own check with the numbers, and the command exits non-zero.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -24,11 +25,16 @@ fn shipped_scenes_pass() {
         "scenes/paper-exp1.toml",
         "scenes/paper-exp2.toml",
         "scenes/ur5e-scara-6m.toml",
+        "scenes/ur5e-scara-6m-kincal.toml",
     ] {
         let (ok, text, stderr) = design(scene, &[]);
         assert!(ok, "{scene}: {text}{stderr}");
         assert!(text.contains("DESIGN OK"), "{text}");
         assert!(!text.contains("FAIL"), "{text}");
+        assert!(
+            text.contains("PASS  stand moves: no arm link overlaps the stand while it moves between the contacts"),
+            "{text}"
+        );
     }
 }
 
@@ -54,6 +60,30 @@ fn each_flaw_fails_its_check() {
         (
             &["robots.scara.world_from_base.xyz_m=[0.3, -0.1, 0.0]"],
             "FAIL  contacts[0] ur5e slide cup: collisions: at the approach pose robot 'scara' link 'base_link' overlaps",
+        ),
+        (
+            // The rod swung from -100° to 160° at the UR5e's end of the rail:
+            // it passes through the arm's base while the stand moves.
+            &[
+                "contacts[1].slide_m=0.05",
+                "contacts[1].rod_angle_rad=-1.745",
+                "contacts[1].rod_length_m=0.79",
+                "contacts[2].slide_m=0.05",
+                "contacts[2].rod_angle_rad=2.79",
+                "contacts[2].rod_length_m=0.21",
+            ],
+            "FAIL  contacts[2] stand move: robot 'ur5e' link 'base_link' collides with the stand (rod (inner tube)) during stand move",
+        ),
+        (
+            // The same poses are near a singularity of the UR5e's full Jacobian
+            // (the force mode's 6-D law would drift there).
+            &[
+                "contacts[1].slide_m=0.05",
+                "contacts[1].rod_angle_rad=-1.745",
+                "contacts[1].rod_length_m=0.79",
+            ],
+            "FAIL  contacts[1] ur5e rod cup: singularity: smallest singular value of the tip position Jacobian 0.2445 m/rad \
+             and of the full Jacobian (orientation rows in rad/rad, a 1 m lever) 0.0388 < design.min_singular_value_m 0.05",
         ),
         (
             &["design.target_e_tran_m=0.001"],

@@ -15,7 +15,7 @@ use basecal::readings::{Readings, ReadingsFile, Sigma};
 use basecal::robot::urdf::load_chain;
 use basecal::robot::{Chain, KinematicCorrection};
 use basecal::solve::kinematics::{Calibration, KinematicCalibration, parameters};
-use basecal::solve::{Method, Solution, SolveOptions, solve_calibrated};
+use basecal::solve::{Method, Solution, SolveOptions, gauge, solve_calibrated};
 use basecal::synthetic::{CalibrationArm, calibration_readings};
 use rand_chacha::ChaCha8Rng;
 
@@ -522,4 +522,133 @@ fn ur_calibration_yaml_reproduces_the_identified_tip() {
     let scara_only = basecal(&["solve", "scenes/readings/paper-exp1.json", "--format", "ur-calibration"]);
     let line = refused(&scara_only);
     assert!(line.contains("--format ur-calibration needs --calibrate"), "{line}");
+}
+
+/// The as-built errors that move the tip as a base move would: the first
+/// joint's zero and origin, and for the SCARA the heights of its vertical
+/// joints and its prismatic zero. Named by the chain, not by a plan.
+#[test]
+fn the_base_move_parameters_of_the_shipped_robots() {
+    let names = |arm: &Arm| -> Vec<String> {
+        let chain = nominal_chain(arm);
+        gauge::base_move_parameters(&chain)
+            .iter()
+            .map(|p| p.name(&chain))
+            .collect()
+    };
+    assert_eq!(
+        names(&UR5E),
+        [
+            "shoulder_pan_joint.zero_rad",
+            "shoulder_pan_joint.origin_x_m",
+            "shoulder_pan_joint.origin_y_m",
+            "shoulder_pan_joint.origin_z_m",
+            "shoulder_lift_joint.origin_z_m",
+        ]
+    );
+    assert_eq!(
+        names(&SCARA),
+        [
+            "joint_1.zero_rad",
+            "joint_1.origin_x_m",
+            "joint_1.origin_y_m",
+            "joint_1.origin_z_m",
+            "joint_2.origin_z_m",
+            "joint_3.zero_m",
+            "joint_3.origin_z_m",
+            "joint_4.origin_z_m",
+        ]
+    );
+}
+
+/// Noise-free readings of robots whose as-built errors include base moves
+/// (drawn on every base-move parameter besides the identified ones): the
+/// calibration puts the base moves into the transform, so the error against
+/// the as-built bases is their size, while the error against the truth
+/// between the model bases (`error_model_frames`) is below 1e-9, with every
+/// folded error named; the identified parameters are still exact.
+#[test]
+fn base_moves_go_into_the_transform_and_fold_out_exactly() {
+    for mode in [Calibration::Offsets, Calibration::OffsetsAndLengths] {
+        for (pair, seed) in [([&UR5E, &SCARA], 21), ([&ARM6, &PAPER_SCARA], 22)] {
+            let chains = [nominal_chain(pair[0]), nominal_chain(pair[1])];
+            let none = [
+                KinematicCorrection::zeros(chains[0].dof()),
+                KinematicCorrection::zeros(chains[1].dof()),
+            ];
+            let probe = calibrate(&readings(pair, &none, 24, seed, None), mode);
+            let mut draw = rng(seed);
+            let mut folded_expected = Vec::new();
+            let errors = [0, 1].map(|i| {
+                let moves: Vec<String> = gauge::base_move_parameters(&chains[i])
+                    .iter()
+                    .map(|p| p.name(&chains[i]))
+                    .collect();
+                folded_expected.extend(moves.iter().map(|m| format!("{}.{m}", pair[i].name)));
+                let mut names = identified_names(calibration_of(&probe, pair[i].name));
+                names.extend(moves);
+                errors_on(&chains[i], Calibration::OffsetsAndLengths, &names, &mut draw)
+            });
+            let solution = calibrate(&readings(pair, &errors, 24, seed, None), mode);
+            for (i, arm) in pair.iter().enumerate() {
+                let calibration = calibration_of(&solution, arm.name);
+                for (parameter, estimate) in parameters(&chains[i], mode).iter().zip(&calibration.parameters) {
+                    if estimate.identified {
+                        let truth = parameter.value_in(&errors[i]);
+                        assert!(
+                            (estimate.value - truth).abs() < 1e-9,
+                            "{} {mode:?}: {} = {:e}, truth {truth:e}",
+                            arm.name,
+                            estimate.name,
+                            estimate.value
+                        );
+                    }
+                }
+            }
+            for transform in &solution.transforms {
+                let physical = transform.error.expect("truth given");
+                assert!(
+                    physical.tran_m > 1e-5 || physical.rot_geodesic_rad > 1e-5,
+                    "{} {mode:?}: the base moves should show against the as-built bases: {physical:?}",
+                    transform.robot
+                );
+                let model = transform.error_model_frames.as_ref().expect("base moves in the truth");
+                assert!(
+                    model.error.tran_m < 1e-9 && model.error.rot_geodesic_rad < 1e-9,
+                    "{} {mode:?}: {model:?}",
+                    transform.robot
+                );
+                assert_eq!(model.folded, folded_expected);
+            }
+            let json = basecal::report::to_json(&solution);
+            assert!(
+                json.contains("\"error_model_frames\"") && json.contains("\"folded\""),
+                "{json}"
+            );
+            let text = basecal::report::to_text(&solution);
+            assert!(
+                text.contains("error vs truth between the model bases: e_tran 0.0000 mm"),
+                "{text}"
+            );
+        }
+    }
+}
+
+/// Without base moves in the truth there is nothing to fold: no `error_model_frames`.
+#[test]
+fn no_base_moves_no_model_frames_error() {
+    let chains = [nominal_chain(&UR5E), nominal_chain(&SCARA)];
+    let mut draw = rng(23);
+    let probe = calibrate(
+        &readings([&UR5E, &SCARA], &no_errors([&UR5E, &SCARA]), 24, 23, None),
+        Calibration::Offsets,
+    );
+    let errors = [0, 1].map(|i| {
+        let arm = [&UR5E, &SCARA][i];
+        let names = identified_names(calibration_of(&probe, arm.name));
+        errors_on(&chains[i], Calibration::Offsets, &names, &mut draw)
+    });
+    let solution = calibrate(&readings([&UR5E, &SCARA], &errors, 24, 23, None), Calibration::Offsets);
+    assert!(solution.transforms.iter().all(|t| t.error_model_frames.is_none()));
+    assert!(!basecal::report::to_json(&solution).contains("error_model_frames"));
 }

@@ -35,6 +35,15 @@ fn solution() -> Solution {
                 reference_from_robot: pose_from_xyz_rpy([i as f64, -1.0, 0.5], [0.1, -0.2, 0.3]),
                 std: None,
                 error: None,
+                // A folded parameter carries the robot's name into the text report.
+                error_model_frames: Some(basecal::solve::ModelFramesError {
+                    error: basecal::pose::PoseError {
+                        tran_m: 1e-4,
+                        rot_rad: 1e-5,
+                        rot_geodesic_rad: 1e-5,
+                    },
+                    folded: vec![format!("{robot}.joint_1.zero_rad")],
+                }),
             })
             .collect(),
         residual_rms_m: Some(1e-4),

@@ -138,7 +138,7 @@ fn bad_counts_and_pools_are_clear_errors() {
         (&["--contacts", "3,4,5"], "--contacts: 3 counts given for 2 robots"),
         (
             &["--contacts", "100", "--set", "stand.rod_angle_range_deg=[-1.0, 1.0]"],
-            "robot 'ur5e' has 34 candidate contacts passing the design checks, fewer than the 100 asked for",
+            "robot 'ur5e' has 32 candidate contacts passing the design checks, fewer than the 100 asked for",
         ),
         (
             &["--contacts", "3", "--set", "stand.rail_travel_m=[5.0, 5.2]"],
@@ -164,6 +164,7 @@ fn bad_counts_and_pools_are_clear_errors() {
 #[test]
 fn tilted_needles_identify_more_wrist_parameters() {
     let mut scene = load_scene(&repo().join(KINCAL)).unwrap();
+    scene.design.plan_needle_tilt_deg = 0.0;
     let untilted = plan(&scene, &[16, 12], Some(Calibration::OffsetsAndLengths), 11).unwrap();
     scene.design.plan_needle_tilt_deg = 20.0;
     let tilted = plan(&scene, &[16, 12], Some(Calibration::OffsetsAndLengths), 11).unwrap();
@@ -183,6 +184,23 @@ fn tilted_needles_identify_more_wrist_parameters() {
         tilted.scene.contacts.iter().any(|c| c.needle_tilt_rad != [0.0; 2]),
         "no planned contact is tilted"
     );
+    let scara = tilted.scene.robots.iter().position(|r| r.name == "scara").unwrap();
+    assert!(
+        tilted
+            .scene
+            .contacts
+            .iter()
+            .filter(|c| c.robot == scara)
+            .all(|c| c.needle_tilt_rad == [0.0; 2]),
+        "a SCARA contact is tilted"
+    );
+    // The planned scene passes design, its stand moves rehearsed included.
+    let failed: Vec<_> = check_design(&tilted.scene)
+        .unwrap()
+        .into_iter()
+        .filter(|c| c.verdict == Verdict::Fail)
+        .collect();
+    assert!(failed.is_empty(), "{failed:?}");
     let text = basecal::study::plan::contacts_toml(&tilted.scene, &tilted.scene.contacts);
     assert!(text.contains("needle_tilt_deg = ["), "{text}");
 }

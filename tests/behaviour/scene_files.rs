@@ -113,6 +113,20 @@ fn bad_scenes_are_located_errors() {
             vec!["contacts[0].needle_tilt_deg (about x)", "45 is outside [-30, 30]°"],
         ),
         (
+            "scara-tilt.toml",
+            Box::new(|t| {
+                t.replacen(
+                    "robot = \"scara\"",
+                    "robot = \"scara\"\nneedle_tilt_deg = [10.0, 0.0]",
+                    1,
+                )
+            }),
+            vec![
+                "contacts[2].needle_tilt_deg",
+                "robot 'scara' has 4 axes and holds its needle vertical: a needle tilt needs 6 or more",
+            ],
+        ),
+        (
             "no-force.toml",
             Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\npress_force_n = 0.0")),
             vec!["simulation.press_force_n", "presses in force mode, which needs a force"],
