@@ -132,6 +132,11 @@ pub struct Budget {
     pub ml_predicted_tran_mm: f64,
     /// `ml`'s own predicted RMS `e_rot`, mrad.
     pub ml_predicted_rot_mrad: f64,
+    /// The robot model row against the truth between the robots' model
+    /// bases (the as-built errors that are base moves folded in,
+    /// `solve::gauge`): `[e_tran mm, e_rot mrad]`; `None` when the as-built
+    /// robots have no base move.
+    pub robot_model_between_model_bases: Option<[f64; 2]>,
     /// With `--physics`: every source off.
     pub physics_floor: Option<PhysicsContribution>,
     /// With `--physics`: the scene as it is.
@@ -297,6 +302,19 @@ pub fn linear_budget_calibrated(scene: &Scene, calibration: Option<Calibration>)
             bias.fixed_rows::<3>(0).norm_squared(),
             bias.fixed_rows::<3>(3).norm_squared(),
         ];
+        // The same against the truth between the model bases: the answer of
+        // the nominal robots moved by the robots' base moves.
+        let moves = [scene.reference, robot_index].map(|r| {
+            let robot = &scene.robots[r];
+            crate::solve::gauge::base_move(&robot.nominal.chain, &robot.as_built_correction)
+        });
+        let robot_model_between_model_bases = moves.iter().any(Option::is_some).then(|| {
+            let pose_of = |p: &Vector6<f64>| crate::pose::pose_from_xyz_rpy([p[0], p[1], p[2]], [p[3], p[4], p[5]]);
+            let model_truth =
+                crate::solve::gauge::model_frames_truth(&pose_of(&truth_p), moves[0].as_ref(), moves[1].as_ref());
+            let error = crate::pose::PoseError::between(&pose_of(&as_built_p), &model_truth);
+            [error.tran_m * 1e3, error.rot_rad * 1e3]
+        });
         // The stand geometry error: the robots (exact) touch the cups where
         // the built stand has them, at the physical coordinates that make
         // the sensors read the plan; the readings carry the nominal geometry.
@@ -326,6 +344,7 @@ pub fn linear_budget_calibrated(scene: &Scene, calibration: Option<Calibration>)
             rows,
             ml_predicted_tran_mm: predicted_tran,
             ml_predicted_rot_mrad: predicted_rot,
+            robot_model_between_model_bases,
             physics_floor: None,
             physics_all: None,
         });
@@ -706,6 +725,12 @@ pub fn to_text(budget: &Budget) -> String {
         "\nml's own prediction at these readings: RMS e_tran {:.4} mm, RMS e_rot {:.5} mrad (the random rows' root sum of squares).",
         budget.ml_predicted_tran_mm, budget.ml_predicted_rot_mrad
     );
+    if let Some([tran_mm, rot_mrad]) = budget.robot_model_between_model_bases {
+        let _ = writeln!(
+            out,
+            "robot model error between the robots' model bases (the as-built errors no contact tells from a base move folded into the truth): {tran_mm:.4} mm, {rot_mrad:.5} mrad."
+        );
+    }
     let failures = budget
         .rows
         .iter()

@@ -183,12 +183,23 @@ fn the_budget_robot_model_row_shrinks_when_the_model_is_calibrated() {
         let row = budgets[0].rows.iter().find(|r| r.source == Source::RobotModel).unwrap();
         row.tran_mm
     };
-    let plain = model_row(linear_budget(&scene).unwrap());
+    let plain_budgets = linear_budget(&scene).unwrap();
+    let plain_model_bases = plain_budgets[0].robot_model_between_model_bases.unwrap();
+    let plain = model_row(plain_budgets);
     let calibrated = linear_budget_calibrated(&scene, Some(Calibration::OffsetsAndLengths)).unwrap();
     let text = basecal::study::budget::to_text(&calibrated[0]);
     assert!(text.contains("ml --calibrate offsets,lengths linearised"), "{text}");
+    // Between the model bases the calibrated fit leaves nothing of the
+    // as-built errors at these contacts (measured 0.0000 mm; 5.955 mm uncalibrated).
+    let [tran_mm, rot_mrad] = calibrated[0].robot_model_between_model_bases.unwrap();
+    assert!(tran_mm < 1e-3 && rot_mrad < 1e-4, "{tran_mm} mm, {rot_mrad} mrad");
+    assert!(plain_model_bases[0] > 5.0, "{plain_model_bases:?}");
+    assert!(
+        text.contains("robot model error between the robots' model bases"),
+        "{text}"
+    );
     let calibrated = model_row(calibrated);
-    // Measured: 7.85 mm uncalibrated, 0.81 mm calibrated.
+    // Measured: 6.63 mm uncalibrated, 0.81 mm calibrated.
     assert!(plain > 5.0, "uncalibrated robot model row {plain} mm");
     assert!(
         calibrated < 0.2 * plain,
