@@ -156,7 +156,6 @@ impl Recorder {
             last_phase: None,
             paths: vec![Vec::new(); scene.robots.len()],
             error: None,
-            error_model_frames: None,
         };
         recorder.log_static(scene).map_err(|e| rerun_error(path, e))?;
         Ok(recorder)
