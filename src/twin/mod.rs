@@ -168,16 +168,8 @@ pub fn rehearse_stand_moves(scene: &Scene) -> Result<Vec<StandMoveOverlap>> {
         overlaps: Some(Vec::new()),
     };
     let mut stand_pose: Option<StandGoal> = None;
-    for (index, planned) in scene.contacts.iter().enumerate() {
-        let goal = stand_goal(&planned.reading, stand_pose);
-        if stand_pose != Some(goal) {
-            for robot in 0..scene.robots.len() {
-                let home = scene.robots[robot].home_joints.clone();
-                runner.move_joints(index, robot, &home, Phase::Retract)?;
-            }
-            runner.move_stand(index, goal)?;
-            stand_pose = Some(goal);
-        }
+    for index in 0..scene.contacts.len() {
+        stand_pose = Some(runner.stand_for(index, stand_pose)?);
     }
     Ok(runner.overlaps.unwrap_or_default())
 }
@@ -206,16 +198,8 @@ pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observe
     let mut outcomes = Vec::with_capacity(scene.contacts.len());
     let mut stand_pose: Option<StandGoal> = None;
     for (index, planned) in scene.contacts.iter().enumerate() {
-        let goal = stand_goal(&planned.reading, stand_pose);
-        if stand_pose != Some(goal) {
-            // Every arm goes home before the stand moves.
-            for robot in 0..scene.robots.len() {
-                let home = scene.robots[robot].home_joints.clone();
-                runner.move_joints(index, robot, &home, Phase::Retract)?;
-            }
-            runner.move_stand(index, goal)?;
-            stand_pose = Some(goal);
-        }
+        let goal = runner.stand_for(index, stand_pose)?;
+        stand_pose = Some(goal);
         let outcome = runner.touch(index, &mut streams)?;
         runner.observer.on_contact(runner.world, &outcome);
         outcomes.push(outcome);
@@ -480,6 +464,20 @@ impl Runner<'_> {
         self.world.set_dt_s(dt);
         self.step_planned = true;
         dt
+    }
+
+    /// The stand pose of contact `index` from the current one: where it
+    /// differs, every arm goes home first and the stand moves there.
+    fn stand_for(&mut self, index: usize, current: Option<StandGoal>) -> Result<StandGoal> {
+        let goal = stand_goal(&self.scene.contacts[index].reading, current);
+        if current != Some(goal) {
+            for robot in 0..self.scene.robots.len() {
+                let home = self.scene.robots[robot].home_joints.clone();
+                self.move_joints(index, robot, &home, Phase::Retract)?;
+            }
+            self.move_stand(index, goal)?;
+        }
+        Ok(goal)
     }
 
     fn move_stand(&mut self, contact: usize, goal: StandGoal) -> Result<()> {

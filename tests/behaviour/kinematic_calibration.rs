@@ -115,6 +115,26 @@ fn unidentified(calibration: &KinematicCalibration) -> BTreeMap<String, String> 
         .collect()
 }
 
+/// Every identified parameter of `calibration` within 1e-9 of its as-built error.
+fn assert_identified_exact(
+    label: &str,
+    chain: &Chain,
+    calibration: &KinematicCalibration,
+    errors: &KinematicCorrection,
+) {
+    for (parameter, estimate) in parameters(chain, calibration.mode).iter().zip(&calibration.parameters) {
+        let truth = parameter.value_in(errors);
+        if estimate.identified {
+            assert!(
+                (estimate.value - truth).abs() < 1e-9,
+                "{label}: {} = {:e}, truth {truth:e}",
+                estimate.name,
+                estimate.value
+            );
+        }
+    }
+}
+
 /// One noise-free case: which parameters the contacts identify (at the
 /// nominal model), then errors on those, then recovery.
 fn noise_free_case(arms: [&Arm; 2], mode: Calibration, seed: u64) -> [KinematicCalibration; 2] {
@@ -139,16 +159,14 @@ fn noise_free_case(arms: [&Arm; 2], mode: Calibration, seed: u64) -> [KinematicC
             "{}: the identified set depends on the errors",
             arm.name
         );
-        for (parameter, estimate) in parameters(&chains[i], mode).iter().zip(&calibration.parameters) {
-            let truth = parameter.value_in(&errors[i]);
+        assert_identified_exact(
+            &format!("{} {mode:?} seed {seed}", arm.name),
+            &chains[i],
+            calibration,
+            &errors[i],
+        );
+        for estimate in &calibration.parameters {
             if estimate.identified {
-                assert!(
-                    (estimate.value - truth).abs() < 1e-9,
-                    "{} {mode:?} seed {seed}: {} = {:e}, truth {truth:e}",
-                    arm.name,
-                    estimate.name,
-                    estimate.value
-                );
                 assert!(estimate.std.is_some_and(|s| s.is_finite() && s > 0.0));
             } else {
                 assert_eq!(estimate.value, 0.0);
@@ -592,18 +610,7 @@ fn base_moves_go_into_the_transform_and_fold_out_exactly() {
             let solution = calibrate(&readings(pair, &errors, 24, seed, None), mode);
             for (i, arm) in pair.iter().enumerate() {
                 let calibration = calibration_of(&solution, arm.name);
-                for (parameter, estimate) in parameters(&chains[i], mode).iter().zip(&calibration.parameters) {
-                    if estimate.identified {
-                        let truth = parameter.value_in(&errors[i]);
-                        assert!(
-                            (estimate.value - truth).abs() < 1e-9,
-                            "{} {mode:?}: {} = {:e}, truth {truth:e}",
-                            arm.name,
-                            estimate.name,
-                            estimate.value
-                        );
-                    }
-                }
+                assert_identified_exact(&format!("{} {mode:?}", arm.name), &chains[i], calibration, &errors[i]);
             }
             for transform in &solution.transforms {
                 let physical = transform.error.expect("truth given");
