@@ -127,6 +127,20 @@ fn bad_scenes_are_located_errors() {
             ],
         ),
         (
+            "rotational-damping.toml",
+            Box::new(|t| {
+                t.replacen(
+                    "lateral_stiffness_n_per_m = 2000.0 }",
+                    "lateral_stiffness_n_per_m = 2000.0, rotational_damping_nm_s_per_rad = -1.0 }",
+                    1,
+                )
+            }),
+            vec![
+                "robots[0].press.rotational_damping_nm_s_per_rad",
+                "-1 is outside [0, 10000] N·m·s/rad",
+            ],
+        ),
+        (
             "no-force.toml",
             Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\npress_force_n = 0.0")),
             vec!["simulation.press_force_n", "presses in force mode, which needs a force"],

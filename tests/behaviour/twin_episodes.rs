@@ -365,3 +365,33 @@ fn a_tilted_needle_seats_like_an_untilted_one() {
         }
     }
 }
+
+/// `press.rotational_damping_nm_s_per_rad` damps the needle's orientation in
+/// the force law: the UR5e's wrist settles sooner (at 200 N·m·s/rad,
+/// measured 0.89–1.19 s from the start of the descent instead of
+/// 1.05–1.30 s), and the needle seats as well (0.01–0.22 µm).
+#[test]
+fn rotational_damping_settles_the_ur5e_sooner_and_seats_as_well() {
+    let base = scene("ur5e-scara-6m.toml");
+    let mut damped = base.clone();
+    let ur5e = damped.robots.iter().position(|r| r.name == "ur5e").unwrap();
+    damped.robots[ur5e].press.rotational_damping_nm_s_per_rad = 200.0;
+    let (a, b) = (run(&base), run(&damped));
+    for (x, y) in a.contacts.iter().zip(&b.contacts).filter(|(x, _)| x.robot == ur5e) {
+        eprintln!(
+            "contact {}: settle {:.3} s → {:.3} s, seating {:.2} µm → {:.2} µm",
+            x.index,
+            x.settle_time_s,
+            y.settle_time_s,
+            x.seating_error_m() * 1e6,
+            y.seating_error_m() * 1e6
+        );
+        assert!(y.settle_time_s < x.settle_time_s - 0.05, "contact {}", x.index);
+        assert!(
+            y.seating_error_m() < 1e-6,
+            "contact {}: {} m",
+            x.index,
+            y.seating_error_m()
+        );
+    }
+}
