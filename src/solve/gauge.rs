@@ -22,7 +22,7 @@ use super::kinematics::{Calibration, Parameter, parameters};
 use crate::pose::Pose;
 use crate::robot::{Chain, JointKind, KinematicCorrection};
 
-/// Random configurations the tests run over.
+/// Seeded configurations the base-move test and the fold run over.
 const CONFIGURATIONS: usize = 64;
 /// Seed of those configurations (a property of the chain, not of a run).
 const CONFIGURATION_SEED: u64 = 0x6261_7365_6d6f_7665;

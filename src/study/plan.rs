@@ -3,8 +3,9 @@
 //! Candidate pool, per robot: stand poses on a grid within the scene's
 //! travel (rail slide every [`SLIDE_STEP_M`] at least [`SLIDE_INSET_M`]
 //! from the end stops, rod angle every [`ROD_ANGLE_STEP_DEG`],
-//! [`ROD_LENGTHS`] rod lengths; the slide cup at every slide), each posed with the nominal model's IK from the robot's
-//! home joints and kept only if it passes every `basecal design` check of a
+//! [`ROD_LENGTHS`] rod lengths; the slide cup at every slide), each posed
+//! with the nominal model's IK from the robot's home joints and kept only if
+//! it passes every `basecal design` check of a
 //! contact ([`super::design::check_contact`]: reach with joint margins,
 //! distance from singularity, arm–stand clearance). Seat points beyond the
 //! chain's reach are dropped before the IK; the slide step doubles until a
@@ -24,9 +25,10 @@
 //! plan in file order is then checked as `basecal design` checks a scene
 //! (each robot's IK from its previous contact, and the stand moves between
 //! the contacts rehearsed in physics with the arms at home,
-//! [`crate::twin::rehearse_stand_moves`]); the contacts that fail are
-//! dropped from the pool and the selection redone, at most [`MAX_REPAIRS`]
-//! times.
+//! [`crate::twin::rehearse_stand_moves`]): a contact whose stand move makes
+//! an arm overlap the stand is first swapped with a later one of its robot
+//! ([`MAX_ORDER_REHEARSALS`]); the contacts that still fail are dropped from
+//! the pool and the selection redone, at most [`MAX_REPAIRS`] times.
 //!
 //! Prediction: `ml`'s own covariance at the plan's exact fast readings
 //! (the nominal robots, [`super::fast::FastModel`]) → RMS `e_tran` and

@@ -856,6 +856,7 @@ impl Runner<'_> {
         // The last window's joint drift (joint, rad/s or m/s) and force change (N).
         let mut joint_drift_at = (0, f64::INFINITY);
         let mut force_change_n = f64::INFINITY;
+        let mut force_limit_n = SETTLE_FORCE_TOLERANCE * sim.press_force_n;
         for _ in 0..limit {
             self.plan_step(Phase::Settle);
             control(self)?;
@@ -885,7 +886,8 @@ impl Runner<'_> {
             let joint_drift = joint_drift_at.1;
             let force_scale_n = force_now.abs().max(sim.press_force_n);
             force_change_n = (force_now - force_before).abs();
-            let force_steady = force_change_n <= SETTLE_FORCE_TOLERANCE * force_scale_n;
+            force_limit_n = SETTLE_FORCE_TOLERANCE * force_scale_n;
+            let force_steady = force_change_n <= force_limit_n;
             if drift < sim.settle_speed_m_per_s && joint_drift < SETTLE_JOINT_SPEED && force_steady {
                 still += 1;
                 if still >= needed {
@@ -906,13 +908,12 @@ impl Runner<'_> {
             format!(
                 "watchdog: the needle of '{}' did not settle within {} s (last window: tip drift {drift:.2e} m/s, \
                  limit {:.0e}; joint {} drift {:.2e} per s, limit {SETTLE_JOINT_SPEED:.0e}; force change {force_change_n:.3} N, \
-                 limit {:.3})",
+                 limit {force_limit_n:.3})",
                 scene.robots[robot].name,
                 sim.watchdog_s,
                 sim.settle_speed_m_per_s,
                 joint_drift_at.0 + 1,
                 joint_drift_at.1,
-                SETTLE_FORCE_TOLERANCE * sim.press_force_n
             ),
         ))
     }
