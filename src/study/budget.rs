@@ -799,7 +799,8 @@ pub const BUDGET_FORMAT: &str = "basecal/budget@1";
 /// [`budget_command`] as `basecal/budget@1` JSON: `{"format", "budgets":
 /// [one per located robot: scene, reference, robot, seating_sigma_m,
 /// calibration, rows (source, tran_mm, rot_mrad, systematic, physics),
-/// ml_predicted_tran_mm, ml_predicted_rot_mrad, physics_floor, physics_all]}`.
+/// ml_predicted_tran_mm, ml_predicted_rot_mrad,
+/// robot_model_between_model_bases, physics_floor, physics_all]}`.
 pub fn budget_command_json(
     scene_path: &Path,
     overrides: &[Override],

@@ -165,6 +165,19 @@ fn calibration_columns_appear_only_with_calibrate_and_read_back() {
     );
     assert!(calibrated.ml_check(0).unwrap().against_model_frames);
     assert!(calibrated.summary().contains("between the robots' model bases"));
+    let written = basecal::study::sweep_report::WrittenFiles {
+        csv: None,
+        plot: None,
+        recording: None,
+    };
+    let report = basecal::study::sweep_report::SweepReport::of(&calibrated, "sweep", written);
+    let json: serde_json::Value = serde_json::from_str(&report.to_json().unwrap()).unwrap();
+    let case = &json["cases"][0];
+    assert_eq!(case["ml_prediction"]["against_model_frames"], serde_json::json!(true));
+    for method in case["methods"].as_array().unwrap() {
+        assert!(method["e_tran_model_mm"]["mean"].is_f64(), "{method}");
+        assert!(method["e_rot_model_mrad"]["mean"].is_f64(), "{method}");
+    }
     let back = SweepTable::from_csv(&csv, Path::new("calibrated.csv")).unwrap();
     assert_eq!(back.calibration, Some(Calibration::OffsetsAndLengths));
     assert_eq!(back.to_csv(), csv);
@@ -198,6 +211,8 @@ fn the_budget_robot_model_row_shrinks_when_the_model_is_calibrated() {
         text.contains("robot model error between the robots' model bases"),
         "{text}"
     );
+    let json = serde_json::to_value(&calibrated[0]).unwrap();
+    assert!(json["robot_model_between_model_bases"][0].is_f64(), "{json}");
     let calibrated = model_row(calibrated);
     // Measured: 6.63 mm uncalibrated, 0.81 mm calibrated.
     assert!(plain > 5.0, "uncalibrated robot model row {plain} mm");
