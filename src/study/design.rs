@@ -296,7 +296,16 @@ fn stand_move_checks(scene: &Scene) -> Vec<Check> {
         )],
         Ok(overlaps) => overlaps
             .into_iter()
-            .map(|o| check(&format!("contacts[{}] stand move", o.contact), false, o.message))
+            .map(|o| {
+                check(
+                    &format!("contacts[{}] stand move", o.contact),
+                    false,
+                    format!(
+                        "{} (the arms are home while the stand moves: reorder the contacts, as `basecal plan` does, or change this pose)",
+                        o.message
+                    ),
+                )
+            })
             .collect(),
         Err(error) => vec![Check {
             subject: "stand moves".to_string(),
