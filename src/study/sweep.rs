@@ -1218,10 +1218,12 @@ pub fn merge(tables: &[(PathBuf, SweepTable)]) -> Result<SweepTable> {
     Ok(table)
 }
 
-/// Box plots of `e_tran` and `e_rot` per case and method, as an SVG document.
+/// Box plots of `e_tran` and `e_rot` per case and method, as an SVG document;
+/// with errors between the robots' model bases in the table, their two
+/// panels follow.
 pub fn plot_svg(table: &SweepTable) -> String {
     use super::plot::{BoxGroup, BoxSeries, Panel, box_plots_svg};
-    let panel = |title: &str, y_label: &str, value: &dyn Fn(&MethodErrors) -> f64| Panel {
+    let panel = |title: &str, y_label: &str, model_frames: bool, value: &dyn Fn(&MethodErrors) -> f64| Panel {
         title: title.to_string(),
         y_label: y_label.to_string(),
         groups: table
@@ -1237,7 +1239,14 @@ pub fn plot_svg(table: &SweepTable) -> String {
                         label: method.name().to_string(),
                         values: table
                             .case_rows(case)
-                            .filter_map(|r| r.methods[m].as_ref().map(value))
+                            .filter_map(|r| {
+                                let errors = if model_frames {
+                                    &r.model_frames[m]
+                                } else {
+                                    &r.methods[m]
+                                };
+                                errors.as_ref().map(value)
+                            })
                             .collect(),
                     })
                     .collect(),
@@ -1245,6 +1254,29 @@ pub fn plot_svg(table: &SweepTable) -> String {
             })
             .collect(),
     };
+    let mut panels = vec![
+        panel("translation error e_tran", "e_tran (mm)", false, &|e| e.e_tran_mm),
+        panel(
+            "rotation error e_rot (the paper's metric)",
+            "e_rot (mrad)",
+            false,
+            &|e| e.e_rot_mrad,
+        ),
+    ];
+    if table.has_model_frames() {
+        panels.push(panel(
+            "e_tran between the robots' model bases",
+            "e_tran (mm)",
+            true,
+            &|e| e.e_tran_mm,
+        ));
+        panels.push(panel(
+            "e_rot between the robots' model bases",
+            "e_rot (mrad)",
+            true,
+            &|e| e.e_rot_mrad,
+        ));
+    }
     let scene = table.rows.first().map(|r| r.scene.as_str()).unwrap_or_default();
     let mode = table.rows.first().map(|r| r.mode.as_str()).unwrap_or_default();
     let subtitle = if mode == FAST_LABEL {
@@ -1255,11 +1287,6 @@ pub fn plot_svg(table: &SweepTable) -> String {
     box_plots_svg(
         &format!("basecal sweep of {scene} [{mode}], {} trials", table.rows.len()),
         &subtitle,
-        &[
-            panel("translation error e_tran", "e_tran (mm)", &|e| e.e_tran_mm),
-            panel("rotation error e_rot (the paper's metric)", "e_rot (mrad)", &|e| {
-                e.e_rot_mrad
-            }),
-        ],
+        &panels,
     )
 }

@@ -165,6 +165,9 @@ fn calibration_columns_appear_only_with_calibrate_and_read_back() {
     );
     assert!(calibrated.ml_check(0).unwrap().against_model_frames);
     assert!(calibrated.summary().contains("between the robots' model bases"));
+    let svg = basecal::study::sweep::plot_svg(&calibrated);
+    assert!(svg.contains("e_tran between the robots' model bases"), "{svg}");
+    assert!(!basecal::study::sweep::plot_svg(&plain).contains("model bases"));
     let written = basecal::study::sweep_report::WrittenFiles {
         csv: None,
         plot: None,
