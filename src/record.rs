@@ -537,8 +537,14 @@ fn blueprint(scene: &Scene) -> Blueprint {
 /// The layout a sweep recording opens with: one view per quantity across
 /// cases and methods (translation, rotation, ml's prediction, seating), each
 /// listing its series (`paths` gives a series' entity path from the case and
-/// the path below it), the summary, and the time panel on `trial`.
-fn sweep_blueprint(cases: &[String], methods: &[&str], paths: &dyn Fn(&str, &[&str]) -> String) -> Blueprint {
+/// the path below it), the summary, and the time panel on `trial`; with
+/// `model_frames`, the errors between the robots' model bases too.
+fn sweep_blueprint(
+    cases: &[String],
+    methods: &[&str],
+    model_frames: bool,
+    paths: &dyn Fn(&str, &[&str]) -> String,
+) -> Blueprint {
     // `below`: the path parts under each case, one list per series.
     let view = |name: &str, below: &[Vec<&str>]| -> rerun::blueprint::ContainerLike {
         let queries: Vec<String> = cases
@@ -551,12 +557,16 @@ fn sweep_blueprint(cases: &[String], methods: &[&str], paths: &dyn Fn(&str, &[&s
             .into()
     };
     let per_method = |quantity| methods.iter().map(|m| vec![*m, quantity]).collect::<Vec<_>>();
+    let mut errors = vec![
+        view("e_tran (mm)", &per_method("e_tran_mm")),
+        view("e_rot (mrad)", &per_method("e_rot_mrad")),
+    ];
+    if model_frames {
+        errors.push(view("e_tran between the model bases (mm)", &per_method(MODEL_TRAN)));
+        errors.push(view("e_rot between the model bases (mrad)", &per_method(MODEL_ROT)));
+    }
     Blueprint::new(Horizontal::new([
-        Vertical::new([
-            view("e_tran (mm)", &per_method("e_tran_mm")),
-            view("e_rot (mrad)", &per_method("e_rot_mrad")),
-        ])
-        .into(),
+        Vertical::new(errors).into(),
         Vertical::new([
             Tabs::new([
                 view("ml predicted e_tran (mm)", &[vec!["ml_pred_tran_mm"]]),
@@ -571,8 +581,14 @@ fn sweep_blueprint(cases: &[String], methods: &[&str], paths: &dyn Fn(&str, &[&s
     .with_time_panel(TimePanel::new().with_timeline("trial"))
 }
 
+/// Entity names of the errors between the robots' model bases in a sweep recording.
+const MODEL_TRAN: &str = "e_tran_model_mm";
+const MODEL_ROT: &str = "e_rot_model_mrad";
+
 /// Writes a sweep to a Rerun recording: per case and method, `e_tran_mm`,
-/// `e_rot_mrad` (and `ml`'s predicted RMS errors, the mean seating error)
+/// `e_rot_mrad` (with errors between the robots' model bases in the table,
+/// also `e_tran_model_mm`, `e_rot_model_mrad`; and `ml`'s predicted RMS
+/// errors, the mean seating error)
 /// as points on the `trial` timeline, one per trial, under
 /// `sweep/<case>/<method>/`, each series named in full; the summary as a
 /// text document; a blueprint with one view per quantity. The recording is
@@ -589,13 +605,19 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
         .map(|case| table.case_label(case))
         .collect();
     let methods: Vec<&str> = table.methods.iter().map(|m| m.name()).collect();
+    let model_frames = table.has_model_frames();
+    let mut quantities = vec![("e_tran_mm", "e_tran mm"), ("e_rot_mrad", "e_rot mrad")];
+    if model_frames {
+        quantities.push((MODEL_TRAN, "e_tran between the model bases mm"));
+        quantities.push((MODEL_ROT, "e_rot between the model bases mrad"));
+    }
     let name = path
         .file_stem()
         .map_or_else(|| "sweep".to_string(), |s| s.to_string_lossy().into_owned());
     let rec = rerun::RecordingStreamBuilder::new("basecal-sweep")
         .recording_name(format!("sweep {name}"))
         .send_properties(true)
-        .with_blueprint(sweep_blueprint(&labels, &methods, &|case, parts| {
+        .with_blueprint(sweep_blueprint(&labels, &methods, model_frames, &|case, parts| {
             series(case, parts).to_string()
         }))
         .save(path)
@@ -610,7 +632,7 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
         // Each series named in full ("<case> <method> e_tran mm"): the
         // viewer would otherwise cut the entity path to its last parts.
         for method in &table.methods {
-            for (quantity, shown) in [("e_tran_mm", "e_tran mm"), ("e_rot_mrad", "e_rot mrad")] {
+            for &(quantity, shown) in &quantities {
                 let named = points
                     .clone()
                     .with_names([format!("{label} {} {shown}", method.name())]);
@@ -630,18 +652,24 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
     for row in &table.rows {
         let label = &labels[row.case];
         rec.set_time_sequence("trial", row.trial as i64);
-        for (method, errors) in table.methods.iter().zip(&row.methods) {
-            if let Some(e) = errors {
-                rec.log(
-                    series(label, &[method.name(), "e_tran_mm"]),
-                    &rerun::Scalars::single(e.e_tran_mm),
-                )
-                .map_err(log)?;
-                rec.log(
-                    series(label, &[method.name(), "e_rot_mrad"]),
-                    &rerun::Scalars::single(e.e_rot_mrad),
-                )
-                .map_err(log)?;
+        let kinds = [
+            (&row.methods, ["e_tran_mm", "e_rot_mrad"]),
+            (&row.model_frames, [MODEL_TRAN, MODEL_ROT]),
+        ];
+        for (errors_of, [tran, rot]) in kinds {
+            for (method, errors) in table.methods.iter().zip(errors_of) {
+                if let Some(e) = errors {
+                    rec.log(
+                        series(label, &[method.name(), tran]),
+                        &rerun::Scalars::single(e.e_tran_mm),
+                    )
+                    .map_err(log)?;
+                    rec.log(
+                        series(label, &[method.name(), rot]),
+                        &rerun::Scalars::single(e.e_rot_mrad),
+                    )
+                    .map_err(log)?;
+                }
             }
         }
         for (quantity, value) in [

@@ -303,3 +303,54 @@ fn sweep_recording_has_one_point_per_trial_on_the_trial_timeline() {
         assert!(summary.contains(line), "{line} missing from {summary:#?}");
     }
 }
+
+/// A sweep whose readings carry as-built base moves (`--fast --calibrate` of
+/// the kincal scene) also records each method's errors between the robots'
+/// model bases, one point per trial, and views them.
+#[test]
+fn sweep_recording_has_the_errors_between_the_model_bases() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("kincal.rrd");
+    let output = Command::new(env!("CARGO_BIN_EXE_basecal"))
+        .args([
+            "sweep",
+            "scenes/ur5e-scara-6m-kincal.toml",
+            "--fast",
+            "--trials",
+            "12",
+            "--calibrate",
+            "offsets,lengths",
+            "--rrd",
+            path.to_str().unwrap(),
+        ])
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
+    let messages: Vec<LogMsg> = DecoderApp::decode_eager(file)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    let mut points = 0;
+    let mut blueprint = String::new();
+    for message in &messages {
+        let LogMsg::ArrowMsg(store_id, arrow) = message else {
+            continue;
+        };
+        let chunk = Chunk::from_arrow_msg(arrow).unwrap();
+        if store_id.kind() == re_sdk::StoreKind::Blueprint {
+            blueprint.push_str(&chunk.to_string());
+        }
+        if chunk.entity_path().to_string().ends_with("/ml/e_tran_model_mm")
+            && chunk.timelines().keys().any(|t| t.as_str() == "trial")
+        {
+            points += chunk.num_rows();
+        }
+    }
+    assert_eq!(points, 12);
+    assert!(
+        blueprint.contains("e_tran between the model bases (mm)"),
+        "no view of them"
+    );
+}
