@@ -217,31 +217,36 @@ fn recordings_are_not_overwritten_and_bad_paths_are_errors() {
     assert_ne!(std::fs::read(&path).unwrap(), b"user data");
 }
 
-#[test]
-fn sweep_recording_has_one_point_per_trial_on_the_trial_timeline() {
+/// `basecal sweep ARGS --rrd FILE` in the repository, and the recording's messages.
+fn sweep_recording(args: &[&str]) -> Vec<LogMsg> {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sweep.rrd");
     let output = Command::new(env!("CARGO_BIN_EXE_basecal"))
-        .args([
-            "sweep",
-            "scenes/paper-exp1.toml",
-            "--fast",
-            "--trials",
-            "30",
-            "--vary",
-            "sensors.joint.lambda=0.1,0.5",
-            "--rrd",
-            path.to_str().unwrap(),
-        ])
+        .arg("sweep")
+        .args(args)
+        .arg("--rrd")
+        .arg(&path)
         .current_dir(repo())
         .output()
         .unwrap();
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
-    let messages: Vec<LogMsg> = DecoderApp::decode_eager(file)
+    DecoderApp::decode_eager(file)
         .unwrap()
         .collect::<Result<_, _>>()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn sweep_recording_has_one_point_per_trial_on_the_trial_timeline() {
+    let messages = sweep_recording(&[
+        "scenes/paper-exp1.toml",
+        "--fast",
+        "--trials",
+        "30",
+        "--vary",
+        "sensors.joint.lambda=0.1,0.5",
+    ]);
     // Count the e_tran points (`=` in an entity path part is escaped) of one case and method on the trial timeline.
     let mut points = 0;
     for message in &messages {
@@ -309,29 +314,14 @@ fn sweep_recording_has_one_point_per_trial_on_the_trial_timeline() {
 /// model bases, one point per trial, and views them.
 #[test]
 fn sweep_recording_has_the_errors_between_the_model_bases() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("kincal.rrd");
-    let output = Command::new(env!("CARGO_BIN_EXE_basecal"))
-        .args([
-            "sweep",
-            "scenes/ur5e-scara-6m-kincal.toml",
-            "--fast",
-            "--trials",
-            "12",
-            "--calibrate",
-            "offsets,lengths",
-            "--rrd",
-            path.to_str().unwrap(),
-        ])
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
-    let messages: Vec<LogMsg> = DecoderApp::decode_eager(file)
-        .unwrap()
-        .collect::<Result<_, _>>()
-        .unwrap();
+    let messages = sweep_recording(&[
+        "scenes/ur5e-scara-6m-kincal.toml",
+        "--fast",
+        "--trials",
+        "12",
+        "--calibrate",
+        "offsets,lengths",
+    ]);
     let mut points = 0;
     let mut blueprint = String::new();
     for message in &messages {
