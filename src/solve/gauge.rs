@@ -11,7 +11,7 @@
 //! (the "base parameters" of kinematic identification).
 //!
 //! Which parameters are base moves is a property of the chain: a parameter is
-//! one when its tip derivative over random configurations is the velocity
+//! one when its tip derivative over seeded random configurations is the velocity
 //! field of one rigid motion, `∂tip/∂p = ω × tip + v`, to [`RIGID_TOLERANCE`].
 
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -20,10 +20,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::kinematics::{Calibration, Parameter, parameters};
 use crate::pose::Pose;
-use crate::robot::{Chain, JointKind, KinematicCorrection};
+use crate::robot::{Chain, JointKind, KinematicCorrection, TipParameterJacobian};
 
 /// Seeded configurations the base-move test and the fold run over.
-const CONFIGURATIONS: usize = 64;
+const CONFIGURATIONS: usize = 24;
 /// Seed of those configurations (a property of the chain, not of a run).
 const CONFIGURATION_SEED: u64 = 0x6261_7365_6d6f_7665;
 /// A tip derivative field within this fraction (RMS) of a rigid motion's is a base move.
@@ -70,19 +70,28 @@ fn configurations(chain: &Chain) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The configurations and the nominal tip derivatives at each.
+fn samples(chain: &Chain) -> Option<(Vec<Vec<f64>>, Vec<TipParameterJacobian>)> {
+    let nominal = KinematicCorrection::zeros(chain.dof());
+    let configurations = configurations(chain);
+    let derivatives = configurations
+        .iter()
+        .map(|q| chain.tip_parameter_jacobian(q, &nominal).ok())
+        .collect::<Option<Vec<_>>>()?;
+    Some((configurations, derivatives))
+}
+
 /// The parameters of `offsets,lengths` that move the tip as a rigid move of
 /// the base does, at the nominal model; parameters that do not move the tip
 /// at all are left out (they are nothing to fold).
 pub fn base_move_parameters(chain: &Chain) -> Vec<Parameter> {
-    let nominal = KinematicCorrection::zeros(chain.dof());
-    let mut samples = Vec::with_capacity(CONFIGURATIONS);
-    for q in configurations(chain) {
-        match chain.tip_parameter_jacobian(&q, &nominal) {
-            Ok(derivatives) => samples.push(derivatives),
-            Err(_) => return Vec::new(),
-        }
-    }
-    // Rows of the rigid field: ∂tip = ω × tip + v = [−[tip]×  I]·(ω, v).
+    samples(chain).map_or_else(Vec::new, |(_, derivatives)| rigid_parameters(chain, &derivatives))
+}
+
+/// [`base_move_parameters`] from the tip derivatives at the configurations.
+fn rigid_parameters(chain: &Chain, samples: &[TipParameterJacobian]) -> Vec<Parameter> {
+    // Rows of the rigid field: ∂tip = ω × tip + v = [−[tip]×  I]·(ω, v),
+    // fitted by least squares through its 6×6 normal matrix.
     let mut field = DMatrix::zeros(3 * samples.len(), 6);
     for (k, sample) in samples.iter().enumerate() {
         let t = sample.tip_m;
@@ -94,7 +103,11 @@ pub fn base_move_parameters(chain: &Chain) -> Vec<Parameter> {
             field[(3 * k + row, 3 + row)] = 1.0;
         }
     }
-    let svd = field.clone().svd(true, true);
+    let field_t = field.transpose();
+    let Some(normal) = (&field_t * &field).cholesky() else {
+        return Vec::new();
+    };
+    let rms = |v: &DVector<f64>| v.norm() / (samples.len() as f64).sqrt();
     parameters(chain, Calibration::OffsetsAndLengths)
         .into_iter()
         .filter(|parameter| {
@@ -103,15 +116,12 @@ pub fn base_move_parameters(chain: &Chain) -> Vec<Parameter> {
                 let d: Vector3<f64> = parameter.tip_derivative(sample);
                 derivative.fixed_rows_mut::<3>(3 * k).copy_from(&d);
             }
-            let size = derivative.norm() / (samples.len() as f64).sqrt();
+            let size = rms(&derivative);
             if size < NO_EFFECT {
                 return false;
             }
-            let Ok(motion) = svd.solve(&derivative, 1e-12) else {
-                return false;
-            };
-            let misfit = (&field * motion - &derivative).norm() / (samples.len() as f64).sqrt();
-            misfit <= RIGID_TOLERANCE * size
+            let motion = normal.solve(&(&field_t * &derivative));
+            rms(&(&field * motion - &derivative)) <= RIGID_TOLERANCE * size
         })
         .collect()
 }
@@ -120,9 +130,10 @@ pub fn base_move_parameters(chain: &Chain) -> Vec<Parameter> {
 /// a chain), or `None` when that part is zero or is not rigid to
 /// [`FOLD_TOLERANCE_M`] at finite size.
 pub fn base_move(chain: &Chain, as_built: &KinematicCorrection) -> Option<BaseMove> {
+    let (configurations, derivatives) = samples(chain)?;
     let mut part = KinematicCorrection::zeros(chain.dof());
     let mut names = Vec::new();
-    for parameter in base_move_parameters(chain) {
+    for parameter in rigid_parameters(chain, &derivatives) {
         let value = parameter.value_in(as_built);
         if value != 0.0 {
             parameter.add_to(&mut part, value);
@@ -133,12 +144,11 @@ pub fn base_move(chain: &Chain, as_built: &KinematicCorrection) -> Option<BaseMo
         return None;
     }
     let moved = chain.corrected(&part);
-    let mut model_tips = Vec::with_capacity(CONFIGURATIONS);
-    let mut as_built_tips = Vec::with_capacity(CONFIGURATIONS);
-    for q in configurations(chain) {
-        model_tips.push(chain.forward(&q).ok()?.translation.vector);
-        as_built_tips.push(moved.forward(&q).ok()?.translation.vector);
-    }
+    let model_tips: Vec<Vector3<f64>> = derivatives.iter().map(|d| d.tip_m).collect();
+    let as_built_tips = configurations
+        .iter()
+        .map(|q| moved.forward(q).ok().map(|pose| pose.translation.vector))
+        .collect::<Option<Vec<_>>>()?;
     let as_built_from_model = super::rigid::fit_points(&model_tips, &as_built_tips)?;
     let misfit = model_tips
         .iter()

@@ -126,6 +126,14 @@ pub fn basecal(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// Runs `basecal` with `args` then `extra`, asserts that it succeeded, and returns its stdout.
+pub fn basecal_stdout(args: &[&str], extra: &[&str]) -> String {
+    let all: Vec<&str> = args.iter().chain(extra).copied().collect();
+    let output = basecal(&all);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    String::from_utf8(output.stdout).unwrap()
+}
+
 /// Splits shell text into commands of words as a POSIX shell would, for text
 /// made of plain words, single-quoted strings and backslash escapes; anything
 /// else unquoted that a shell interprets is an error (an injection).

@@ -64,13 +64,7 @@ fn physics_results_do_not_depend_on_jobs_or_shards() {
         "--set",
         "teaching_error_m=0.0005",
     ];
-    let run = |extra: &[&str]| {
-        let mut args = common.to_vec();
-        args.extend_from_slice(extra);
-        let output = basecal(&args);
-        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-        String::from_utf8(output.stdout).unwrap()
-    };
+    let run = |extra: &[&str]| basecal_stdout(&common, extra);
     let one = out("jobs1.csv");
     let two = out("jobs2.csv");
     run(&["--jobs", "1", "--out", &one]);
@@ -391,13 +385,7 @@ fn sweep_json_summarises_the_trials_of_its_csv() {
         "--jobs",
         "1",
     ];
-    let run = |extra: &[&str]| {
-        let mut args = common.to_vec();
-        args.extend_from_slice(extra);
-        let output = basecal(&args);
-        assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-        String::from_utf8(output.stdout).unwrap()
-    };
+    let run = |extra: &[&str]| basecal_stdout(&common, extra);
     let report: serde_json::Value = serde_json::from_str(&run(&["--format", "json", "--out", &csv])).unwrap();
     assert_eq!(report["format"], "basecal/sweep@1");
     assert_eq!(report["command"], "sweep");
