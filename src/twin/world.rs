@@ -109,6 +109,11 @@ pub struct Stand {
     pub ranges: [[f64; 2]; 3],
     /// The slide cup and the rod cup.
     pub cups: [ColliderHandle; 2],
+    /// The bodies the cups ride on while the stand moves: table, rod.
+    cup_carriers: [RigidBodyHandle; 2],
+    /// Fixed bodies that hold the cups while the stand is locked (see
+    /// [`TwinWorld::command_stand`]).
+    cup_anchors: [RigidBodyHandle; 2],
     /// Structure colliders with their names.
     pub parts: Vec<(ColliderHandle, &'static str)>,
     /// The rail as built (straight, or bowed: see [`TwinWorld::guide_table`]).
@@ -274,6 +279,8 @@ impl TwinWorld {
                 joints: [MultibodyJointHandle::invalid(); 3],
                 ranges: [[0.0; 2]; 3],
                 cups: [ColliderHandle::invalid(); 2],
+                cup_carriers: [RigidBodyHandle::invalid(); 2],
+                cup_anchors: [RigidBodyHandle::invalid(); 2],
                 parts: Vec::new(),
                 rail_bow: RailBow::default(),
             },
@@ -528,7 +535,10 @@ impl TwinWorld {
                 method: "twin".into(),
                 message: format!("cup mesh: {e}"),
             })?;
+        // No mass: the stand bodies carry their stated masses whichever
+        // body holds the cups (see `TwinWorld::command_stand`).
         Ok(builder
+            .density(0.0)
             .friction(scene.cup.friction)
             .friction_combine_rule(CoefficientCombineRule::Min)
             .collision_groups(groups(CUP, NEEDLE | ARM_LINK)))
@@ -543,11 +553,18 @@ impl TwinWorld {
         let cups = self.add_cups(scene, table, rod)?;
         let parts = self.add_stand_structure(scene, [rail, table, pivot, rod], ranges);
         self.add_cup_visuals(scene);
+        let cup_carriers = [table, rod];
+        let cup_anchors = cup_carriers.map(|carrier| {
+            let pose = *self.bodies[carrier].position();
+            self.bodies.insert(RigidBodyBuilder::fixed().pose(pose))
+        });
         Ok(Stand {
             bodies,
             joints,
             ranges,
             cups,
+            cup_carriers,
+            cup_anchors,
             parts,
             rail_bow: scene.rail_bow(),
         })
@@ -987,6 +1004,12 @@ impl TwinWorld {
 
     /// Drives the stand's motors to a pose; `lock` holds each joint at its
     /// current coordinate (limits closed), `lock = false` frees it to its range.
+    ///
+    /// Locking also hands each cup to a fixed body at its carrier's pose
+    /// and puts the stand to sleep: a locked stand is rigid (its joint
+    /// limits closed), and with its cups fixed the needle's contacts no
+    /// longer couple the arm's dynamics to the stand's, so the solver works
+    /// on one multibody instead of two. Unlocking hands the cups back.
     pub fn command_stand(&mut self, targets: [f64; 3], lock: bool) {
         let current = self.stand_coordinates();
         let axes = [JointAxis::LinX, JointAxis::AngX, JointAxis::LinX];
@@ -1003,9 +1026,28 @@ impl TwinWorld {
                 link.joint.data.set_limits(axes[i], limits);
             }
         }
+        for i in 0..2 {
+            let carrier = self.stand.cup_carriers[i];
+            let holder = if lock {
+                let anchor = self.stand.cup_anchors[i];
+                let pose = *self.bodies[carrier].position();
+                self.bodies[anchor].set_position(pose, false);
+                anchor
+            } else {
+                carrier
+            };
+            self.colliders
+                .set_parent(self.stand.cups[i], Some(holder), &mut self.bodies);
+        }
         for body in self.stand.bodies {
-            if let Some(body) = self.bodies.get_mut(body) {
-                body.wake_up(true);
+            if let Some(body) = self.bodies.get_mut(body)
+                && body.is_dynamic()
+            {
+                if lock {
+                    body.sleep();
+                } else {
+                    body.wake_up(true);
+                }
             }
         }
     }

@@ -1,21 +1,21 @@
 //! The twin's seating against the ball-in-cone law. A ball pressed with an
 //! axial force F into a cone whose wall rises at θ from the cup plane, with
 //! friction μ (φ = atan μ), held across the axis by a spring k anchored a
-//! teaching offset e0 from the axis, comes to rest off the axis by
-//! `max(0, e0 − F·tan(θ − φ)/k)`, and stays where it lands when θ ≤ φ.
-//! The twin knows nothing of this law: the offset comes from the contacts
-//! rapier solves, the force-mode press of arm6 providing k and F (paper-exp1,
-//! first contact, exact robots).
+//! teaching offset e0 from the axis, and sliding in slowly from where it
+//! landed, comes to rest off the axis by `max(0, e0 − F·tan(θ − φ)/k)`
+//! (the outer edge of the band where friction can hold it), and stays where
+//! it lands when θ ≤ φ. The twin knows nothing of this law: the offset comes
+//! from the contacts rapier solves, the force-mode press of arm6 providing k
+//! and F (paper-exp1, first contact, exact robots).
 //!
-//! Where the law says the ball slides, the twin's friction holds it less than
-//! Coulomb's law does (measured: nearly nothing of μ = 0.05, about half of
-//! μ = 0.3), so the test brackets the twin between the frictionless law
-//! (μ = 0) and the law, each side with 10 µm + 5 % of e0, and prints how much
-//! of the friction's effect the twin keeps. Where the law says the ball
-//! sticks (θ ≤ φ) it stays where it landed (its offset when the cup first
-//! pushed back: the descent's own tracking puts that 0.01-0.19 mm from e0),
-//! and the twin does not quite: rapier's friction lets it slide part of the
-//! way (measured: 0.07 and 0.22 mm), so it is bracketed the same way.
+//! The law is quasi-static, so the press's lateral damping is raised to
+//! 3000 N·s/m (overdamped at k = 20 000 N/m): with the default 100 N·s/m the
+//! ball slides past the law's point and sticks further in (measured: at the
+//! band's inner edge, e0 − F·tan(θ + φ)/k, for μ = 0.05 and 5 N), which
+//! statics allows. Where the law says the ball slides, the twin must rest
+//! within 15 µm of it; where it says the ball sticks, the twin must keep at
+//! least 80 % of the friction's effect (measured: rapier lets it creep 14
+//! and 88 µm of the way to the frictionless point).
 //!
 //! `cargo test --test behaviour ball_in_cone -- --nocapture` prints the table.
 
@@ -64,6 +64,8 @@ fn seating_follows_the_ball_in_cone_law() {
             format!("teaching_error_m={}", e0_mm * 1e-3),
             // A stiff spring against friction creeps for seconds before it settles.
             "simulation.watchdog_s=30".to_string(),
+            // Overdamped across the axis: the ball slides in without overshoot.
+            "robots.arm6.press.lateral_damping_n_s_per_m=3000".to_string(),
         ]
         .iter()
         .map(|text| Override::parse(text).unwrap())
@@ -104,8 +106,13 @@ fn seating_follows_the_ball_in_cone_law() {
             lateral_m * 1e3,
             difference_m * 1e6
         );
-        let tolerance_m = 10e-6 + 0.05 * e0_mm * 1e-3;
-        let outside = lateral_m > law_m + tolerance_m || lateral_m < frictionless_m - tolerance_m;
+        let outside = if sticks {
+            // At least 80 % of the friction's effect kept, 10 µm either side.
+            let kept_at_least_m = frictionless_m + 0.8 * (law_m - frictionless_m);
+            lateral_m > law_m + 10e-6 || lateral_m < kept_at_least_m - 10e-6
+        } else {
+            difference_m.abs() > 15e-6
+        };
         if outside {
             failures.push(format!(
                 "half angle {half_angle}°, μ {friction}, k {stiffness}, F {force}, e0 {e0_mm} mm: law {:.4} mm, landed {:.4} mm, twin {:.4} mm",
@@ -117,7 +124,7 @@ fn seating_follows_the_ball_in_cone_law() {
     }
     assert!(
         failures.is_empty(),
-        "outside the law's bracket (10 µm + 5 % of e0):\n{}",
+        "off the law (sliding: 15 µm; sticking: 80 % of the friction kept):\n{}",
         failures.join("\n")
     );
 }

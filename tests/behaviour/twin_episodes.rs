@@ -398,20 +398,22 @@ fn rotational_damping_settles_the_ur5e_sooner_and_seats_as_well() {
 
 /// A needle that never meets the settle criterion ends in one error line that
 /// names the contact and every criterion's last value against its limit.
+/// (A seated needle comes to rest exactly, at any speed limit: here the
+/// still time left after the settle's two windows is shorter than asked.)
 #[test]
 fn a_settle_that_never_ends_names_each_criterion() {
     let output = basecal(&[
         "run",
         "scenes/paper-exp1.toml",
         "--set",
-        "simulation.settle_speed_m_per_s=1e-9",
+        "simulation.settle_time_s=4.95",
     ]);
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     for part in [
         "contacts[0]: watchdog: the needle of 'arm6' did not settle within 5 s",
-        "limit 1e-9; joint",
+        "limit 1e-3; joint",
         "per s, limit 2e-5; force change",
     ] {
         assert!(stderr.contains(part), "{part} in {stderr}");
