@@ -56,23 +56,35 @@ pub struct SimulationFile {
     /// Duration of a joint-space move between poses, s (default 0.4).
     pub move_time_s: f64,
     /// Time step while every needle is clear of every cup, s (default
-    /// `dt_s · solver_iterations`, at most 0.01: each of its solver substeps
-    /// is then as long as a contact step). See [`SimulationFile::free_motion_dt_s`].
+    /// `4 · dt_s`, at most 0.01). See [`SimulationFile::free_motion_dt_s`].
     pub free_motion_dt_s: Option<f64>,
+    /// Solver substeps of an arm's free-motion step (default 1). Stand moves
+    /// take substeps no longer than `dt_s` ([`SimulationFile::stand_move_substeps`]).
+    pub free_motion_substeps: usize,
 }
 
 /// The twin steps at `dt_s` when a needle is closer to a cup than this plus
 /// twice the distance the fastest needle covers in a free-motion step, m.
-pub const FINE_STEP_CLEARANCE_M: f64 = 0.003;
+pub const FINE_STEP_CLEARANCE_M: f64 = 0.001;
 
 impl SimulationFile {
     /// The time step while every needle is clear of the cups, s.
     pub fn free_motion_dt_s(&self) -> f64 {
         self.free_motion_dt_s
-            .unwrap_or((self.dt_s * self.solver_iterations as f64).min(MAX_FREE_MOTION_DT_S))
+            .unwrap_or((FREE_MOTION_STEPS_PER_STEP * self.dt_s).min(MAX_FREE_MOTION_DT_S))
             .max(self.dt_s)
     }
+
+    /// Solver substeps of a free-motion step while the stand moves: each no
+    /// longer than `dt_s` (the stand's stiff motors converge to their
+    /// targets as they would at `dt_s`).
+    pub fn stand_move_substeps(&self) -> usize {
+        (self.free_motion_dt_s() / self.dt_s - 1e-9).ceil().max(1.0) as usize
+    }
 }
+
+/// The default free-motion time step in contact steps `dt_s`.
+pub const FREE_MOTION_STEPS_PER_STEP: f64 = 4.0;
 
 /// The longest free-motion time step, s.
 pub const MAX_FREE_MOTION_DT_S: f64 = 0.01;
@@ -92,6 +104,7 @@ impl Default for SimulationFile {
             press_force_n: 20.0,
             move_time_s: 0.4,
             free_motion_dt_s: None,
+            free_motion_substeps: 1,
         }
     }
 }
@@ -959,6 +972,12 @@ fn validate_simulation(at: &Located, sim: &SimulationFile) -> Result<()> {
         )?;
     }
     at.count(
+        "simulation.free_motion_substeps",
+        sim.free_motion_substeps,
+        1,
+        MAX_SOLVER_ITERATIONS,
+    )?;
+    at.count(
         "simulation.solver_iterations",
         sim.solver_iterations,
         1,
@@ -1381,4 +1400,29 @@ fn validate_contact(
         reading,
         needle_tilt_rad: contact.needle_tilt_deg.map(f64::to_radians),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SimulationFile;
+
+    /// Stand moves are integrated in substeps no longer than `dt_s`.
+    #[test]
+    fn stand_moves_take_substeps_no_longer_than_a_contact_step() {
+        let with = |free: Option<f64>| SimulationFile {
+            free_motion_dt_s: free,
+            ..SimulationFile::default()
+        };
+        let cases = [
+            (None, 0.004, 4),
+            (Some(0.01), 0.01, 10),
+            (Some(0.0025), 0.0025, 3),
+            (Some(0.001), 0.001, 1),
+        ];
+        for (free, dt_s, substeps) in cases {
+            let sim = with(free);
+            assert!((sim.free_motion_dt_s() - dt_s).abs() < 1e-15, "{free:?}");
+            assert_eq!(sim.stand_move_substeps(), substeps, "{free:?}");
+        }
+    }
 }

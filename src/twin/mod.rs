@@ -437,31 +437,35 @@ impl Runner<'_> {
         (seconds / self.scene.simulation.dt_s).ceil().max(1.0) as usize
     }
 
-    /// Chooses the next step's length and returns it, s: `dt_s` while a
-    /// needle settles and while one is near a cup (closer than
-    /// [`FINE_STEP_CLEARANCE_M`] plus twice what the fastest needle covers
-    /// in a free-motion step), `free_motion_dt_s` otherwise (the controllers
-    /// run once per step, so a force-mode descent far above the cup runs its
-    /// law at `1/free_motion_dt_s`). Free motion is integrated with the same
-    /// solver substeps, each `free_motion_dt_s / solver_iterations` long;
-    /// contacts always see `dt_s`.
+    /// Chooses the next step's length and returns it, s: `dt_s` (in
+    /// `solver_iterations` substeps) while a needle settles and while one is
+    /// near a cup (closer than [`FINE_STEP_CLEARANCE_M`] plus twice what the
+    /// fastest needle covers in a free-motion step), `free_motion_dt_s`
+    /// otherwise: in `free_motion_substeps` substeps for the arms (their
+    /// servos are implicit, stable at any step), in substeps no longer than
+    /// `dt_s` while the stand moves. The controllers run once per step, so a
+    /// force-mode descent far above the cup runs its law at
+    /// `1/free_motion_dt_s`; contacts always see `dt_s`.
     fn plan_step(&mut self, phase: Phase) -> f64 {
         let sim = self.scene.simulation;
         let free_dt = sim.free_motion_dt_s();
-        let dt = if free_dt <= sim.dt_s || matches!(phase, Phase::Settle) {
-            sim.dt_s
+        let fine = (sim.dt_s, sim.solver_iterations);
+        let (dt, substeps) = if free_dt <= sim.dt_s || matches!(phase, Phase::Settle) {
+            fine
         } else {
             let fastest = (0..self.world.arms.len())
                 .map(|arm| self.world.tip_speed(arm))
                 .fold(0.0, f64::max);
             let margin = FINE_STEP_CLEARANCE_M + 2.0 * fastest * free_dt;
             if self.world.needle_cup_clearance_m() < margin {
-                sim.dt_s
+                fine
+            } else if matches!(phase, Phase::StandMove) {
+                (free_dt, sim.stand_move_substeps())
             } else {
-                free_dt
+                (free_dt, sim.free_motion_substeps)
             }
         };
-        self.world.set_dt_s(dt);
+        self.world.set_step(dt, substeps);
         self.step_planned = true;
         dt
     }

@@ -26,6 +26,14 @@ const CUP: Group = Group::GROUP_3;
 /// Collision group of the stand's structure (rail, table, rod).
 const STAND_PART: Group = Group::GROUP_4;
 
+/// An arm no controller commands sleeps (rapier stops simulating it) once
+/// every point of every link has moved slower than this for
+/// [`IDLE_ARM_STILL_S`], m/s; a command wakes it. Rapier's default (5 cm/s
+/// for 0.5 s) could freeze an idle arm still creeping to its target.
+const IDLE_ARM_SPEED_M_PER_S: f64 = 1e-3;
+/// See [`IDLE_ARM_SPEED_M_PER_S`], s.
+const IDLE_ARM_STILL_S: f64 = 0.05;
+
 /// The stand motors (acceleration based: gains per unit mass).
 const STAND_STIFFNESS: f64 = 4.0e4;
 const STAND_DAMPING: f64 = 400.0;
@@ -365,6 +373,9 @@ impl TwinWorld {
                     let child = self
                         .bodies
                         .insert(RigidBodyBuilder::dynamic().pose(to_pose(&world_from_body)));
+                    let activation = self.bodies[child].activation_mut();
+                    activation.normalized_linear_threshold = IDLE_ARM_SPEED_M_PER_S;
+                    activation.time_until_sleep = IDLE_ARM_STILL_S;
                     let (locked, axis) = match joint.kind {
                         JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
                         JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
@@ -842,10 +853,11 @@ impl TwinWorld {
         self.islands.num_active_bodies()
     }
 
-    /// Sets the time step of the next steps, s (the solver's iterations per
-    /// step stay as the scene says).
-    pub fn set_dt_s(&mut self, dt_s: f64) {
+    /// Sets the time step of the next steps, s, and the solver substeps
+    /// each is integrated in.
+    pub fn set_step(&mut self, dt_s: f64, substeps: usize) {
         self.params.dt = dt_s;
+        self.params.num_solver_iterations = substeps.max(1);
     }
 
     /// The physics time step, s.
