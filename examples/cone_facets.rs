@@ -33,12 +33,17 @@ fn rest_offset_m(case: (f64, f64, f64, f64, f64), segments: usize) -> Result<f64
         format!("teaching_error_m={}", e0_mm * 1e-3),
         format!("stand.cup.segments={segments}"),
         "simulation.watchdog_s=30".to_string(),
+        // Overdamped across the axis, as in the test: the ball slides in
+        // without overshoot, so the counts compare geometry, not dynamics.
+        "robots.arm6.press.lateral_damping_n_s_per_m=3000".to_string(),
     ]
     .iter()
     .map(|text| Override::parse(text))
     .collect::<Result<Vec<_>, _>>()?;
-    let scene = load_scene_with(Path::new("scenes/paper-exp1.toml"), &overrides, PlanRanges::Check)
+    let mut scene = load_scene_with(Path::new("scenes/paper-exp1.toml"), &overrides, PlanRanges::Check)
         .map_err(|e| e.to_string())?;
+    // Only the first contact is looked at.
+    scene.contacts.truncate(1);
     let episode = run_episode(&scene, scene.seed, &mut NoObserver).map_err(|e| e.to_string())?;
     let contact = episode.contacts.first().ok_or("no contact")?;
     let axis = scene.world_from_stand.rotation * nalgebra::Vector3::z();

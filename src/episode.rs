@@ -169,7 +169,7 @@ pub const RUN_FORMAT: &str = "basecal/run@1";
 
 /// [`run_and_report`] as `basecal/run@1` JSON: the episode (simulated and
 /// wall time, steps, per contact: robot, cup, seating error, contact force,
-/// settle time, lift-off force, stand give) and per method the
+/// settle time, lift-off force) and per method the
 /// `basecal/solution@1` or the error.
 pub fn run_json(scene: &Scene, run: &RunReport) -> String {
     let episode = &run.episode;
@@ -185,7 +185,6 @@ pub fn run_json(scene: &Scene, run: &RunReport) -> String {
                 "contact_force_n": c.contact_force_n,
                 "settle_time_s": c.settle_time_s,
                 "retract_peak_force_n": c.retract_peak_force_n,
-                "stand_give": c.stand_give,
             })
         })
         .collect();
@@ -236,21 +235,20 @@ pub fn run_text(scene: &Scene, run: &RunReport) -> String {
     );
     let _ = writeln!(
         out,
-        "\n{:<8} {:<8} {:<6} {:>12} {:>10} {:>9} {:>12} {:>14}",
-        "contact", "robot", "cup", "seating mm", "force N", "settle s", "lift-off N", "stand give µm"
+        "\n{:<8} {:<8} {:<6} {:>12} {:>10} {:>9} {:>12}",
+        "contact", "robot", "cup", "seating mm", "force N", "settle s", "lift-off N"
     );
     for outcome in &episode.contacts {
         let _ = writeln!(
             out,
-            "{:<8} {:<8} {:<6} {:>12.4} {:>10.2} {:>9.3} {:>12.2} {:>14.3}",
+            "{:<8} {:<8} {:<6} {:>12.4} {:>10.2} {:>9.3} {:>12.2}",
             outcome.index,
             scene.robots[outcome.robot].name,
             scene.contacts[outcome.index].reading.cup_name(),
             outcome.seating_error_m() * 1e3,
             outcome.contact_force_n,
             outcome.settle_time_s,
-            outcome.retract_peak_force_n,
-            outcome.stand_give * 1e6
+            outcome.retract_peak_force_n
         );
     }
     for (method, solved) in &run.solutions {

@@ -118,9 +118,6 @@ pub struct ContactOutcome {
     pub stand_true: [f64; 3],
     /// Largest contact force on the needle while it lifts off, N.
     pub retract_peak_force_n: f64,
-    /// Largest change of a stand coordinate from the start of the touch to
-    /// the end of the retract (m or rad): how far the locked stand gave.
-    pub stand_give: f64,
     /// Stand readings (through the sensor models).
     pub stand_read: [f64; 3],
 }
@@ -925,20 +922,14 @@ impl Runner<'_> {
     /// One contact: teach, approach, press and settle, read the sensors, lift off.
     fn touch(&mut self, index: usize, streams: &mut Streams) -> Result<ContactOutcome> {
         let robot = self.scene.contacts[index].robot;
-        let stand_at_start = self.world.stand_coordinates();
         let taught = self.teach(index, robot, streams)?;
         let above = self.approach(index, robot, &taught)?;
         let descent_start = self.world.time_s;
         let settled = self.press(index, robot, &taught, above)?;
         let outcome = self.record(index, robot, streams, &taught, &settled, descent_start);
         let retract_peak_force_n = self.lift_off(index, robot, &taught)?;
-        let stand_end = self.world.stand_coordinates();
-        let stand_give = (0..3)
-            .map(|i| (stand_end[i] - stand_at_start[i]).abs())
-            .fold(0.0, f64::max);
         Ok(ContactOutcome {
             retract_peak_force_n,
-            stand_give,
             ..outcome
         })
     }
@@ -1038,7 +1029,7 @@ impl Runner<'_> {
 
     /// Reads every joint and stand coordinate through its sensor model (each
     /// source from its own stream) and the seat point where the cup is now
-    /// (the locked stand gives a little under the press).
+    /// (the locked stand holds its cups on fixed bodies where it locked).
     fn record(
         &mut self,
         index: usize,
@@ -1076,7 +1067,6 @@ impl Runner<'_> {
             stand_true,
             stand_read,
             retract_peak_force_n: 0.0,
-            stand_give: 0.0,
         }
     }
 
@@ -1144,7 +1134,7 @@ impl ContactOutcome {
 
     /// What the twin knows of the contact beyond its readings (a contact's
     /// `meta`): true tip, seat and taught points (world, m), seating error,
-    /// forces, settle time, the stand's give, true joints and stand coordinates.
+    /// forces, settle time, true joints and stand coordinates.
     pub fn meta(&self) -> serde_json::Value {
         let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
         serde_json::json!({
@@ -1155,7 +1145,6 @@ impl ContactOutcome {
             "contact_force_n": self.contact_force_n,
             "settle_time_s": self.settle_time_s,
             "retract_peak_force_n": self.retract_peak_force_n,
-            "stand_give": self.stand_give,
             "true_joints": self.joints_true,
             "true_stand": self.stand_true,
         })

@@ -122,6 +122,8 @@ pub struct Stand {
     /// Fixed bodies that hold the cups while the stand is locked (see
     /// [`TwinWorld::command_stand`]).
     cup_anchors: [RigidBodyHandle; 2],
+    /// The joint coordinates the stand was locked at (`None` while it moves).
+    locked_at: Option<[f64; 3]>,
     /// Structure colliders with their names.
     pub parts: Vec<(ColliderHandle, &'static str)>,
     /// The rail as built (straight, or bowed: see [`TwinWorld::guide_table`]).
@@ -289,6 +291,7 @@ impl TwinWorld {
                 cups: [ColliderHandle::invalid(); 2],
                 cup_carriers: [RigidBodyHandle::invalid(); 2],
                 cup_anchors: [RigidBodyHandle::invalid(); 2],
+                locked_at: None,
                 parts: Vec::new(),
                 rail_bow: RailBow::default(),
             },
@@ -576,6 +579,7 @@ impl TwinWorld {
             cups,
             cup_carriers,
             cup_anchors,
+            locked_at: None,
             parts,
             rail_bow: scene.rail_bow(),
         })
@@ -1006,6 +1010,10 @@ impl TwinWorld {
 
     /// The stand's joint coordinates: (slide_m, rod_angle_rad, rod_length_m).
     pub fn stand_coordinates(&self) -> [f64; 3] {
+        // Locked, the cups hang on fixed bodies placed at these coordinates.
+        if let Some(locked) = self.stand.locked_at {
+            return locked;
+        }
         let [table, pivot, rod] = self.stand.joints;
         [
             self.joint_coordinate(table, false),
@@ -1019,11 +1027,15 @@ impl TwinWorld {
     ///
     /// Locking also hands each cup to a fixed body at its carrier's pose
     /// and puts the stand to sleep: a locked stand is rigid (its joint
-    /// limits closed), and with its cups fixed the needle's contacts no
-    /// longer couple the arm's dynamics to the stand's, so the solver works
-    /// on one multibody instead of two. Unlocking hands the cups back.
+    /// limits closed, its motors' targets where it stands), and with its
+    /// cups fixed the needle's contacts no longer couple the arm's dynamics
+    /// to the stand's, so the solver works on one multibody instead of two.
+    /// While locked, [`TwinWorld::stand_coordinates`] are those it was
+    /// locked at: where the cups are. Unlocking hands the cups back.
     pub fn command_stand(&mut self, targets: [f64; 3], lock: bool) {
+        self.stand.locked_at = None;
         let current = self.stand_coordinates();
+        let targets = if lock { current } else { targets };
         let axes = [JointAxis::LinX, JointAxis::AngX, JointAxis::LinX];
         for i in 0..3 {
             let handle = self.stand.joints[i];
@@ -1038,6 +1050,7 @@ impl TwinWorld {
                 link.joint.data.set_limits(axes[i], limits);
             }
         }
+        self.stand.locked_at = lock.then_some(current);
         for i in 0..2 {
             let carrier = self.stand.cup_carriers[i];
             let holder = if lock {

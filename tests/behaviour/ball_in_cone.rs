@@ -14,8 +14,8 @@
 //! band's inner edge, e0 − F·tan(θ + φ)/k, for μ = 0.05 and 5 N), which
 //! statics allows. Where the law says the ball slides, the twin must rest
 //! within 15 µm of it; where it says the ball sticks, the twin must keep at
-//! least 80 % of the friction's effect (measured: rapier lets it creep 14
-//! and 88 µm of the way to the frictionless point).
+//! least 80 % of the friction's effect (measured: rapier lets it creep 3
+//! and 71 µm of the way to the frictionless point).
 //!
 //! `cargo test --test behaviour ball_in_cone -- --nocapture` prints the table.
 

@@ -112,9 +112,8 @@ fn paper_exp1_without_noise_reproduces_the_paper() {
         let solution = solve_episode(&scene, &episode, method);
         let e = solution.transforms[0].error.unwrap();
         eprintln!(
-            "noise-free paper-exp1 {method:?}: e_tran {:.4} mm, e_rot {:.2e} rad",
-            e.tran_m * 1e3,
-            e.rot_geodesic_rad
+            "noise-free paper-exp1 {method:?}: e_tran {:.2e} m, e_rot {:.2e} rad",
+            e.tran_m, e.rot_geodesic_rad
         );
         assert!(
             e.tran_m < 5e-5 && e.rot_geodesic_rad < 5e-5 && e.rot_rad < 5e-5,
@@ -130,7 +129,6 @@ fn seating_error_comes_from_the_physics() {
     base.teaching_error_m = 1e-3;
     let episode = run(&base);
     for c in &episode.contacts {
-        // Against the cup after the settle: the locked stand gives by a few µm at most.
         let taught = (c.taught_world_m - c.seat_world_m).norm();
         assert!((taught - 1e-3).abs() < 1e-5, "the taught point is 1 mm off: {taught}");
         let e = c.seating_error_m();
@@ -154,9 +152,9 @@ fn seating_error_comes_from_the_physics() {
     }
     let position_press = mean_seating_m(&run(&position));
     eprintln!(
-        "mean seating error with 1 mm teaching error: force mode {:.4} mm; friction 0.5: {:.4} mm; position press {:.4} mm",
-        force_mode * 1e3,
-        with_friction * 1e3,
+        "mean seating error with 1 mm teaching error: force mode {:.4} µm; friction 0.5: {:.4} µm; position press {:.4} mm",
+        force_mode * 1e6,
+        with_friction * 1e6,
         position_press * 1e3
     );
     assert!(
