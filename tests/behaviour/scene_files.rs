@@ -108,6 +108,11 @@ fn bad_scenes_are_located_errors() {
             ],
         ),
         (
+            "free-substeps.toml",
+            Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\nfree_motion_substeps = 0")),
+            vec!["simulation.free_motion_substeps", "0 is outside [1, 64]"],
+        ),
+        (
             "tilt.toml",
             Box::new(|t| t.replacen("slide_m = ", "needle_tilt_deg = [45.0, 0.0]\nslide_m = ", 1)),
             vec!["contacts[0].needle_tilt_deg (about x)", "45 is outside [-30, 30]°"],
