@@ -417,3 +417,37 @@ fn a_settle_that_never_ends_names_each_criterion() {
         assert!(stderr.contains(part), "{part} in {stderr}");
     }
 }
+
+/// A locked stand's cups hang on fixed bodies, and an arm link reaching
+/// through one is still an overlap with "a cup", as it is while the stand
+/// carries them.
+#[test]
+fn an_arm_link_through_a_locked_cup_is_an_overlap() {
+    use basecal::twin::world::TwinWorld;
+    let mut scene = noise_free(scene("paper-exp1.toml"));
+    scene.contacts.truncate(1);
+    let planned = scene.contacts[0];
+    let robot = planned.robot;
+    let (seat, axis) = scene.seat_in_base(robot, &planned.reading);
+    let needle = scene.needle_axis_base(robot, &planned);
+    let chain = &scene.robots[robot].nominal.chain;
+    let home = scene.robots[robot].home_joints.clone();
+    let q_above = basecal::robot::needle_joints(chain, &(seat + axis * 0.015), &needle, &home).unwrap();
+    // The tip 0.18 m below the seat: the flange (0.18 m up the needle) sits in the cone.
+    let q_through = basecal::robot::needle_joints(chain, &(seat - axis * 0.18), &needle, &q_above).unwrap();
+    for lock in [false, true] {
+        let mut world = TwinWorld::build(&scene).unwrap();
+        let at = world.stand_coordinates();
+        world.command_stand(at, lock);
+        for (q, overlaps) in [(&q_above, false), (&q_through, true)] {
+            world.teleport_arm(robot, q);
+            world.step();
+            world.step();
+            let found = world.arm_stand_overlap();
+            assert_eq!(found.is_some(), overlaps, "lock {lock}: {found:?}");
+            if let Some((arm, _, part)) = found {
+                assert_eq!((arm, part.as_str()), (robot, "a cup"), "lock {lock}");
+            }
+        }
+    }
+}
