@@ -10,8 +10,8 @@
 //!
 //! The law is quasi-static, so the press's lateral damping is raised to
 //! 3000 N·s/m (overdamped at k = 20 000 N/m): with the default 100 N·s/m the
-//! ball slides past the law's point and sticks further in (measured: at the
-//! band's inner edge, e0 − F·tan(θ + φ)/k, for μ = 0.05 and 5 N), which
+//! ball slides past the law's point and sticks further in (measured: near
+//! the band's inner edge, e0 − F·tan(θ + φ)/k, for μ = 0.05 and 5 N), which
 //! statics allows. Where the law says the ball slides, the twin must rest
 //! within 15 µm of it; where it says the ball sticks, the twin must keep at
 //! least 80 % of the friction's effect (measured: rapier lets it creep 3
