@@ -5,7 +5,8 @@
 //! prints simulated seconds, wall seconds (min / median / max), their ratio,
 //! the per-phase profile of the median run (µs per step: physics, rapier's
 //! stages, controllers, overlap check, observer) and the process's peak
-//! resident memory.
+//! resident memory, and whether each scene meets its real-time target
+//! (issue 12: paper-exp1 80x, ur5e-scara-6m 40x, medians).
 
 #![allow(clippy::expect_used)]
 
@@ -25,7 +26,8 @@ fn peak_resident_mb() -> Option<f64> {
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let runs = 7;
-    for name in ["paper-exp1", "ur5e-scara-6m"] {
+    // (scene, real-time target of the median run)
+    for (name, target) in [("paper-exp1", 80.0), ("ur5e-scara-6m", 40.0)] {
         let scene = load_scene(&root.join("scenes").join(format!("{name}.toml"))).expect("scene");
         let mut walls = Vec::with_capacity(runs);
         let mut profiles: Vec<(f64, Profile)> = Vec::with_capacity(runs);
@@ -41,11 +43,12 @@ fn main() {
         walls.sort_by(f64::total_cmp);
         profiles.sort_by(|a, b| a.0.total_cmp(&b.0));
         let median = walls[runs / 2];
+        let factor = sim_s / median;
         println!(
-            "{name}: {sim_s:.2} s simulated; wall min {:.3} s, median {median:.3} s, max {:.3} s; {:.1}x real time (median)",
+            "{name}: {sim_s:.2} s simulated; wall min {:.3} s, median {median:.3} s, max {:.3} s; {factor:.1}x real time (median); target {target}x: {}",
             walls[0],
             walls[runs - 1],
-            sim_s / median
+            if factor >= target { "met" } else { "NOT MET" }
         );
         println!("{}", profiles[runs / 2].1.table());
     }
