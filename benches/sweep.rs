@@ -4,7 +4,9 @@
 //! Fast (not simulated) trials per second with 1 and 2 jobs (target: at
 //! least 5000/s on 2 cores), and physics trials per second with 1 and 2
 //! jobs and the parallel efficiency `rate(2) / (2·rate(1))` (target: at
-//! least 0.8). Each figure is the median of several runs.
+//! least 0.8), against issue 12's physics targets with 1 job (paper-exp1
+//! 6.8/s, ur5e-scara-6m 1.72/s: twice the rates when it was filed). Each
+//! figure is the median of several runs.
 
 #![allow(clippy::expect_used)]
 
@@ -48,12 +50,15 @@ fn main() {
             println!("fast {scene}, {jobs} jobs: {median:.0} trials/s (min {lo:.0}, max {hi:.0})");
         }
     }
-    for (scene, trials) in [("paper-exp1.toml", 8), ("ur5e-scara-6m.toml", 4)] {
+    // (scene, trials per run, target with 1 job, trials/s)
+    for (scene, trials, target) in [("paper-exp1.toml", 8, 6.8), ("ur5e-scara-6m.toml", 4, 1.72)] {
         let (_, one, _) = rate(scene, Mode::Physics, trials, 1, 3);
         let (_, two, _) = rate(scene, Mode::Physics, trials, 2, 3);
+        let efficiency = two / (2.0 * one);
         println!(
-            "physics {scene}: {one:.2} trials/s with 1 job, {two:.2} with 2 jobs; parallel efficiency {:.2}",
-            two / (2.0 * one)
+            "physics {scene}: {one:.2} trials/s with 1 job (target {target}: {}), {two:.2} with 2 jobs; parallel efficiency {efficiency:.2} (target 0.8: {})",
+            if one >= target { "met" } else { "NOT MET" },
+            if efficiency >= 0.8 { "met" } else { "NOT MET" }
         );
     }
 }
