@@ -1055,8 +1055,10 @@ impl TwinWorld {
             let carrier = self.stand.cup_carriers[i];
             let holder = if lock {
                 let anchor = self.stand.cup_anchors[i];
-                let pose = *self.bodies[carrier].position();
-                self.bodies[anchor].set_position(pose, false);
+                let pose = self.bodies.get(carrier).map(|b| *b.position());
+                if let (Some(pose), Some(body)) = (pose, self.bodies.get_mut(anchor)) {
+                    body.set_position(pose, false);
+                }
                 anchor
             } else {
                 carrier
