@@ -12,6 +12,7 @@ use crate::error::{Error, Result, show_number};
 use crate::pose::{Pose, pose_from_xyz_rpy};
 use crate::robot::urdf::{RobotModel, load_chain, note_inertia_problems};
 use crate::robot::{Chain, KinematicCorrection};
+use crate::stand::compliance::{RodCompliance, StandCompliance};
 use crate::stand::{CupReading, RailBow, StandGeometry};
 
 /// A pose in a scene file: translation and RPY in radians or degrees (one of them).
@@ -194,6 +195,10 @@ pub struct PressFile {
     /// `press_force_n / descent_speed_m_per_s`: the free descent runs at
     /// `descent_speed_m_per_s`).
     pub axial_damping_n_s_per_m: Option<f64>,
+    /// Force mode: once seated at `simulation.press_force_n`, the press
+    /// relaxes to this force and settles again before the reading, N
+    /// (default: read at the press force). A compliant stand bends less.
+    pub read_force_n: Option<f64>,
 }
 
 impl Default for PressFile {
@@ -205,6 +210,7 @@ impl Default for PressFile {
             rotational_stiffness_nm_per_rad: 20000.0,
             rotational_damping_nm_s_per_rad: 0.0,
             axial_damping_n_s_per_m: None,
+            read_force_n: None,
         }
     }
 }
@@ -351,6 +357,12 @@ pub struct StandAsBuiltFile {
     /// The rod's bending stiffness EI in both planes, N·m², weightless
     /// (default: rigid). Exclusive with `rod`.
     pub rod_bending_stiffness_n_m2: Option<f64>,
+    /// The pivot bearing's tilt stiffness about the axes across the pivot
+    /// axis, N·m/rad (default: rigid).
+    pub pivot_tilt_stiffness_n_m_per_rad: Option<f64>,
+    /// The table's tilt stiffness on its carriage about the axes across the
+    /// stand's z, N·m/rad (default: rigid).
+    pub table_tilt_stiffness_n_m_per_rad: Option<f64>,
 }
 
 /// `[stand.as_built] rod = { … }`: the telescopic rod as a round tube.
@@ -368,36 +380,23 @@ pub struct RodSectionFile {
     pub density_kg_per_m3: f64,
 }
 
-/// The telescopic rod's compliance: a cantilever from the pivot to the rod
-/// cup, of the length the rod is extended to.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RodCompliance {
-    /// Bending stiffness EI, both planes, N·m².
-    pub bending_n_m2: f64,
-    /// Torsional stiffness GJ, N·m² (EI/(1 + ν), ν = 0.33, for a round section).
-    pub torsion_n_m2: f64,
-    /// Mass per length, kg/m (0: weightless).
-    pub mass_per_length_kg_per_m: f64,
-}
-
 /// Standard gravity, m/s² (the twin's, and the rod's own weight in the budget).
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
 
 /// Poisson's ratio assumed for the rod's torsion (aluminium and steel are 0.3-0.33).
 pub const ROD_POISSON_RATIO: f64 = 0.33;
 
-impl RodCompliance {
-    fn from_section(section: &RodSectionFile) -> RodCompliance {
-        let outer = section.outer_diameter_m;
-        let inner = (outer - 2.0 * section.wall_m).max(0.0);
-        let second_moment_m4 = std::f64::consts::PI / 64.0 * (outer.powi(4) - inner.powi(4));
-        let area_m2 = std::f64::consts::PI / 4.0 * (outer * outer - inner * inner);
-        let bending_n_m2 = section.young_modulus_pa * second_moment_m4;
-        RodCompliance {
-            bending_n_m2,
-            torsion_n_m2: bending_n_m2 / (1.0 + ROD_POISSON_RATIO),
-            mass_per_length_kg_per_m: section.density_kg_per_m3 * area_m2,
-        }
+/// The rod's section and material as its stiffness and mass.
+fn rod_from_section(section: &RodSectionFile) -> RodCompliance {
+    let outer = section.outer_diameter_m;
+    let inner = (outer - 2.0 * section.wall_m).max(0.0);
+    let second_moment_m4 = std::f64::consts::PI / 64.0 * (outer.powi(4) - inner.powi(4));
+    let area_m2 = std::f64::consts::PI / 4.0 * (outer * outer - inner * inner);
+    let bending_n_m2 = section.young_modulus_pa * second_moment_m4;
+    RodCompliance {
+        bending_n_m2,
+        torsion_n_m2: bending_n_m2 / (1.0 + ROD_POISSON_RATIO),
+        mass_per_length_kg_per_m: section.density_kg_per_m3 * area_m2,
     }
 }
 
@@ -683,8 +682,8 @@ pub struct Scene {
     pub pivot_tilt_rad: [f64; 2],
     /// The rail as built: its bow at mid-travel `[lateral, vertical]`, m.
     pub rail_bow_m: [f64; 2],
-    /// The rod's compliance as built (`None`: rigid).
-    pub rod_compliance: Option<RodCompliance>,
+    /// The locked stand's compliance as built (rod, pivot bearing, table carriage; default rigid).
+    pub stand_compliance: StandCompliance,
     /// True pose of the stand.
     pub world_from_stand: Pose,
     /// Rail travel, m.
@@ -758,7 +757,7 @@ impl Scene {
         self.laser_cosine_error_rad = 0.0;
         self.pivot_tilt_rad = [0.0; 2];
         self.rail_bow_m = [0.0; 2];
-        self.rod_compliance = None;
+        self.stand_compliance = StandCompliance::default();
     }
 
     /// Builds the stand as `other` builds it (every `[stand.as_built]` value).
@@ -768,7 +767,7 @@ impl Scene {
         self.laser_cosine_error_rad = other.laser_cosine_error_rad;
         self.pivot_tilt_rad = other.pivot_tilt_rad;
         self.rail_bow_m = other.rail_bow_m;
-        self.rod_compliance = other.rod_compliance;
+        self.stand_compliance = other.stand_compliance;
     }
 
     /// The scene with every robot's inertias that no rigid body has repaired
@@ -1058,7 +1057,7 @@ pub fn validate_with(file: &SceneFile, path: &Path, ranges: PlanRanges) -> Resul
         laser_cosine_error_rad: file.stand.as_built.laser_cosine_error_rad,
         pivot_tilt_rad: file.stand.as_built.pivot_tilt_rad,
         rail_bow_m: file.stand.as_built.rail_bow_m,
-        rod_compliance: stand.rod_compliance,
+        stand_compliance: stand.compliance,
         world_from_stand: stand.world_from_stand,
         rail_travel_m: file.stand.rail_travel_m,
         rod_length_range_m: file.stand.rod_length_range_m,
@@ -1260,6 +1259,15 @@ fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> R
     if let Some(damping) = press.axial_damping_n_s_per_m {
         at.positive_up_to(&key("press.axial_damping_n_s_per_m"), damping, 1e6, " N·s/m")?;
     }
+    if let Some(force) = press.read_force_n {
+        if press.mode != PressMode::Force {
+            return Err(at.err(
+                key("press.read_force_n"),
+                "a reading force needs the force-mode press (press.mode = \"force\")",
+            ));
+        }
+        at.within(&key("press.read_force_n"), force, 0.5, 1e3, " N")?;
+    }
     let as_built_correction = as_built_correction(&nominal.chain, &robot.as_built);
     let as_built = nominal.chain.corrected(&as_built_correction);
     Ok(SceneRobot {
@@ -1279,7 +1287,7 @@ fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> R
 struct ValidStand {
     geometry: StandGeometry,
     as_built: StandGeometry,
-    rod_compliance: Option<RodCompliance>,
+    compliance: StandCompliance,
     world_from_stand: Pose,
     rod_angle_range_rad: [f64; 2],
     rail_travel_m: [f64; 2],
@@ -1333,7 +1341,7 @@ fn validate_rod_compliance(at: &Located, built: &StandAsBuiltFile) -> Result<Opt
                 3e4,
                 " kg/m³",
             )?;
-            let compliance = RodCompliance::from_section(rod);
+            let compliance = rod_from_section(rod);
             at.within(
                 "stand.as_built.rod (its EI)",
                 compliance.bending_n_m2,
@@ -1443,11 +1451,39 @@ fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidStand> {
             " m",
         )?;
     }
-    let rod_compliance = validate_rod_compliance(at, built)?;
+    let compliance = StandCompliance {
+        rod: validate_rod_compliance(at, built)?,
+        pivot_tilt_n_m_per_rad: built
+            .pivot_tilt_stiffness_n_m_per_rad
+            .map(|k| {
+                at.within(
+                    "stand.as_built.pivot_tilt_stiffness_n_m_per_rad",
+                    k,
+                    10.0,
+                    1e9,
+                    " N·m/rad",
+                )
+                .map(|()| k)
+            })
+            .transpose()?,
+        table_tilt_n_m_per_rad: built
+            .table_tilt_stiffness_n_m_per_rad
+            .map(|k| {
+                at.within(
+                    "stand.as_built.table_tilt_stiffness_n_m_per_rad",
+                    k,
+                    10.0,
+                    1e9,
+                    " N·m/rad",
+                )
+                .map(|()| k)
+            })
+            .transpose()?,
+    };
     Ok(ValidStand {
         geometry,
         as_built,
-        rod_compliance,
+        compliance,
         world_from_stand,
         rod_angle_range_rad,
         rail_travel_m: stand.rail_travel_m,

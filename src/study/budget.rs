@@ -82,7 +82,7 @@ impl Source {
             Source::Seating => "teaching/seating",
             Source::RobotModel => "robot model error",
             Source::StandGeometry => "stand geometry error",
-            Source::StandCompliance => "stand compliance (rod)",
+            Source::StandCompliance => "stand compliance",
         }
     }
 }
@@ -330,12 +330,12 @@ pub fn linear_budget_calibrated(scene: &Scene, calibration: Option<Calibration>)
             bias.fixed_rows::<3>(0).norm_squared(),
             bias.fixed_rows::<3>(3).norm_squared(),
         ];
-        // The stand's compliance: the robots (exact) touch the rod cup where
-        // the press and the rod's weight bend it (a cantilever of the
-        // extended rod, `rod_deflection_stand`); the readings see no bending.
+        // The stand's compliance: the robots (exact) touch the cups where
+        // the press and the rod's weight move them (`stand_deflection_stand`);
+        // the readings see no bending.
         let bent = touched_readings(scene, &model, &base, |contact| {
             let robot = &scene.robots[contact.robot];
-            let shift = rod_deflection_stand(scene, &contact.reading).unwrap_or_else(Vector3::zeros);
+            let shift = stand_deflection_stand(scene, &contact.reading);
             let seat = contact.seat_base_m + scene.base_from_stand(contact.robot).rotation * shift;
             (&robot.nominal.chain, seat, "on the bent rod, robot")
         })?;
@@ -616,57 +616,59 @@ pub fn only_source(scene: &Scene, source: Source) -> Scene {
         }
         Source::StandGeometry => {
             only.build_stand_as(scene);
-            only.rod_compliance = None;
+            only.stand_compliance = Default::default();
         }
-        Source::StandCompliance => only.rod_compliance = scene.rod_compliance,
+        Source::StandCompliance => only.stand_compliance = scene.stand_compliance,
     }
     only
 }
 
-/// The telescopic rod's static deflection at a rod-cup contact, stand
-/// frame, m: a cantilever of the extended rod (pivot axis to cup, nominal
-/// geometry) under the press force along the cup axis (`P·L³/(3·EI)`) and
-/// its own weight (`w·L⁴/(8·EI)`), each across the rod. `None` for a rigid
-/// rod or a slide-cup contact.
-pub fn rod_deflection_stand(scene: &Scene, reading: &CupReading) -> Option<Vector3<f64>> {
-    let compliance = scene.rod_compliance?;
-    let CupReading::Rod {
-        slide_m,
-        rod_angle_rad,
-        rod_length_m,
-    } = *reading
-    else {
-        return None;
-    };
-    let at = |length_m: f64| {
-        let reading = CupReading::Rod {
+/// Where the press (along the cup axis, at the seat) and the rod's own
+/// weight move the touched cup of a contact on the locked, compliant stand
+/// (`StandCompliance::cup_motions`, the twin's compliance), stand frame, m;
+/// zero for a rigid stand. The stand's parts are placed by its nominal
+/// geometry.
+pub fn stand_deflection_stand(scene: &Scene, reading: &CupReading) -> Vector3<f64> {
+    use crate::stand::compliance::{CupLoad, StandPoints};
+    let compliance = scene.stand_compliance;
+    if compliance.is_rigid() {
+        return Vector3::zeros();
+    }
+    let (slide_m, rod) = match *reading {
+        CupReading::Slide { slide_m } => (slide_m, None),
+        CupReading::Rod {
             slide_m,
             rod_angle_rad,
-            rod_length_m: length_m,
-        };
-        scene
-            .stand
-            .seat_point_in(&crate::pose::Pose::identity(), &reading, None)
+            rod_length_m,
+        } => (slide_m, Some((rod_angle_rad, rod_length_m))),
     };
-    let span = at(rod_length_m) - at(0.0);
-    let length_m = span.norm();
-    if length_m < 1e-6 {
-        return None;
-    }
-    let along = span / length_m;
-    let across = |force: Vector3<f64>| force - along * along.dot(&force);
-    let press_n = Vector3::new(0.0, 0.0, -scene.simulation.press_force_n);
-    let weight_n_per_m = scene.world_from_stand.rotation.inverse()
-        * Vector3::new(
-            0.0,
-            0.0,
-            -compliance.mass_per_length_kg_per_m * crate::scene::GRAVITY_M_PER_S2,
-        );
-    let bending = compliance.bending_n_m2;
-    Some(
-        across(press_n) * length_m.powi(3) / (3.0 * bending)
-            + across(weight_n_per_m) * length_m.powi(4) / (8.0 * bending),
-    )
+    let (rod_angle_rad, rod_length_m) = rod.unwrap_or((0.0, scene.rod_length_range_m[0]));
+    let rod_reading = |length_m: f64| CupReading::Rod {
+        slide_m,
+        rod_angle_rad,
+        rod_length_m: length_m,
+    };
+    let seat = |reading: &CupReading| scene.stand.seat_point_in(&crate::pose::Pose::identity(), reading, None);
+    let carriage_m = Vector3::new(slide_m, 0.0, 0.0);
+    let rod_seat = seat(&rod_reading(rod_length_m));
+    // The rod's root: the pivot axis at the rod's height.
+    let pivot_m = seat(&rod_reading(0.0)) - Vector3::new(0.0, 0.0, scene.stand.rod_cup_rise_m);
+    let points = StandPoints {
+        carriage_m,
+        pivot_m,
+        pivot_axis: Vector3::z_axis(),
+        stand_z: Vector3::z_axis(),
+        seats_m: [seat(&CupReading::Slide { slide_m }), rod_seat],
+        gravity_m_per_s2: scene.world_from_stand.rotation.inverse()
+            * Vector3::new(0.0, 0.0, -crate::scene::GRAVITY_M_PER_S2),
+    };
+    let touched = usize::from(rod.is_some());
+    let mut loads = [CupLoad::NONE; 2];
+    loads[touched] = CupLoad {
+        force_n: Vector3::new(0.0, 0.0, -scene.simulation.press_force_n),
+        at_m: points.seats_m[touched],
+    };
+    compliance.cup_motions(&points, &loads)[touched].shift_m
 }
 
 /// The physics cases of the budget: every source off, the scene as it is, and each source alone.
@@ -679,7 +681,7 @@ fn physics_cases(scene: &Scene) -> usize {
 fn budget_sources(scene: &Scene) -> Vec<Source> {
     Source::ALL
         .into_iter()
-        .filter(|source| *source != Source::StandCompliance || scene.rod_compliance.is_some())
+        .filter(|source| *source != Source::StandCompliance || !scene.stand_compliance.is_rigid())
         .collect()
 }
 

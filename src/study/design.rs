@@ -503,7 +503,134 @@ pub fn design_command(scene_path: &Path, overrides: &[Override]) -> Result<(Stri
     if !report.stand_sensitivities.is_empty() {
         text.push_str(&stand_tolerances_text(&scene, &report.stand_sensitivities));
     }
+    if let Some(limits) = &report.stand_stiffness {
+        text.push_str(&stiffness_text(limits));
+    }
     Ok((text, report.failed))
+}
+
+/// How stiff the stand must be, and how hard the press may push, for the
+/// design targets (`basecal design`): each found by bisection on the
+/// linear budget's total (random and systematic, every robot pair), which
+/// falls as the rod stiffens and rises with the press.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StiffnessLimits {
+    /// The press force the limits are for, N.
+    pub press_force_n: f64,
+    /// The least rod bending stiffness EI that keeps the targets at the
+    /// press force, N·m² (the scene's rod mass per length, its pivot and
+    /// table as given); `None` when even a rigid rod misses them.
+    pub least_rod_bending_n_m2: Option<f64>,
+    /// The scene's own rod EI, N·m² (`None`: rigid).
+    pub rod_bending_n_m2: Option<f64>,
+    /// The largest press force that keeps the targets on the scene's stand
+    /// as built, N, up to 1000 N; `None` for a rigid stand (the press does
+    /// not bend it) or when even 0.5 N misses them.
+    pub largest_press_force_n: Option<f64>,
+}
+
+/// Whether the linear budget of `scene` meets its design targets (not
+/// when the budget cannot be formed: a rod so soft that the bent seats are
+/// out of reach).
+fn meets_targets(scene: &Scene) -> Result<bool> {
+    let design = scene.design;
+    let Ok(budgets) = linear_budget(scene) else {
+        return Ok(false);
+    };
+    Ok(budgets.iter().all(|budget| {
+        let (tran_mm, rot_mrad) = budget.total();
+        design.target_e_tran_m.is_none_or(|t| tran_mm <= t * 1e3)
+            && design.target_e_rot_rad.is_none_or(|t| rot_mrad <= t * 1e3)
+    }))
+}
+
+/// Bisection steps of [`stiffness_limits`] (on log EI over 7 decades and
+/// log force over 3.3: a relative precision better than 1e-5).
+const STIFFNESS_BISECTIONS: usize = 40;
+
+/// The smallest `x` in `[low, high]` (log scale) for which `passes` holds,
+/// given that it holds above some threshold; `None` if it fails at `high`.
+fn least_passing(low: f64, high: f64, passes: &mut dyn FnMut(f64) -> Result<bool>) -> Result<Option<f64>> {
+    if !passes(high)? {
+        return Ok(None);
+    }
+    if passes(low)? {
+        return Ok(Some(low));
+    }
+    let (mut fail, mut pass) = (low.ln(), high.ln());
+    for _ in 0..STIFFNESS_BISECTIONS {
+        let middle = 0.5 * (fail + pass);
+        if passes(middle.exp())? {
+            pass = middle;
+        } else {
+            fail = middle;
+        }
+    }
+    Ok(Some(pass.exp()))
+}
+
+/// The stand's stiffness limits for the design targets (`None` without a target).
+pub fn stiffness_limits(scene: &Scene) -> Result<Option<StiffnessLimits>> {
+    let design = scene.design;
+    if design.target_e_tran_m.is_none() && design.target_e_rot_rad.is_none() {
+        return Ok(None);
+    }
+    let own_rod = scene.stand_compliance.rod;
+    let mut with_rod = |bending_n_m2: f64| -> Result<bool> {
+        let mut trial = scene.clone();
+        trial.stand_compliance.rod = Some(crate::stand::compliance::RodCompliance {
+            bending_n_m2,
+            torsion_n_m2: bending_n_m2 / (1.0 + crate::scene::ROD_POISSON_RATIO),
+            mass_per_length_kg_per_m: own_rod.map_or(0.0, |rod| rod.mass_per_length_kg_per_m),
+        });
+        meets_targets(&trial)
+    };
+    let least_rod_bending_n_m2 = least_passing(1.0, 1e7, &mut with_rod)?;
+    let largest_press_force_n = if scene.stand_compliance.is_rigid() {
+        None
+    } else {
+        // The largest passing force: the least passing of its inverse.
+        let mut with_force = |inverse_n: f64| -> Result<bool> {
+            let mut trial = scene.clone();
+            trial.simulation.press_force_n = 1.0 / inverse_n;
+            meets_targets(&trial)
+        };
+        least_passing(1e-3, 2.0, &mut with_force)?.map(|inverse| 1.0 / inverse)
+    };
+    Ok(Some(StiffnessLimits {
+        press_force_n: scene.simulation.press_force_n,
+        least_rod_bending_n_m2,
+        rod_bending_n_m2: own_rod.map(|rod| rod.bending_n_m2),
+        largest_press_force_n,
+    }))
+}
+
+/// [`StiffnessLimits`] as text lines.
+pub fn stiffness_text(limits: &StiffnessLimits) -> String {
+    let own = limits
+        .rod_bending_n_m2
+        .map_or("a rigid rod".to_string(), |ei| format!("EI {ei:.4e} N·m²"));
+    let least = match limits.least_rod_bending_n_m2 {
+        Some(ei) => format!(
+            "least rod EI for the targets at {} N: {ei:.4e} N·m² (the scene has {own})\n",
+            limits.press_force_n
+        ),
+        None => format!(
+            "least rod EI for the targets at {} N: none (even a rigid rod misses them)\n",
+            limits.press_force_n
+        ),
+    };
+    let force = match (
+        limits.rod_bending_n_m2.is_some() || limits.largest_press_force_n.is_some(),
+        limits.largest_press_force_n,
+    ) {
+        (_, Some(force)) => format!("largest press force for the targets on this stand: {force:.3} N\n"),
+        (true, None) => {
+            "largest press force for the targets on this stand: none (even 0.5 N misses them)\n".to_string()
+        }
+        (false, None) => String::new(),
+    };
+    format!("\n{least}{force}")
 }
 
 /// The format tag of [`DesignReport`]'s JSON.
@@ -523,6 +650,9 @@ pub struct DesignReport {
     /// Each stand dimension's effect per unit of error (empty when the plan
     /// cannot be posed: a failed check says why).
     pub stand_sensitivities: Vec<super::budget::StandSensitivity>,
+    /// The least rod stiffness and the largest press force for the targets
+    /// (`null` without a target or when the plan cannot be posed).
+    pub stand_stiffness: Option<StiffnessLimits>,
 }
 
 /// Runs every design check of a scene (with `--set` overrides) and the
@@ -533,12 +663,14 @@ pub fn design_report(scene_path: &Path, overrides: &[Override]) -> Result<(Scene
     let failed = checks.iter().filter(|c| c.verdict == Verdict::Fail).count();
     // Tolerances need the plan to be reachable; a failed check already says why not.
     let stand_sensitivities = super::budget::stand_sensitivities(&scene).unwrap_or_default();
+    let stand_stiffness = stiffness_limits(&scene).unwrap_or_default();
     let report = DesignReport {
         format: DESIGN_FORMAT,
         scene: scene.name.clone(),
         failed,
         checks,
         stand_sensitivities,
+        stand_stiffness,
     };
     Ok((scene, report))
 }

@@ -39,6 +39,7 @@ use crate::robot::needle_joints;
 use crate::scene::{FINE_STEP_CLEARANCE_M, PressMode, Scene};
 use crate::sensors::{self, solver_sigma};
 use crate::stand::CupReading;
+use crate::stand::compliance::CupLoad;
 pub use profile::Profile;
 use world::TwinWorld;
 
@@ -362,6 +363,25 @@ pub const SETTLE_JOINT_SPEED: f64 = 2e-5;
 pub const SETTLE_FORCE_TOLERANCE: f64 = 0.1;
 /// Force mode: the joint servos keep this fraction of their damping.
 pub const FORCE_MODE_JOINT_DAMPING_FRACTION: f64 = 0.05;
+/// A compliant stand is at rest under a settled needle once the load's
+/// deflection moves its cup by less than this, m (see `Runner::stand_follows`).
+pub const CUP_REST_SHIFT_M: f64 = 1e-7;
+/// See [`CUP_REST_SHIFT_M`], rad: the cup turns about its seat, and a turn
+/// θ moves the rest of a ball of radius r by about `r·θ/sin α` (0.02 µm
+/// for 1.5 mm at 45°), while the window's force noise (1 mN) turns a
+/// 0.4 m, EI 664 N·m² rod by 0.1 µrad.
+pub const CUP_REST_TURN_RAD: f64 = 1e-5;
+/// The most cup moves a settle takes on a compliant stand before it gives up.
+pub const MAX_CUP_MOVES: usize = 30;
+
+/// The index of a reading's cup in the world's cups (0: slide, 1: rod).
+fn cup_index(cup: &CupReading) -> usize {
+    match cup {
+        CupReading::Slide { .. } => 0,
+        CupReading::Rod { .. } => 1,
+    }
+}
+
 /// Force mode: the needle is in contact once the cup pushes back with this fraction of the press force.
 const CONTACT_FRACTION: f64 = 0.5;
 
@@ -652,9 +672,13 @@ impl Runner<'_> {
         }
         self.targets[robot] = q.clone();
         let axis_world = robot_scene.world_from_base.rotation * axis_base;
-        self.settle(index, robot, &axis_world, &mut |runner: &mut Runner| {
-            runner.command(robot, &q)
-        })
+        self.settle(
+            index,
+            robot,
+            &axis_world,
+            sim.press_force_n,
+            &mut |runner: &mut Runner| runner.command(robot, &q),
+        )
     }
 
     /// Force mode: the controller's impedance law in the cup frame, every
@@ -693,6 +717,13 @@ impl Runner<'_> {
         let axis = *axis_base;
         let taught = *taught_base;
         let kept_joint_damping = robot_scene.servo.damping * FORCE_MODE_JOINT_DAMPING_FRACTION;
+        // The axial force the law presses with (the reading procedure lowers it).
+        let setpoint = std::cell::Cell::new(sim.press_force_n);
+        let setpoint_n = &setpoint;
+        // Where the lateral spring pulls the tip (the reading procedure
+        // moves it to where the needle seated).
+        let lateral_reference = std::cell::Cell::new(*taught_base);
+        let lateral_reference_m = &lateral_reference;
         // `descending`: the controller feeds forward the torque its drives'
         // own damping takes at the tip's axial velocity (as a controller
         // feeds forward its known friction), so the drag does not push the
@@ -706,12 +737,12 @@ impl Runner<'_> {
             let tip = pose.translation.vector;
             let velocity = &jacobian * nalgebra::DVector::from_column_slice(&q_dot);
             let linear_velocity = Vector3::new(velocity[0], velocity[1], velocity[2]);
-            let offset = taught - tip;
+            let offset = lateral_reference_m.get() - tip;
             let lateral = offset - axis * axis.dot(&offset);
             let lateral_velocity = linear_velocity - axis * axis.dot(&linear_velocity);
             let force = lateral * press.lateral_stiffness_n_per_m
                 - lateral_velocity * lateral_damping
-                - axis * (sim.press_force_n + axial_damping * axis.dot(&linear_velocity));
+                - axis * (setpoint_n.get() + axial_damping * axis.dot(&linear_velocity));
             let rotation_error = (reference_rotation * pose.rotation.inverse()).scaled_axis();
             let angular_velocity = Vector3::new(velocity[3], velocity[4], velocity[5]);
             let moment = rotation_error * press.rotational_stiffness_nm_per_rad
@@ -784,9 +815,24 @@ impl Runner<'_> {
         }
         let landing_world_m = self.world.tip_pose(robot).translation.vector;
         let axis_world = robot_scene.world_from_base.rotation * axis_base;
-        let settled = self.settle(index, robot, &axis_world, &mut |runner: &mut Runner| {
-            law(runner, false).map(|_| ())
-        })?;
+        let mut settled = self.settle(
+            index,
+            robot,
+            &axis_world,
+            sim.press_force_n,
+            &mut |runner: &mut Runner| law(runner, false).map(|_| ()),
+        )?;
+        // The reading procedure: hold the seated tip across the axis (the
+        // lateral spring's pull off, as a controller re-references it),
+        // relax to the reading force along it, settle again.
+        if let Some(read_force_n) = press.read_force_n {
+            let seated = chain.forward(&self.world.arm_joints(robot))?.translation.vector;
+            lateral_reference_m.set(seated);
+            setpoint_n.set(read_force_n);
+            settled = self.settle(index, robot, &axis_world, read_force_n, &mut |runner: &mut Runner| {
+                law(runner, false).map(|_| ())
+            })?;
+        }
         self.targets[robot] = self.world.arm_joints(robot);
         Ok(Settled {
             landing_world_m: Some(landing_world_m),
@@ -794,11 +840,18 @@ impl Runner<'_> {
         })
     }
 
-    /// The seat point of `cup` in the world where the as-built stand is now, m.
+    /// The seat point of `cup` in the world where the as-built stand is now
+    /// (a compliant stand's cup where its load moved it), m.
     fn seat_world_m(&self, cup: &CupReading) -> Vector3<f64> {
         let reading = cup.at_coordinates(self.world.stand_coordinates());
-        self.scene
-            .physical_seat_point_in(&self.scene.world_from_stand, &reading)
+        let seat = self
+            .scene
+            .physical_seat_point_in(&self.scene.world_from_stand, &reading);
+        if self.scene.stand_compliance.is_rigid() {
+            seat
+        } else {
+            seat + self.world.cup_motion(cup_index(cup)).shift_m
+        }
     }
 
     /// Holds the servo targets until the arm is at rest (tip slower than
@@ -839,11 +892,31 @@ impl Runner<'_> {
         model.chain.gravity_torques(q, &mass_of, &gravity)
     }
 
+    /// A compliant stand at a settled needle: loads the touched cup with the
+    /// window's mean force of the needle on it (at the ball's mean centre)
+    /// and returns whether the cup moves by more than [`CUP_REST_SHIFT_M`] or
+    /// [`CUP_REST_TURN_RAD`] under it (then the needle settles anew: a
+    /// fixed-point iteration to the stand's and the arm's static
+    /// equilibrium). False for a rigid stand.
+    fn stand_follows(&mut self, index: usize, tip_world_m: &Vector3<f64>, force_on_needle_n: &Vector3<f64>) -> bool {
+        if self.scene.stand_compliance.is_rigid() {
+            return false;
+        }
+        let cup = cup_index(&self.scene.contacts[index].reading);
+        let mut loads = [CupLoad::NONE; 2];
+        loads[cup] = CupLoad {
+            force_n: -force_on_needle_n,
+            at_m: *tip_world_m,
+        };
+        let (shift_m, turn_rad) = self.world.load_cups(&loads);
+        shift_m > CUP_REST_SHIFT_M || turn_rad > CUP_REST_TURN_RAD
+    }
+
     /// Runs `control` every step until the needle has settled: the means of
     /// the tip position, the joints and the contact force over a window of
     /// [`SETTLE_WINDOW_STEPS`] differ from the previous window's by less
     /// than `settle_speed_m_per_s`, [`SETTLE_JOINT_SPEED`] (both per unit
-    /// time) and [`SETTLE_FORCE_TOLERANCE`] of the press force, for
+    /// time) and [`SETTLE_FORCE_TOLERANCE`] of `setpoint_n` (the force the press holds), for
     /// `settle_time_s`. Means, not single steps: a ball in a faceted cone
     /// chatters from step to step. The arm is kept awake (commands wake it),
     /// so its contacts are solved to the end. Returns the last window's
@@ -854,6 +927,7 @@ impl Runner<'_> {
         index: usize,
         robot: usize,
         axis_world: &Vector3<f64>,
+        setpoint_n: f64,
         control: &mut dyn FnMut(&mut Runner) -> Result<()>,
     ) -> Result<Settled> {
         let scene = self.scene;
@@ -876,11 +950,12 @@ impl Runner<'_> {
             (tip, joints, force)
         };
         let mut still = 0;
+        let mut moves = 0;
         let mut drift = f64::INFINITY;
         // The last window's joint drift (joint, rad/s or m/s) and force change (N).
         let mut joint_drift_at = (0, f64::INFINITY);
         let mut force_change_n = f64::INFINITY;
-        let mut force_limit_n = SETTLE_FORCE_TOLERANCE * sim.press_force_n;
+        let mut force_limit_n = SETTLE_FORCE_TOLERANCE * setpoint_n;
         for _ in 0..limit {
             self.plan_step(Phase::Settle);
             control(self)?;
@@ -913,13 +988,29 @@ impl Runner<'_> {
                 .enumerate()
                 .fold((0, 0.0), |best, (j, v)| if v > best.1 { (j, v) } else { best });
             let joint_drift = joint_drift_at.1;
-            let force_scale_n = force_now.abs().max(sim.press_force_n);
+            let force_scale_n = force_now.abs().max(setpoint_n);
             force_change_n = (force_now - force_before).abs();
             force_limit_n = SETTLE_FORCE_TOLERANCE * force_scale_n;
             let force_steady = force_change_n <= force_limit_n;
             if drift < sim.settle_speed_m_per_s && joint_drift < SETTLE_JOINT_SPEED && force_steady {
                 still += 1;
-                if still >= needed {
+                if still >= needed && self.stand_follows(index, &tip_now, &force_vector_now) {
+                    // The compliant stand's cup moves to this load: settle anew.
+                    still = 0;
+                    history.clear();
+                    moves += 1;
+                    if moves > MAX_CUP_MOVES {
+                        return Err(contact_error(
+                            index,
+                            scene,
+                            format!(
+                                "the compliant stand did not come to rest under the needle of '{}' within {MAX_CUP_MOVES} \
+                                 moves of its cup (each more than {CUP_REST_SHIFT_M:.0e} m or {CUP_REST_TURN_RAD:.0e} rad)",
+                                scene.robots[robot].name
+                            ),
+                        ));
+                    }
+                } else if still >= needed {
                     return Ok(Settled {
                         force_n: force_now,
                         lateral_force_n: lateral_now,

@@ -15,6 +15,7 @@ use crate::pose::Pose as NaPose;
 use crate::robot::JointKind;
 use crate::robot::urdf::{LinkDescription, PlacedShape, Shape};
 use crate::scene::{Scene, SceneRobot};
+use crate::stand::compliance::{CupLoad, CupMotion, StandCompliance, StandPoints};
 use crate::stand::{CupReading, RailBow};
 
 /// Collision group of the needle balls.
@@ -128,52 +129,55 @@ pub struct Stand {
     pub parts: Vec<(ColliderHandle, &'static str)>,
     /// The rail as built (straight, or bowed: see [`TwinWorld::guide_table`]).
     pub rail_bow: RailBow,
-    /// The compliant rod, when the scene gives one (see [`RodFlex`]).
-    rod_flex: Option<RodFlex>,
+    /// The locked stand's compliance, when the scene gives one (see [`StandFlex`]).
+    flex: Option<StandFlex>,
 }
 
-/// A compliant telescopic rod while the stand is locked, as a
-/// pseudo-rigid-body cantilever: the rod cup rides on a body of its own,
-/// hung from the rod's fixed anchor by a spherical joint one third of the
-/// way from the pivot to the cup, with torsional springs `4·EI/(3·L)`
-/// about the two axes across the rod and `GJ/L` about it, applied as
-/// torques every step (rapier's 3-D joint motors on an impulse joint left
-/// the body swinging free in rapier 0.36). The body's rotational inertia
-/// is raised so that the springs' period is at least 0.04 s (ω·dt ≤ 0.63
-/// at the shipped scenes' 4 ms free-motion step), without effect at rest. For a load at
-/// the cup this gives beam theory's tip deflection `P·L³/(3·EI)` and tip
-/// slope `P·L²/(2·EI)` both (small deflections); the body carries 3/8 of
-/// the rod's mass at the cup, so the rod sags under its own weight as a
-/// uniform cantilever does (`w·L⁴/(8·EI)`).
+/// A compliant stand while it is locked (`crate::stand::compliance`): the
+/// cups hang on kinematic bodies posed where the compliance puts them under
+/// the loads the runner measured at rest ([`TwinWorld::load_cups`]) and
+/// the rod's own weight; a new load moves them there smoothly over
+/// [`CUP_MOVE_S`]. The physics thus finds the static equilibrium of a
+/// quasi-static stand by iteration (the runner's settle), not the rod's
+/// vibration: a real rod's first bending mode (36 Hz for a 0.8 m,
+/// 25 × 2 mm aluminium tube) is far faster than a press.
 #[derive(Debug, Clone)]
-struct RodFlex {
-    /// The rod's stiffness and mass.
-    compliance: crate::scene::RodCompliance,
-    /// The body that carries the rod cup while the stand is locked.
-    body: RigidBodyHandle,
-    /// The spring joint of the current lock.
-    joint: Option<ImpulseJointHandle>,
-    /// The cantilever's length at the current lock, pivot to cup, m.
-    length_m: f64,
-    /// `anchor_from_spring` and `body_from_spring` of the current lock.
-    spring_frames: (NaPose, NaPose),
-    /// The springs' stiffness about the spring frame's x (torsion), y and z
-    /// (bending), N·m/rad, and their damping, N·m·s/rad.
-    stiffness: [f64; 3],
-    /// See `stiffness`.
-    damping: [f64; 3],
-    /// A static load on the cup ([`TwinWorld::load_rod_cup`]), world, N.
-    load_n: na::Vector3<f64>,
+struct StandFlex {
+    /// The parts' stiffness and the rod's mass.
+    compliance: StandCompliance,
+    /// Where the parts are at the current lock, world (`None` while the stand moves).
+    points: Option<StandPoints>,
+    /// The cup anchors' poses at the current lock, unloaded and weightless, world.
+    locked_anchors: [NaPose; 2],
+    /// The cups' motions where the current move started.
+    from: [CupMotion; 2],
+    /// The cups' motions where the current move ends (the loads' deflection).
+    to: [CupMotion; 2],
+    /// The cups' motions now.
+    now: [CupMotion; 2],
+    /// Time left in the current move, s.
+    moving_s: f64,
 }
 
-/// The mass a weightless rod's cup body is given, kg (its weight is not applied).
-const WEIGHTLESS_ROD_CUP_KG: f64 = 0.05;
+impl StandFlex {
+    /// The pose of cup `i`'s anchor at its current motion, world.
+    fn anchor_pose(&self, i: usize) -> Option<NaPose> {
+        let seat = self.points?.seats_m[i];
+        let motion = self.now[i];
+        let turn = na::UnitQuaternion::from_scaled_axis(motion.turn_rad);
+        Some(
+            na::Translation3::from(seat + motion.shift_m)
+                * turn
+                * na::Translation3::from(-seat)
+                * self.locked_anchors[i],
+        )
+    }
+}
 
-/// Damping ratio of the rod's springs: the settle reads the static deflection.
-const ROD_DAMPING_RATIO: f64 = 1.0;
-
-/// The shortest period of the rod's springs, s (see [`RodFlex`]).
-const ROD_SHORTEST_PERIOD_S: f64 = 0.04;
+/// How long a compliant stand's cups take to move to a new load's
+/// deflection, s (see [`TwinWorld::load_cups`]): smoothly, so that a needle seated in
+/// a cup follows it.
+pub const CUP_MOVE_S: f64 = 0.02;
 
 /// The stand's multibody as [`TwinWorld::add_stand`] builds it.
 struct StandMultibody {
@@ -362,7 +366,7 @@ impl TwinWorld {
                 locked_at: None,
                 parts: Vec::new(),
                 rail_bow: RailBow::default(),
-                rod_flex: None,
+                flex: None,
             },
             visuals: Vec::new(),
             time_s: 0.0,
@@ -638,27 +642,24 @@ impl TwinWorld {
         let parts = self.add_stand_structure(scene, [rail, table, pivot, rod], ranges);
         self.add_cup_visuals(scene);
         let cup_carriers = [table, rod];
+        let compliant = !scene.stand_compliance.is_rigid();
         let cup_anchors = cup_carriers.map(|carrier| {
             let pose = *self.bodies[carrier].position();
-            self.bodies.insert(RigidBodyBuilder::fixed().pose(pose))
+            let builder = if compliant {
+                RigidBodyBuilder::kinematic_position_based()
+            } else {
+                RigidBodyBuilder::fixed()
+            };
+            self.bodies.insert(builder.pose(pose))
         });
-        let rod_flex = scene.rod_compliance.map(|compliance| RodFlex {
-            compliance,
-            body: self
-                .bodies
-                .insert(RigidBodyBuilder::dynamic().enabled(false).gravity_scale(
-                    if compliance.mass_per_length_kg_per_m > 0.0 {
-                        1.0
-                    } else {
-                        0.0
-                    },
-                )),
-            joint: None,
-            length_m: 0.0,
-            spring_frames: (NaPose::identity(), NaPose::identity()),
-            stiffness: [0.0; 3],
-            damping: [0.0; 3],
-            load_n: na::Vector3::zeros(),
+        let flex = compliant.then(|| StandFlex {
+            compliance: scene.stand_compliance,
+            points: None,
+            locked_anchors: [NaPose::identity(); 2],
+            from: [CupMotion::default(); 2],
+            to: [CupMotion::default(); 2],
+            now: [CupMotion::default(); 2],
+            moving_s: 0.0,
         });
         Ok(Stand {
             bodies,
@@ -670,7 +671,7 @@ impl TwinWorld {
             locked_at: None,
             parts,
             rail_bow: scene.rail_bow(),
-            rod_flex,
+            flex,
         })
     }
 
@@ -905,7 +906,7 @@ impl TwinWorld {
 
     /// Advances the simulation by one step.
     pub fn step(&mut self) {
-        self.apply_rod_springs();
+        self.flex_stand();
         self.pipeline.step(
             self.gravity,
             &self.params,
@@ -1141,7 +1142,6 @@ impl TwinWorld {
             }
         }
         self.stand.locked_at = lock.then_some(current);
-        self.release_rod_flex();
         for i in 0..2 {
             let carrier = self.stand.cup_carriers[i];
             let holder = if lock {
@@ -1150,17 +1150,14 @@ impl TwinWorld {
                 if let (Some(pose), Some(body)) = (pose, self.bodies.get_mut(anchor)) {
                     body.set_position(pose, false);
                 }
-                // The rod cup of a compliant rod hangs on its spring body.
-                match (i, pose) {
-                    (1, Some(pose)) => self.hang_rod_flex(anchor, pose).unwrap_or(anchor),
-                    _ => anchor,
-                }
+                anchor
             } else {
                 carrier
             };
             self.colliders
                 .set_parent(self.stand.cups[i], Some(holder), &mut self.bodies);
         }
+        self.lock_flex(lock);
         for body in self.stand.bodies {
             if let Some(body) = self.bodies.get_mut(body)
                 && body.is_dynamic()
@@ -1174,141 +1171,204 @@ impl TwinWorld {
         }
     }
 
-    /// Removes the compliant rod's spring joint and disables its body (the
-    /// stand moves, or locks anew).
-    fn release_rod_flex(&mut self) {
-        let Some(flex) = self.stand.rod_flex.as_mut() else {
+    /// A compliant stand's parts where the lock holds them (or released, for
+    /// a moving stand); locked, the cups sit where the rod's own weight puts them.
+    fn lock_flex(&mut self, lock: bool) {
+        let points = if lock { self.stand_points() } else { None };
+        let anchors = self
+            .stand
+            .cup_anchors
+            .map(|anchor| self.bodies.get(anchor).map(|b| to_na(b.position())));
+        let Some(flex) = self.stand.flex.as_mut() else {
             return;
         };
-        if let Some(joint) = flex.joint.take() {
-            self.impulse_joints.remove(joint, false);
-        }
-        if let Some(body) = self.bodies.get_mut(flex.body) {
-            body.set_enabled(false);
+        flex.points = points;
+        flex.locked_anchors = anchors.map(|pose| pose.unwrap_or_else(NaPose::identity));
+        let sagged = points.map_or([CupMotion::default(); 2], |points| {
+            flex.compliance.cup_motions(&points, &[CupLoad::NONE; 2])
+        });
+        flex.from = sagged;
+        flex.to = sagged;
+        flex.now = sagged;
+        flex.moving_s = 0.0;
+        if lock {
+            let poses = std::array::from_fn::<_, 2, _>(|i| flex.anchor_pose(i));
+            for (anchor, pose) in self.stand.cup_anchors.into_iter().zip(poses) {
+                if let (Some(body), Some(pose)) = (self.bodies.get_mut(anchor), pose) {
+                    body.set_position(to_pose(&pose), false);
+                }
+            }
         }
     }
 
-    /// Hangs the compliant rod's body, at the rod's `anchor_pose`, from the
-    /// fixed `anchor` by the pseudo-rigid-body spring joint ([`RodFlex`]) for
-    /// the rod's current length; returns the body, or `None` for a rigid rod
-    /// (or a rod too short to bend).
-    fn hang_rod_flex(&mut self, anchor: RigidBodyHandle, anchor_pose: Pose) -> Option<RigidBodyHandle> {
-        let flex = self.stand.rod_flex.as_ref()?;
-        let (body_handle, compliance) = (flex.body, flex.compliance);
-        let cup: na::Vector3<f64> = self.colliders.get(self.stand.cups[1])?.position().translation.into();
-        let pivot: na::Vector3<f64> = self.bodies.get(self.stand.bodies[2])?.position().translation.into();
-        let span = cup - pivot;
-        let length_m = span.norm();
-        if length_m < 1e-3 {
-            return None;
-        }
-        let along = na::Unit::new_normalize(span);
-        let bending_n_m_per_rad = 4.0 * compliance.bending_n_m2 / (3.0 * length_m);
-        let torsion_n_m_per_rad = compliance.torsion_n_m2 / length_m;
-        let (mass_kg, gravity_scale) = if compliance.mass_per_length_kg_per_m > 0.0 {
-            (0.375 * compliance.mass_per_length_kg_per_m * length_m, 1.0)
-        } else {
-            (WEIGHTLESS_ROD_CUP_KG, 0.0)
+    /// Where the stand's compliant parts are now, world: the table body's
+    /// origin (the carriage), the pivot body's (on the pivot axis, its z
+    /// the axis), the table's z, the cups' seat points.
+    fn stand_points(&self) -> Option<StandPoints> {
+        let [_, table, pivot, _] = self.stand.bodies;
+        let table = to_na(self.bodies.get(table)?.position());
+        let pivot = to_na(self.bodies.get(pivot)?.position());
+        let seat = |cup: ColliderHandle| -> Option<na::Vector3<f64>> {
+            let collider = self.colliders.get(cup)?;
+            let holder = self.bodies.get(collider.parent()?)?;
+            let pose = to_na(holder.position()) * to_na(collider.position_wrt_parent()?);
+            Some(pose.translation.vector)
         };
-        // The spring's point, one third of the way out, its x along the rod.
-        let mut spring_frame = frame_with_x_along(&along);
-        spring_frame.translation.vector = pivot + span / 3.0;
-        let body_from_spring = to_na(&anchor_pose).inverse() * spring_frame;
-        let body_from_cup = to_na(&anchor_pose).inverse() * na::Point3::from(cup);
-        let arm_m = 2.0 * length_m / 3.0;
-        let stiffness = [torsion_n_m_per_rad, bending_n_m_per_rad, bending_n_m_per_rad];
-        // I·(2π/T)² ≤ k for the stiffest spring: at most ω = 2π/T.
-        let omega_max = std::f64::consts::TAU / ROD_SHORTEST_PERIOD_S;
-        let about_pivot = mass_kg * arm_m * arm_m;
-        // Isotropic, so that the torsion about the rod (the cup's own
-        // inertia alone) is as slow as the bending.
-        let own_inertia = bending_n_m_per_rad.max(torsion_n_m_per_rad) / (omega_max * omega_max);
-        let damping = stiffness.map(|k| 2.0 * ROD_DAMPING_RATIO * (k * (about_pivot + own_inertia)).sqrt());
-        let body = self.bodies.get_mut(body_handle)?;
-        body.set_enabled(true);
-        body.set_position(anchor_pose, false);
-        body.set_linvel(Vector::ZERO, false);
-        body.set_angvel(AngVector::ZERO, false);
-        body.set_gravity_scale(gravity_scale, false);
-        body.reset_forces(false);
-        body.reset_torques(false);
-        body.set_additional_mass_properties(
-            MassProperties::new(
-                Vector::new(body_from_cup.x, body_from_cup.y, body_from_cup.z),
-                mass_kg,
-                AngVector::new(own_inertia, own_inertia, own_inertia),
-            ),
-            true,
-        );
-        let frame = to_pose(&body_from_spring);
-        let joint = SphericalJointBuilder::new().local_frame1(frame).local_frame2(frame);
-        let handle = self.impulse_joints.insert(anchor, body_handle, joint, true);
-        if let Some(flex) = self.stand.rod_flex.as_mut() {
-            flex.spring_frames = (body_from_spring, body_from_spring);
-            flex.stiffness = stiffness;
-            flex.damping = damping;
-            flex.load_n = na::Vector3::zeros();
-        }
-        if let Some(flex) = self.stand.rod_flex.as_mut() {
-            flex.joint = Some(handle);
-            flex.length_m = length_m;
-        }
-        Some(body_handle)
+        Some(StandPoints {
+            carriage_m: table.translation.vector,
+            pivot_m: pivot.translation.vector,
+            pivot_axis: na::Unit::new_normalize(pivot.rotation * na::Vector3::z()),
+            stand_z: na::Unit::new_normalize(table.rotation * na::Vector3::z()),
+            seats_m: [seat(self.stand.cups[0])?, seat(self.stand.cups[1])?],
+            gravity_m_per_s2: na::Vector3::new(self.gravity.x, self.gravity.y, self.gravity.z),
+        })
     }
 
-    /// A compliant rod's cantilever length at the current lock (pivot axis
-    /// to rod cup), m; `None` for a rigid rod or a moving stand.
+    /// The impulse on a collider from each collider touching it over the
+    /// last step (normal and friction impulses, as vectors), world, N·s.
+    /// Rapier keeps each point's friction impulse in a basis it builds
+    /// from the contact normal alone (`friction_basis`).
+    fn contact_impulses_on(&self, collider: ColliderHandle) -> Vec<(ColliderHandle, na::Vector3<f64>)> {
+        let mut impulses = Vec::new();
+        for pair in self.narrow_phase.contact_pairs_with(collider) {
+            // Impulses are those on the pair's first collider.
+            let (sign, other) = if pair.collider1 == collider {
+                (1.0, pair.collider2)
+            } else {
+                (-1.0, pair.collider1)
+            };
+            let mut impulse = na::Vector3::zeros();
+            for manifold in pair.solver_manifolds() {
+                let normal: na::Vector3<f64> = manifold.data.normal.into();
+                let push = -normal;
+                let [tangent1, tangent2] = friction_basis(&push);
+                for point in &manifold.points {
+                    let data = &point.data;
+                    let friction = tangent1 * data.tangent_impulse.x + tangent2 * data.tangent_impulse.y;
+                    impulse += sign * (push * data.impulse + friction);
+                }
+            }
+            impulses.push((other, impulse));
+        }
+        impulses
+    }
+
+    /// The impulse on an arm's needle ball from each cup touching it over
+    /// the last step, world, N·s, with the cup's index (0: slide, 1: rod).
+    pub fn cup_loads_by(&self, arm: usize) -> Vec<(usize, na::Vector3<f64>)> {
+        self.contact_impulses_on(self.arms[arm].tip_collider)
+            .into_iter()
+            .filter_map(|(other, impulse)| {
+                let cup = self.stand.cups.iter().position(|cup| *cup == other)?;
+                Some((cup, -impulse / self.params.dt))
+            })
+            .collect()
+    }
+
+    /// Loads a locked compliant stand's cups (slide, rod: each a force on the
+    /// cup, world, N, where it acts, m): the cups start moving to where the
+    /// compliance puts them under these loads and the rod's weight, over
+    /// [`CUP_MOVE_S`]. Returns the largest distance a cup's seat will move,
+    /// m, and the largest turn, rad; nothing (zeros) for a rigid or moving stand.
+    pub fn load_cups(&mut self, loads: &[CupLoad; 2]) -> (f64, f64) {
+        let Some(flex) = self.stand.flex.as_mut() else {
+            return (0.0, 0.0);
+        };
+        let Some(points) = flex.points else {
+            return (0.0, 0.0);
+        };
+        let to = flex.compliance.cup_motions(&points, loads);
+        let change = (0..2).fold((0.0_f64, 0.0_f64), |(shift, turn), i| {
+            (
+                shift.max((to[i].shift_m - flex.now[i].shift_m).norm()),
+                turn.max((to[i].turn_rad - flex.now[i].turn_rad).norm()),
+            )
+        });
+        flex.from = flex.now;
+        flex.to = to;
+        flex.moving_s = CUP_MOVE_S;
+        change
+    }
+
+    /// Whether a compliant stand's cups are still moving to their loads' deflection.
+    pub fn cups_moving(&self) -> bool {
+        self.stand.flex.as_ref().is_some_and(|flex| flex.moving_s > 0.0)
+    }
+
+    /// A locked compliant stand's step: the cups' anchors a step further
+    /// along their move (a smooth-step in time), as the kinematic bodies' next poses.
+    fn flex_stand(&mut self) {
+        let dt = self.params.dt;
+        let Some(flex) = self.stand.flex.as_mut() else {
+            return;
+        };
+        if flex.points.is_none() || flex.moving_s <= 0.0 {
+            return;
+        }
+        flex.moving_s = (flex.moving_s - dt).max(0.0);
+        let progress = 1.0 - flex.moving_s / CUP_MOVE_S;
+        let blend = progress * progress * (3.0 - 2.0 * progress);
+        for i in 0..2 {
+            flex.now[i] = CupMotion {
+                shift_m: flex.from[i].shift_m.lerp(&flex.to[i].shift_m, blend),
+                turn_rad: flex.from[i].turn_rad.lerp(&flex.to[i].turn_rad, blend),
+            };
+        }
+        let poses = std::array::from_fn::<_, 2, _>(|i| flex.anchor_pose(i));
+        for (anchor, pose) in self.stand.cup_anchors.into_iter().zip(poses) {
+            if let (Some(body), Some(pose)) = (self.bodies.get_mut(anchor), pose) {
+                body.set_next_kinematic_position(to_pose(&pose));
+            }
+        }
+    }
+
+    /// How far a locked compliant stand has moved a cup (0: slide, 1: rod)
+    /// from where the lock put it, as of the last step; no motion for a
+    /// rigid stand or a moving one.
+    pub fn cup_motion(&self, cup: usize) -> CupMotion {
+        self.stand
+            .flex
+            .as_ref()
+            .filter(|flex| flex.points.is_some())
+            .and_then(|flex| flex.now.get(cup).copied())
+            .unwrap_or_default()
+    }
+
+    /// A locked compliant rod's cantilever length (pivot axis to rod cup
+    /// seat), m; `None` for a rigid rod or a moving stand.
     pub fn compliant_rod_length_m(&self) -> Option<f64> {
-        let flex = self.stand.rod_flex.as_ref()?;
-        flex.joint.map(|_| flex.length_m)
+        let flex = self.stand.flex.as_ref()?;
+        flex.compliance.rod?;
+        let points = flex.points?;
+        Some((points.seats_m[1] - points.pivot_m).norm())
     }
 
-    /// The pose of the body that holds the rod cup now (the rod's carrier
-    /// while the stand moves, its anchor or, for a compliant rod, its spring
-    /// body while it is locked), world.
+    /// The pose of the body that holds the rod cup now (the rod while the
+    /// stand moves, its anchor while it is locked), world.
     pub fn rod_cup_holder_pose(&self) -> Option<NaPose> {
         let holder = self.colliders.get(self.stand.cups[1])?.parent()?;
         Some(to_na(self.bodies.get(holder)?.position()))
     }
 
-    /// A static load on the rod cup of a locked compliant rod, at the cup,
-    /// world, N, until replaced (for tests and studies of the rod); nothing
-    /// for a rigid rod.
-    pub fn load_rod_cup(&mut self, force_world_n: na::Vector3<f64>) {
-        if let Some(flex) = self.stand.rod_flex.as_mut() {
-            flex.load_n = force_world_n;
-        }
-    }
-
-    /// The compliant rod's spring torques (and its static load) for the
-    /// next step, on its body (see [`RodFlex`]).
-    fn apply_rod_springs(&mut self) {
-        let Some(flex) = self.stand.rod_flex.as_ref() else {
-            return;
+    /// A static load on the rod cup of a locked compliant stand at its seat
+    /// (world, N) and none on the slide cup: [`TwinWorld::load_cups`].
+    pub fn load_rod_cup(&mut self, force_world_n: na::Vector3<f64>) -> (f64, f64) {
+        let Some(seat) = self
+            .stand
+            .flex
+            .as_ref()
+            .and_then(|flex| flex.points)
+            .map(|p| p.seats_m[1])
+        else {
+            return (0.0, 0.0);
         };
-        let Some(anchor) = self.stand.cup_anchors.get(1) else {
-            return;
-        };
-        if flex.joint.is_none() {
-            return;
-        }
-        let (Some(anchor), Some(body)) = (self.bodies.get(*anchor), self.bodies.get(flex.body)) else {
-            return;
-        };
-        let world_from_spring_fixed = to_na(anchor.position()) * flex.spring_frames.0;
-        let world_from_spring_moved = to_na(body.position()) * flex.spring_frames.1;
-        let turned = (world_from_spring_fixed.rotation.inverse() * world_from_spring_moved.rotation).scaled_axis();
-        let angvel: na::Vector3<f64> = body.angvel().into();
-        let spin = world_from_spring_fixed.rotation.inverse() * angvel;
-        let torque_spring = na::Vector3::from_fn(|i, _| -flex.stiffness[i] * turned[i] - flex.damping[i] * spin[i]);
-        let torque = world_from_spring_fixed.rotation * torque_spring;
-        let load = flex.load_n;
-        if let Some(body) = self.bodies.get_mut(flex.body) {
-            body.reset_forces(false);
-            body.reset_torques(false);
-            body.add_force(Vector::new(load.x, load.y, load.z), true);
-            body.add_torque(AngVector::new(torque.x, torque.y, torque.z), true);
-        }
+        self.load_cups(&[
+            CupLoad::NONE,
+            CupLoad {
+                force_n: force_world_n,
+                at_m: seat,
+            },
+        ])
     }
 
     /// On a bowed rail, moves the table to where the rail guides it at its
@@ -1376,22 +1436,11 @@ impl TwinWorld {
     /// step. Rapier keeps each point's friction impulse in a basis it builds
     /// from the contact normal alone (`friction_basis`).
     pub fn needle_contact_force_world_n(&self, arm: usize) -> na::Vector3<f64> {
-        let collider = self.arms[arm].tip_collider;
-        let mut impulse = na::Vector3::zeros();
-        for pair in self.narrow_phase.contact_pairs_with(collider) {
-            // Impulses are those on the pair's first collider.
-            let sign = if pair.collider1 == collider { 1.0 } else { -1.0 };
-            for manifold in pair.solver_manifolds() {
-                let normal: na::Vector3<f64> = manifold.data.normal.into();
-                let push = -normal;
-                let [tangent1, tangent2] = friction_basis(&push);
-                for point in &manifold.points {
-                    let data = &point.data;
-                    let friction = tangent1 * data.tangent_impulse.x + tangent2 * data.tangent_impulse.y;
-                    impulse += sign * (push * data.impulse + friction);
-                }
-            }
-        }
+        let impulse: na::Vector3<f64> = self
+            .contact_impulses_on(self.arms[arm].tip_collider)
+            .into_iter()
+            .map(|(_, impulse)| impulse)
+            .sum();
         impulse / self.params.dt
     }
 

@@ -1,8 +1,11 @@
-//! A compliant telescopic rod (`stand.as_built.rod` or
-//! `rod_bending_stiffness_n_m2`). Invariants: a static end load on the
-//! locked rod, in physics, deflects its cup by beam theory's `P·L³/(3·EI)`
-//! and tilts it by `P·L²/(2·EI)`, within 2 %, at three rod lengths. A press
-//! episode on a compliant rod does not settle yet (the ignored test below).
+//! A compliant stand (`stand.as_built.rod` or `rod_bending_stiffness_n_m2`,
+//! `pivot_tilt_stiffness_n_m_per_rad`, `table_tilt_stiffness_n_m_per_rad`).
+//! Invariants: a static end load on the locked rod moves the rapier body
+//! that holds its cup by beam theory's `P·L³/(3·EI)` and tilts it by
+//! `P·L²/(2·EI)`, within 2 %, at three rod lengths; in a press episode the
+//! needle's own push (the physics' contact forces) bends the rod by beam
+//! theory at the press force, the needle seats where the bent rod put the
+//! cup, and the readings carry the error that makes.
 
 use std::path::Path;
 
@@ -70,33 +73,102 @@ fn an_end_load_bends_the_rod_as_beam_theory_says() {
     }
 }
 
-/// Not yet: on paper-exp1 with a 25 × 2 mm aluminium rod, arm6's press on
-/// the rod cup ends in the settle watchdog (a joint creeping at 1.5-2.7e-4
-/// rad/s against the 2e-5 limit, at 10 and 40 N), so no episode reads a
-/// bent rod yet. Kept to be run: `cargo test --test behaviour
-/// compliant_stand -- --ignored`.
+fn ur5e_scara_with(texts: &[String]) -> basecal::scene::Scene {
+    let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
+    load_scene_with(Path::new("scenes/ur5e-scara-6m.toml"), &overrides, PlanRanges::Check).unwrap()
+}
+
+const TUBE_25_BY_2_ALUMINIUM: &str =
+    "stand.as_built.rod = { young_modulus_pa = 69e9, outer_diameter_m = 0.025, wall_m = 0.002 }";
+
+/// On `ur5e-scara-6m` with a weightless 25 × 2 mm aluminium rod, at press
+/// 5 and 20 N: every episode settles; at each rod-cup contact the cup sits
+/// `P·L³/(3·EI)` (within 2 %) below where the rigid rod holds it, and the
+/// needle within 0.1 µm of that seat; the slide cup does not move.
 #[test]
-#[ignore = "a press on a compliant rod does not settle yet (issue 21)"]
-fn a_soft_rod_moves_the_seat_with_the_press() {
-    let mut seating = Vec::new();
-    for force_n in [10.0, 40.0] {
-        let soft = scene_with(&[
-            "stand.as_built.rod = { young_modulus_pa = 69e9, outer_diameter_m = 0.025, wall_m = 0.002 }".to_string(),
+fn a_press_bends_the_rod_by_beam_theory_and_the_needle_follows() {
+    let bending_n_m2 = {
+        let scene = ur5e_scara_with(&[TUBE_25_BY_2_ALUMINIUM.to_string()]);
+        scene.stand_compliance.rod.unwrap().bending_n_m2
+    };
+    assert!((bending_n_m2 / 664.0 - 1.0).abs() < 0.01, "{bending_n_m2}");
+    println!("| press N | contact | L m | cup moved down µm | P·L³/(3EI) µm | seating µm |");
+    println!("|---|---|---|---|---|---|");
+    for force_n in [5.0, 20.0] {
+        let scene = ur5e_scara_with(&[
+            TUBE_25_BY_2_ALUMINIUM.to_string(),
             format!("simulation.press_force_n={force_n}"),
         ]);
-        let episode = run_episode(&soft, soft.seed, &mut NoObserver).unwrap();
-        // The rod-cup contacts: the needle sits where the bent rod put the cup.
-        let worst = episode
-            .contacts
-            .iter()
-            .filter(|c| soft.contacts[c.index].reading.cup_name() == "rod")
-            .map(|c| c.seating_error_m())
-            .fold(0.0, f64::max);
-        seating.push(worst);
+        let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+        assert_eq!(episode.contacts.len(), scene.contacts.len());
+        for outcome in &episode.contacts {
+            let contact = &scene.contacts[outcome.index];
+            // Where the rigid stand holds the cup at the stand's true coordinates.
+            let at_true = contact.reading.at_coordinates(outcome.stand_true);
+            let rigid_seat = scene.physical_seat_point_in(&scene.world_from_stand, &at_true);
+            let moved = outcome.seat_world_m - rigid_seat;
+            let seating_m = outcome.seating_error_m();
+            assert!(seating_m < 1e-7, "contact {}: seating {seating_m} m", outcome.index);
+            match contact.reading {
+                basecal::stand::CupReading::Slide { .. } => {
+                    assert!(moved.norm() < 1e-12, "contact {}: {moved}", outcome.index)
+                }
+                basecal::stand::CupReading::Rod { rod_length_m, .. } => {
+                    let rise = scene.stand_as_built.rod_cup_rise_m;
+                    let length_m = (rod_length_m * rod_length_m + rise * rise).sqrt();
+                    let beam_m = force_n * length_m.powi(3) / (3.0 * bending_n_m2);
+                    println!(
+                        "| {force_n} | {} | {length_m:.4} | {:.2} | {:.2} | {:.4} |",
+                        outcome.index,
+                        -moved.z * 1e6,
+                        beam_m * 1e6,
+                        seating_m * 1e6
+                    );
+                    assert!(
+                        (-moved.z / beam_m - 1.0).abs() < 0.02,
+                        "contact {}: {moved} against {beam_m}",
+                        outcome.index
+                    );
+                }
+            }
+        }
     }
-    println!("largest rod-cup seating error at 10 N and 40 N: {seating:?} m");
-    assert!(seating[0] > 1e-5, "{seating:?}");
-    assert!(seating[1] > 3.0 * seating[0], "{seating:?}");
+}
+
+/// The compliant stand's error reaches the solution: the rigid fit's error
+/// grows with the press (the readings never see the bending), and a
+/// stiffer rod shrinks it.
+#[test]
+fn the_bent_rod_moves_the_solution_with_the_press() {
+    use basecal::readings::Readings;
+    use basecal::solve::{Method, SolveOptions, solve};
+    let e_tran_m = |texts: &[String]| {
+        let scene = ur5e_scara_with(texts);
+        let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+        let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
+        let solution = solve(&readings, Method::Rigid, &SolveOptions::default()).unwrap();
+        solution.transforms[0].error.unwrap().tran_m
+    };
+    let rigid = e_tran_m(&[]);
+    let soft_5 = e_tran_m(&[TUBE_25_BY_2_ALUMINIUM.to_string(), "simulation.press_force_n=5".into()]);
+    let soft_50 = e_tran_m(&[TUBE_25_BY_2_ALUMINIUM.to_string(), "simulation.press_force_n=50".into()]);
+    let stiff_50 = e_tran_m(&[
+        "stand.as_built.rod_bending_stiffness_n_m2=66400".into(),
+        "simulation.press_force_n=50".into(),
+    ]);
+    println!(
+        "e_tran mm: rigid {:.3}, Al tube 5 N {:.3}, 50 N {:.3}, EI x100 at 50 N {:.3}",
+        rigid * 1e3,
+        soft_5 * 1e3,
+        soft_50 * 1e3,
+        stiff_50 * 1e3
+    );
+    assert!(soft_50 > 3.0 * soft_5, "{soft_5} {soft_50}");
+    assert!(soft_50 > 5.0 * rigid, "{rigid} {soft_50}");
+    assert!(
+        (stiff_50 - rigid).abs() < 0.2 * (soft_50 - rigid),
+        "{rigid} {stiff_50} {soft_50}"
+    );
 }
 
 /// The budget's stand-compliance row: the robots touch the rod cup where
@@ -132,4 +204,76 @@ fn the_budget_has_a_compliance_row_linear_in_press_over_stiffness() {
     ] {
         assert!((a / b - 1.0).abs() < 0.02, "{a} {b}");
     }
+}
+
+/// The reading procedure (`press.read_force_n`): seated at 50 N, the press
+/// holds the seated tip across the axis and relaxes to 2 N before the
+/// reading; the wrist sensor reads 2 N within 2 %, the rod bends 25× less,
+/// and the fit on the 25 × 2 mm aluminium rod comes back near the rigid
+/// stand's.
+#[test]
+fn reading_at_a_hold_force_beats_the_rods_compliance() {
+    use basecal::readings::Readings;
+    use basecal::solve::{Method, SolveOptions, solve};
+    let run = |texts: &[String]| {
+        let scene = ur5e_scara_with(texts);
+        let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+        let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
+        let solution = solve(&readings, Method::Rigid, &SolveOptions::default()).unwrap();
+        (episode, solution.transforms[0].error.unwrap().tran_m)
+    };
+    let (_, rigid_m) = run(&[]);
+    let pressed = [TUBE_25_BY_2_ALUMINIUM.to_string(), "simulation.press_force_n=50".into()];
+    let (_, at_press_m) = run(&pressed);
+    let mut relaxed_texts = pressed.to_vec();
+    relaxed_texts.push("robots.*.press.read_force_n=2".into());
+    let (relaxed, relaxed_m) = run(&relaxed_texts);
+    for outcome in &relaxed.contacts {
+        assert!(
+            (outcome.contact_force_n / 2.0 - 1.0).abs() < 0.02,
+            "{}",
+            outcome.contact_force_n
+        );
+        assert!(outcome.seating_error_m() < 1e-7, "{}", outcome.seating_error_m());
+    }
+    println!(
+        "e_tran mm: rigid {:.3}; Al rod at 50 N {:.3}, read at 2 N {:.3}",
+        rigid_m * 1e3,
+        at_press_m * 1e3,
+        relaxed_m * 1e3
+    );
+    assert!(relaxed_m < 0.2 * at_press_m, "{relaxed_m} {at_press_m}");
+    assert!(relaxed_m < 1.5 * rigid_m, "{relaxed_m} {rigid_m}");
+}
+
+/// A table that tilts on its carriage moves the slide cup too, by the
+/// tilt the press's moment about the carriage makes (`M/k`) times the
+/// lever; the sensors never see it.
+#[test]
+fn a_tilting_table_moves_the_slide_cup_by_its_moment() {
+    let stiffness_n_m_per_rad = 2e4;
+    let scene = ur5e_scara_with(&[format!(
+        "stand.as_built.table_tilt_stiffness_n_m_per_rad={stiffness_n_m_per_rad}"
+    )]);
+    let force_n = scene.simulation.press_force_n;
+    let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+    let outcome = episode.contacts.iter().find(|c| c.index == 0).unwrap();
+    let contact = &scene.contacts[0];
+    assert_eq!(contact.reading.cup_name(), "slide");
+    let at_true = contact.reading.at_coordinates(outcome.stand_true);
+    let rigid_seat = scene.physical_seat_point_in(&scene.world_from_stand, &at_true);
+    // The carriage is on the rail at the slide; the press pushes down (−z
+    // of the levelled stand) at the seat.
+    let carriage = scene
+        .world_from_stand
+        .transform_point(&nalgebra::Point3::new(outcome.stand_true[0], 0.0, 0.0));
+    let lever = rigid_seat - carriage.coords;
+    let push = nalgebra::Vector3::new(0.0, 0.0, -force_n);
+    let moment = lever.cross(&push);
+    let tilt = (moment - nalgebra::Vector3::z() * moment.z) / stiffness_n_m_per_rad;
+    let expected = tilt.cross(&lever);
+    let moved = outcome.seat_world_m - rigid_seat;
+    println!("slide cup moved {moved:?} m, expected {expected:?} m");
+    assert!(expected.norm() > 1e-6, "{expected}");
+    assert!((moved - expected).norm() < 0.03 * expected.norm(), "{moved} {expected}");
 }

@@ -217,3 +217,57 @@ fn design_json_carries_every_check_and_the_failed_count() {
     let (_, text, _) = design("scenes/ur5e-scara-6m.toml", &["design.target_e_tran_m=0.0001"]);
     assert_eq!(text.lines().filter(|l| l.starts_with("FAIL")).count(), failed, "{text}");
 }
+
+/// `design`'s stiffness limits: the least rod EI for the target is where
+/// the budget's compliance row (∝ 1/EI) leaves the target's room, and the
+/// design passes at it and fails just below; likewise the largest press.
+#[test]
+fn design_finds_the_least_rod_stiffness_and_the_largest_press() {
+    use basecal::study::budget::{Source, linear_budget};
+    use basecal::study::design::stiffness_limits;
+    use basecal::study::overrides::{Override, load_scene_with};
+    let tube = "stand.as_built.rod = { young_modulus_pa = 69e9, outer_diameter_m = 0.025, wall_m = 0.002 }";
+    let load = |texts: &[String]| {
+        let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
+        load_scene_with(
+            std::path::Path::new("scenes/ur5e-scara-6m.toml"),
+            &overrides,
+            basecal::scene::PlanRanges::Check,
+        )
+        .unwrap()
+    };
+    let scene = load(&[tube.to_string(), "design.target_e_tran_m=0.003".into()]);
+    let limits = stiffness_limits(&scene).unwrap().unwrap();
+    let least = limits.least_rod_bending_n_m2.unwrap();
+    let force = limits.largest_press_force_n.unwrap();
+    // The budget: the compliance row scales as P/EI (weightless rod).
+    let budget = &linear_budget(&scene).unwrap()[0];
+    let row = budget
+        .rows
+        .iter()
+        .find(|r| r.source == Source::StandCompliance)
+        .unwrap()
+        .tran_mm;
+    let (total, _) = budget.total();
+    let rest = (total * total - row * row).sqrt();
+    let room = (3.0f64.powi(2) - rest * rest).sqrt();
+    let own = limits.rod_bending_n_m2.unwrap();
+    println!(
+        "least EI {least:.1} N·m² (scene {own:.1}), largest press {force:.3} N; row {row:.4} mm, rest {rest:.4} mm"
+    );
+    assert!((least / (own * row / room) - 1.0).abs() < 0.01, "{least}");
+    assert!((force / (20.0 * room / row) - 1.0).abs() < 0.01, "{force}");
+    let at = |ei: f64| {
+        let (ok, text, _) = design(
+            "scenes/ur5e-scara-6m.toml",
+            &[
+                "design.target_e_tran_m=0.003",
+                &format!("stand.as_built.rod_bending_stiffness_n_m2={ei}"),
+            ],
+        );
+        assert!(text.contains("least rod EI for the targets at 20 N"), "{text}");
+        ok
+    };
+    assert!(at(least * 1.01));
+    assert!(!at(least * 0.99));
+}

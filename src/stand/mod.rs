@@ -11,6 +11,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::pose::Pose;
 
+pub mod compliance;
+
 /// The as-built offsets of a stand; all zero is the paper's idealisation.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
