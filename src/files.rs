@@ -11,6 +11,9 @@
 //!   file (a hard link, which fails if the name exists); with it, a rename
 //!   replaces the old file in one step. On any failure the temporary file is
 //!   removed and the old file is untouched.
+//! - Outputs written as they are made (a sweep's rows, as its trials
+//!   finish) go to `NAME.partial` ([`PartialFile`]), which is renamed to
+//!   `NAME` once complete: an interrupted process leaves the partial file.
 //! - [`check_outputs`] refuses, before any work, an output that is an input
 //!   (by device and inode as well as by path), a folder or a special file,
 //!   a name ending in `/`, a missing folder, or a folder basecal cannot
@@ -458,6 +461,132 @@ pub fn write_atomic_with(
         error,
     })?;
     file.commit()
+}
+
+/// The name of an output's partial file: `NAME.partial` beside it.
+pub fn partial_path(target: &Path) -> PathBuf {
+    let mut name = target.as_os_str().to_os_string();
+    name.push(".partial");
+    PathBuf::from(name)
+}
+
+/// An output written as its parts finish (a sweep's rows): appended to
+/// `NAME.partial` ([`partial_path`]), each part written in one `write` and
+/// so in the file when the call returns, whatever happens to the process
+/// after. [`PartialFile::finish`] then makes the partial file the output:
+/// it is replaced by the final content (atomically, as [`AtomicFile`]
+/// writes) and renamed into place. An interrupted process leaves
+/// `NAME.partial`, never a short `NAME`.
+#[derive(Debug)]
+pub struct PartialFile {
+    /// `NAME.partial`.
+    path: PathBuf,
+    /// `NAME`.
+    target: PathBuf,
+    /// The partial file, open for appending.
+    file: File,
+}
+
+impl PartialFile {
+    /// Starts `target`'s partial file with `header`: a new file, or with
+    /// `overwrite` an existing partial file emptied first.
+    pub fn create(target: &Path, header: &[u8], overwrite: bool) -> Result<PartialFile> {
+        let path = partial_path(target);
+        let mut options = std::fs::OpenOptions::new();
+        options.write(true);
+        if overwrite {
+            options.create(true).truncate(true);
+        } else {
+            options.create_new(true);
+        }
+        let file = options.open(&path).map_err(|error| {
+            if error.kind() == std::io::ErrorKind::AlreadyExists {
+                Error::file_exists(&path)
+            } else {
+                Error::Io {
+                    path: path.clone(),
+                    error,
+                }
+            }
+        })?;
+        let partial = PartialFile {
+            path,
+            target: target.to_path_buf(),
+            file,
+        };
+        partial.append(header)?;
+        Ok(partial)
+    }
+
+    /// Continues `target`'s existing partial file after its first
+    /// `keep_bytes` bytes (what is past them, a line cut off when the
+    /// process that wrote it stopped, is removed).
+    pub fn resume(target: &Path, keep_bytes: u64) -> Result<PartialFile> {
+        let path = partial_path(target);
+        let io = |error| Error::Io {
+            path: path.clone(),
+            error,
+        };
+        let file = std::fs::OpenOptions::new().write(true).open(&path).map_err(io)?;
+        file.set_len(keep_bytes).map_err(io)?;
+        let mut partial = PartialFile {
+            path: path.clone(),
+            target: target.to_path_buf(),
+            file,
+        };
+        std::io::Seek::seek(&mut partial.file, std::io::SeekFrom::End(0)).map_err(io)?;
+        Ok(partial)
+    }
+
+    /// The partial file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends `bytes` (one part, e.g. one CSV line) to the partial file.
+    pub fn append(&self, bytes: &[u8]) -> Result<()> {
+        (&self.file).write_all(bytes).map_err(|error| Error::Io {
+            path: self.path.clone(),
+            error,
+        })
+    }
+
+    /// Makes the output: the partial file's content replaced by `content`
+    /// (the parts in their final order) in one step, then the partial file
+    /// renamed to the target — without `overwrite` by a hard link, which
+    /// fails if the target exists, and the partial name removed.
+    pub fn finish(self, content: &[u8], overwrite: bool) -> Result<()> {
+        let PartialFile { path, target, file } = self;
+        drop(file);
+        write_atomic(&path, content, true)?;
+        let io = |error| Error::Io {
+            path: target.clone(),
+            error,
+        };
+        if overwrite {
+            std::fs::rename(&path, &target).map_err(io)?;
+        } else {
+            match std::fs::hard_link(&path, &target) {
+                Ok(()) => std::fs::remove_file(&path).map_err(|error| Error::Io {
+                    path: path.clone(),
+                    error,
+                })?,
+                Err(error) if error.kind() == std::io::ErrorKind::AlreadyExists => {
+                    return Err(Error::file_exists(&target));
+                }
+                Err(_) => {
+                    if std::fs::symlink_metadata(&target).is_ok() {
+                        return Err(Error::file_exists(&target));
+                    }
+                    std::fs::rename(&path, &target).map_err(io)?;
+                }
+            }
+        }
+        if let Ok(folder) = File::open(folder_of(&target)) {
+            let _ = folder.sync_all();
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -117,6 +117,10 @@ enum Command {
         /// (with --fast the readings then come from the as-built robots).
         #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
         calibrate: Option<Calibration>,
+        /// Continue an interrupted sweep: the trials in `--out`'s partial file
+        /// (`FILE.partial`, same scene, flags and seed) are kept, the others run.
+        #[arg(long, requires = "out")]
+        resume: bool,
         #[command(flatten)]
         outputs: SweepOutputs,
     },
@@ -254,6 +258,7 @@ impl SweepOutputs {
             plot: self.plot.as_deref(),
             rrd: self.rrd.as_deref(),
             overwrite: self.force,
+            resume: false,
         }
     }
 }
@@ -346,6 +351,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             shard,
             method,
             calibrate,
+            resume,
             outputs,
         } => {
             calibrate_needs_ml(calibrate, method);
@@ -362,9 +368,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 jobs: jobs.unwrap_or_else(default_jobs),
                 progress: true,
             };
+            let files = Outputs {
+                resume,
+                ..outputs.as_outputs()
+            };
             emit(&match outputs.format {
-                ReportFormat::Text => sweep_command(&spec, &outputs.as_outputs())?,
-                ReportFormat::Json => sweep_report(&spec, &outputs.as_outputs())?.to_json()?,
+                ReportFormat::Text => sweep_command(&spec, &files)?,
+                ReportFormat::Json => sweep_report(&spec, &files)?.to_json()?,
             })?;
         }
         Command::Merge { inputs, outputs } => {

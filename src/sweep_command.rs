@@ -12,7 +12,13 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::names::{path_command_word, path_text};
-use crate::study::sweep::{SweepSpec, SweepTable, cases, merge, plot_svg, run_cases};
+use std::sync::Mutex;
+
+use crate::files::{PartialFile, partial_path};
+use crate::study::sweep::{
+    SweepSpec, SweepTable, TrialRow, cases, empty_table, merge, plot_svg, read_resumed, run_cases_resumed,
+    trials_in_shard,
+};
 use crate::study::sweep_report::{ShardRecord, SweepReport, WrittenFiles};
 
 /// Output files of a sweep or a merge.
@@ -26,6 +32,9 @@ pub struct Outputs<'a> {
     pub rrd: Option<&'a Path>,
     /// Replace existing files.
     pub overwrite: bool,
+    /// `sweep --resume`: continue the CSV's partial file (`CSV.partial`),
+    /// or take a finished CSV of the same sweep as done.
+    pub resume: bool,
 }
 
 impl Outputs<'_> {
@@ -68,6 +77,13 @@ impl Outputs<'_> {
                 table.rows.len()
             );
         }
+        out.push_str(&self.write_plot_and_recording(table)?);
+        Ok(out)
+    }
+
+    /// Writes the plot and the recording (not the CSV); returns lines saying where.
+    fn write_plot_and_recording(&self, table: &SweepTable) -> Result<String> {
+        let mut out = String::new();
         if let Some(path) = self.plot {
             crate::files::write_atomic(path, plot_svg(table).as_bytes(), self.overwrite)?;
             let _ = writeln!(out, "plot written to {}", path_text(path));
@@ -89,8 +105,85 @@ impl Outputs<'_> {
 struct SweepRun {
     table: SweepTable,
     wall_s: f64,
+    /// Trials taken from a partial (or finished) results file by `--resume`.
+    resumed: usize,
     /// Lines saying where the outputs went.
     written: String,
+}
+
+/// Where a sweep's CSV rows go as the trials finish, and the rows done before.
+enum CsvStart {
+    /// No `--out`: the rows stay in memory.
+    None,
+    /// Rows appended to `CSV.partial` (new, or continued by `--resume`).
+    Partial(PartialFile, Vec<TrialRow>),
+    /// `--resume` of a finished CSV of this sweep: every trial done.
+    Complete(Vec<TrialRow>),
+}
+
+/// Whether a path names something (a file, a link, anything).
+fn exists(path: &Path) -> bool {
+    std::fs::symlink_metadata(path).is_ok()
+}
+
+/// The checks before a sweep's work and its CSV's start: an existing CSV or
+/// partial file without `--resume` or `--force` is refused; with `--resume`
+/// the partial file (or a finished CSV) is read back and checked against
+/// the sweep.
+fn start_csv(spec: &SweepSpec, cases: &[crate::study::sweep::Case], outputs: &Outputs) -> Result<CsvStart> {
+    let Some(csv) = outputs.csv else {
+        return Ok(CsvStart::None);
+    };
+    let partial = partial_path(csv);
+    let header = empty_table(spec).partial_header();
+    if outputs.resume && exists(&partial) {
+        if exists(csv) && !outputs.overwrite {
+            return Err(Error::file_exists(csv));
+        }
+        let text = crate::files::read_text(&partial, crate::files::Input::SweepCsv)?;
+        // A line cut off by the stop (no line end yet) is dropped.
+        let keep = text.rfind('\n').map_or(0, |i| i + 1);
+        let rows = read_resumed(&text[..keep], &partial, spec, cases)?;
+        let file = if keep == 0 {
+            PartialFile::create(csv, header.as_bytes(), true)?
+        } else {
+            PartialFile::resume(csv, keep as u64)?
+        };
+        return Ok(CsvStart::Partial(file, rows));
+    }
+    if outputs.resume && exists(csv) {
+        let text = crate::files::read_text(csv, crate::files::Input::SweepCsv)?;
+        let rows = read_resumed(&text, csv, spec, cases)?;
+        let expected = trials_in_shard(spec, cases.len());
+        if rows.len() != expected {
+            return Err(Error::invalid(
+                csv,
+                "",
+                format!(
+                    "holds {} of this sweep's {expected} trials and there is no {}: \
+                     not a finished results file; start again with --force instead of --resume",
+                    rows.len(),
+                    path_text(&partial)
+                ),
+            ));
+        }
+        return Ok(CsvStart::Complete(rows));
+    }
+    if exists(&partial) && !outputs.overwrite {
+        return Err(Error::invalid(
+            &partial,
+            "",
+            "the rows of an interrupted sweep: continue it with --resume (and the same flags), \
+             or start again with --force",
+        ));
+    }
+    if exists(csv) && !outputs.overwrite {
+        return Err(Error::file_exists(csv));
+    }
+    Ok(CsvStart::Partial(
+        PartialFile::create(csv, header.as_bytes(), outputs.overwrite)?,
+        Vec::new(),
+    ))
 }
 
 fn run_and_write(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepRun> {
@@ -98,14 +191,91 @@ fn run_and_write(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepRun> {
     let cases = cases(spec)?;
     let mut inputs = vec![spec.scene_path.as_path()];
     inputs.extend(cases.iter().flat_map(|case| case.scene.input_files()));
-    outputs.check(&inputs)?;
-    let vary_keys = spec.varies.iter().map(|v| v.key.clone()).collect();
-    let (table, wall_s) = run_cases(spec, &cases, vary_keys)?;
-    let written = outputs.write(&table)?;
-    Ok(SweepRun { table, wall_s, written })
+    let partial = outputs.csv.map(partial_path);
+    let paths: Vec<&Path> = [outputs.csv, outputs.plot, outputs.rrd, partial.as_deref()]
+        .into_iter()
+        .flatten()
+        .collect();
+    crate::files::check_outputs(&inputs, &paths)?;
+    if let Some(path) = outputs.rrd {
+        crate::record::check_available(path)?;
+    }
+    for path in [outputs.plot, outputs.rrd].into_iter().flatten() {
+        if exists(path) && !outputs.overwrite {
+            return Err(Error::file_exists(path));
+        }
+    }
+    let vary_keys: Vec<String> = spec.varies.iter().map(|v| v.key.clone()).collect();
+    let mut written = String::new();
+    let (table, wall_s, resumed) = match start_csv(spec, &cases, outputs)? {
+        CsvStart::None => {
+            let (table, wall_s) = run_cases_resumed(spec, &cases, vary_keys, Vec::new(), &|_| Ok(()))?;
+            (table, wall_s, 0)
+        }
+        CsvStart::Complete(rows) => {
+            let resumed = rows.len();
+            let (table, wall_s) = run_cases_resumed(spec, &cases, vary_keys, rows, &|_| Ok(()))?;
+            if let Some(csv) = outputs.csv {
+                let _ = writeln!(
+                    written,
+                    "results already complete in {} ({} rows): nothing to resume",
+                    path_text(csv),
+                    table.rows.len()
+                );
+            }
+            (table, wall_s, resumed)
+        }
+        CsvStart::Partial(file, rows) => {
+            let resumed = rows.len();
+            let layout = empty_table(spec);
+            let file = Mutex::new(file);
+            let append = |row: &TrialRow| -> Result<()> {
+                let line = layout.partial_line(row);
+                // A poisoned lock is a panicked worker: its row is not written.
+                let file = file
+                    .lock()
+                    .map_err(|_| Error::invalid("", "sweep", "a worker thread failed"))?;
+                file.append(line.as_bytes())
+            };
+            let (table, wall_s) = run_cases_resumed(spec, &cases, vary_keys, rows, &append)?;
+            let file = file
+                .into_inner()
+                .map_err(|_| Error::invalid("", "sweep", "a worker thread failed"))?;
+            file.finish(table.to_csv().as_bytes(), outputs.overwrite)?;
+            if let Some(csv) = outputs.csv {
+                let _ = writeln!(
+                    written,
+                    "results written to {} ({} rows{})",
+                    path_text(csv),
+                    table.rows.len(),
+                    if resumed > 0 {
+                        format!(", {resumed} of them from {}", path_text(&partial_path(csv)))
+                    } else {
+                        String::new()
+                    }
+                );
+            }
+            (table, wall_s, resumed)
+        }
+    };
+    written.push_str(&outputs.write_plot_and_recording(&table)?);
+    Ok(SweepRun {
+        table,
+        wall_s,
+        resumed,
+        written,
+    })
 }
 
 fn merge_and_write(inputs: &[PathBuf], outputs: &Outputs) -> Result<(SweepTable, String)> {
+    if let Some(partial) = inputs.iter().find(|p| p.extension().is_some_and(|e| e == "partial")) {
+        return Err(Error::invalid(
+            partial,
+            "",
+            "an unfinished shard (its sweep stopped before its last trial): continue it with \
+             `basecal sweep ... --resume --out FILE` (FILE without .partial, the same flags), then merge FILE",
+        ));
+    }
     let input_paths: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     outputs.check(&input_paths)?;
     let tables = inputs
@@ -122,21 +292,32 @@ fn merge_and_write(inputs: &[PathBuf], outputs: &Outputs) -> Result<(SweepTable,
 
 /// `basecal sweep`: runs the sweep, writes its outputs, returns the summary.
 pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
-    let SweepRun { table, wall_s, written } = run_and_write(spec, outputs)?;
+    let SweepRun {
+        table,
+        wall_s,
+        resumed,
+        written,
+    } = run_and_write(spec, outputs)?;
     let mut out = String::new();
     let shard = spec
         .shard
         .map(|s| format!(", shard {}/{}", s.index, s.count))
         .unwrap_or_default();
+    let ran = table.rows.len() - resumed;
+    let resumed_text = if resumed > 0 {
+        format!(" ({resumed} done before, resumed; {ran} run now)")
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         out,
-        "sweep of {} [{}]: {} trials{shard} in {:.2} s wall with {} jobs ({:.1} trials/s)",
+        "sweep of {} [{}]: {} trials{resumed_text}{shard} in {:.2} s wall with {} jobs ({:.1} trials/s)",
         path_text(&spec.scene_path),
         spec.mode.label(),
         table.rows.len(),
         wall_s,
         spec.jobs,
-        table.rows.len() as f64 / wall_s.max(1e-9)
+        ran as f64 / wall_s.max(1e-9)
     );
     out.push_str(&table.summary());
     out.push('\n');

@@ -707,6 +707,7 @@ pub fn add_physics(scene: &Scene, budgets: &mut [Budget], trials: usize, jobs: u
             values: vec![label],
             scene,
             solver_sigma: Some(weights),
+            scene_sha256: String::new(),
         })
         .collect();
     let spec = SweepSpec {

@@ -277,6 +277,37 @@ pub fn load_scene_with(path: &Path, overrides: &[Override], ranges: PlanRanges) 
     })
 }
 
+/// The SHA-256 (64 lowercase hex digits) of a scene's effective content:
+/// the scene file's TOML with `overrides` applied, written back as TOML (so
+/// comments and layout do not count, every value does), then the bytes of
+/// each robot file the scene names (`scene`, loaded from the same file and
+/// overrides). A sweep's rows carry it per case (`scene_sha256`): `merge` and
+/// `sweep --resume` refuse rows of another scene with the same name.
+pub fn scene_sha256(path: &Path, overrides: &[Override], scene: &Scene) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    let text = crate::files::read_text(path, crate::files::Input::Scene)?;
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| Error::invalid(path, "", e.message().to_string()))?;
+    apply(&mut table, overrides, path)?;
+    let effective = toml::to_string(&table).map_err(|e| Error::invalid(path, "", e.to_string()))?;
+    let mut hasher = Sha256::new();
+    hasher.update((effective.len() as u64).to_le_bytes());
+    hasher.update(effective.as_bytes());
+    for file in scene.input_files().into_iter().skip(1) {
+        let robot = crate::files::read_text(file, crate::files::Input::Urdf)?;
+        hasher.update((robot.len() as u64).to_le_bytes());
+        hasher.update(robot.as_bytes());
+    }
+    Ok(hasher
+        .finalize()
+        .iter()
+        .fold(String::with_capacity(64), |mut hex, byte| {
+            hex.push_str(&format!("{byte:02x}"));
+            hex
+        }))
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]

@@ -20,7 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::fast::{FAST_LABEL, FastModel, Robots};
-use super::overrides::{Override, Vary, load_scene_with};
+use super::overrides::{Override, Vary, load_scene_with, scene_sha256};
 use super::plot::box_stats;
 use crate::error::{Error, Result};
 use crate::readings::Readings;
@@ -113,6 +113,11 @@ pub struct Case {
     pub scene: Scene,
     /// Solver weights to use instead of the scene's (physics trials; the budget pins them).
     pub solver_sigma: Option<crate::readings::Sigma>,
+    /// The SHA-256 of the case's effective scene (after `--set` and these
+    /// values, and the robot files it names; `overrides::scene_sha256`):
+    /// the rows' `scene_sha256` (empty for the budget's cases, which are
+    /// never written).
+    pub scene_sha256: String,
 }
 
 /// Most trials per case.
@@ -190,11 +195,13 @@ pub fn cases(spec: &SweepSpec) -> Result<Vec<Case>> {
             let mut all = spec.overrides.clone();
             all.extend(values.iter().cloned());
             let scene = load_scene_with(&spec.scene_path, &all, PlanRanges::Check)?;
+            let scene_sha256 = scene_sha256(&spec.scene_path, &all, &scene)?;
             Ok(Case {
                 index,
                 values: values.iter().map(|v| v.raw.clone()).collect(),
                 scene,
                 solver_sigma: None,
+                scene_sha256,
             })
         })
         .collect()
@@ -323,6 +330,8 @@ pub struct TrialRow {
     pub set: String,
     /// The sweep's `--vary` flags, as shell words.
     pub vary: String,
+    /// The SHA-256 of the case's effective scene ([`Case::scene_sha256`]).
+    pub scene_sha256: String,
     /// The trial's seed.
     pub seed: u64,
     /// The varied values as typed, one per `--vary` key.
@@ -436,6 +445,7 @@ fn row_of(
         sweep_seed: case.scene.seed,
         set: identity.set.clone(),
         vary: identity.vary.clone(),
+        scene_sha256: case.scene_sha256.clone(),
         seed,
         values: case.values.clone(),
         methods: vec![None; spec.methods.len()],
@@ -558,6 +568,34 @@ pub fn run_sweep(spec: &SweepSpec) -> Result<(SweepTable, f64)> {
 
 /// Runs given cases (the trial count, mode, methods, shard and jobs of `spec`).
 pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Result<(SweepTable, f64)> {
+    run_cases_resumed(spec, cases, vary_keys, Vec::new(), &|_| Ok(()))
+}
+
+/// A sweep's table with no rows yet: its columns (the `--vary` keys,
+/// methods and `--calibrate` of `spec`), for [`SweepTable::partial_header`].
+pub fn empty_table(spec: &SweepSpec) -> SweepTable {
+    SweepTable {
+        vary_keys: spec.varies.iter().map(|v| v.key.clone()).collect(),
+        methods: spec.methods.clone(),
+        calibration: spec.calibration,
+        rows: Vec::new(),
+    }
+}
+
+/// Runs given cases as [`run_cases`] does, but not the trials of `done`
+/// (rows of this sweep read back from a partial results file, checked by
+/// [`check_resumed`]), and hands each new row to `on_row` as its trial
+/// finishes, from the worker threads, in the order they finish (the first
+/// error stops the sweep). The table holds `done` and the new rows, sorted
+/// by case and trial as an uninterrupted run's; the wall time is the new
+/// trials'.
+pub fn run_cases_resumed(
+    spec: &SweepSpec,
+    cases: &[Case],
+    vary_keys: Vec<String>,
+    done: Vec<TrialRow>,
+    on_row: &(dyn Fn(&TrialRow) -> Result<()> + Sync),
+) -> Result<(SweepTable, f64)> {
     if !(1..=MAX_TRIALS).contains(&spec.trials) {
         return Err(Error::invalid(
             &spec.scene_path,
@@ -587,11 +625,13 @@ pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Re
             .collect::<Result<Vec<_>>>()?,
         Mode::Physics => Vec::new(),
     };
+    let present: std::collections::HashSet<(usize, usize)> = done.iter().map(|r| (r.case, r.trial)).collect();
     let work: Vec<(usize, usize)> = (0..cases.len())
         .flat_map(|case| (0..spec.trials).map(move |trial| (case, trial)))
         .enumerate()
         .filter(|(job, _)| spec.shard.is_none_or(|s| job % s.count == s.index - 1))
         .map(|(_, pair)| pair)
+        .filter(|pair| !present.contains(pair))
         .collect();
     let bar = if spec.progress {
         ProgressBar::new(work.len() as u64)
@@ -619,7 +659,7 @@ pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Re
         vary: vary_words(&spec.varies),
     };
     let started = Instant::now();
-    let rows: Vec<TrialRow> = pool.install(|| {
+    let new_rows: Result<Vec<TrialRow>> = pool.install(|| {
         work.par_iter()
             .map_init(
                 || fast_models.iter().map(FastModel::template).collect::<Vec<_>>(),
@@ -647,14 +687,18 @@ pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Re
                         outcome,
                         trial_started.elapsed().as_secs_f64(),
                     );
+                    on_row(&row)?;
                     bar.inc(1);
-                    row
+                    Ok(row)
                 },
             )
             .collect()
     });
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
+    let mut rows = done;
+    rows.extend(new_rows?);
+    rows.sort_by_key(|r| (r.case, r.trial));
     Ok((
         SweepTable {
             vary_keys,
@@ -666,7 +710,7 @@ pub fn run_cases(spec: &SweepSpec, cases: &[Case], vary_keys: Vec<String>) -> Re
     ))
 }
 
-const LEADING: [&str; 10] = [
+const LEADING: [&str; 11] = [
     "mode",
     "scene",
     "case",
@@ -677,6 +721,23 @@ const LEADING: [&str; 10] = [
     "sweep_seed",
     "set",
     "vary",
+    "scene_sha256",
+];
+
+/// The leading columns of results files written before `scene_sha256` was
+/// added (then `seed`; refused with a clear message).
+const PRE_DIGEST_LEADING: [&str; 11] = [
+    "mode",
+    "scene",
+    "case",
+    "trial",
+    "trials_per_case",
+    "cases",
+    "shard",
+    "sweep_seed",
+    "set",
+    "vary",
+    "seed",
 ];
 
 /// The leading columns of results files written before `cases`, `shard`,
@@ -736,6 +797,11 @@ fn number(value: Option<f64>) -> String {
 impl SweepTable {
     /// The header line's columns.
     pub fn columns(&self) -> Vec<String> {
+        self.columns_with(self.has_model_frames())
+    }
+
+    /// The columns, with or without those of the errors between the robots' model bases.
+    fn columns_with(&self, model_frames: bool) -> Vec<String> {
         let mut columns: Vec<String> = LEADING.iter().map(|s| s.to_string()).collect();
         columns.push("seed".to_string());
         columns.extend(self.vary_keys.iter().cloned());
@@ -743,7 +809,7 @@ impl SweepTable {
             columns.push(format!("{}_e_tran_mm", method.name()));
             columns.push(format!("{}_e_rot_mrad", method.name()));
         }
-        if self.has_model_frames() {
+        if model_frames {
             for method in &self.methods {
                 columns.push(format!("{}{MODEL_TRAN_SUFFIX}", method.name()));
                 columns.push(format!("{}{MODEL_ROT_SUFFIX}", method.name()));
@@ -756,63 +822,88 @@ impl SweepTable {
         columns
     }
 
-    /// The results file (RFC 4180, written by the `csv` crate): a header and
-    /// one row per trial.
-    pub fn to_csv(&self) -> String {
+    /// A row's fields as written (before [`csv_cell`]).
+    fn record(&self, row: &TrialRow, model_frames: bool) -> Vec<String> {
+        let mut fields = vec![
+            row.mode.clone(),
+            row.scene.clone(),
+            row.case.to_string(),
+            row.trial.to_string(),
+            row.trials_per_case.to_string(),
+            row.cases.to_string(),
+            format!("{}/{}", row.shard.index, row.shard.count),
+            row.sweep_seed.to_string(),
+            row.set.clone(),
+            row.vary.clone(),
+            row.scene_sha256.clone(),
+            row.seed.to_string(),
+        ];
+        fields.extend(row.values.iter().cloned());
+        let model_frames = if model_frames { row.model_frames.as_slice() } else { &[] };
+        for errors in row.methods.iter().chain(model_frames) {
+            fields.push(number(errors.map(|e| e.e_tran_mm)));
+            fields.push(number(errors.map(|e| e.e_rot_mrad)));
+        }
+        if let Some(calibration) = self.calibration {
+            let k = row.kinematics;
+            fields.extend([
+                calibration.name().to_string(),
+                number(k.and_then(|k| k.zero_rad_max)),
+                number(k.and_then(|k| k.origin_m_max)),
+                number(k.and_then(|k| k.z_rms)),
+                k.map(|k| k.identified.to_string()).unwrap_or_default(),
+            ]);
+        }
+        fields.extend([
+            number(row.ml_pred_tran_mm),
+            number(row.ml_pred_rot_mrad),
+            number(row.ml_chi2_per_dof),
+            number(row.seating_mean_mm),
+            number(row.seating_max_mm),
+            row.status.clone(),
+            row.wall_s.to_string(),
+        ]);
+        fields
+    }
+
+    /// CSV lines (RFC 4180, by the `csv` crate), each ending in `\n`.
+    fn csv_lines(records: impl IntoIterator<Item = Vec<String>>) -> String {
         let mut writer = csv::WriterBuilder::new()
             .terminator(csv::Terminator::Any(b'\n'))
             .from_writer(Vec::new());
-        // Writing to memory cannot fail; a failure would leave the file short, never wrong.
-        let _ = writer.write_record(self.columns().iter().map(|c| csv_cell(c)));
-        for row in &self.rows {
-            let mut fields = vec![
-                row.mode.clone(),
-                row.scene.clone(),
-                row.case.to_string(),
-                row.trial.to_string(),
-                row.trials_per_case.to_string(),
-                row.cases.to_string(),
-                format!("{}/{}", row.shard.index, row.shard.count),
-                row.sweep_seed.to_string(),
-                row.set.clone(),
-                row.vary.clone(),
-                row.seed.to_string(),
-            ];
-            fields.extend(row.values.iter().cloned());
-            let model_frames = if self.has_model_frames() {
-                row.model_frames.as_slice()
-            } else {
-                &[]
-            };
-            for errors in row.methods.iter().chain(model_frames) {
-                fields.push(number(errors.map(|e| e.e_tran_mm)));
-                fields.push(number(errors.map(|e| e.e_rot_mrad)));
-            }
-            if let Some(calibration) = self.calibration {
-                let k = row.kinematics;
-                fields.extend([
-                    calibration.name().to_string(),
-                    number(k.and_then(|k| k.zero_rad_max)),
-                    number(k.and_then(|k| k.origin_m_max)),
-                    number(k.and_then(|k| k.z_rms)),
-                    k.map(|k| k.identified.to_string()).unwrap_or_default(),
-                ]);
-            }
-            fields.extend([
-                number(row.ml_pred_tran_mm),
-                number(row.ml_pred_rot_mrad),
-                number(row.ml_chi2_per_dof),
-                number(row.seating_mean_mm),
-                number(row.seating_max_mm),
-                row.status.clone(),
-                row.wall_s.to_string(),
-            ]);
+        for fields in records {
+            // Writing to memory cannot fail; a failure would leave the file short, never wrong.
             let _ = writer.write_record(fields.iter().map(|f| csv_cell(f)));
         }
         writer
             .into_inner()
             .map(|bytes| String::from_utf8_lossy(&bytes).into_owned())
             .unwrap_or_default()
+    }
+
+    /// The results file (RFC 4180, written by the `csv` crate): a header and
+    /// one row per trial.
+    pub fn to_csv(&self) -> String {
+        let model_frames = self.has_model_frames();
+        Self::csv_lines(
+            std::iter::once(self.columns_with(model_frames))
+                .chain(self.rows.iter().map(|row| self.record(row, model_frames))),
+        )
+    }
+
+    /// The header line of a partial results file (`--out FILE` while the
+    /// sweep runs: `FILE.partial`). It has the columns of the errors between
+    /// the robots' model bases whatever the rows hold (which rows will have
+    /// them is known only at the end; [`Self::to_csv`] writes them only when
+    /// some row has them).
+    pub fn partial_header(&self) -> String {
+        Self::csv_lines([self.columns_with(true)])
+    }
+
+    /// One row of a partial results file, as [`Self::partial_header`]'s
+    /// columns, ending in `\n`.
+    pub fn partial_line(&self, row: &TrialRow) -> String {
+        Self::csv_lines([self.record(row, true)])
     }
 
     /// Reads a results file written by [`Self::to_csv`] (with the `csv`
@@ -841,6 +932,14 @@ impl SweepTable {
             return Err(at(1, "empty file: not a basecal sweep results file".to_string()));
         };
         let (_, columns) = header?;
+        if columns.len() > PRE_DIGEST_LEADING.len() && columns[..PRE_DIGEST_LEADING.len()] == PRE_DIGEST_LEADING {
+            return Err(at(
+                1,
+                "written by an older basecal (no scene_sha256 column, which merge and sweep --resume check): \
+                 run the sweep's shards again"
+                    .to_string(),
+            ));
+        }
         if columns.len() > OLD_LEADING.len() && columns[..OLD_LEADING.len()] == OLD_LEADING {
             return Err(at(
                 1,
@@ -1021,6 +1120,13 @@ impl SweepTable {
                 ));
             }
             let sweep_seed = field(7).parse::<u64>().map_err(|_| parse_err(7))?;
+            let digest = field(10);
+            if digest.len() != 64 || !digest.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b)) {
+                return Err(at(
+                    line_number,
+                    format!("scene_sha256: '{digest}' is not 64 lowercase hex digits"),
+                ));
+            }
             let seed = field(LEADING.len())
                 .parse::<u64>()
                 .map_err(|_| parse_err(LEADING.len()))?;
@@ -1045,6 +1151,7 @@ impl SweepTable {
                 sweep_seed,
                 set: field(8).to_string(),
                 vary: field(9).to_string(),
+                scene_sha256: digest.to_string(),
                 seed,
                 values: fields[LEADING.len() + 1..first_method].to_vec(),
                 methods: row_methods,
@@ -1329,6 +1436,151 @@ pub struct MlCheck {
     pub predicted_rot_mrad: f64,
 }
 
+/// The number of trials a sweep (or its shard) runs over `cases` cases.
+pub fn trials_in_shard(spec: &SweepSpec, cases: usize) -> usize {
+    let total = cases * spec.trials;
+    match spec.shard {
+        Some(s) => total / s.count + usize::from(total % s.count >= s.index),
+        None => total,
+    }
+}
+
+/// What a refusal of `--resume` tells the user to do.
+const RESUME_HINT: &str = "not this sweep's rows: resume with the flags it was written with, \
+                           or start again with --force instead of --resume";
+
+/// Reads back, for `sweep --resume`, a results file this sweep wrote in
+/// part (`FILE.partial`, its header as [`SweepTable::partial_header`]) or
+/// in full (`FILE`, as [`SweepTable::to_csv`]): checks its header against
+/// the sweep's columns and every row against the sweep (scene and its
+/// `scene_sha256`, mode, trial and case counts, shard, `--set`, `--vary`,
+/// seed, varied values), and that no trial is there twice; returns its rows.
+/// Errors name the file, the row and what differs, in the file and in this sweep.
+pub fn read_resumed(text: &str, path: &Path, spec: &SweepSpec, cases: &[Case]) -> Result<Vec<TrialRow>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = match reader.records().next() {
+        Some(Ok(record)) => record.iter().map(|c| cell_text(c).to_string()).collect(),
+        Some(Err(e)) => return Err(Error::invalid(path, "line 1", format!("not CSV: {e}"))),
+        None => return Ok(Vec::new()),
+    };
+    let table = empty_table(spec);
+    let (with, without) = (table.columns_with(true), table.columns_with(false));
+    if header != with && header != without {
+        let expected = if path.extension().is_some_and(|e| e == "partial") {
+            &with
+        } else {
+            &without
+        };
+        let i = (0..header.len().max(expected.len()))
+            .find(|&i| header.get(i) != expected.get(i))
+            .unwrap_or(0);
+        let name = |c: Option<&String>| c.map_or_else(|| "(none)".to_string(), |c| format!("'{c}'"));
+        return Err(Error::invalid(
+            path,
+            "header",
+            format!(
+                "column {} is {} in the file, {} in this sweep (another --method, --calibrate or --vary): {RESUME_HINT}",
+                i + 1,
+                name(header.get(i)),
+                name(expected.get(i))
+            ),
+        ));
+    }
+    if text.lines().nth(1).is_none() {
+        return Ok(Vec::new());
+    }
+    let read = SweepTable::from_csv(text, path)?;
+    let shard = spec.shard.unwrap_or(Shard { index: 1, count: 1 });
+    let (set, vary) = (set_words(&spec.overrides), vary_words(&spec.varies));
+    let quoted = |s: &str| {
+        if s.is_empty() {
+            "(none)".to_string()
+        } else {
+            format!("'{s}'")
+        }
+    };
+    for row in &read.rows {
+        let Some(case) = cases.get(row.case).filter(|_| row.cases == cases.len()) else {
+            return Err(Error::invalid(
+                path,
+                format!("case {} trial {}", row.case, row.trial),
+                format!(
+                    "cases {} in the file, {} in this sweep: {RESUME_HINT}",
+                    row.cases,
+                    cases.len()
+                ),
+            ));
+        };
+        let fields: [(&str, String, String); 9] = [
+            ("scene", quoted(&row.scene), quoted(&case.scene.name)),
+            ("mode", row.mode.clone(), spec.mode.label().to_string()),
+            (
+                "trials_per_case",
+                row.trials_per_case.to_string(),
+                spec.trials.to_string(),
+            ),
+            (
+                "shard",
+                format!("--shard {}/{}", row.shard.index, row.shard.count),
+                format!("--shard {}/{}", shard.index, shard.count),
+            ),
+            ("--set", quoted(&row.set), quoted(&set)),
+            ("--vary", quoted(&row.vary), quoted(&vary)),
+            ("sweep_seed", row.sweep_seed.to_string(), case.scene.seed.to_string()),
+            (
+                "varied values",
+                quoted(&row.values.join(" ")),
+                quoted(&case.values.join(" ")),
+            ),
+            (
+                "scene_sha256",
+                row.scene_sha256.clone(),
+                format!(
+                    "{} (the scene, after --set and --vary, or a robot file it names has changed)",
+                    case.scene_sha256
+                ),
+            ),
+        ];
+        let differs = |(name, file, this): &(&str, String, String)| {
+            if *name == "scene_sha256" {
+                row.scene_sha256 != case.scene_sha256
+            } else {
+                file != this
+            }
+        };
+        if let Some((name, file, this)) = fields.iter().find(|f| differs(f)) {
+            return Err(Error::invalid(
+                path,
+                format!("case {} trial {}", row.case, row.trial),
+                format!("{name} {file} in the file, {this} in this sweep: {RESUME_HINT}"),
+            ));
+        }
+    }
+    if read.rows.iter().any(|r| r.kinematics.is_some()) && read.calibration != spec.calibration {
+        return Err(Error::invalid(
+            path,
+            "calibrate",
+            format!("another --calibrate: {RESUME_HINT}"),
+        ));
+    }
+    let mut rows = read.rows;
+    rows.sort_by_key(|r| (r.case, r.trial));
+    if let Some(pair) = rows
+        .windows(2)
+        .find(|p| (p[0].case, p[0].trial) == (p[1].case, p[1].trial))
+    {
+        return Err(Error::invalid(
+            path,
+            format!("case {} trial {}", pair[1].case, pair[1].trial),
+            "twice in the file: it was edited, or written by two sweeps at once",
+        ));
+    }
+    Ok(rows)
+}
+
 /// What every row of one sweep shares, named as a message shows it: the
 /// first field in which `row` differs from `first`, as (name, row's, first's).
 fn sweep_difference(row: &TrialRow, first: &TrialRow, seed_varied: bool) -> Option<(&'static str, String, String)> {
@@ -1401,6 +1653,21 @@ pub fn merge(tables: &[(PathBuf, SweepTable)]) -> Result<SweepTable> {
             return Err(Error::invalid(path, "", "no trials in this file"));
         }
         for row in &table.rows {
+            if let Some(("shard count", ..)) = sweep_difference(row, expected, seed_varied) {
+                return Err(Error::invalid(
+                    path,
+                    format!("case {} trial {}", row.case, row.trial),
+                    format!(
+                        "shard {} of {}, but {} is a shard of {}: a leftover of a sweep with another --shard count; \
+                         give merge the {} shards of one sweep",
+                        row.shard.index,
+                        row.shard.count,
+                        first_path.display(),
+                        expected.shard.count,
+                        expected.shard.count
+                    ),
+                ));
+            }
             if let Some((name, this, theirs)) = sweep_difference(row, expected, seed_varied) {
                 return Err(Error::invalid(
                     path,
@@ -1427,11 +1694,19 @@ pub fn merge(tables: &[(PathBuf, SweepTable)]) -> Result<SweepTable> {
                 ),
             ));
         }
-        if a.case == b.case && (a.values != b.values || a.sweep_seed != b.sweep_seed) {
+        if a.case == b.case
+            && (a.values != b.values || a.sweep_seed != b.sweep_seed || a.scene_sha256 != b.scene_sha256)
+        {
             let (what, this, theirs) = if a.values != b.values {
                 ("varied values", b.values.join(" "), a.values.join(" "))
-            } else {
+            } else if a.sweep_seed != b.sweep_seed {
                 ("sweep_seed", b.sweep_seed.to_string(), a.sweep_seed.to_string())
+            } else {
+                (
+                    "scene_sha256 (the scene after --set and --vary, and its robot files)",
+                    b.scene_sha256.clone(),
+                    a.scene_sha256.clone(),
+                )
             };
             return Err(Error::invalid(
                 b_path,

@@ -309,8 +309,14 @@ fn a_write_that_fails_part_way_keeps_the_old_file_and_says_why() {
         "sweep scenes/paper-exp1.toml --fast --trials 2000 --out {} --force",
         s(&csv)
     ));
-    refused(&ran, &["results.csv", "File too large"]);
+    refused(&ran, &["results.csv.partial", "File too large"]);
     assert_eq!(std::fs::read_to_string(&csv).unwrap(), "old results\n");
+    // The rows written before the failure stay in the partial file (for
+    // `--resume` once there is room), never in results.csv.
+    let partial = dir.path().join("results.csv.partial");
+    let rows = std::fs::read_to_string(&partial).unwrap();
+    assert!(rows.starts_with("mode,scene,") && rows.lines().count() > 10, "{rows}");
+    std::fs::remove_file(&partial).unwrap();
     // A recording (~0.8 MB) that fails mid-write names the file, not the writer thread.
     let ran = limited(&format!("run scenes/paper-exp1.toml --rrd {} --force", s(&rrd)));
     let line = refused(

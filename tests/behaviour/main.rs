@@ -32,10 +32,12 @@ mod readings_corners;
 #[cfg(feature = "rerun")]
 mod recording;
 mod scene_files;
+mod shard_identity;
 mod slurm_script;
 mod solver_recovery;
 mod study_inputs;
 mod sweep;
+mod sweep_resume;
 mod twin_episodes;
 mod unphysical_inertia;
 mod ur_kinematics_file;
