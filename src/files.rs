@@ -654,6 +654,37 @@ mod tests {
     }
 
     #[test]
+    fn a_partial_file_becomes_the_output_only_when_finished() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("rows.csv");
+        let partial = PartialFile::create(&path, b"h\n", false).unwrap();
+        partial.append(b"2\n").unwrap();
+        partial.append(b"1\n").unwrap();
+        assert_eq!(names_in(dir.path()), ["rows.csv.partial"]);
+        assert_eq!(std::fs::read_to_string(partial.path()).unwrap(), "h\n2\n1\n");
+        // A second writer of the same partial file is refused.
+        let error = PartialFile::create(&path, b"h\n", false).unwrap_err().to_string();
+        assert!(error.contains("rows.csv.partial: file exists"), "{error}");
+        // Continued after its first two lines (a cut-off third one dropped).
+        drop(partial);
+        std::fs::write(partial_path(&path), "h\n2\n1").unwrap();
+        let partial = PartialFile::resume(&path, 4).unwrap();
+        partial.append(b"3\n").unwrap();
+        assert_eq!(std::fs::read_to_string(partial_path(&path)).unwrap(), "h\n2\n3\n");
+        // Without overwrite an existing output is kept, and so are the rows.
+        std::fs::write(&path, "old\n").unwrap();
+        let error = partial.finish(b"h\n1\n2\n3\n", false).unwrap_err().to_string();
+        assert!(error.contains("file exists"), "{error}");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "old\n");
+        assert_eq!(names_in(dir.path()), ["rows.csv", "rows.csv.partial"]);
+        std::fs::remove_file(&path).unwrap();
+        let partial = PartialFile::resume(&path, 8).unwrap();
+        partial.finish(b"h\n1\n2\n3\n", false).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "h\n1\n2\n3\n");
+        assert_eq!(names_in(dir.path()), ["rows.csv"]);
+    }
+
+    #[test]
     fn temporary_names_are_hidden_and_unique() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("out.csv");

@@ -144,11 +144,16 @@ fn start_csv(spec: &SweepSpec, cases: &[crate::study::sweep::Case], outputs: &Ou
         // A line cut off by the stop (no line end yet) is dropped.
         let keep = text.rfind('\n').map_or(0, |i| i + 1);
         let rows = read_resumed(&text[..keep], &partial, spec, cases)?;
-        let file = if keep == 0 {
-            PartialFile::create(csv, header.as_bytes(), true)?
-        } else {
-            PartialFile::resume(csv, keep as u64)?
-        };
+        // The kept rows again, in this sweep's partial layout (a partial file
+        // made from a finished CSV may lack the model-frame columns), in one
+        // step; the new rows are appended after them.
+        let layout = empty_table(spec);
+        let mut kept = header;
+        for row in &rows {
+            kept.push_str(&layout.partial_line(row));
+        }
+        crate::files::write_atomic(&partial, kept.as_bytes(), true)?;
+        let file = PartialFile::resume(csv, kept.len() as u64)?;
         return Ok(CsvStart::Partial(file, rows));
     }
     if outputs.resume && exists(csv) {

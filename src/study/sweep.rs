@@ -584,7 +584,7 @@ pub fn empty_table(spec: &SweepSpec) -> SweepTable {
 
 /// Runs given cases as [`run_cases`] does, but not the trials of `done`
 /// (rows of this sweep read back from a partial results file, checked by
-/// [`check_resumed`]), and hands each new row to `on_row` as its trial
+/// [`read_resumed`]), and hands each new row to `on_row` as its trial
 /// finishes, from the worker threads, in the order they finish (the first
 /// error stops the sweep). The table holds `done` and the new rows, sorted
 /// by case and trial as an uninterrupted run's; the wall time is the new
@@ -1712,7 +1712,8 @@ pub fn merge(tables: &[(PathBuf, SweepTable)]) -> Result<SweepTable> {
                 b_path,
                 format!("case {}", b.case),
                 format!(
-                    "its {what} {this} differ from {}'s {theirs}: not shards of one sweep",
+                    "its {what} {this} {} from {}'s {theirs}: not shards of one sweep",
+                    if what == "varied values" { "differ" } else { "differs" },
                     a_path.display()
                 ),
             ));

@@ -179,6 +179,15 @@ fn a_cut_off_partial_file_resumes_into_the_uninterrupted_file() {
     for i in [5, 1, 3] {
         assert_eq!(resumed.rows[i], table.rows[i]);
     }
+    // The first lines of a finished file (its layout, without the partial
+    // file's model-frame columns) resume too.
+    let head = dir.path().join("head.csv");
+    let finished = read(&full);
+    let lines: Vec<&str> = finished.lines().take(3).collect();
+    std::fs::write(partial_of(&head), format!("{}\n", lines.join("\n"))).unwrap();
+    let text = basecal_stdout(&sweep, &["--out", s(&head), "--resume"]);
+    assert!(text.contains("7 trials (2 done before, resumed; 5 run now)"), "{text}");
+    assert_eq!(without_wall_time(&read(&head)), without_wall_time(&read(&full)));
 }
 
 /// `--resume` refuses a partial file of another sweep, naming the file, the
