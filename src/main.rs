@@ -84,7 +84,7 @@ enum Command {
     },
     /// Monte Carlo sweep of a scene: N trials per varied value, one CSV row per trial, a summary per value.
     #[command(
-        after_help = "Examples:\n  basecal sweep scenes/ur5e-scara-6m.toml --trials 20 --vary stand.cup.friction=0.05,0.15,0.3 --out friction.csv --plot friction.svg\n  basecal sweep scenes/paper-exp1.toml --fast --trials 1000 --vary sensors.joint.lambda=0.1,0.5\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv   # then basecal merge part*.csv --out all.csv\n  basecal sweep scenes/paper-exp1.toml --fast --trials 200 --format json   # basecal/sweep@1"
+        after_help = "Examples:\n  basecal sweep scenes/ur5e-scara-6m.toml --trials 20 --vary stand.cup.friction=0.05,0.15,0.3 --out friction.csv --plot friction.svg\n  basecal sweep scenes/paper-exp1.toml --fast --trials 1000 --vary sensors.joint.lambda=0.1,0.5\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv   # then basecal merge part*.csv --out all.csv\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv --resume   # continue part1.csv.partial after an interruption\n  basecal sweep scenes/paper-exp1.toml --fast --trials 200 --format json   # basecal/sweep@1"
     )]
     Sweep {
         /// The scene file.
