@@ -84,7 +84,7 @@ enum Command {
     },
     /// Monte Carlo sweep of a scene: N trials per varied value, one CSV row per trial, a summary per value.
     #[command(
-        after_help = "Examples:\n  basecal sweep scenes/ur5e-scara-6m.toml --trials 20 --vary stand.cup.friction=0.05,0.15,0.3 --out friction.csv --plot friction.svg\n  basecal sweep scenes/paper-exp1.toml --fast --trials 1000 --vary sensors.joint.lambda=0.1,0.5\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv   # then basecal merge part*.csv --out all.csv\n  basecal sweep scenes/paper-exp1.toml --fast --trials 200 --format json   # basecal/sweep@1"
+        after_help = "Examples:\n  basecal sweep scenes/ur5e-scara-6m.toml --trials 20 --vary stand.cup.friction=0.05,0.15,0.3 --out friction.csv --plot friction.svg\n  basecal sweep scenes/paper-exp1.toml --fast --trials 1000 --vary sensors.joint.lambda=0.1,0.5\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv   # then basecal merge part*.csv --out all.csv\n  basecal sweep scenes/paper-exp1.toml --trials 100 --shard 1/4 --out part1.csv --resume   # continue part1.csv.partial after an interruption\n  basecal sweep scenes/paper-exp1.toml --fast --trials 200 --format json   # basecal/sweep@1"
     )]
     Sweep {
         /// The scene file.
@@ -117,6 +117,10 @@ enum Command {
         /// (with --fast the readings then come from the as-built robots).
         #[arg(long, value_name = "offsets|offsets,lengths", value_parser = Calibration::parse)]
         calibrate: Option<Calibration>,
+        /// Continue an interrupted sweep: the trials in `--out`'s partial file
+        /// (`FILE.partial`, same scene, flags and seed) are kept, the others run.
+        #[arg(long, requires = "out")]
+        resume: bool,
         #[command(flatten)]
         outputs: SweepOutputs,
     },
@@ -254,6 +258,7 @@ impl SweepOutputs {
             plot: self.plot.as_deref(),
             rrd: self.rrd.as_deref(),
             overwrite: self.force,
+            resume: false,
         }
     }
 }
@@ -346,6 +351,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             shard,
             method,
             calibrate,
+            resume,
             outputs,
         } => {
             calibrate_needs_ml(calibrate, method);
@@ -362,9 +368,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 jobs: jobs.unwrap_or_else(default_jobs),
                 progress: true,
             };
+            let files = Outputs {
+                resume,
+                ..outputs.as_outputs()
+            };
             emit(&match outputs.format {
-                ReportFormat::Text => sweep_command(&spec, &outputs.as_outputs())?,
-                ReportFormat::Json => sweep_report(&spec, &outputs.as_outputs())?.to_json()?,
+                ReportFormat::Text => sweep_command(&spec, &files)?,
+                ReportFormat::Json => sweep_report(&spec, &files)?.to_json()?,
             })?;
         }
         Command::Merge { inputs, outputs } => {
