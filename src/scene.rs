@@ -34,8 +34,20 @@ pub struct ScenePose {
 pub struct SimulationFile {
     /// Physics time step, s (default 0.001).
     pub dt_s: f64,
-    /// Solver iterations per step (default 2).
+    /// Solver substeps per contact step to start from (default 2): the
+    /// settle doubles them while the wrist sensor's axial force at rest is
+    /// off the press setpoint (the twin's convergence check), up to
+    /// `max_solver_iterations`.
     pub solver_iterations: usize,
+    /// The most solver substeps per contact step the convergence check may
+    /// raise `solver_iterations` to (default 16, or `solver_iterations` if
+    /// more); equal to `solver_iterations`, it forces them.
+    pub max_solver_iterations: Option<usize>,
+    /// Settle every reading again at twice the substeps and keep doubling
+    /// until it moves less than 0.5 µrad and 0.5 µm, up to
+    /// `max_solver_iterations` (default false: it slows an episode by about
+    /// a third and does not see the time step's share of the error).
+    pub convergence_check: bool,
     /// Contact stiffness as a natural frequency, Hz (default 2000).
     pub contact_frequency_hz: f64,
     /// Contact damping ratio (default 5).
@@ -76,6 +88,13 @@ impl SimulationFile {
             .max(self.dt_s)
     }
 
+    /// The most solver substeps of a contact step (`max_solver_iterations`,
+    /// or its default).
+    pub fn max_substeps(&self) -> usize {
+        self.max_solver_iterations
+            .unwrap_or(DEFAULT_MAX_SOLVER_ITERATIONS.max(self.solver_iterations))
+    }
+
     /// Solver substeps of a free-motion step while the stand moves: each no
     /// longer than `dt_s` (the stand's stiff motors converge to their
     /// targets as they would at `dt_s`).
@@ -96,16 +115,19 @@ pub fn episode_limit_s(simulation: &SimulationFile, robots: usize, contacts: usi
 }
 
 /// The most solver substeps an episode can take: [`episode_limit_s`] at the
-/// densest stepping, `max(solver_iterations / dt_s, free_motion_substeps /
+/// densest stepping, `max(max_solver_iterations / dt_s, free_motion_substeps /
 /// free_motion_dt_s, stand_move_substeps / free_motion_dt_s)` substeps per
 /// simulated second.
 pub fn episode_substeps_bound(simulation: &SimulationFile, robots: usize, contacts: usize) -> f64 {
     let free_dt_s = simulation.free_motion_dt_s();
-    let per_s = (simulation.solver_iterations as f64 / simulation.dt_s)
+    let per_s = (simulation.max_substeps() as f64 / simulation.dt_s)
         .max(simulation.free_motion_substeps as f64 / free_dt_s)
         .max(simulation.stand_move_substeps() as f64 / free_dt_s);
     episode_limit_s(simulation, robots, contacts) * per_s
 }
+
+/// The default `simulation.max_solver_iterations`.
+pub const DEFAULT_MAX_SOLVER_ITERATIONS: usize = 16;
 
 /// The default free-motion time step in contact steps `dt_s`.
 pub const FREE_MOTION_STEPS_PER_STEP: f64 = 4.0;
@@ -118,6 +140,8 @@ impl Default for SimulationFile {
         SimulationFile {
             dt_s: 1e-3,
             solver_iterations: 2,
+            max_solver_iterations: None,
+            convergence_check: false,
             contact_frequency_hz: 2000.0,
             contact_damping_ratio: 5.0,
             settle_speed_m_per_s: 1e-3,
@@ -1093,15 +1117,15 @@ fn check_episode_bound(at: &Located, sim: &SimulationFile, robots: usize, contac
         format!(
             "an episode may take {} solver substeps, more than the limit {}: {} s of simulated time \
              (simulation.watchdog_s {} · ((robots {robots} + 5) · contacts {contacts} + 1)) at up to {} substeps \
-             per simulated second (simulation.solver_iterations {} / simulation.dt_s {}, or \
+             per simulated second (simulation.max_solver_iterations {} / simulation.dt_s {}, or \
              simulation.free_motion_substeps {} / simulation.free_motion_dt_s {}); lower watchdog_s or \
-             solver_iterations, raise dt_s, or plan fewer contacts",
+             max_solver_iterations, raise dt_s, or plan fewer contacts",
             show_number(bound.round()),
             show_number(MAX_EPISODE_SUBSTEPS),
             show_number(episode_limit_s(sim, robots, contacts)),
             show_number(sim.watchdog_s),
             show_number((bound / episode_limit_s(sim, robots, contacts)).round()),
-            sim.solver_iterations,
+            sim.max_substeps(),
             show_number(sim.dt_s),
             sim.free_motion_substeps,
             show_number(sim.free_motion_dt_s()),
@@ -1132,6 +1156,15 @@ fn validate_simulation(at: &Located, sim: &SimulationFile) -> Result<()> {
         1,
         MAX_SOLVER_ITERATIONS,
     )?;
+    if let Some(most) = sim.max_solver_iterations {
+        if most < sim.solver_iterations {
+            return Err(at.err(
+                "simulation.max_solver_iterations",
+                format!("{most} is below simulation.solver_iterations {}", sim.solver_iterations),
+            ));
+        }
+        at.count("simulation.max_solver_iterations", most, 1, MAX_SOLVER_ITERATIONS)?;
+    }
     at.within(
         "simulation.contact_frequency_hz",
         sim.contact_frequency_hz,

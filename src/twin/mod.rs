@@ -124,6 +124,13 @@ pub struct ContactOutcome {
     pub retract_peak_force_n: f64,
     /// Stand readings (through the sensor models).
     pub stand_read: [f64; 3],
+    /// Solver substeps of the contact steps at the reading (the settle's
+    /// convergence checks may raise `simulation.solver_iterations`).
+    pub solver_substeps: usize,
+    /// The convergence check's change of the reading from half the
+    /// substeps: the largest joint (rad or m) and the tip (m); `None` when
+    /// not checked.
+    pub convergence_change: Option<(f64, f64)>,
 }
 
 impl ContactOutcome {
@@ -176,6 +183,8 @@ pub fn rehearse_stand_moves(scene: &Scene) -> Result<Vec<StandMoveOverlap>> {
         episode_limit_s: episode_limit_s(scene),
         profile: Profile::default(),
         step_planned: false,
+        contact_substeps: vec![scene.simulation.solver_iterations; scene.robots.len()],
+        substeps_now: scene.simulation.solver_iterations,
         overlaps: Some(Vec::new()),
     };
     let mut stand_pose: Option<StandGoal> = None;
@@ -202,6 +211,8 @@ pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observe
         episode_limit_s: episode_limit_s(scene),
         profile: Profile::default(),
         step_planned: false,
+        contact_substeps: vec![scene.simulation.solver_iterations; scene.robots.len()],
+        substeps_now: scene.simulation.solver_iterations,
         overlaps: None,
     };
     runner.profile.start();
@@ -292,6 +303,13 @@ struct Runner<'a> {
     /// A rehearsal ([`rehearse_stand_moves`]) logs arm–stand overlaps here,
     /// the first per contact, instead of failing the episode.
     overlaps: Option<Vec<StandMoveOverlap>>,
+    /// Per robot, the solver substeps of its contact steps: from
+    /// `simulation.solver_iterations`, doubled by the settle's force-balance
+    /// check (up to `simulation.max_solver_iterations`), kept for the
+    /// robot's later contacts.
+    contact_substeps: Vec<usize>,
+    /// The contact substeps of the robot touching now.
+    substeps_now: usize,
 }
 
 /// An arm link overlapping the stand while the stand moved for a contact.
@@ -317,6 +335,11 @@ struct Settled {
     /// Force mode: the needle tip centre when the cup first pushed back
     /// (world, m).
     landing_world_m: Option<Vector3<f64>>,
+    /// The contact substeps the reading was settled at.
+    substeps: usize,
+    /// The convergence check's change from half these substeps: the largest
+    /// joint (rad or m) and the tip (m); `None` when not checked.
+    convergence_change: Option<(f64, f64)>,
 }
 
 /// One seeded random stream per source, so that changing one source's
@@ -363,6 +386,36 @@ pub const SETTLE_JOINT_SPEED: f64 = 2e-5;
 pub const SETTLE_FORCE_TOLERANCE: f64 = 0.1;
 /// Force mode: the joint servos keep this fraction of their damping.
 pub const FORCE_MODE_JOINT_DAMPING_FRACTION: f64 = 0.05;
+/// Settled means at rest: the window means' drift times the press's
+/// slowest time constant τ bounds the distance an exponential approach
+/// still has to go, so the drift limits (`settle_speed_m_per_s`,
+/// [`SETTLE_JOINT_SPEED`]) hold for τ up to this and shrink as `1/τ`
+/// beyond it, s: the joint limit is 1 µrad still to go. The shipped
+/// presses' τ (`lateral_damping / lateral_stiffness`, 100 / 2000) is this.
+pub const SETTLE_TIME_CONSTANT_FLOOR_S: f64 = 0.05;
+
+/// The convergence check (`simulation.convergence_check`): a reading
+/// settled at n substeps is settled again at 2n; it stands (the 2n one)
+/// when no joint moved more than this, rad or m, and the tip no more than
+/// [`CONVERGED_TIP_CHANGE_M`]; else the substeps double again. Substep
+/// convergence is about first order, so the reading is then within about
+/// this of the converged one.
+pub const CONVERGED_JOINT_CHANGE: f64 = 5e-7;
+/// See [`CONVERGED_JOINT_CHANGE`], m.
+pub const CONVERGED_TIP_CHANGE_M: f64 = 5e-7;
+
+/// A settle that has not come to rest after this fraction of `watchdog_s`
+/// doubles the contact substeps (up to `max_solver_iterations`) and goes
+/// on (the kincal scene's longest settle takes 2.4 of its 5 s).
+pub const SETTLE_ESCALATE_AFTER: f64 = 0.6;
+
+/// The settle's force-balance check: at rest the wrist sensor's axial force
+/// is the force-mode press's setpoint; a solver that has not converged
+/// reads off it (23.5-26 N for a 20 N press at 3 substeps, issue 21), and
+/// the settle doubles the contact substeps and settles again while it is
+/// further than this fraction of the setpoint.
+pub const FORCE_BALANCE_TOLERANCE: f64 = 0.01;
+
 /// A compliant stand is at rest under a settled needle once the load's
 /// deflection moves its cup by less than this, m (see `Runner::stand_follows`).
 pub const CUP_REST_SHIFT_M: f64 = 1e-7;
@@ -373,6 +426,19 @@ pub const CUP_REST_SHIFT_M: f64 = 1e-7;
 pub const CUP_REST_TURN_RAD: f64 = 1e-5;
 /// The most cup moves a settle takes on a compliant stand before it gives up.
 pub const MAX_CUP_MOVES: usize = 30;
+
+/// A robot's press's slowest time constant, s: force mode, the lateral
+/// impedance's `d/k` (an overdamped spring's slow pole) or the rotational
+/// one's; position mode, the servo's.
+fn press_time_constant_s(scene: &Scene, robot: usize) -> f64 {
+    let robot = &scene.robots[robot];
+    let press = robot.press;
+    match press.mode {
+        PressMode::Force => (press.lateral_damping_n_s_per_m / press.lateral_stiffness_n_per_m)
+            .max(press.rotational_damping_nm_s_per_rad / press.rotational_stiffness_nm_per_rad),
+        PressMode::Position => robot.servo.damping / robot.servo.stiffness,
+    }
+}
 
 /// The index of a reading's cup in the world's cups (0: slide, 1: rod).
 fn cup_index(cup: &CupReading) -> usize {
@@ -482,7 +548,7 @@ impl Runner<'_> {
     fn plan_step(&mut self, phase: Phase) -> f64 {
         let sim = self.scene.simulation;
         let free_dt = sim.free_motion_dt_s();
-        let fine = (sim.dt_s, sim.solver_iterations);
+        let fine = (sim.dt_s, self.substeps_now);
         let (dt, substeps) = if free_dt <= sim.dt_s || matches!(phase, Phase::Settle) {
             fine
         } else {
@@ -677,6 +743,7 @@ impl Runner<'_> {
             robot,
             &axis_world,
             sim.press_force_n,
+            true,
             &mut |runner: &mut Runner| runner.command(robot, &q),
         )
     }
@@ -820,6 +887,7 @@ impl Runner<'_> {
             robot,
             &axis_world,
             sim.press_force_n,
+            press.read_force_n.is_none(),
             &mut |runner: &mut Runner| law(runner, false).map(|_| ()),
         )?;
         // The reading procedure: hold the seated tip across the axis (the
@@ -829,9 +897,14 @@ impl Runner<'_> {
             let seated = chain.forward(&self.world.arm_joints(robot))?.translation.vector;
             lateral_reference_m.set(seated);
             setpoint_n.set(read_force_n);
-            settled = self.settle(index, robot, &axis_world, read_force_n, &mut |runner: &mut Runner| {
-                law(runner, false).map(|_| ())
-            })?;
+            settled = self.settle(
+                index,
+                robot,
+                &axis_world,
+                read_force_n,
+                true,
+                &mut |runner: &mut Runner| law(runner, false).map(|_| ()),
+            )?;
         }
         self.targets[robot] = self.world.arm_joints(robot);
         Ok(Settled {
@@ -928,12 +1001,19 @@ impl Runner<'_> {
         robot: usize,
         axis_world: &Vector3<f64>,
         setpoint_n: f64,
+        reading: bool,
         control: &mut dyn FnMut(&mut Runner) -> Result<()>,
     ) -> Result<Settled> {
         let scene = self.scene;
         let sim = scene.simulation;
         let needed = self.steps_for(sim.settle_time_s);
         let limit = self.steps_for(sim.watchdog_s);
+        // At rest, not only slow: the drift limits shrink with a slow press.
+        let time_constant_s = press_time_constant_s(scene, robot);
+        let slowness = (time_constant_s / SETTLE_TIME_CONSTANT_FLOOR_S).max(1.0);
+        let tip_speed_limit = sim.settle_speed_m_per_s / slowness;
+        let joint_speed_limit = SETTLE_JOINT_SPEED / slowness;
+        let force_mode = scene.robots[robot].press.mode == PressMode::Force;
         let window = SETTLE_WINDOW_STEPS;
         let window_s = sim.dt_s * window as f64;
         // (tip, joints, the wrist sensor's force) of the last two windows.
@@ -951,12 +1031,27 @@ impl Runner<'_> {
         };
         let mut still = 0;
         let mut moves = 0;
+        // The convergence check: the settled joints and tip at the substeps
+        // they were read at, waiting for the same at twice the substeps.
+        let mut coarse: Option<(Vec<f64>, Vector3<f64>, usize)> = None;
         let mut drift = f64::INFINITY;
         // The last window's joint drift (joint, rad/s or m/s) and force change (N).
         let mut joint_drift_at = (0, f64::INFINITY);
         let mut force_change_n = f64::INFINITY;
         let mut force_limit_n = SETTLE_FORCE_TOLERANCE * setpoint_n;
+        // A settle that has not come to rest within most of the watchdog
+        // doubles the contact substeps (as an unbalanced force does).
+        let escalate_after = ((limit as f64 * SETTLE_ESCALATE_AFTER) as usize).max(1);
+        let mut since_escalation = 0;
         for _ in 0..limit {
+            since_escalation += 1;
+            if since_escalation > escalate_after && self.substeps_now < sim.max_substeps() {
+                self.substeps_now = (2 * self.substeps_now).min(sim.max_substeps());
+                self.contact_substeps[robot] = self.substeps_now;
+                since_escalation = 0;
+                still = 0;
+                history.clear();
+            }
             self.plan_step(Phase::Settle);
             control(self)?;
             self.world.wake_arm(robot);
@@ -992,12 +1087,21 @@ impl Runner<'_> {
             force_change_n = (force_now - force_before).abs();
             force_limit_n = SETTLE_FORCE_TOLERANCE * force_scale_n;
             let force_steady = force_change_n <= force_limit_n;
-            if drift < sim.settle_speed_m_per_s && joint_drift < SETTLE_JOINT_SPEED && force_steady {
+            if drift < tip_speed_limit && joint_drift < joint_speed_limit && force_steady {
                 still += 1;
-                if still >= needed && self.stand_follows(index, &tip_now, &force_vector_now) {
+                let unbalanced = force_mode && (force_now - setpoint_n).abs() > FORCE_BALANCE_TOLERANCE * setpoint_n;
+                if still >= needed && unbalanced && self.substeps_now < sim.max_substeps() {
+                    // Not converged: twice the substeps, settle again.
+                    self.substeps_now = (2 * self.substeps_now).min(sim.max_substeps());
+                    self.contact_substeps[robot] = self.substeps_now;
+                    since_escalation = 0;
+                    still = 0;
+                    history.clear();
+                } else if still >= needed && self.stand_follows(index, &tip_now, &force_vector_now) {
                     // The compliant stand's cup moves to this load: settle anew.
                     still = 0;
                     history.clear();
+                    coarse = None;
                     moves += 1;
                     if moves > MAX_CUP_MOVES {
                         return Err(contact_error(
@@ -1011,13 +1115,40 @@ impl Runner<'_> {
                         ));
                     }
                 } else if still >= needed {
-                    return Ok(Settled {
-                        force_n: force_now,
-                        lateral_force_n: lateral_now,
-                        tip_world_m: tip_now,
-                        joints: joints_now,
-                        landing_world_m: None,
+                    let check = reading && sim.convergence_check;
+                    let change = coarse.as_ref().map(|(joints, tip, _)| {
+                        let joint_change = joints_now
+                            .iter()
+                            .zip(joints)
+                            .map(|(a, b)| (a - b).abs())
+                            .fold(0.0, f64::max);
+                        (joint_change, (tip_now - tip).norm())
                     });
+                    let converged = change
+                        .is_some_and(|(joint, tip)| joint <= CONVERGED_JOINT_CHANGE && tip <= CONVERGED_TIP_CHANGE_M);
+                    let at_most = self.substeps_now >= sim.max_substeps();
+                    if !check || converged || at_most {
+                        if let Some((_, _, coarse_substeps)) = coarse.as_ref().filter(|_| converged) {
+                            // The coarser substeps were enough: the robot's next contacts start there.
+                            self.contact_substeps[robot] = *coarse_substeps;
+                        }
+                        return Ok(Settled {
+                            force_n: force_now,
+                            lateral_force_n: lateral_now,
+                            tip_world_m: tip_now,
+                            joints: joints_now,
+                            landing_world_m: None,
+                            substeps: self.substeps_now,
+                            convergence_change: change,
+                        });
+                    }
+                    // Settle again at twice the substeps and compare.
+                    coarse = Some((joints_now, tip_now, self.substeps_now));
+                    self.substeps_now = (2 * self.substeps_now).min(sim.max_substeps());
+                    self.contact_substeps[robot] = self.substeps_now;
+                    since_escalation = 0;
+                    still = 0;
+                    history.clear();
                 }
             } else {
                 still = 0;
@@ -1028,13 +1159,21 @@ impl Runner<'_> {
             scene,
             format!(
                 "watchdog: the needle of '{}' did not settle within {} s (last window: tip drift {drift:.2e} m/s, \
-                 limit {:.0e}; joint {} drift {:.2e} per s, limit {SETTLE_JOINT_SPEED:.0e}; force change {force_change_n:.3} N, \
-                 limit {force_limit_n:.3})",
+                 limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; force change \
+                 {force_change_n:.3} N, limit {force_limit_n:.3}){}",
                 scene.robots[robot].name,
                 sim.watchdog_s,
-                sim.settle_speed_m_per_s,
                 joint_drift_at.0 + 1,
                 joint_drift_at.1,
+                if slowness > 1.0 {
+                    format!(
+                        "; the press's time constant {time_constant_s:.3} s needs about {:.1} s to come within the limits: \
+                         raise simulation.watchdog_s",
+                        time_constant_s * 12.0
+                    )
+                } else {
+                    String::new()
+                }
             ),
         ))
     }
@@ -1042,6 +1181,7 @@ impl Runner<'_> {
     /// One contact: teach, approach, press and settle, read the sensors, lift off.
     fn touch(&mut self, index: usize, streams: &mut Streams) -> Result<ContactOutcome> {
         let robot = self.scene.contacts[index].robot;
+        self.substeps_now = self.contact_substeps[robot];
         let taught = self.teach(index, robot, streams)?;
         let above = self.approach(index, robot, &taught)?;
         let descent_start = self.world.time_s;
@@ -1189,6 +1329,8 @@ impl Runner<'_> {
             stand_true,
             stand_read,
             retract_peak_force_n: 0.0,
+            solver_substeps: settled.substeps,
+            convergence_change: settled.convergence_change,
         }
     }
 
@@ -1268,6 +1410,9 @@ impl ContactOutcome {
             "lateral_force_n": self.lateral_force_n,
             "settle_time_s": self.settle_time_s,
             "retract_peak_force_n": self.retract_peak_force_n,
+            "solver_substeps": self.solver_substeps,
+            "convergence_change_joint": self.convergence_change.map(|c| c.0),
+            "convergence_change_tip_m": self.convergence_change.map(|c| c.1),
             "true_joints": self.joints_true,
             "true_stand": self.stand_true,
         })

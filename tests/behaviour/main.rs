@@ -32,6 +32,7 @@ mod readings_corners;
 #[cfg(feature = "rerun")]
 mod recording;
 mod scene_files;
+mod settle_convergence;
 mod shard_identity;
 mod slurm_script;
 mod solver_recovery;

@@ -1,0 +1,110 @@
+//! The settle's own convergence: settled means at rest (the drift limits
+//! shrink with the press's time constant, so a 3× or 5× longer settle
+//! reads the same within 1 µrad and 1 µm on a soft, overdamped press); a
+//! settle that does not come to rest doubles the contact substeps and
+//! goes on (a 65° cone on `ur5e-scara-6m`, which ended in the watchdog at
+//! the scene's one substep); `simulation.convergence_check` settles each
+//! reading again at twice the substeps until it stays.
+
+use std::path::Path;
+
+use basecal::scene::PlanRanges;
+use basecal::study::overrides::{Override, load_scene_with};
+use basecal::twin::{Episode, NoObserver, run_episode};
+
+fn episode(scene: &str, texts: &[&str]) -> Episode {
+    let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
+    let scene = load_scene_with(Path::new(scene), &overrides, PlanRanges::Check).unwrap();
+    run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
+}
+
+/// The largest joint (rad or m) and tip (m) difference between two episodes' readings.
+fn largest_difference(a: &Episode, b: &Episode) -> (f64, f64) {
+    a.contacts
+        .iter()
+        .zip(&b.contacts)
+        .fold((0.0, 0.0), |(joint, tip), (x, y)| {
+            let dq = x
+                .joints_true
+                .iter()
+                .zip(&y.joints_true)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            (joint.max(dq), tip.max((x.tip_world_m - y.tip_world_m).norm()))
+        })
+}
+
+#[test]
+fn a_soft_overdamped_press_reads_the_same_after_a_longer_settle() {
+    let soft = [
+        "robots.*.press.lateral_stiffness_n_per_m=1000",
+        "robots.*.press.lateral_damping_n_s_per_m=3000",
+        "simulation.watchdog_s=60",
+    ];
+    let with_settle = |seconds: f64| {
+        let settle = format!("simulation.settle_time_s={seconds}");
+        let mut texts = soft.to_vec();
+        texts.push(&settle);
+        episode("scenes/ur5e-scara-6m.toml", &texts)
+    };
+    let once = with_settle(0.05);
+    for factor in [3.0, 5.0] {
+        let longer = with_settle(0.05 * factor);
+        let (joint, tip) = largest_difference(&once, &longer);
+        println!(
+            "{factor}x settle: joints {:.4} µrad, tip {:.4} µm",
+            joint * 1e6,
+            tip * 1e6
+        );
+        assert!(joint < 1e-6 && tip < 1e-6, "{factor}x: {joint} rad, {tip} m");
+    }
+}
+
+#[test]
+fn a_settle_that_does_not_come_to_rest_doubles_its_substeps() {
+    let steep = episode("scenes/ur5e-scara-6m.toml", &["stand.cup.half_angle_deg=65"]);
+    let substeps: Vec<usize> = steep.contacts.iter().map(|c| c.solver_substeps).collect();
+    println!("65° cone: substeps per contact {substeps:?}");
+    assert!(substeps.iter().any(|&n| n >= 2), "{substeps:?}");
+    for contact in &steep.contacts {
+        assert!(contact.seating_error_m() < 1e-5, "{}", contact.seating_error_m());
+    }
+    // At the shipped settings nothing doubles.
+    let shipped = episode("scenes/ur5e-scara-6m.toml", &[]);
+    assert!(shipped.contacts.iter().all(|c| c.solver_substeps == 1));
+}
+
+#[test]
+fn the_convergence_check_settles_each_reading_again_until_it_stays() {
+    let checked = episode("scenes/paper-exp1.toml", &["simulation.convergence_check=true"]);
+    for contact in &checked.contacts {
+        let (joint, tip) = contact.convergence_change.expect("checked");
+        assert!(contact.solver_substeps >= 2, "{}", contact.solver_substeps);
+        assert!(joint <= 5e-7 && tip <= 5e-7, "{joint} {tip}");
+    }
+    let unchecked = episode("scenes/paper-exp1.toml", &[]);
+    assert!(unchecked.contacts.iter().all(|c| c.convergence_change.is_none()));
+    let (joint, tip) = largest_difference(&checked, &unchecked);
+    println!(
+        "checked against the scene's one substep: joints {:.4} µrad, tip {:.4} µm",
+        joint * 1e6,
+        tip * 1e6
+    );
+    assert!(joint < 1e-6 && tip < 1e-6, "{joint} {tip}");
+}
+
+#[test]
+fn a_substep_cap_below_the_start_is_refused() {
+    let overrides = [Override::parse("simulation.max_solver_iterations=0").unwrap()];
+    let error = load_scene_with(
+        Path::new("scenes/ur5e-scara-6m-kincal.toml"),
+        &overrides,
+        PlanRanges::Check,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        error.contains("simulation.max_solver_iterations") && error.contains("below simulation.solver_iterations 3"),
+        "{error}"
+    );
+}
