@@ -417,8 +417,14 @@ pub const SETTLE_ESCALATE_AFTER: f64 = 0.6;
 pub const FORCE_BALANCE_TOLERANCE: f64 = 0.01;
 
 /// A compliant stand is at rest under a settled needle once the load's
-/// deflection moves its cup by less than this, m (see `Runner::stand_follows`).
+/// deflection moves its cup by less than this, m, or than
+/// [`CUP_REST_FRACTION`] of the deflection (see `Runner::stand_follows`).
 pub const CUP_REST_SHIFT_M: f64 = 1e-7;
+/// See [`CUP_REST_SHIFT_M`]: the window-mean force's noise (10-30 mN on a
+/// seated needle) moves a soft rod's cup by more than 0.1 µm (0.6-2 µm for
+/// EI 332 N·m² at 0.4 m), so the cup rests once it moves less than this
+/// fraction of its deflection.
+pub const CUP_REST_FRACTION: f64 = 0.01;
 /// See [`CUP_REST_SHIFT_M`], rad: the cup turns about its seat, and a turn
 /// θ moves the rest of a ball of radius r by about `r·θ/sin α` (0.02 µm
 /// for 1.5 mm at 45°), while the window's force noise (1 mN) turns a
@@ -981,8 +987,9 @@ impl Runner<'_> {
             force_n: -force_on_needle_n,
             at_m: *tip_world_m,
         };
-        let (shift_m, turn_rad) = self.world.load_cups(&loads);
-        shift_m > CUP_REST_SHIFT_M || turn_rad > CUP_REST_TURN_RAD
+        let moved = self.world.load_cups(&loads);
+        moved.shift_m > CUP_REST_SHIFT_M.max(CUP_REST_FRACTION * moved.deflection_m)
+            || moved.turn_rad > CUP_REST_TURN_RAD.max(CUP_REST_FRACTION * moved.deflection_rad)
     }
 
     /// Runs `control` every step until the needle has settled: the means of
@@ -1109,7 +1116,8 @@ impl Runner<'_> {
                             scene,
                             format!(
                                 "the compliant stand did not come to rest under the needle of '{}' within {MAX_CUP_MOVES} \
-                                 moves of its cup (each more than {CUP_REST_SHIFT_M:.0e} m or {CUP_REST_TURN_RAD:.0e} rad)",
+                                 moves of its cup (each more than {CUP_REST_SHIFT_M:.0e} m or {CUP_REST_TURN_RAD:.0e} rad \
+                                 and {CUP_REST_FRACTION} of its deflection)",
                                 scene.robots[robot].name
                             ),
                         ));

@@ -174,6 +174,21 @@ impl StandFlex {
     }
 }
 
+/// How far [`TwinWorld::load_cups`] moves the cups: the largest change of
+/// a seat (m) and of a cup's turn (rad), and the largest deflection from
+/// the unloaded, weightless stand they move to (m, rad).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CupMove {
+    /// The largest distance a seat moves, m.
+    pub shift_m: f64,
+    /// The largest turn of a cup, rad.
+    pub turn_rad: f64,
+    /// The largest seat deflection after the move, m.
+    pub deflection_m: f64,
+    /// The largest cup turn after the move, rad.
+    pub deflection_rad: f64,
+}
+
 /// How long a compliant stand's cups take to move to a new load's
 /// deflection, s (see [`TwinWorld::load_cups`]): smoothly, so that a needle seated in
 /// a cup follows it.
@@ -1268,22 +1283,23 @@ impl TwinWorld {
     /// Loads a locked compliant stand's cups (slide, rod: each a force on the
     /// cup, world, N, where it acts, m): the cups start moving to where the
     /// compliance puts them under these loads and the rod's weight, over
-    /// [`CUP_MOVE_S`]. Returns the largest distance a cup's seat will move,
-    /// m, and the largest turn, rad; nothing (zeros) for a rigid or moving stand.
-    pub fn load_cups(&mut self, loads: &[CupLoad; 2]) -> (f64, f64) {
+    /// [`CUP_MOVE_S`]. Returns how far they will move (zeros for a rigid or
+    /// moving stand).
+    pub fn load_cups(&mut self, loads: &[CupLoad; 2]) -> CupMove {
         let Some(flex) = self.stand.flex.as_mut() else {
-            return (0.0, 0.0);
+            return CupMove::default();
         };
         let Some(points) = flex.points else {
-            return (0.0, 0.0);
+            return CupMove::default();
         };
         let to = flex.compliance.cup_motions(&points, loads);
-        let change = (0..2).fold((0.0_f64, 0.0_f64), |(shift, turn), i| {
-            (
-                shift.max((to[i].shift_m - flex.now[i].shift_m).norm()),
-                turn.max((to[i].turn_rad - flex.now[i].turn_rad).norm()),
-            )
-        });
+        let mut change = CupMove::default();
+        for i in 0..2 {
+            change.shift_m = change.shift_m.max((to[i].shift_m - flex.now[i].shift_m).norm());
+            change.turn_rad = change.turn_rad.max((to[i].turn_rad - flex.now[i].turn_rad).norm());
+            change.deflection_m = change.deflection_m.max(to[i].shift_m.norm());
+            change.deflection_rad = change.deflection_rad.max(to[i].turn_rad.norm());
+        }
         flex.from = flex.now;
         flex.to = to;
         flex.moving_s = CUP_MOVE_S;
@@ -1352,7 +1368,7 @@ impl TwinWorld {
 
     /// A static load on the rod cup of a locked compliant stand at its seat
     /// (world, N) and none on the slide cup: [`TwinWorld::load_cups`].
-    pub fn load_rod_cup(&mut self, force_world_n: na::Vector3<f64>) -> (f64, f64) {
+    pub fn load_rod_cup(&mut self, force_world_n: na::Vector3<f64>) -> CupMove {
         let Some(seat) = self
             .stand
             .flex
@@ -1360,7 +1376,7 @@ impl TwinWorld {
             .and_then(|flex| flex.points)
             .map(|p| p.seats_m[1])
         else {
-            return (0.0, 0.0);
+            return CupMove::default();
         };
         self.load_cups(&[
             CupLoad::NONE,
