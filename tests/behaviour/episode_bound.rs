@@ -12,8 +12,11 @@ use basecal::scene::{MAX_EPISODE_SUBSTEPS, episode_substeps_bound, load_scene};
 fn a_scene_over_the_episode_bound_is_refused_naming_the_keys() {
     let scene = repo().join("scenes/paper-exp1.toml");
     let scene = scene.to_str().unwrap();
-    // dt 1e-5 with 60 s watchdogs (and moves and settles as long): 1.74e8 substeps.
+    // dt 1e-5 with 60 s watchdogs (and moves and settles as long), the
+    // substeps forced to one: 1.74e8 substeps.
     let long = [
+        "--set",
+        "simulation.max_solver_iterations=1",
         "--set",
         "simulation.dt_s=1e-5",
         "--set",
@@ -33,7 +36,7 @@ fn a_scene_over_the_episode_bound_is_refused_naming_the_keys() {
         for part in [
             "paper-exp1.toml: simulation: an episode may take 1.74e8 solver substeps, more than the limit 1e8",
             "simulation.watchdog_s 60 · ((robots 2 + 5) · contacts 4 + 1)",
-            "simulation.solver_iterations 1 / simulation.dt_s 1e-5",
+            "simulation.max_solver_iterations 1 / simulation.dt_s 1e-5",
             "simulation.free_motion_dt_s",
         ] {
             assert!(stderr.contains(part), "expected {part:?} in: {stderr}");
@@ -41,7 +44,7 @@ fn a_scene_over_the_episode_bound_is_refused_naming_the_keys() {
     }
     // Just under: 30 s watchdogs give 8.7e7, and the scene loads.
     let mut args = vec!["design", scene];
-    args.extend(&long[..4]);
+    args.extend(&long[..6]);
     args.extend([
         "--set",
         "simulation.watchdog_s=30",
@@ -67,12 +70,13 @@ fn shipped_scenes_are_far_inside_the_bound() {
     ] {
         let scene = load_scene(&repo().join("scenes").join(name)).unwrap();
         let bound = episode_substeps_bound(&scene.simulation, scene.robots.len(), scene.contacts.len());
-        assert!(bound < MAX_EPISODE_SUBSTEPS / 10.0, "{name}: {bound}");
+        // At the most substeps the settle may raise them to (16).
+        assert!(bound < MAX_EPISODE_SUBSTEPS / 5.0, "{name}: {bound}");
     }
     let paper = load_scene(&repo().join("scenes/paper-exp1.toml")).unwrap();
     assert_eq!(
         episode_substeps_bound(&paper.simulation, 2, 4).round(),
-        145_000.0,
-        "145 s at 1 ms, one substep"
+        2_320_000.0,
+        "145 s at 1 ms, up to 16 substeps"
     );
 }
