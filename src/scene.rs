@@ -272,9 +272,27 @@ pub struct CupFile {
     /// Coulomb friction coefficient between needle and cup (default 0.15).
     pub friction: f64,
     /// Facets around the cone, each tangent to the true cone along its
-    /// centre line (default 24: within 8 µm of 96 facets wherever a ball
-    /// comes to rest off the axis, `examples/cone_facets.rs`).
+    /// centre line (default 24). With [`CupContact::Cone`] they only find
+    /// the needle ball's contacts; with [`CupContact::Facets`] the ball
+    /// rests on them (`examples/cone_facets.rs`).
     pub segments: usize,
+    /// What the needle ball touches: the true cone (default) or the facets.
+    pub contact: CupContact,
+}
+
+/// `stand.cup.contact`: the surface a needle ball meets in a cup.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CupContact {
+    /// The true cone: each facet's contact with the ball is replaced by the
+    /// ball's contact with the plane tangent to the cone at the ball's
+    /// azimuth (clamped to the facet's span), so the ball rests where it
+    /// would in a smooth cone for any facet count.
+    #[default]
+    Cone,
+    /// The facets themselves, a polygonal cup (the reference of
+    /// `examples/cone_facets.rs`).
+    Facets,
 }
 
 impl Default for CupFile {
@@ -284,6 +302,7 @@ impl Default for CupFile {
             rim_radius_m: 0.008,
             friction: 0.15,
             segments: 24,
+            contact: CupContact::Cone,
         }
     }
 }

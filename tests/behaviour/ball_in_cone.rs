@@ -17,7 +17,14 @@
 //! least 80 % of the friction's effect (measured: rapier lets it creep 3
 //! and 71 µm of the way to the frictionless point).
 //!
-//! `cargo test --test behaviour ball_in_cone -- --nocapture` prints the table.
+//! The cup itself: the ball meets the true cone (`stand.cup.contact =
+//! "cone"`, 24 facets finding its contacts) and rests within 10 µm of where
+//! it rests in a cup of 192 facets, at corners of issue 21's range (half
+//! angle 45-65°, e0 up to 2.5 mm, μ up to 0.5, k 1000-5000 N/m, F 10-30 N;
+//! the whole grid: `cargo run --release --example cone_facets`), where 24
+//! facets rest 44 µm off.
+//!
+//! `cargo test --test behaviour ball_in_cone -- --nocapture` prints the tables.
 
 use std::path::Path;
 
@@ -125,6 +132,83 @@ fn seating_follows_the_ball_in_cone_law() {
     assert!(
         failures.is_empty(),
         "off the law (sliding: 15 µm; sticking: 80 % of the friction kept):\n{}",
+        failures.join("\n")
+    );
+}
+
+/// The ball's rest across the cup axis, m (paper-exp1's arm6, first
+/// contact, overdamped across the axis and settled to 2 µm/s), in a cup
+/// whose ball meets `contact` ("cone" or "facets") with `segments` facets.
+fn rest_across_m(case: (f64, f64, f64, f64, f64), contact: &str, segments: usize) -> nalgebra::Vector3<f64> {
+    let (half_angle, friction, stiffness, force, e0_mm) = case;
+    let overrides: Vec<Override> = [
+        format!("stand.cup.half_angle_deg={half_angle}"),
+        format!("stand.cup.friction={friction}"),
+        format!("robots.*.press.lateral_stiffness_n_per_m={stiffness}"),
+        format!("simulation.press_force_n={force}"),
+        format!("teaching_error_m={}", e0_mm * 1e-3),
+        format!("stand.cup.contact={contact}"),
+        format!("stand.cup.segments={segments}"),
+        "simulation.settle_speed_m_per_s=2e-6".to_string(),
+        "simulation.settle_time_s=0.3".to_string(),
+        "simulation.watchdog_s=60".to_string(),
+        "robots.arm6.press.lateral_damping_n_s_per_m=3000".to_string(),
+    ]
+    .iter()
+    .map(|text| Override::parse(text).unwrap())
+    .collect();
+    let mut scene = load_scene_with(Path::new("scenes/paper-exp1.toml"), &overrides, PlanRanges::Check).unwrap();
+    scene.contacts.truncate(1);
+    let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+    let contact = &episode.contacts[0];
+    let axis = scene.world_from_stand.rotation * nalgebra::Vector3::z();
+    let offset = contact.tip_world_m - contact.seat_world_m;
+    offset - axis * axis.dot(&offset)
+}
+
+#[test]
+fn the_cone_cup_rests_within_10_um_of_a_fine_faceted_cup() {
+    // (half angle °, μ, k N/m, F N, e0 mm): issue 21's bad case (sliding in
+    // to the friction band's edge), frictionless sliding at 45°, sticking
+    // where it landed at 65°.
+    let cases = [
+        (45.0, 0.5, 5000.0, 30.0, 2.5),
+        (45.0, 0.0, 5000.0, 10.0, 2.5),
+        (65.0, 0.5, 1000.0, 10.0, 2.5),
+    ];
+    println!("| half angle ° | μ | k N/m | F N | e0 mm | cone, 24 facets mm | 192 facets mm | Δ offset µm |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let mut failures = Vec::new();
+    for case in cases {
+        let cone = rest_across_m(case, "cone", 24).norm();
+        let reference = rest_across_m(case, "facets", 192).norm();
+        let (half_angle, friction, stiffness, force, e0_mm) = case;
+        println!(
+            "| {half_angle} | {friction} | {stiffness} | {force} | {e0_mm} | {:.4} | {:.4} | {:.1} |",
+            cone * 1e3,
+            reference * 1e3,
+            (cone - reference) * 1e6
+        );
+        // Every case rests off the axis: the bound is not met by centring.
+        assert!(
+            reference > 0.4e-3,
+            "{case:?}: the reference rests {reference} m off the axis"
+        );
+        if (cone - reference).abs() > 10e-6 {
+            failures.push(format!("{case:?}: cone {cone} m, 192 facets {reference} m"));
+        }
+    }
+    // The bound is one 24 facets miss: the bad case rests 44 µm off.
+    let facets = rest_across_m(cases[0], "facets", 24).norm();
+    let reference = rest_across_m(cases[0], "facets", 192).norm();
+    println!("24 facets in the first case: {:.4} mm", facets * 1e3);
+    assert!(
+        (facets - reference).abs() > 20e-6,
+        "24 facets rest {facets} m, 192 {reference} m"
+    );
+    assert!(
+        failures.is_empty(),
+        "more than 10 µm from 192 facets:\n{}",
         failures.join("\n")
     );
 }
