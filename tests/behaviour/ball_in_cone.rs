@@ -14,8 +14,8 @@
 //! the band's inner edge, e0 − F·tan(θ + φ)/k, for μ = 0.05 and 5 N), which
 //! statics allows. Where the law says the ball slides, the twin must rest
 //! within 15 µm of it; where it says the ball sticks, the twin must keep at
-//! least 80 % of the friction's effect (measured: rapier lets it creep 3
-//! and 71 µm of the way to the frictionless point).
+//! least 80 % of the friction's effect (measured: rapier lets it creep 4
+//! and 72 µm of the way to the frictionless point).
 //!
 //! The cup itself: the ball meets the true cone (`stand.cup.contact =
 //! "cone"`, 24 facets finding its contacts) and rests within 10 µm of where
