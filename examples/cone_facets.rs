@@ -11,6 +11,9 @@
 //! the cups compare geometry, not dynamics.
 //!
 //! `cargo run --release --example cone_facets -- cone:24 facets:24 facets:96 facets:192`
+//! (the default cups); `--case 45,0.5,5000,30,2.5` runs one case (half
+//! angle °, μ, k N/m, F N, e0 mm), `--set KEY=VALUE` changes a scene key in
+//! every episode (after the example's own).
 
 use std::path::Path;
 
