@@ -13,7 +13,7 @@ use crate::pose::{Pose, pose_from_xyz_rpy};
 use crate::robot::urdf::{RobotModel, load_chain, note_inertia_problems};
 use crate::robot::{Chain, KinematicCorrection};
 use crate::stand::compliance::{RodCompliance, StandCompliance};
-use crate::stand::{CupReading, RailBow, StandGeometry};
+use crate::stand::{CupReading, RailBow, StandChain, StandGeometry};
 
 /// A pose in a scene file: translation and RPY in radians or degrees (one of them).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
@@ -853,11 +853,18 @@ impl Scene {
     /// offsets, the rod turning about the tilted pivot, the table carried by
     /// the bowed rail.
     pub fn physical_seat_point_in(&self, frame_from_stand: &Pose, physical: &CupReading) -> Vector3<f64> {
-        let on_straight_rail = self
-            .stand_as_built
-            .seat_point_with_pivot(physical, Some(&self.pivot_tilt()));
-        let in_stand = self.rail_bow().carry(physical.slide_m(), on_straight_rail);
+        let in_stand = self.stand_chain().seat_point(physical);
         frame_from_stand.transform_point(&in_stand.into()).coords
+    }
+
+    /// The stand as built as a chain of bodies ([`StandChain`]): the
+    /// as-built seat point and the physics' stand both take their poses from it.
+    pub fn stand_chain(&self) -> StandChain {
+        StandChain {
+            geometry: self.stand_as_built,
+            pivot_tilt: self.pivot_tilt(),
+            rail_bow: self.rail_bow(),
+        }
     }
 
     /// What the as-built stand's sensors read (before their noise models) at

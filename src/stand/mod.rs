@@ -241,6 +241,85 @@ impl RailBow {
     }
 }
 
+/// The stand as built as a chain of bodies, each pose in the stand frame
+/// at physical coordinates: the table on the (bowed) rail, the pivot arm
+/// on the table (tilted as built), the rod on the pivot arm, and each cup's
+/// seat in its body. The one stand chain: the as-built seat point
+/// (`Scene::physical_seat_point_in`) and the physics' stand bodies and
+/// joints (`twin::world`) both take their poses from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StandChain {
+    /// The as-built offsets.
+    pub geometry: StandGeometry,
+    /// The pivot axis's tilt from the stand's z.
+    pub pivot_tilt: UnitQuaternion<f64>,
+    /// The rail's bow.
+    pub rail_bow: RailBow,
+}
+
+impl StandChain {
+    /// Where the rail guides the table at slide `slide_m`: `(offset, turn)`
+    /// with `stand_from_table = offset · T(slide, 0, 0) · turn` (both
+    /// identity on a straight rail).
+    pub fn rail_guide(&self, slide_m: f64) -> (Pose, Pose) {
+        if self.rail_bow.is_straight() {
+            return (Pose::identity(), Pose::identity());
+        }
+        let (offset, turn) = self.rail_bow.table_deviation(slide_m);
+        (
+            Pose::from_parts(offset.into(), UnitQuaternion::identity()),
+            Pose::from_parts(nalgebra::Translation3::identity(), turn),
+        )
+    }
+
+    /// The table's pose at slide `slide_m`.
+    pub fn stand_from_table(&self, slide_m: f64) -> Pose {
+        let (offset, turn) = self.rail_guide(slide_m);
+        offset * nalgebra::Translation3::new(slide_m, 0.0, 0.0) * turn
+    }
+
+    /// The pivot joint's frame on the table: at the rod pivot, z along the
+    /// (tilted) pivot axis; the pivot arm turns about its z.
+    pub fn table_from_pivot_axis(&self) -> Pose {
+        nalgebra::Translation3::from(Vector3::from(self.geometry.rod_pivot_m)) * self.pivot_tilt
+    }
+
+    /// The pivot arm's pose on the table at rod angle `rod_angle_rad`.
+    pub fn table_from_pivot(&self, rod_angle_rad: f64) -> Pose {
+        self.table_from_pivot_axis() * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rod_angle_rad)
+    }
+
+    /// The rod's pose on the pivot arm at rod length `rod_length_m` (out along the arm's x).
+    pub fn pivot_from_rod(rod_length_m: f64) -> Pose {
+        Pose::translation(rod_length_m, 0.0, 0.0)
+    }
+
+    /// The slide cup's seat point in the table's frame, m.
+    pub fn slide_seat_in_table(&self) -> Vector3<f64> {
+        Vector3::from(self.geometry.slide_cup_m)
+    }
+
+    /// The rod cup's seat point in the rod's frame, m.
+    pub fn rod_seat_in_rod(&self) -> Vector3<f64> {
+        Vector3::new(0.0, 0.0, self.geometry.rod_cup_rise_m)
+    }
+
+    /// The seat point of the touched cup at physical coordinates, stand frame, m.
+    pub fn seat_point(&self, physical: &CupReading) -> Vector3<f64> {
+        let stand_from_table = self.stand_from_table(physical.slide_m());
+        let seat = match *physical {
+            CupReading::Slide { .. } => stand_from_table.transform_point(&self.slide_seat_in_table().into()),
+            CupReading::Rod {
+                rod_angle_rad,
+                rod_length_m,
+                ..
+            } => (stand_from_table * self.table_from_pivot(rod_angle_rad) * Self::pivot_from_rod(rod_length_m))
+                .transform_point(&self.rod_seat_in_rod().into()),
+        };
+        seat.coords
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -335,5 +414,34 @@ mod tests {
             straight.carry(0.5, Vector3::new(0.6, 0.1, 0.2)),
             Vector3::new(0.6, 0.1, 0.2)
         );
+    }
+
+    #[test]
+    fn the_stand_chain_puts_the_seats_where_the_offsets_say() {
+        // The chain of body poses against the seat point composed from the
+        // offsets (the straight-rail formula, then carried by the bow).
+        let chain = StandChain {
+            geometry: built_stand(),
+            pivot_tilt: UnitQuaternion::from_euler_angles(0.004, -0.003, 0.0),
+            rail_bow: RailBow {
+                bow_m: [0.002, -0.001],
+                travel_m: [-1.0, 2.0],
+            },
+        };
+        for (slide_m, rod_angle_rad, rod_length_m) in [(-0.7, 0.3, 0.4), (0.2, -2.5, 1.7), (1.9, 3.0, 0.25)] {
+            for reading in [
+                CupReading::Slide { slide_m },
+                CupReading::Rod {
+                    slide_m,
+                    rod_angle_rad,
+                    rod_length_m,
+                },
+            ] {
+                let straight = chain.geometry.seat_point_with_pivot(&reading, Some(&chain.pivot_tilt));
+                let expected = chain.rail_bow.carry(slide_m, straight);
+                let seat = chain.seat_point(&reading);
+                assert!((seat - expected).norm() < 1e-14, "{reading:?}: {seat} {expected}");
+            }
+        }
     }
 }

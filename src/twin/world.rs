@@ -16,7 +16,7 @@ use crate::robot::JointKind;
 use crate::robot::urdf::{LinkDescription, PlacedShape, Shape};
 use crate::scene::{CupContact, Scene, SceneRobot};
 use crate::stand::compliance::{CupLoad, CupMotion, StandCompliance, StandPoints};
-use crate::stand::{CupReading, RailBow};
+use crate::stand::{CupReading, RailBow, StandChain};
 
 /// Collision group of the needle balls.
 const NEEDLE: Group = Group::GROUP_1;
@@ -127,8 +127,9 @@ pub struct Stand {
     locked_at: Option<[f64; 3]>,
     /// Structure colliders with their names.
     pub parts: Vec<(ColliderHandle, &'static str)>,
-    /// The rail as built (straight, or bowed: see [`TwinWorld::guide_table`]).
-    pub rail_bow: RailBow,
+    /// The stand as built as a chain of bodies (its rail straight, or
+    /// bowed: see [`TwinWorld::guide_table`]).
+    pub chain: StandChain,
     /// The locked stand's compliance, when the scene gives one (see [`StandFlex`]).
     flex: Option<StandFlex>,
 }
@@ -309,21 +310,6 @@ fn set_coordinates(multibody: &mut Multibody, bodies: &RigidBodySet, q: &[f64]) 
     multibody.forward_kinematics(bodies, false);
 }
 
-/// The slide joint's frames on a bowed rail at `slide_m`: the rail-side
-/// frame's offset across the rail (its x stays along the rail) and the
-/// table's turn about its own origin, so that `stand_from_table =
-/// offset · T(slide, 0, 0) · turn`. Identity on a straight rail.
-fn rail_guide_frames(bow: &RailBow, slide_m: f64) -> (Pose, Pose) {
-    if bow.is_straight() {
-        return (Pose::IDENTITY, Pose::IDENTITY);
-    }
-    let (offset, turn) = bow.table_deviation(slide_m);
-    (
-        to_pose(&NaPose::from_parts(offset.into(), na::UnitQuaternion::identity())),
-        to_pose(&NaPose::from_parts(na::Translation3::identity(), turn)),
-    )
-}
-
 fn new_pipeline() -> PhysicsPipeline {
     #[allow(unused_mut)]
     let mut pipeline = PhysicsPipeline::new();
@@ -380,7 +366,11 @@ impl TwinWorld {
                 cup_anchors: [RigidBodyHandle::invalid(); 2],
                 locked_at: None,
                 parts: Vec::new(),
-                rail_bow: RailBow::default(),
+                chain: StandChain {
+                    geometry: Default::default(),
+                    pivot_tilt: na::UnitQuaternion::identity(),
+                    rail_bow: RailBow::default(),
+                },
                 flex: None,
             },
             visuals: Vec::new(),
@@ -691,7 +681,7 @@ impl TwinWorld {
             cup_anchors,
             locked_at: None,
             parts,
-            rail_bow: scene.rail_bow(),
+            chain: scene.stand_chain(),
             flex,
         })
     }
@@ -699,7 +689,6 @@ impl TwinWorld {
     /// The stand's bodies and joints at the first contact's pose.
     fn add_stand_multibody(&mut self, scene: &Scene, first: &CupReading) -> Result<StandMultibody> {
         // The physics builds the stand as built.
-        let stand = &scene.stand_as_built;
         let (slide, angle, length) = match *first {
             CupReading::Slide { slide_m } => (slide_m, 0.0, scene.rod_length_range_m[0]),
             CupReading::Rod {
@@ -710,20 +699,14 @@ impl TwinWorld {
         };
         let world_from_stand = to_pose(&scene.world_from_stand);
         let rail = self.bodies.insert(RigidBodyBuilder::fixed().pose(world_from_stand));
-        let pivot_offset: Vector = na::Vector3::from(stand.rod_pivot_m).into();
-        // The pivot axis as built (tilted from the stand's z).
-        let tilt = to_pose(&NaPose::from_parts(na::Translation3::identity(), scene.pivot_tilt()));
-        // Each stand body's pose follows from the one before it; on a bowed
-        // rail the table is offset and turned as the rail guides it.
-        let bow = scene.rail_bow();
-        let (table_offset, table_turn) = rail_guide_frames(&bow, slide);
-        let world_from_table =
-            world_from_stand * table_offset * Pose::from_translation(Vector::new(slide, 0.0, 0.0)) * table_turn;
-        let world_from_pivot = world_from_table
-            * Pose::from_translation(pivot_offset)
-            * tilt
-            * Pose::from_rotation(Rotation::from_rotation_z(angle));
-        let world_from_rod = world_from_pivot * Pose::from_translation(Vector::new(length, 0.0, 0.0));
+        // Every body's pose from the one stand chain; on a bowed rail the
+        // table is offset and turned as the rail guides it.
+        let chain = scene.stand_chain();
+        let (table_offset, table_turn) = chain.rail_guide(slide);
+        let (table_offset, table_turn) = (to_pose(&table_offset), to_pose(&table_turn));
+        let world_from_table = world_from_stand * to_pose(&chain.stand_from_table(slide));
+        let world_from_pivot = world_from_table * to_pose(&chain.table_from_pivot(angle));
+        let world_from_rod = world_from_pivot * to_pose(&StandChain::pivot_from_rod(length));
         let mut stand_body = |pose: Pose, com: Vector, mass: f64, inertia: f64| {
             self.bodies.insert(
                 RigidBodyBuilder::dynamic()
@@ -772,7 +755,7 @@ impl TwinWorld {
         let z_frame = to_pose(&frame_with_x_along(&na::Vector3::z_axis()));
         let pivot_joint = {
             let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                .local_frame1(Pose::from_translation(pivot_offset) * tilt * z_frame)
+                .local_frame1(to_pose(&chain.table_from_pivot_axis()) * z_frame)
                 .local_frame2(z_frame)
                 .motor_model(JointAxis::AngX, MotorModel::AccelerationBased)
                 .motor_position(JointAxis::AngX, angle, STAND_STIFFNESS, STAND_DAMPING)
@@ -816,10 +799,10 @@ impl TwinWorld {
     /// The two cone cups: the slide cup on the table, the rod cup on the
     /// rod, each at its seat point as built.
     fn add_cups(&mut self, scene: &Scene, table: RigidBodyHandle, rod: RigidBodyHandle) -> Result<[ColliderHandle; 2]> {
-        let stand = &scene.stand_as_built;
         // Cups: the seat point of each cup in its body's frame.
-        let seat_slide: Vector = na::Vector3::from(stand.slide_cup_m).into();
-        let seat_rod = Vector::new(0.0, 0.0, stand.rod_cup_rise_m);
+        let chain = scene.stand_chain();
+        let seat_slide: Vector = chain.slide_seat_in_table().into();
+        let seat_rod: Vector = chain.rod_seat_in_rod().into();
         let cup = Self::cup_collider(scene)?;
         let slide_cup = self.colliders.insert_with_parent(
             cup.clone().position(Pose::from_translation(seat_slide)),
@@ -1400,10 +1383,11 @@ impl TwinWorld {
     /// step the table moves; the locked table keeps the frames of its lock.
     /// Does nothing on a straight rail.
     pub fn guide_table(&mut self) {
-        if self.stand.rail_bow.is_straight() {
+        if self.stand.chain.rail_bow.is_straight() {
             return;
         }
-        let (table_offset, table_turn) = rail_guide_frames(&self.stand.rail_bow, self.stand_coordinates()[0]);
+        let (table_offset, table_turn) = self.stand.chain.rail_guide(self.stand_coordinates()[0]);
+        let (table_offset, table_turn) = (to_pose(&table_offset), to_pose(&table_turn));
         if let Some((multibody, id)) = self.multibody_joints.get_mut(self.stand.joints[0])
             && let Some(link) = multibody.link_mut(id)
         {
