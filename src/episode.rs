@@ -235,7 +235,7 @@ pub fn run_text(scene: &Scene, run: &RunReport) -> String {
     let _ = writeln!(
         out,
         "\n{:<8} {:<8} {:<6} {:>12} {:>10} {:>10} {:>9} {:>12}",
-        "contact", "robot", "cup", "seating mm", "axial N", "lateral N", "settle s", "lift-off N"
+        "contact", "robot", "cup", "seating µm", "axial N", "lateral N", "settle s", "lift-off N"
     );
     for outcome in &episode.contacts {
         let _ = writeln!(
@@ -244,7 +244,7 @@ pub fn run_text(scene: &Scene, run: &RunReport) -> String {
             outcome.index,
             scene.robots[outcome.robot].name,
             scene.contacts[outcome.index].reading.cup_name(),
-            outcome.seating_error_m() * 1e3,
+            outcome.seating_error_m() * 1e6,
             outcome.contact_force_n,
             outcome.lateral_force_n,
             outcome.settle_time_s,

@@ -587,8 +587,8 @@ impl Observer for Recorder {
                 rec.log(
                     "log",
                     &rerun::TextLog::new(format!(
-                        "contact {i} ({robot}): seating error {:.4} mm, wrist force {:.2} N axial, {:.3} N lateral, settled in {:.3} s",
-                        outcome.seating_error_m() * 1e3,
+                        "contact {i} ({robot}): seating error {:.4} µm, wrist force {:.2} N axial, {:.3} N lateral, settled in {:.3} s",
+                        outcome.seating_error_m() * 1e6,
                         outcome.contact_force_n,
                         outcome.lateral_force_n,
                         outcome.settle_time_s

@@ -187,7 +187,7 @@ fn run_writes_readings_that_solve_and_never_overwrites() {
         "{stdout}"
     );
     assert!(
-        stdout.contains("seating mm") && stdout.contains("method ml") && stdout.contains("error vs truth"),
+        stdout.contains("seating µm") && stdout.contains("method ml") && stdout.contains("error vs truth"),
         "{stdout}"
     );
     let written = std::fs::read_to_string(&out).unwrap();
