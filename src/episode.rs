@@ -82,6 +82,8 @@ pub struct RunOptions<'a> {
     pub readings_out: Option<&'a Path>,
     /// Write a Rerun recording here.
     pub rrd_out: Option<&'a Path>,
+    /// Write the episode as a ROS 2 MCAP bag here.
+    pub bag_out: Option<&'a Path>,
     /// Replace existing output files.
     pub overwrite: bool,
     /// The methods to solve with.
@@ -115,7 +117,10 @@ pub struct RunReport<'a> {
 /// if any).
 pub fn run_and_report<'a>(scene: &Scene, options: &RunOptions<'a>) -> Result<RunReport<'a>> {
     let seed = options.seed.unwrap_or(scene.seed);
-    let outputs: Vec<&Path> = [options.readings_out, options.rrd_out].into_iter().flatten().collect();
+    let outputs: Vec<&Path> = [options.readings_out, options.rrd_out, options.bag_out]
+        .into_iter()
+        .flatten()
+        .collect();
     crate::files::check_outputs(&scene.input_files(), &outputs)?;
     if let Some(path) = options.readings_out
         && path.exists()
@@ -127,7 +132,19 @@ pub fn run_and_report<'a>(scene: &Scene, options: &RunOptions<'a>) -> Result<Run
         Some(path) => Some(Recorder::to_file(scene, seed, path, options.overwrite)?),
         None => None,
     };
-    let (episode, wall_s) = run_timed(scene, seed, recorder.as_mut().map(|r| r as &mut dyn Observer))?;
+    let mut bag = match options.bag_out {
+        Some(path) => Some(crate::bag::write::BagWriter::create(scene, seed, path, options.overwrite)?),
+        None => None,
+    };
+    let (episode, wall_s) = match (recorder.as_mut(), bag.as_mut()) {
+        (Some(recorder), Some(bag)) => run_timed(scene, seed, Some(&mut Both(recorder, bag)))?,
+        (Some(recorder), None) => run_timed(scene, seed, Some(recorder))?,
+        (None, Some(bag)) => run_timed(scene, seed, Some(bag))?,
+        (None, None) => run_timed(scene, seed, None)?,
+    };
+    if let Some(bag) = bag {
+        bag.finish()?;
+    }
     if let Some(path) = options.readings_out {
         write_readings_relative(&episode.readings, path, options.overwrite)?;
     }

@@ -433,6 +433,17 @@ impl Write for AtomicFile {
     }
 }
 
+/// Seeking within the temporary file (the MCAP writer goes back to fill in
+/// its section lengths).
+impl std::io::Seek for AtomicFile {
+    fn seek(&mut self, position: std::io::SeekFrom) -> std::io::Result<u64> {
+        match &mut self.file {
+            Some(file) => file.seek(position),
+            None => Err(std::io::Error::other("the file is already committed")),
+        }
+    }
+}
+
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         drop(self.file.take());

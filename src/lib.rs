@@ -5,6 +5,7 @@
 //! `ml`) → [`solve::Solution`] → [`report`] (text, JSON, URDF, ROS 2).
 //! See ARCHITECTURE.md.
 
+pub mod bag;
 pub mod episode;
 pub mod error;
 pub mod files;

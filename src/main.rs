@@ -72,6 +72,9 @@ enum Command {
         /// Write a Rerun recording of the episode here (open with `rerun FILE`).
         #[arg(long)]
         rrd: Option<PathBuf>,
+        /// Write the episode as a ROS 2 MCAP bag here (docs/bags.md; `basecal import` reads it).
+        #[arg(long)]
+        bag: Option<PathBuf>,
         /// Replace existing output files.
         #[arg(long)]
         force: bool,
@@ -207,6 +210,47 @@ enum Command {
         #[arg(long, value_enum, default_value = "text")]
         format: ReportFormat,
     },
+    /// Turn a ROS 2 bag of a calibration (MCAP) into a readings file: still windows near the planned cups, averaged.
+    #[command(
+        after_help = "Examples:\n  basecal import episode.mcap --scene scenes/paper-exp1.toml --out readings.json\n  basecal import rosbag2_2026_01_01/ --scene cell.toml --out readings.json --topic ur5e=/ur/joint_states\n\nTopics (docs/bags.md): /<robot>/joint_states and /stand/joint_states (rail m, pivot rad, rod m),\nsensor_msgs/msg/JointState; optional /calibration/contact, std_msgs/msg/UInt32 (the contact index)."
+    )]
+    Import {
+        /// The bag: a `.mcap` file, or a rosbag2 folder with its `metadata.yaml`.
+        bag: PathBuf,
+        /// The scene whose `[[contacts]]` the bag recorded (robots, stand, planned cups).
+        #[arg(long)]
+        scene: PathBuf,
+        /// The readings file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// A robot's joint-state topic, `ROBOT=/topic` (repeatable; default `/<robot>/joint_states`).
+        #[arg(long = "topic", value_name = "ROBOT=/TOPIC", value_parser = robot_topic)]
+        topics: Vec<(String, String)>,
+        /// Smoothing time of the joint speed, s (the means of the samples this long after and before).
+        #[arg(long, default_value_t = 0.05)]
+        smoothing_s: f64,
+        /// A revolute joint is still below this smoothed speed, rad/s.
+        #[arg(long, default_value_t = 2e-3)]
+        still_rad_per_s: f64,
+        /// A prismatic joint is still below this smoothed speed, m/s.
+        #[arg(long, default_value_t = 2e-3)]
+        still_m_per_s: f64,
+        /// A still window lasts at least this, s.
+        #[arg(long, default_value_t = 0.05)]
+        min_duration_s: f64,
+        /// The nominal FK of a window's mean joints is within this of a planned seat point, m.
+        #[arg(long, default_value_t = 5e-3)]
+        max_seat_distance_m: f64,
+        /// The stand moves less than this (peak to peak, m or rad) in a window.
+        #[arg(long, default_value_t = 1e-3)]
+        stand_still: f64,
+        /// Write the scene's robot placement as the readings' `truth` (for a twin's bag).
+        #[arg(long)]
+        scene_truth: bool,
+        /// Replace an existing output file.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print the tip pose of a URDF chain at the given joint values (rad, m).
     #[command(
         after_help = "Examples:\n  basecal fk assets/robots/ur5e/robot.urdf --tip needle_tip 0 -1.57 1.57 0 1.57 0\n  basecal fk assets/robots/ur5e/robot.urdf --tip needle_tip --format json 0 -1.57 1.57 0 1.57 0   # basecal/fk@1"
@@ -318,6 +362,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             readings,
             method,
             rrd,
+            bag,
             force,
             calibrate,
             format,
@@ -330,6 +375,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 seed,
                 readings_out: readings.as_deref(),
                 rrd_out: rrd.as_deref(),
+                bag_out: bag.as_deref(),
                 overwrite: force,
                 methods: &methods,
                 calibration: calibrate,
@@ -442,6 +488,39 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 ReportFormat::Json => plan_command_json(&spec, &outputs)?,
             })?;
         }
+        Command::Import {
+            bag,
+            scene,
+            out,
+            topics,
+            smoothing_s,
+            still_rad_per_s,
+            still_m_per_s,
+            min_duration_s,
+            max_seat_distance_m,
+            stand_still,
+            scene_truth,
+            force,
+        } => {
+            let scene = basecal::scene::load_scene(&scene)?;
+            let options = basecal::bag::ImportOptions {
+                bag,
+                topics: topics.into_iter().collect(),
+                criteria: basecal::bag::WindowCriteria {
+                    smoothing_s,
+                    still_rad_per_s,
+                    still_m_per_s,
+                    min_duration_s,
+                    max_seat_distance_m,
+                    stand_still_tolerance: stand_still,
+                },
+                out,
+                overwrite: force,
+                scene_truth,
+            };
+            let report = basecal::bag::import(&scene, &options)?;
+            emit(&basecal::bag::import_text(&options, &report))?;
+        }
         Command::Fk {
             urdf,
             tip,
@@ -509,6 +588,17 @@ fn parsed<T>(texts: &[String], parse: fn(&str) -> Result<T, String>) -> Vec<T> {
                 .unwrap_or_else(|message| clap::Error::raw(clap::error::ErrorKind::InvalidValue, message + "\n").exit())
         })
         .collect()
+}
+
+/// `ROBOT=/topic` of `import --topic`.
+fn robot_topic(text: &str) -> Result<(String, String), String> {
+    match text.split_once('=') {
+        Some((robot, topic)) if !robot.is_empty() && topic.starts_with('/') => Ok((robot.to_string(), topic.to_string())),
+        _ => Err(format!(
+            "'{}' is not ROBOT=/topic (e.g. ur5e=/ur/joint_states)",
+            basecal::names::text_escape(text)
+        )),
+    }
 }
 
 /// A `--seed` that becomes the scene's `seed` (a TOML integer: at most i64::MAX).

@@ -59,6 +59,7 @@ fn the_kincal_episode_is_recovered_better_with_calibration() {
             seed: None,
             readings_out: Some(&readings_path),
             rrd_out: None,
+            bag_out: None,
             overwrite: false,
             methods: &[Method::Ml],
             calibration: Some(Calibration::OffsetsAndLengths),

@@ -1,0 +1,497 @@
+//! ROS 2 bags (docs/bags.md): `basecal import` turns a cell's rosbag2
+//! recording (MCAP, CDR) into a `basecal/readings@1` file, and the twin's
+//! episode can be written as one ([`write::BagWriter`], `basecal run --bag`).
+//!
+//! The import finds each robot's still windows (every joint's smoothed speed
+//! below a threshold for a minimum time), keeps those whose nominal FK lies
+//! near one of that robot's planned seat points, matches them to the
+//! scene's contacts of that robot in time order (or by the contact marker),
+//! and writes each window's mean joints and the stand topic's mean over the
+//! same window through [`crate::readings::build`].
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde_json::json;
+
+use crate::error::{Error, Result};
+use crate::readings::{Contact, Measurement, write_readings_relative};
+use crate::scene::Scene;
+
+pub mod cdr;
+pub mod read;
+pub mod write;
+
+use read::{Decoded, TopicKind};
+
+/// The stand's topic.
+pub const STAND_TOPIC: &str = "/stand/joint_states";
+/// The contact marker's topic.
+pub const MARKER_TOPIC: &str = "/calibration/contact";
+/// The stand's joint names, in the order of a reading's `[slide, angle, length]`.
+pub const STAND_JOINTS: [&str; 3] = ["rail", "pivot", "rod"];
+
+/// A robot's default joint-state topic.
+pub fn robot_topic(robot: &str) -> String {
+    format!("/{robot}/joint_states")
+}
+
+/// How still windows are found and accepted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindowCriteria {
+    /// Smoothing: a sample's speed is the difference of the means of the
+    /// samples in the `smoothing_s` after it and before it, over `smoothing_s`, s.
+    pub smoothing_s: f64,
+    /// A revolute joint is still below this smoothed speed, rad/s.
+    pub still_rad_per_s: f64,
+    /// A prismatic joint is still below this smoothed speed, m/s.
+    pub still_m_per_s: f64,
+    /// A window lasts at least this, s.
+    pub min_duration_s: f64,
+    /// The nominal FK of the window's mean joints lies within this of a planned seat point, m.
+    pub max_seat_distance_m: f64,
+    /// The stand moves less than this (peak to peak, m or rad) over a window.
+    pub stand_still_tolerance: f64,
+}
+
+impl Default for WindowCriteria {
+    fn default() -> Self {
+        WindowCriteria {
+            smoothing_s: 0.05,
+            still_rad_per_s: 2e-3,
+            still_m_per_s: 2e-3,
+            min_duration_s: 0.05,
+            max_seat_distance_m: 5e-3,
+            stand_still_tolerance: 1e-3,
+        }
+    }
+}
+
+/// What `basecal import` reads and writes.
+#[derive(Debug, Clone)]
+pub struct ImportOptions {
+    /// The bag: a `.mcap` file or a bag folder.
+    pub bag: PathBuf,
+    /// Robot name → its joint-state topic (default [`robot_topic`]).
+    pub topics: BTreeMap<String, String>,
+    /// The window criteria.
+    pub criteria: WindowCriteria,
+    /// The readings file to write.
+    pub out: PathBuf,
+    /// Replace an existing output.
+    pub overwrite: bool,
+    /// Write the scene's placement as the readings' `truth` (a twin's bag).
+    pub scene_truth: bool,
+}
+
+/// A topic's samples: log time (s from the bag's first message) and values in chain order.
+#[derive(Debug, Clone, Default)]
+struct Samples {
+    time_s: Vec<f64>,
+    values: Vec<Vec<f64>>,
+}
+
+/// A still window of one robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Window {
+    /// First sample's time, s from the bag's first message.
+    pub start_s: f64,
+    /// Last sample's time, s.
+    pub end_s: f64,
+    /// Samples in it.
+    pub samples: usize,
+    /// Mean joints, chain order.
+    pub mean: Vec<f64>,
+    /// Per-joint standard deviation.
+    pub std: Vec<f64>,
+    /// Distance of the mean's nominal FK to the nearest planned seat point of its robot, m.
+    pub seat_distance_m: f64,
+}
+
+/// What an import wrote.
+#[derive(Debug, Clone)]
+pub struct ImportReport {
+    /// Per contact in scene order: its robot and window.
+    pub windows: Vec<(String, Window)>,
+    /// Messages read per wanted topic.
+    pub messages: BTreeMap<String, usize>,
+}
+
+/// Reads a bag and writes the readings of `scene`'s contacts.
+pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
+    let mcap = read::mcap_path(&options.bag)?;
+    let mut inputs = scene.input_files();
+    inputs.push(&mcap);
+    inputs.push(&options.bag);
+    crate::files::check_outputs(&inputs, &[&options.out])?;
+    let criteria = &options.criteria;
+    check_criteria(&options.out, criteria)?;
+    let topic_of = |robot: &str| options.topics.get(robot).cloned().unwrap_or_else(|| robot_topic(robot));
+    for name in options.topics.keys() {
+        if !scene.robots.iter().any(|r| &r.name == name) {
+            return Err(Error::invalid(
+                &scene.path,
+                "robots",
+                format!("--topic names robot '{}', which the scene does not have", crate::names::text_escape(name)),
+            ));
+        }
+    }
+    let mut wanted = BTreeMap::new();
+    // topic → (robot index or None for the stand, joint names wanted)
+    let mut joints_of: BTreeMap<String, (Option<usize>, Vec<String>)> = BTreeMap::new();
+    for (r, robot) in scene.robots.iter().enumerate() {
+        let topic = topic_of(&robot.name);
+        let names = robot.nominal.chain.joints.iter().map(|j| j.name.clone()).collect();
+        if joints_of.insert(topic.clone(), (Some(r), names)).is_some() {
+            return Err(Error::invalid(&options.bag, format!("topic '{}'", crate::names::text_escape(&topic)), "given to two robots"));
+        }
+        wanted.insert(topic, TopicKind::JointState);
+    }
+    joints_of.insert(STAND_TOPIC.to_string(), (None, STAND_JOINTS.iter().map(|s| s.to_string()).collect()));
+    wanted.insert(STAND_TOPIC.to_string(), TopicKind::JointState);
+    wanted.insert(MARKER_TOPIC.to_string(), TopicKind::UInt32);
+
+    let mut samples: BTreeMap<String, Samples> = BTreeMap::new();
+    let mut markers: Vec<(f64, u32)> = Vec::new();
+    let mut first_ns: Option<u64> = None;
+    let messages = read::stream_messages(&mcap, &wanted, |topic, index, log_ns, decoded| {
+        let t0 = *first_ns.get_or_insert(log_ns);
+        let time_s = (log_ns as f64 - t0 as f64) * 1e-9;
+        match decoded {
+            Decoded::UInt32(value) => markers.push((time_s, value)),
+            Decoded::JointState(state) => {
+                let Some((_, names)) = joints_of.get(topic) else {
+                    return Ok(());
+                };
+                let mut values = Vec::with_capacity(names.len());
+                for name in names {
+                    let Some(at) = state.name.iter().position(|n| n == name) else {
+                        return Err(Error::invalid(
+                            &mcap,
+                            format!("topic '{}' message {index}", crate::names::text_escape(topic)),
+                            format!("has no joint '{}' (it names {})", crate::names::text_escape(name), crate::names::text_escape(&state.name.join(", "))),
+                        ));
+                    };
+                    let value = state.position[at];
+                    if !value.is_finite() {
+                        return Err(Error::invalid(
+                            &mcap,
+                            format!("topic '{}' message {index}", crate::names::text_escape(topic)),
+                            format!("joint '{}' is {value}", crate::names::text_escape(name)),
+                        ));
+                    }
+                    values.push(value);
+                }
+                let entry = samples.entry(topic.to_string()).or_default();
+                entry.time_s.push(time_s);
+                entry.values.push(values);
+            }
+        }
+        Ok(())
+    })?;
+    for topic in joints_of.keys() {
+        if samples.get(topic).is_none_or(|s| s.time_s.is_empty()) {
+            return Err(Error::invalid(
+                &mcap,
+                format!("topic '{}'", crate::names::text_escape(topic)),
+                format!("has no messages (topics read: {})", topics_read(&messages)),
+            ));
+        }
+    }
+    let stand = &samples[STAND_TOPIC];
+
+    // Per robot: its candidate windows, matched to its planned contacts.
+    let mut chosen: Vec<Option<Window>> = vec![None; scene.contacts.len()];
+    for (r, robot) in scene.robots.iter().enumerate() {
+        let planned: Vec<usize> = (0..scene.contacts.len()).filter(|&i| scene.contacts[i].robot == r).collect();
+        if planned.is_empty() {
+            continue;
+        }
+        let topic = topic_of(&robot.name);
+        let seats: Vec<_> = planned
+            .iter()
+            .map(|&i| scene.seat_in_base(r, &scene.contacts[i].reading).0)
+            .collect();
+        let kinds: Vec<_> = robot.nominal.chain.joints.iter().map(|j| j.kind).collect();
+        let mut windows = still_windows(&samples[&topic], &kinds, criteria);
+        for window in &mut windows {
+            let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
+            window.seat_distance_m = seats.iter().map(|s| (tip - s).norm()).fold(f64::INFINITY, f64::min);
+        }
+        windows.retain(|w| w.seat_distance_m <= criteria.max_seat_distance_m);
+        let robot_markers: Vec<(f64, usize)> = markers
+            .iter()
+            .filter(|(_, i)| (*i as usize) < scene.contacts.len() && scene.contacts[*i as usize].robot == r)
+            .map(|(t, i)| (*t, *i as usize))
+            .collect();
+        if !robot_markers.is_empty() {
+            // By marker: each marked contact takes the first unused window starting after it.
+            let mut used = vec![false; windows.len()];
+            for (t, index) in &robot_markers {
+                let found = (0..windows.len()).find(|&w| !used[w] && windows[w].end_s >= *t);
+                match found {
+                    Some(w) => {
+                        used[w] = true;
+                        chosen[*index] = Some(windows[w].clone());
+                    }
+                    None => {
+                        return Err(Error::invalid(
+                            &mcap,
+                            format!("topic '{}'", crate::names::text_escape(&topic)),
+                            format!("no still window near a cup after the marker of contacts[{index}] at t = {t:.3} s ({})", list_windows(&windows)),
+                        ));
+                    }
+                }
+            }
+            if let Some(missing) = planned.iter().find(|&&i| chosen[i].is_none()) {
+                return Err(Error::invalid(
+                    &mcap,
+                    format!("topic '{MARKER_TOPIC}'"),
+                    format!("no marker for contacts[{missing}] (robot '{}')", crate::names::text_escape(&robot.name)),
+                ));
+            }
+        } else {
+            if windows.len() != planned.len() {
+                return Err(Error::invalid(
+                    &mcap,
+                    format!("topic '{}'", crate::names::text_escape(&topic)),
+                    format!(
+                        "{} still windows near a planned cup, the scene plans {} contacts of '{}': {}",
+                        windows.len(),
+                        planned.len(),
+                        crate::names::text_escape(&robot.name),
+                        list_windows(&windows)
+                    ),
+                ));
+            }
+            for (&index, window) in planned.iter().zip(windows) {
+                chosen[index] = Some(window);
+            }
+        }
+        for &index in &planned {
+            if let Some(window) = &chosen[index] {
+                let seat = scene.seat_in_base(r, &scene.contacts[index].reading).0;
+                let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
+                let distance = (tip - seat).norm();
+                if distance > criteria.max_seat_distance_m {
+                    return Err(Error::invalid(
+                        &mcap,
+                        format!("topic '{}'", crate::names::text_escape(&topic)),
+                        format!(
+                            "the window at {:.3}-{:.3} s matched to contacts[{index}] is {:.1} mm from its seat point (more than {:.1} mm): windows out of the planned order?",
+                            window.start_s, window.end_s, distance * 1e3, criteria.max_seat_distance_m * 1e3
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+
+    let sigma = crate::sensors::solver_sigma(scene);
+    let mut contacts = Vec::with_capacity(scene.contacts.len());
+    let mut report = Vec::with_capacity(scene.contacts.len());
+    for (index, planned) in scene.contacts.iter().enumerate() {
+        let Some(window) = chosen[index].take() else {
+            continue;
+        };
+        let (stand_mean, stand_std, stand_n, stand_range) = stand_over(stand, window.start_s, window.end_s);
+        if stand_n == 0 {
+            return Err(Error::invalid(
+                &mcap,
+                format!("topic '{STAND_TOPIC}'"),
+                format!("no message in the window of contacts[{index}] ({:.3}-{:.3} s)", window.start_s, window.end_s),
+            ));
+        }
+        if let Some(at) = stand_range.iter().position(|r| *r > criteria.stand_still_tolerance) {
+            return Err(Error::invalid(
+                &mcap,
+                format!("topic '{STAND_TOPIC}'"),
+                format!(
+                    "the stand's '{}' moved by {:.3e} (more than {:.1e}) in the window of contacts[{index}] ({:.3}-{:.3} s)",
+                    STAND_JOINTS[at], stand_range[at], criteria.stand_still_tolerance, window.start_s, window.end_s
+                ),
+            ));
+        }
+        let robot = &scene.robots[planned.robot];
+        let meta = json!({
+            "source": "bag",
+            "window_start_s": window.start_s,
+            "window_end_s": window.end_s,
+            "window_duration_s": window.end_s - window.start_s,
+            "samples": window.samples,
+            "joint_std": window.std,
+            "seat_distance_m": window.seat_distance_m,
+            "stand_samples": stand_n,
+            "stand_std": stand_std,
+        });
+        contacts.push((
+            Contact {
+                robot: robot.name.clone(),
+                reading: planned.reading.at_coordinates(stand_mean),
+                measurement: Measurement::Joints(window.mean.clone()),
+            },
+            Some(meta),
+        ));
+        report.push((robot.name.clone(), window));
+    }
+    let mut file = crate::readings::build::scene_document(scene, &sigma)
+        .contacts(contacts)
+        .meta(json!({ "scene": scene.name, "bag": options.bag.display().to_string() }))
+        .build();
+    if !options.scene_truth {
+        file.truth = Default::default();
+    }
+    write_readings_relative(&file, &options.out, options.overwrite)?;
+    Ok(ImportReport {
+        windows: report,
+        messages,
+    })
+}
+
+fn check_criteria(out: &Path, c: &WindowCriteria) -> Result<()> {
+    for (name, value) in [
+        ("--smoothing-s", c.smoothing_s),
+        ("--still-rad-per-s", c.still_rad_per_s),
+        ("--still-m-per-s", c.still_m_per_s),
+        ("--min-duration-s", c.min_duration_s),
+        ("--max-seat-distance-m", c.max_seat_distance_m),
+        ("--stand-still", c.stand_still_tolerance),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(Error::invalid(out, name, format!("{value} is not a positive number")));
+        }
+    }
+    Ok(())
+}
+
+fn topics_read(messages: &BTreeMap<String, usize>) -> String {
+    if messages.is_empty() {
+        return "none of the wanted ones".to_string();
+    }
+    messages
+        .iter()
+        .map(|(t, n)| format!("{} ({n})", crate::names::text_escape(t)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn list_windows(windows: &[Window]) -> String {
+    if windows.is_empty() {
+        return "none found".to_string();
+    }
+    windows
+        .iter()
+        .map(|w| format!("{:.3}-{:.3} s ({:.1} mm from a seat)", w.start_s, w.end_s, w.seat_distance_m * 1e3))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The stand's mean, std, sample count and peak-to-peak range over `[start, end]`.
+fn stand_over(stand: &Samples, start_s: f64, end_s: f64) -> ([f64; 3], [f64; 3], usize, [f64; 3]) {
+    let from = stand.time_s.partition_point(|t| *t < start_s);
+    let to = stand.time_s.partition_point(|t| *t <= end_s);
+    let rows = &stand.values[from..to.max(from)];
+    let n = rows.len();
+    let mut mean = [0.0; 3];
+    let mut std = [0.0; 3];
+    let mut range = [0.0; 3];
+    if n == 0 {
+        return (mean, std, 0, range);
+    }
+    for j in 0..3 {
+        let values = rows.iter().map(|r| r[j]);
+        mean[j] = values.clone().sum::<f64>() / n as f64;
+        std[j] = (values.clone().map(|v| (v - mean[j]).powi(2)).sum::<f64>() / n as f64).sqrt();
+        let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        range[j] = hi - lo;
+    }
+    (mean, std, n, range)
+}
+
+/// The still windows of one robot's samples (time order), before the seat check.
+fn still_windows(samples: &Samples, kinds: &[crate::robot::JointKind], c: &WindowCriteria) -> Vec<Window> {
+    let n = samples.time_s.len();
+    let dof = kinds.len();
+    // The samples must be in time order (rosbag2 writes them so; sort if not).
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| samples.time_s[a].total_cmp(&samples.time_s[b]));
+    let time: Vec<f64> = order.iter().map(|&i| samples.time_s[i]).collect();
+    // Prefix sums per joint.
+    let mut prefix = vec![vec![0.0; n + 1]; dof];
+    for j in 0..dof {
+        for (k, &i) in order.iter().enumerate() {
+            prefix[j][k + 1] = prefix[j][k] + samples.values[i][j];
+        }
+    }
+    let mean = |j: usize, a: usize, b: usize| (prefix[j][b] - prefix[j][a]) / (b - a) as f64;
+    let still: Vec<bool> = (0..n)
+        .map(|k| {
+            let before = time.partition_point(|t| *t < time[k] - c.smoothing_s);
+            let after = time.partition_point(|t| *t <= time[k] + c.smoothing_s);
+            if k - before < 3 || after - k < 3 {
+                return false;
+            }
+            (0..dof).all(|j| {
+                let speed = (mean(j, k, after) - mean(j, before, k)).abs() / c.smoothing_s;
+                let limit = match kinds[j] {
+                    crate::robot::JointKind::Revolute => c.still_rad_per_s,
+                    crate::robot::JointKind::Prismatic => c.still_m_per_s,
+                };
+                speed < limit
+            })
+        })
+        .collect();
+    let mut windows = Vec::new();
+    let mut k = 0;
+    while k < n {
+        if !still[k] {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < n && still[k] {
+            k += 1;
+        }
+        let end = k; // exclusive
+        if time[end - 1] - time[start] >= c.min_duration_s {
+            let count = end - start;
+            let means: Vec<f64> = (0..dof).map(|j| mean(j, start, end)).collect();
+            let std = (0..dof)
+                .map(|j| {
+                    let sum: f64 = order[start..end]
+                        .iter()
+                        .map(|&i| (samples.values[i][j] - means[j]).powi(2))
+                        .sum();
+                    (sum / count as f64).sqrt()
+                })
+                .collect();
+            windows.push(Window {
+                start_s: time[start],
+                end_s: time[end - 1],
+                samples: count,
+                mean: means,
+                std,
+                seat_distance_m: f64::INFINITY,
+            });
+        }
+    }
+    windows
+}
+
+/// The import's summary: per contact its window, and the messages read.
+pub fn import_text(options: &ImportOptions, report: &ImportReport) -> String {
+    let mut text = format!("{}: {} contacts\n", options.out.display(), report.windows.len());
+    for (index, (robot, w)) in report.windows.iter().enumerate() {
+        let std_max = w.std.iter().fold(0.0_f64, |a, b| a.max(*b));
+        text += &format!(
+            "  contacts[{index}] {robot}: {:.3}-{:.3} s, {} samples, joint std max {:.2e}, {:.2} mm from its seat\n",
+            w.start_s,
+            w.end_s,
+            w.samples,
+            std_max,
+            w.seat_distance_m * 1e3
+        );
+    }
+    text += &format!("  messages: {}\n", topics_read(&report.messages));
+    text
+}

@@ -1,0 +1,218 @@
+//! Reading a rosbag2 recording: a `.mcap` file, or a bag folder whose
+//! `metadata.yaml` names it, streamed through mcap's sans-io linear reader
+//! (a fixed buffer per record, never the whole file); the wanted topics'
+//! messages decoded from CDR ([`super::cdr`]).
+
+use std::collections::BTreeMap;
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+use mcap::records::Record;
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+
+use super::cdr;
+use crate::error::{Error, Result};
+
+/// Largest MCAP record basecal reads, bytes (a joint state is about 200 B;
+/// rosbag2's chunks are about 1 MiB).
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+
+/// What a topic carries, as the import wants it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TopicKind {
+    /// `sensor_msgs/msg/JointState`.
+    JointState,
+    /// `std_msgs/msg/UInt32`.
+    UInt32,
+}
+
+impl TopicKind {
+    /// The ROS type name.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            TopicKind::JointState => cdr::JOINT_STATE_TYPE,
+            TopicKind::UInt32 => cdr::UINT32_TYPE,
+        }
+    }
+}
+
+/// One decoded message: its log time (ns) and content.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Decoded {
+    /// A joint state.
+    JointState(cdr::JointState),
+    /// A `UInt32`'s `data`.
+    UInt32(u32),
+}
+
+/// The `.mcap` file of a bag: the file itself, or the one a bag folder's
+/// `metadata.yaml` names (SQLite storage is refused with a message).
+pub fn mcap_path(bag: &Path) -> Result<PathBuf> {
+    let metadata = std::fs::metadata(bag).map_err(|error| Error::Io {
+        path: bag.to_path_buf(),
+        error,
+    })?;
+    if metadata.is_dir() {
+        let yaml_path = bag.join("metadata.yaml");
+        let text = crate::files::read_text(&yaml_path, crate::files::Input::UrKinematics)?;
+        let docs = yaml_rust2::YamlLoader::load_from_str(&text)
+            .map_err(|e| Error::invalid(&yaml_path, "", format!("not YAML: {e}")))?;
+        let info = docs
+            .first()
+            .map(|d| &d["rosbag2_bagfile_information"])
+            .ok_or_else(|| Error::invalid(&yaml_path, "", "empty"))?;
+        let storage = info["storage_identifier"].as_str().unwrap_or("");
+        if storage != "mcap" {
+            return Err(Error::invalid(
+                &yaml_path,
+                "rosbag2_bagfile_information.storage_identifier",
+                format!(
+                    "storage '{}' is not supported: basecal reads MCAP bags (`ros2 bag convert` turns a SQLite bag into one)",
+                    crate::names::text_escape(storage)
+                ),
+            ));
+        }
+        let files = info["relative_file_paths"].as_vec().map(Vec::as_slice).unwrap_or(&[]);
+        return match files {
+            [one] => match one.as_str() {
+                Some(name) => Ok(bag.join(name)),
+                None => Err(Error::invalid(&yaml_path, "relative_file_paths[0]", "not a file name")),
+            },
+            [] => Err(Error::invalid(&yaml_path, "relative_file_paths", "names no file")),
+            more => Err(Error::invalid(
+                &yaml_path,
+                "relative_file_paths",
+                format!("names {} files: basecal reads single-file bags (not split ones)", more.len()),
+            )),
+        };
+    }
+    if bag.extension().is_some_and(|e| e == "db3") {
+        return Err(Error::invalid(
+            bag,
+            "",
+            "SQLite storage (.db3) is not supported: basecal reads MCAP bags (`ros2 bag convert` turns it into one)",
+        ));
+    }
+    Ok(bag.to_path_buf())
+}
+
+/// Streams `path` (an MCAP file) and calls `each(topic, message_index,
+/// log_time_ns, decoded)` for every message on a topic of `wanted` (topic →
+/// kind), in file order; `message_index` counts that topic's messages from 0.
+/// A wanted topic of another type, a message that does not decode, a
+/// compressed chunk or a truncated file is an error naming the file, the
+/// topic and the message.
+pub fn stream_messages(
+    path: &Path,
+    wanted: &BTreeMap<String, TopicKind>,
+    mut each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
+) -> Result<BTreeMap<String, usize>> {
+    let io = |error| Error::Io {
+        path: path.to_path_buf(),
+        error,
+    };
+    let metadata = std::fs::metadata(path).map_err(io)?;
+    if !metadata.is_file() {
+        return Err(Error::invalid(path, "", "is not a regular file (an MCAP bag)"));
+    }
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let options = LinearReaderOptions::default().with_record_length_limit(MAX_RECORD_BYTES);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+    // channel id → (topic, kind) for wanted topics.
+    let mut channels: BTreeMap<u16, (String, TopicKind)> = BTreeMap::new();
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    let mut read_bytes: u64 = 0;
+    // Bounded: every ReadRequest consumes file bytes or ends the loop.
+    while let Some(event) = reader.next_event() {
+        let event = event.map_err(|e| mcap_error(path, read_bytes, &e))?;
+        match event {
+            LinearReadEvent::ReadRequest(need) => {
+                let buffer = reader.insert(need.min(1 << 20).max(1));
+                let got = file.read(buffer).map_err(io)?;
+                reader.notify_read(got);
+                if got == 0 {
+                    return Err(Error::invalid(
+                        path,
+                        "",
+                        format!(
+                            "ends after {read_bytes} bytes inside a record: a truncated recording (`mcap recover` rebuilds its end)"
+                        ),
+                    ));
+                }
+                read_bytes += got as u64;
+            }
+            LinearReadEvent::Record { opcode, data } => {
+                let record = mcap::parse_record(opcode, data).map_err(|e| mcap_error(path, read_bytes, &e))?;
+                match record {
+                    Record::Schema { header, .. } => {
+                        schemas.insert(header.id, header.name);
+                    }
+                    Record::Channel(channel) => {
+                        if let Some(kind) = wanted.get(&channel.topic) {
+                            let type_name = schemas.get(&channel.schema_id).map_or("", String::as_str);
+                            if type_name != kind.type_name() {
+                                return Err(Error::invalid(
+                                    path,
+                                    format!("topic '{}'", crate::names::text_escape(&channel.topic)),
+                                    format!(
+                                        "is of type '{}', not {}",
+                                        crate::names::text_escape(type_name),
+                                        kind.type_name()
+                                    ),
+                                ));
+                            }
+                            if channel.message_encoding != "cdr" {
+                                return Err(Error::invalid(
+                                    path,
+                                    format!("topic '{}'", crate::names::text_escape(&channel.topic)),
+                                    format!(
+                                        "messages encoded as '{}', not cdr",
+                                        crate::names::text_escape(&channel.message_encoding)
+                                    ),
+                                ));
+                            }
+                            channels.insert(channel.id, (channel.topic.clone(), *kind));
+                        }
+                    }
+                    Record::Message { header, data } => {
+                        if let Some((topic, kind)) = channels.get(&header.channel_id) {
+                            let count = counts.entry(topic.clone()).or_insert(0);
+                            let index = *count;
+                            *count += 1;
+                            let decoded = match kind {
+                                TopicKind::JointState => cdr::decode_joint_state(&data).map(Decoded::JointState),
+                                TopicKind::UInt32 => cdr::decode_uint32(&data).map(Decoded::UInt32),
+                            }
+                            .map_err(|message| {
+                                Error::invalid(
+                                    path,
+                                    format!("topic '{}' message {index}", crate::names::text_escape(topic)),
+                                    format!("does not decode as {}: {message}", kind.type_name()),
+                                )
+                            })?;
+                            each(topic, index, header.log_time, decoded)?;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(counts)
+}
+
+/// An mcap error as one line naming the file (compression named).
+fn mcap_error(path: &Path, at_byte: u64, error: &mcap::McapError) -> Error {
+    let message = match error {
+        mcap::McapError::UnsupportedCompression(name) => format!(
+            "a chunk is compressed with '{}': basecal reads uncompressed MCAP (rosbag2's default; `mcap decompress` writes one)",
+            crate::names::text_escape(name)
+        ),
+        other => format!(
+            "not a readable MCAP file (near byte {at_byte}): {}",
+            crate::names::text_escape(&other.to_string())
+        ),
+    };
+    Error::invalid(path, "", message)
+}
