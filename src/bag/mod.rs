@@ -142,8 +142,8 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     for (r, robot) in scene.robots.iter().enumerate() {
         let topic = topic_of(&robot.name);
         let names = robot.nominal.chain.joints.iter().map(|j| j.name.clone()).collect();
-        if joints_of.insert(topic.clone(), (Some(r), names)).is_some() {
-            return Err(Error::invalid(&options.bag, format!("topic '{}'", crate::names::text_escape(&topic)), "given to two robots"));
+        if topic == STAND_TOPIC || topic == MARKER_TOPIC || joints_of.insert(topic.clone(), (Some(r), names)).is_some() {
+            return Err(Error::invalid(&options.bag, format!("topic '{}'", crate::names::text_escape(&topic)), format!("given to robot '{}' is already the stand's, the marker's or another robot's", crate::names::text_escape(&robot.name))));
         }
         wanted.insert(topic, TopicKind::JointState);
     }

@@ -29,6 +29,7 @@ mod paper_golden;
 mod paper_readings_files;
 mod plan;
 mod readings_corners;
+mod ros_bags;
 #[cfg(feature = "rerun")]
 mod recording;
 mod scene_files;
