@@ -133,7 +133,12 @@ pub fn run_and_report<'a>(scene: &Scene, options: &RunOptions<'a>) -> Result<Run
         None => None,
     };
     let mut bag = match options.bag_out {
-        Some(path) => Some(crate::bag::write::BagWriter::create(scene, seed, path, options.overwrite)?),
+        Some(path) => Some(crate::bag::write::BagWriter::create(
+            scene,
+            seed,
+            path,
+            options.overwrite,
+        )?),
         None => None,
     };
     let (episode, wall_s) = match (recorder.as_mut(), bag.as_mut()) {

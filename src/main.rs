@@ -593,7 +593,9 @@ fn parsed<T>(texts: &[String], parse: fn(&str) -> Result<T, String>) -> Vec<T> {
 /// `ROBOT=/topic` of `import --topic`.
 fn robot_topic(text: &str) -> Result<(String, String), String> {
     match text.split_once('=') {
-        Some((robot, topic)) if !robot.is_empty() && topic.starts_with('/') => Ok((robot.to_string(), topic.to_string())),
+        Some((robot, topic)) if !robot.is_empty() && topic.starts_with('/') => {
+            Ok((robot.to_string(), topic.to_string()))
+        }
         _ => Err(format!(
             "'{}' is not ROBOT=/topic (e.g. ur5e=/ur/joint_states)",
             basecal::names::text_escape(text)

@@ -132,7 +132,10 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
             return Err(Error::invalid(
                 &scene.path,
                 "robots",
-                format!("--topic names robot '{}', which the scene does not have", crate::names::text_escape(name)),
+                format!(
+                    "--topic names robot '{}', which the scene does not have",
+                    crate::names::text_escape(name)
+                ),
             ));
         }
     }
@@ -142,12 +145,23 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     for (r, robot) in scene.robots.iter().enumerate() {
         let topic = topic_of(&robot.name);
         let names = robot.nominal.chain.joints.iter().map(|j| j.name.clone()).collect();
-        if topic == STAND_TOPIC || topic == MARKER_TOPIC || joints_of.insert(topic.clone(), (Some(r), names)).is_some() {
-            return Err(Error::invalid(&options.bag, format!("topic '{}'", crate::names::text_escape(&topic)), format!("given to robot '{}' is already the stand's, the marker's or another robot's", crate::names::text_escape(&robot.name))));
+        if topic == STAND_TOPIC || topic == MARKER_TOPIC || joints_of.insert(topic.clone(), (Some(r), names)).is_some()
+        {
+            return Err(Error::invalid(
+                &options.bag,
+                format!("topic '{}'", crate::names::text_escape(&topic)),
+                format!(
+                    "given to robot '{}' is already the stand's, the marker's or another robot's",
+                    crate::names::text_escape(&robot.name)
+                ),
+            ));
         }
         wanted.insert(topic, TopicKind::JointState);
     }
-    joints_of.insert(STAND_TOPIC.to_string(), (None, STAND_JOINTS.iter().map(|s| s.to_string()).collect()));
+    joints_of.insert(
+        STAND_TOPIC.to_string(),
+        (None, STAND_JOINTS.iter().map(|s| s.to_string()).collect()),
+    );
     wanted.insert(STAND_TOPIC.to_string(), TopicKind::JointState);
     wanted.insert(MARKER_TOPIC.to_string(), TopicKind::UInt32);
 
@@ -169,7 +183,11 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                         return Err(Error::invalid(
                             &mcap,
                             format!("topic '{}' message {index}", crate::names::text_escape(topic)),
-                            format!("has no joint '{}' (it names {})", crate::names::text_escape(name), crate::names::text_escape(&state.name.join(", "))),
+                            format!(
+                                "has no joint '{}' (it names {})",
+                                crate::names::text_escape(name),
+                                crate::names::text_escape(&state.name.join(", "))
+                            ),
                         ));
                     };
                     let value = state.position[at];
@@ -203,7 +221,9 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     // Per robot: its candidate windows, matched to its planned contacts.
     let mut chosen: Vec<Option<Window>> = vec![None; scene.contacts.len()];
     for (r, robot) in scene.robots.iter().enumerate() {
-        let planned: Vec<usize> = (0..scene.contacts.len()).filter(|&i| scene.contacts[i].robot == r).collect();
+        let planned: Vec<usize> = (0..scene.contacts.len())
+            .filter(|&i| scene.contacts[i].robot == r)
+            .collect();
         if planned.is_empty() {
             continue;
         }
@@ -218,6 +238,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
             let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
             window.seat_distance_m = seats.iter().map(|s| (tip - s).norm()).fold(f64::INFINITY, f64::min);
         }
+        let all_windows = windows.clone();
         windows.retain(|w| w.seat_distance_m <= criteria.max_seat_distance_m);
         let robot_markers: Vec<(f64, usize)> = markers
             .iter()
@@ -238,7 +259,10 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                         return Err(Error::invalid(
                             &mcap,
                             format!("topic '{}'", crate::names::text_escape(&topic)),
-                            format!("no still window near a cup after the marker of contacts[{index}] at t = {t:.3} s ({})", list_windows(&windows)),
+                            format!(
+                                "no still window near a cup after the marker of contacts[{index}] at t = {t:.3} s ({})",
+                                list_windows(&all_windows, criteria)
+                            ),
                         ));
                     }
                 }
@@ -247,7 +271,10 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                 return Err(Error::invalid(
                     &mcap,
                     format!("topic '{MARKER_TOPIC}'"),
-                    format!("no marker for contacts[{missing}] (robot '{}')", crate::names::text_escape(&robot.name)),
+                    format!(
+                        "no marker for contacts[{missing}] (robot '{}')",
+                        crate::names::text_escape(&robot.name)
+                    ),
                 ));
             }
         } else {
@@ -260,7 +287,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                         windows.len(),
                         planned.len(),
                         crate::names::text_escape(&robot.name),
-                        list_windows(&windows)
+                        list_windows(&all_windows, criteria)
                     ),
                 ));
             }
@@ -279,7 +306,10 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                         format!("topic '{}'", crate::names::text_escape(&topic)),
                         format!(
                             "the window at {:.3}-{:.3} s matched to contacts[{index}] is {:.1} mm from its seat point (more than {:.1} mm): windows out of the planned order?",
-                            window.start_s, window.end_s, distance * 1e3, criteria.max_seat_distance_m * 1e3
+                            window.start_s,
+                            window.end_s,
+                            distance * 1e3,
+                            criteria.max_seat_distance_m * 1e3
                         ),
                     ));
                 }
@@ -299,7 +329,10 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
             return Err(Error::invalid(
                 &mcap,
                 format!("topic '{STAND_TOPIC}'"),
-                format!("no message in the window of contacts[{index}] ({:.3}-{:.3} s)", window.start_s, window.end_s),
+                format!(
+                    "no message in the window of contacts[{index}] ({:.3}-{:.3} s)",
+                    window.start_s, window.end_s
+                ),
             ));
         }
         if let Some(at) = stand_range.iter().position(|r| *r > criteria.stand_still_tolerance) {
@@ -375,15 +408,29 @@ fn topics_read(messages: &BTreeMap<String, usize>) -> String {
         .join(", ")
 }
 
-fn list_windows(windows: &[Window]) -> String {
+fn list_windows(windows: &[Window], criteria: &WindowCriteria) -> String {
     if windows.is_empty() {
-        return "none found".to_string();
+        return format!(
+            "no still window of at least {} s at all (--min-duration-s, --still-rad-per-s)",
+            criteria.min_duration_s
+        );
     }
-    windows
+    let listed = windows
         .iter()
-        .map(|w| format!("{:.3}-{:.3} s ({:.1} mm from a seat)", w.start_s, w.end_s, w.seat_distance_m * 1e3))
+        .map(|w| {
+            format!(
+                "{:.3}-{:.3} s ({:.3} mm from a seat)",
+                w.start_s,
+                w.end_s,
+                w.seat_distance_m * 1e3
+            )
+        })
         .collect::<Vec<_>>()
-        .join(", ")
+        .join(", ");
+    format!(
+        "still windows found: {listed} (--max-seat-distance-m {} m)",
+        criteria.max_seat_distance_m
+    )
 }
 
 /// The stand's mean, std, sample count and peak-to-peak range over `[start, end]`.
@@ -418,9 +465,9 @@ fn still_windows(samples: &Samples, kinds: &[crate::robot::JointKind], c: &Windo
     let time: Vec<f64> = order.iter().map(|&i| samples.time_s[i]).collect();
     // Prefix sums per joint.
     let mut prefix = vec![vec![0.0; n + 1]; dof];
-    for j in 0..dof {
+    for (j, sums) in prefix.iter_mut().enumerate() {
         for (k, &i) in order.iter().enumerate() {
-            prefix[j][k + 1] = prefix[j][k] + samples.values[i][j];
+            sums[k + 1] = sums[k] + samples.values[i][j];
         }
     }
     let mean = |j: usize, a: usize, b: usize| (prefix[j][b] - prefix[j][a]) / (b - a) as f64;

@@ -82,7 +82,10 @@ pub fn mcap_path(bag: &Path) -> Result<PathBuf> {
             more => Err(Error::invalid(
                 &yaml_path,
                 "relative_file_paths",
-                format!("names {} files: basecal reads single-file bags (not split ones)", more.len()),
+                format!(
+                    "names {} files: basecal reads single-file bags (not split ones)",
+                    more.len()
+                ),
             )),
         };
     }
@@ -128,7 +131,7 @@ pub fn stream_messages(
         let event = event.map_err(|e| mcap_error(path, read_bytes, &e))?;
         match event {
             LinearReadEvent::ReadRequest(need) => {
-                let buffer = reader.insert(need.min(1 << 20).max(1));
+                let buffer = reader.insert(need.clamp(1, 1 << 20));
                 let got = file.read(buffer).map_err(io)?;
                 reader.notify_read(got);
                 if got == 0 {

@@ -56,9 +56,7 @@ impl<'a> BagWriter<'a> {
             .compression(None)
             .profile("ros2")
             .library("basecal");
-        let mut writer = options
-            .create(BufWriter::new(file))
-            .map_err(|e| mcap_error(path, e))?;
+        let mut writer = options.create(BufWriter::new(file)).map_err(|e| mcap_error(path, e))?;
         let qos = BTreeMap::from([("offered_qos_profiles".to_string(), String::new())]);
         let joint_schema = writer
             .add_schema(cdr::JOINT_STATE_TYPE, "ros2msg", cdr::JOINT_STATE_DEFINITION.as_bytes())

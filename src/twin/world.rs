@@ -1294,11 +1294,11 @@ impl TwinWorld {
         };
         let to = flex.compliance.cup_motions(&points, loads);
         let mut change = CupMove::default();
-        for i in 0..2 {
-            change.shift_m = change.shift_m.max((to[i].shift_m - flex.now[i].shift_m).norm());
-            change.turn_rad = change.turn_rad.max((to[i].turn_rad - flex.now[i].turn_rad).norm());
-            change.deflection_m = change.deflection_m.max(to[i].shift_m.norm());
-            change.deflection_rad = change.deflection_rad.max(to[i].turn_rad.norm());
+        for (to, now) in to.iter().zip(&flex.now) {
+            change.shift_m = change.shift_m.max((to.shift_m - now.shift_m).norm());
+            change.turn_rad = change.turn_rad.max((to.turn_rad - now.turn_rad).norm());
+            change.deflection_m = change.deflection_m.max(to.shift_m.norm());
+            change.deflection_rad = change.deflection_rad.max(to.turn_rad.norm());
         }
         flex.from = flex.now;
         flex.to = to;

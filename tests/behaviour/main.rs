@@ -29,9 +29,9 @@ mod paper_golden;
 mod paper_readings_files;
 mod plan;
 mod readings_corners;
-mod ros_bags;
 #[cfg(feature = "rerun")]
 mod recording;
+mod ros_bags;
 mod scene_files;
 mod settle_convergence;
 mod shard_identity;

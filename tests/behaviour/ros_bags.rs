@@ -106,7 +106,10 @@ fn run_bag_then_import_gives_the_runs_readings_and_solution() {
         assert!(meta["window_end_s"].as_f64().unwrap() > meta["window_start_s"].as_f64().unwrap());
     }
     assert!(joint < JOINT_TOLERANCE, "largest joint difference {joint:e}");
-    assert!(joint_true < JOINT_TRUE_TOLERANCE, "largest joint error of the import {joint_true:e}");
+    assert!(
+        joint_true < JOINT_TRUE_TOLERANCE,
+        "largest joint error of the import {joint_true:e}"
+    );
     assert!(stand < STAND_TOLERANCE, "largest stand difference {stand:e}");
 
     let solve = |path: &Path| {
@@ -116,7 +119,10 @@ fn run_bag_then_import_gives_the_runs_readings_and_solution() {
     let (a, b) = (solve(&e.readings), solve(&out));
     let (ta, tb) = (&a.transforms[0], &b.transforms[0]);
     let tran_m = (ta.reference_from_robot.translation.vector - tb.reference_from_robot.translation.vector).norm();
-    let rot_rad = ta.reference_from_robot.rotation.angle_to(&tb.reference_from_robot.rotation);
+    let rot_rad = ta
+        .reference_from_robot
+        .rotation
+        .angle_to(&tb.reference_from_robot.rotation);
     // ml's own 1σ is 45-75 µm per axis here; the two solutions differ by the run's single-reading noise.
     assert!(tran_m < 2e-4, "solutions differ by {tran_m} m");
     assert!(rot_rad < 2e-4, "solutions differ by {rot_rad} rad");
@@ -186,11 +192,19 @@ fn bad_bags_get_one_clear_line() {
     let mut missing = options(&e.bag, &out);
     missing.topics.insert("arm6".into(), "/ur/joint_states".into());
     let error = import_error(&e.scene, &missing);
-    assert!(error.contains("topic '/ur/joint_states'") && error.contains("has no messages"), "{error}");
+    assert!(
+        error.contains("topic '/ur/joint_states'") && error.contains("has no messages"),
+        "{error}"
+    );
 
     // A topic of the wrong type.
     let wrong = e.dir.join("wrong.mcap");
-    one_topic_bag(&wrong, "/arm6/joint_states", "std_msgs/msg/String", &cdr::encode_uint32(3));
+    one_topic_bag(
+        &wrong,
+        "/arm6/joint_states",
+        "std_msgs/msg/String",
+        &cdr::encode_uint32(3),
+    );
     let error = import_error(&e.scene, &options(&wrong, &out));
     assert!(
         error.contains("topic '/arm6/joint_states'") && error.contains("is of type 'std_msgs/msg/String'"),
@@ -199,13 +213,18 @@ fn bad_bags_get_one_clear_line() {
 
     // A corrupt CDR length: message 7 of the stand's topic claims 2^32-1 names.
     let corrupt = e.dir.join("corrupt.mcap");
-    rewrite(&e.bag, &corrupt, |_| true, |topic, n, mut data| {
-        if topic == "/stand/joint_states" && n == 7 {
-            // stamp (8) + frame_id "stand" (4 + 6) → the name count at 20 after padding.
-            data[4 + 20..4 + 24].copy_from_slice(&u32::MAX.to_le_bytes());
-        }
-        data
-    });
+    rewrite(
+        &e.bag,
+        &corrupt,
+        |_| true,
+        |topic, n, mut data| {
+            if topic == "/stand/joint_states" && n == 7 {
+                // stamp (8) + frame_id "stand" (4 + 6) → the name count at 20 after padding.
+                data[4 + 20..4 + 24].copy_from_slice(&u32::MAX.to_le_bytes());
+            }
+            data
+        },
+    );
     let error = import_error(&e.scene, &options(&corrupt, &out));
     assert!(
         error.contains("topic '/stand/joint_states' message 7") && error.contains("does not decode"),
@@ -214,12 +233,18 @@ fn bad_bags_get_one_clear_line() {
 
     // Too few windows (no marker: matched in time order).
     let unmarked = e.dir.join("unmarked.mcap");
-    rewrite(&e.bag, &unmarked, |topic| topic != "/calibration/contact", |_, _, data| data);
+    rewrite(
+        &e.bag,
+        &unmarked,
+        |topic| topic != "/calibration/contact",
+        |_, _, data| data,
+    );
     let mut short = options(&unmarked, &out);
     short.criteria.min_duration_s = 0.15;
     let error = import_error(&e.scene, &short);
     assert!(
-        error.contains("topic '/scara/joint_states'") && error.contains("0 still windows near a planned cup, the scene plans 2 contacts"),
+        error.contains("topic '/scara/joint_states'")
+            && error.contains("0 still windows near a planned cup, the scene plans 2 contacts"),
         "{error}"
     );
     // ... while the same bag with the default criteria imports by time order.
@@ -228,16 +253,24 @@ fn bad_bags_get_one_clear_line() {
 
     // A joint the URDF has and the bag does not.
     let renamed = e.dir.join("renamed.mcap");
-    rewrite(&e.bag, &renamed, |_| true, |topic, _, data| {
-        if topic != "/scara/joint_states" {
-            return data;
-        }
-        let state = cdr::decode_joint_state(&data).unwrap();
-        let names: Vec<String> = state.name.iter().map(|n| format!("x_{n}")).collect();
-        let names: Vec<&str> = names.iter().map(String::as_str).collect();
-        cdr::encode_joint_state(state.stamp_ns, "", &names, &state.position)
-    });
+    rewrite(
+        &e.bag,
+        &renamed,
+        |_| true,
+        |topic, _, data| {
+            if topic != "/scara/joint_states" {
+                return data;
+            }
+            let state = cdr::decode_joint_state(&data).unwrap();
+            let names: Vec<String> = state.name.iter().map(|n| format!("x_{n}")).collect();
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            cdr::encode_joint_state(state.stamp_ns, "", &names, &state.position)
+        },
+    );
     let out2 = e.dir.join("out2.json");
     let error = import_error(&e.scene, &options(&renamed, &out2));
-    assert!(error.contains("topic '/scara/joint_states' message 0") && error.contains("has no joint"), "{error}");
+    assert!(
+        error.contains("topic '/scara/joint_states' message 0") && error.contains("has no joint"),
+        "{error}"
+    );
 }
