@@ -274,3 +274,44 @@ fn bad_bags_get_one_clear_line() {
         "{error}"
     );
 }
+
+/// The bags `rosbags` wrote (tests/behaviour/fixtures/bags/README.md).
+fn fixture(name: &str) -> PathBuf {
+    repo().join("tests/behaviour/fixtures/bags").join(name)
+}
+
+#[test]
+fn a_bag_written_by_rosbags_imports_and_solves() {
+    let scene = load_scene_with(
+        &repo().join("scenes/paper-exp1.toml"),
+        &[],
+        basecal::scene::PlanRanges::Check,
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fixture.json");
+    let report = import(&scene, &options(&fixture("paper-exp1-rosbags"), &out)).unwrap();
+    // Each robot holds for 0.4 s starting at 2.5 s + 3.4 s per contact (the script's timeline);
+    // the parked robot's long still stretches at home are not contacts.
+    assert_eq!(report.windows.len(), 4);
+    for (k, (_, window)) in report.windows.iter().enumerate() {
+        let hold_start_s = 2.5 + 3.4 * k as f64;
+        assert!(
+            window.start_s >= hold_start_s - 0.02 && window.end_s <= hold_start_s + 0.42,
+            "{k}: {window:?}"
+        );
+        assert!(window.samples >= 25, "{k}: {window:?}");
+    }
+    let readings = Readings::load(&out).unwrap();
+    let solution = solve_calibrated(&readings, Method::Ml, &SolveOptions::default(), None).unwrap();
+    let error = solution.transforms[0].error.unwrap();
+    // The joints' noise (2e-5 rad over ~33 samples) and the stand's (2e-5 over ~16): tens of µm.
+    assert!(error.tran_m < 2e-4 && error.rot_geodesic_rad < 3e-4, "{error:?}");
+
+    let sqlite = options(&fixture("paper-exp1-rosbags-sqlite"), &dir.path().join("sqlite.json"));
+    let error = import_error(&scene, &sqlite);
+    assert!(
+        error.contains("metadata.yaml") && error.contains("storage 'sqlite3' is not supported"),
+        "{error}"
+    );
+}
