@@ -205,12 +205,22 @@ pub fn stream_messages(
     Ok(counts)
 }
 
+/// The chunk compressions this build reads: mcap's zstd and lz4 decoders
+/// (C code) come with the default features only, through the Rerun SDK,
+/// which enables them; basecal itself asks for none.
+const READABLE_CHUNKS: &str = if cfg!(feature = "rerun") {
+    "uncompressed, zstd and lz4 chunks"
+} else {
+    "uncompressed chunks only (zstd and lz4 come with the default features)"
+};
+
 /// An mcap error as one line naming the file (compression named).
 fn mcap_error(path: &Path, at_byte: u64, error: &mcap::McapError) -> Error {
     let message = match error {
         mcap::McapError::UnsupportedCompression(name) => format!(
-            "a chunk is compressed with '{}': basecal reads uncompressed MCAP (rosbag2's default; `mcap decompress` writes one)",
-            crate::names::text_escape(name)
+            "a chunk is compressed with '{}': this build reads {} (`mcap decompress` writes an uncompressed copy)",
+            crate::names::text_escape(name),
+            READABLE_CHUNKS
         ),
         other => format!(
             "not a readable MCAP file (near byte {at_byte}): {}",

@@ -315,3 +315,47 @@ fn a_bag_written_by_rosbags_imports_and_solves() {
         "{error}"
     );
 }
+
+/// `bag`'s bytes with every chunk record's compression field set to `name`
+/// (the records inside left as they are: the reader refuses before it decompresses).
+fn mark_chunks_compressed(bytes: &[u8], name: &str) -> Vec<u8> {
+    const CHUNK: u8 = 0x06;
+    let mut out = bytes[..8].to_vec();
+    let mut at = 8;
+    while at + 9 <= bytes.len() {
+        let opcode = bytes[at];
+        let length = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        let body = &bytes[at + 9..(at + 9 + length).min(bytes.len())];
+        if opcode == CHUNK {
+            // start time, end time, uncompressed size (u64 each), uncompressed crc (u32), compression (string).
+            let fixed = &body[..28];
+            let old_len = u32::from_le_bytes(body[28..32].try_into().unwrap()) as usize;
+            let rest = &body[32 + old_len..];
+            let mut new_body = fixed.to_vec();
+            new_body.extend_from_slice(&(name.len() as u32).to_le_bytes());
+            new_body.extend_from_slice(name.as_bytes());
+            new_body.extend_from_slice(rest);
+            out.push(opcode);
+            out.extend_from_slice(&(new_body.len() as u64).to_le_bytes());
+            out.extend_from_slice(&new_body);
+        } else {
+            out.extend_from_slice(&bytes[at..at + 9 + body.len()]);
+        }
+        at += 9 + length;
+    }
+    out
+}
+
+#[test]
+fn a_compressed_chunk_is_refused_by_name() {
+    let e = episode();
+    let bytes = std::fs::read(&e.bag).unwrap();
+    // No build reads brotli (zstd and lz4 are read when the default features are on).
+    let brotli = e.dir.join("brotli.mcap");
+    std::fs::write(&brotli, mark_chunks_compressed(&bytes, "brotli")).unwrap();
+    let error = import_error(&e.scene, &options(&brotli, &e.dir.join("out.json")));
+    assert!(
+        error.contains("brotli.mcap") && error.contains("a chunk is compressed with 'brotli'"),
+        "{error}"
+    );
+}
