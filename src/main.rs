@@ -250,6 +250,9 @@ enum Command {
         /// Replace an existing output file.
         #[arg(long)]
         force: bool,
+        /// `text` (a line per contact's window) or `json` (basecal/import@1: the windows and the messages read).
+        #[arg(long, value_enum, default_value = "text")]
+        format: ReportFormat,
     },
     /// Print the tip pose of a URDF chain at the given joint values (rad, m).
     #[command(
@@ -501,6 +504,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             stand_still,
             scene_truth,
             force,
+            format,
         } => {
             let scene = basecal::scene::load_scene(&scene)?;
             let options = basecal::bag::ImportOptions {
@@ -519,7 +523,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 scene_truth,
             };
             let report = basecal::bag::import(&scene, &options)?;
-            emit(&basecal::bag::import_text(&options, &report))?;
+            emit(&match format {
+                ReportFormat::Text => basecal::bag::import_text(&options, &report),
+                ReportFormat::Json => basecal::bag::import_json(&options, &report),
+            })?;
         }
         Command::Fk {
             urdf,

@@ -84,11 +84,19 @@ pub struct ImportOptions {
     pub scene_truth: bool,
 }
 
-/// A topic's samples: log time (s from the bag's first message) and values in chain order.
+/// A topic's samples: log time (s from the bag's first message) and values
+/// in chain order, one flat row of `dof` values per sample (8 bytes a value).
 #[derive(Debug, Clone, Default)]
 struct Samples {
     time_s: Vec<f64>,
-    values: Vec<Vec<f64>>,
+    dof: usize,
+    values: Vec<f64>,
+}
+
+impl Samples {
+    fn row(&self, k: usize) -> &[f64] {
+        &self.values[k * self.dof..(k + 1) * self.dof]
+    }
 }
 
 /// A still window of one robot.
@@ -177,7 +185,13 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                 let Some((_, names)) = joints_of.get(topic) else {
                     return Ok(());
                 };
-                let mut values = Vec::with_capacity(names.len());
+                if !samples.contains_key(topic) {
+                    samples.insert(topic.to_string(), Samples::default());
+                }
+                let Some(entry) = samples.get_mut(topic) else {
+                    return Ok(());
+                };
+                entry.dof = names.len();
                 for name in names {
                     let Some(at) = state.name.iter().position(|n| n == name) else {
                         return Err(Error::invalid(
@@ -198,11 +212,9 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                             format!("joint '{}' is {value}", crate::names::text_escape(name)),
                         ));
                     }
-                    values.push(value);
+                    entry.values.push(value);
                 }
-                let entry = samples.entry(topic.to_string()).or_default();
                 entry.time_s.push(time_s);
-                entry.values.push(values);
             }
         }
         Ok(())
@@ -437,7 +449,7 @@ fn list_windows(windows: &[Window], criteria: &WindowCriteria) -> String {
 fn stand_over(stand: &Samples, start_s: f64, end_s: f64) -> ([f64; 3], [f64; 3], usize, [f64; 3]) {
     let from = stand.time_s.partition_point(|t| *t < start_s);
     let to = stand.time_s.partition_point(|t| *t <= end_s);
-    let rows = &stand.values[from..to.max(from)];
+    let rows: Vec<&[f64]> = (from..to.max(from)).map(|k| stand.row(k)).collect();
     let n = rows.len();
     let mut mean = [0.0; 3];
     let mut std = [0.0; 3];
@@ -467,7 +479,7 @@ fn still_windows(samples: &Samples, kinds: &[crate::robot::JointKind], c: &Windo
     let mut prefix = vec![vec![0.0; n + 1]; dof];
     for (j, sums) in prefix.iter_mut().enumerate() {
         for (k, &i) in order.iter().enumerate() {
-            sums[k + 1] = sums[k] + samples.values[i][j];
+            sums[k + 1] = sums[k] + samples.row(i)[j];
         }
     }
     let mean = |j: usize, a: usize, b: usize| (prefix[j][b] - prefix[j][a]) / (b - a) as f64;
@@ -507,7 +519,7 @@ fn still_windows(samples: &Samples, kinds: &[crate::robot::JointKind], c: &Windo
                 .map(|j| {
                     let sum: f64 = order[start..end]
                         .iter()
-                        .map(|&i| (samples.values[i][j] - means[j]).powi(2))
+                        .map(|&i| (samples.row(i)[j] - means[j]).powi(2))
                         .sum();
                     (sum / count as f64).sqrt()
                 })
@@ -541,4 +553,35 @@ pub fn import_text(options: &ImportOptions, report: &ImportReport) -> String {
     }
     text += &format!("  messages: {}\n", topics_read(&report.messages));
     text
+}
+
+/// The format tag of [`import_json`].
+pub const IMPORT_FORMAT: &str = "basecal/import@1";
+
+/// The import's summary as `basecal/import@1` JSON: the readings file
+/// written, per contact its robot and window, and the messages read per topic.
+pub fn import_json(options: &ImportOptions, report: &ImportReport) -> String {
+    let contacts: Vec<serde_json::Value> = report
+        .windows
+        .iter()
+        .enumerate()
+        .map(|(index, (robot, w))| {
+            json!({
+                "index": index,
+                "robot": robot,
+                "window_start_s": w.start_s,
+                "window_end_s": w.end_s,
+                "samples": w.samples,
+                "joint_std": w.std,
+                "seat_distance_m": w.seat_distance_m,
+            })
+        })
+        .collect();
+    let value = json!({
+        "format": IMPORT_FORMAT,
+        "out": options.out.display().to_string(),
+        "contacts": contacts,
+        "messages": report.messages,
+    });
+    serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
 }

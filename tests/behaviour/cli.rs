@@ -228,6 +228,7 @@ fn every_command_that_prints_a_result_takes_format_text_or_json() {
         &csv,
     ]);
     let urdf = "assets/robots/ur5e/robot.urdf";
+    let imported = dir.path().join("imported.json").display().to_string();
     // (command, arguments before --format, after it, the JSON's format tag)
     let commands: Vec<(&str, Vec<&str>, Vec<&str>, &str)> = vec![
         (
@@ -256,6 +257,19 @@ fn every_command_that_prints_a_result_takes_format_text_or_json() {
             vec!["scenes/ur5e-scara-6m.toml", "--contacts", "3"],
             vec![],
             "basecal/plan@1",
+        ),
+        (
+            "import",
+            vec![
+                "tests/behaviour/fixtures/bags/paper-exp1-rosbags",
+                "--scene",
+                "scenes/paper-exp1.toml",
+                "--out",
+                &imported,
+                "--force",
+            ],
+            vec![],
+            "basecal/import@1",
         ),
         (
             "fk",
