@@ -247,6 +247,37 @@ fn bad_bags_get_one_clear_line() {
             && error.contains("0 still windows near a planned cup, the scene plans 2 contacts"),
         "{error}"
     );
+    // More windows than planned: the robots parked at home count when any distance does.
+    let mut loose = options(&unmarked, &out);
+    loose.criteria.max_seat_distance_m = 100.0;
+    let error = import_error(&e.scene, &loose);
+    assert!(
+        error.contains("still windows near a planned cup, the scene plans 2 contacts")
+            && error.contains("still windows found: "),
+        "{error}"
+    );
+    // A stand that moves in a window: the rail jitters by 10 mm.
+    let shaky = e.dir.join("shaky.mcap");
+    rewrite(
+        &e.bag,
+        &shaky,
+        |_| true,
+        |topic, n, data| {
+            if topic != "/stand/joint_states" {
+                return data;
+            }
+            let state = cdr::decode_joint_state(&data).unwrap();
+            let mut position = state.position.clone();
+            position[0] += 0.01 * (n % 2) as f64;
+            let names: Vec<&str> = state.name.iter().map(String::as_str).collect();
+            cdr::encode_joint_state(state.stamp_ns, "stand", &names, &position)
+        },
+    );
+    let error = import_error(&e.scene, &options(&shaky, &out));
+    assert!(
+        error.contains("topic '/stand/joint_states'") && error.contains("the stand's 'rail' moved by 1.000e-2"),
+        "{error}"
+    );
     // ... while the same bag with the default criteria imports by time order.
     import(&e.scene, &options(&unmarked, &out)).unwrap();
     assert!(out.exists());
