@@ -31,6 +31,7 @@ mod plan;
 mod readings_corners;
 #[cfg(feature = "rerun")]
 mod recording;
+mod ros_bags;
 mod scene_files;
 mod settle_convergence;
 mod shard_identity;
