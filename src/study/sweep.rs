@@ -1322,7 +1322,11 @@ impl SweepTable {
             }
             let seating: Vec<f64> = rows.iter().filter_map(|r| r.seating_mean_mm).collect();
             if let Some(s) = box_stats(&seating) {
-                let _ = writeln!(out, "  seating error: mean {:.4} µm over contacts and trials", s.mean * 1e3);
+                let _ = writeln!(
+                    out,
+                    "  seating error: mean {:.4} µm over contacts and trials",
+                    s.mean * 1e3
+                );
             }
             let mut notes: Vec<(&str, usize)> = Vec::new();
             for status in rows.iter().filter(|r| r.status != "ok").map(|r| r.status.as_str()) {
