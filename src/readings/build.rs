@@ -78,6 +78,7 @@ impl ReadingsBuilder {
                 contacts: Vec::new(),
                 truth: TruthEntry::default(),
                 meta: None,
+                units: None,
             },
         }
     }

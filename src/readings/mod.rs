@@ -66,6 +66,62 @@ pub struct ReadingsFile {
     /// Free-form metadata.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub meta: Option<serde_json::Value>,
+    /// The units the contacts' readings are typed in (default: rad and m),
+    /// for values copied off a pendant; the sigmas and the truth stay SI.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<UnitsEntry>,
+}
+
+/// `units`: what the contacts' joint, stand and tip values are in.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnitsEntry {
+    /// Revolute joints and `rod_angle_rad`: `"rad"` (default) or `"deg"`.
+    #[serde(default)]
+    pub angle: AngleUnit,
+    /// Prismatic joints, `slide_m`, `rod_length_m` and `tip_m`: `"m"` (default) or `"mm"`.
+    #[serde(default)]
+    pub length: LengthUnit,
+}
+
+/// An angle unit of [`UnitsEntry`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AngleUnit {
+    /// Radians.
+    #[default]
+    Rad,
+    /// Degrees.
+    Deg,
+}
+
+/// A length unit of [`UnitsEntry`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LengthUnit {
+    /// Metres.
+    #[default]
+    M,
+    /// Millimetres.
+    Mm,
+}
+
+impl UnitsEntry {
+    /// Radians per unit of the stated angle.
+    fn rad_per_unit(&self) -> f64 {
+        match self.angle {
+            AngleUnit::Rad => 1.0,
+            AngleUnit::Deg => std::f64::consts::PI / 180.0,
+        }
+    }
+
+    /// Metres per unit of the stated length.
+    fn m_per_unit(&self) -> f64 {
+        match self.length {
+            LengthUnit::M => 1.0,
+            LengthUnit::Mm => 1e-3,
+        }
+    }
 }
 
 /// The `truth` object of a readings file: the true `reference_from_robot`
@@ -708,7 +764,7 @@ impl Validator<'_> {
 
         let mut contacts = Vec::with_capacity(file.contacts.len());
         for (index, entry) in file.contacts.iter().enumerate() {
-            contacts.push(self.contact(index, entry, &robots, &robot_names)?);
+            contacts.push(self.contact(index, entry, &robots, &robot_names, file.units.unwrap_or_default())?);
         }
         for name in file.robots.keys() {
             let count = contacts.iter().filter(|c| &c.robot == name).count();
@@ -877,15 +933,24 @@ impl Validator<'_> {
         entry: &ContactEntry,
         robots: &BTreeMap<String, Option<RobotModel>>,
         robot_names: &dyn Fn() -> String,
+        units: UnitsEntry,
     ) -> Result<Contact> {
         let at = |field: &str| format!("contacts[{index}].{field}");
+        let (rad, metre) = (units.rad_per_unit(), units.m_per_unit());
+        // The hints that a value looks like degrees or millimetres are for SI files.
+        let stated = |unit: &str| match unit {
+            "rad" if units.angle == AngleUnit::Deg => " (converted from the file's degrees)",
+            "m" if units.length == LengthUnit::Mm => " (converted from the file's millimetres)",
+            _ => "",
+        };
+        let slide_m = entry.slide_m * metre;
         let Some(model) = robots.get(&entry.robot) else {
             return Err(self.err(
                 at("robot"),
                 format!("unknown robot '{}' (robots: {})", entry.robot, robot_names()),
             ));
         };
-        self.distance(&at("slide_m"), entry.slide_m)?;
+        self.distance(&at("slide_m"), slide_m)?;
         let reading = match entry.cup {
             CupName::Slide => {
                 for (name, value) in [
@@ -899,22 +964,27 @@ impl Validator<'_> {
                         ));
                     }
                 }
-                CupReading::Slide { slide_m: entry.slide_m }
+                CupReading::Slide { slide_m }
             }
             CupName::Rod => {
                 let rod_angle_rad = entry
                     .rod_angle_rad
-                    .ok_or_else(|| self.err(at("rod_angle_rad"), "required for the rod cup"))?;
+                    .ok_or_else(|| self.err(at("rod_angle_rad"), "required for the rod cup"))?
+                    * rad;
                 let rod_length_m = entry
                     .rod_length_m
-                    .ok_or_else(|| self.err(at("rod_length_m"), "required for the rod cup"))?;
+                    .ok_or_else(|| self.err(at("rod_length_m"), "required for the rod cup"))?
+                    * metre;
                 self.finite(&at("rod_angle_rad"), rod_angle_rad)?;
                 if rod_angle_rad.abs() > MAX_ROD_ANGLE_READING_RAD {
+                    let hint = if units.angle == AngleUnit::Rad {
+                        ": is it in degrees? values are in radians (or state \"units\": {\"angle\": \"deg\"})"
+                    } else {
+                        ""
+                    };
                     return Err(self.err(
                         at("rod_angle_rad"),
-                        format!(
-                            "{rod_angle_rad} rad is more than two full turns: is it in degrees? values are in radians"
-                        ),
+                        format!("{rod_angle_rad} rad{} is more than two full turns{hint}", stated("rad")),
                     ));
                 }
                 self.distance(&at("rod_length_m"), rod_length_m)?;
@@ -922,7 +992,7 @@ impl Validator<'_> {
                     return Err(self.err(at("rod_length_m"), format!("{rod_length_m} m must be positive")));
                 }
                 CupReading::Rod {
-                    slide_m: entry.slide_m,
+                    slide_m,
                     rod_angle_rad,
                     rod_length_m,
                 }
@@ -936,10 +1006,11 @@ impl Validator<'_> {
                 return Err(self.err(at("joints"), "give exactly one of joints and tip_m"));
             }
             (None, Some(tip)) => {
+                let tip = tip.map(|v| v * metre);
                 for (i, value) in tip.iter().enumerate() {
                     self.distance(&at(&format!("tip_m[{i}]")), *value)?;
                 }
-                Measurement::Tip(*tip)
+                Measurement::Tip(tip)
             }
             (Some(joints), None) => {
                 let Some(model) = model else {
@@ -965,6 +1036,14 @@ impl Validator<'_> {
                         ),
                     ));
                 }
+                let joints: Vec<f64> = joints
+                    .iter()
+                    .zip(&chain.joints)
+                    .map(|(value, joint)| match joint.kind {
+                        JointKind::Revolute => value * rad,
+                        JointKind::Prismatic => value * metre,
+                    })
+                    .collect();
                 for (i, (value, joint)) in joints.iter().zip(&chain.joints).enumerate() {
                     let field = at(&format!("joints[{i}]"));
                     self.finite(&field, *value)?;
@@ -974,24 +1053,29 @@ impl Validator<'_> {
                             JointKind::Prismatic => "m",
                         };
                         let hint = match joint.kind {
-                            JointKind::Revolute if value.abs() > std::f64::consts::TAU => {
-                                ": is it in degrees? values are in radians"
+                            JointKind::Revolute
+                                if units.angle == AngleUnit::Rad && value.abs() > std::f64::consts::TAU =>
+                            {
+                                ": is it in degrees? values are in radians (or state \"units\": {\"angle\": \"deg\"})"
                             }
-                            JointKind::Prismatic if value.abs() > 10.0 => {
-                                ": is it in millimetres? values are in metres"
+                            JointKind::Prismatic if units.length == LengthUnit::M && value.abs() > 10.0 => {
+                                ": is it in millimetres? values are in metres (or state \"units\": {\"length\": \"mm\"})"
                             }
                             _ => "",
                         };
                         return Err(self.err(
                             field,
                             format!(
-                                "{value} {unit} is outside the limits [{}, {}] of joint '{}'{hint}",
-                                joint.lower, joint.upper, joint.name
+                                "{value} {unit}{} is outside the limits [{}, {}] of joint '{}'{hint}",
+                                stated(unit),
+                                joint.lower,
+                                joint.upper,
+                                joint.name
                             ),
                         ));
                     }
                 }
-                Measurement::Joints(joints.clone())
+                Measurement::Joints(joints)
             }
         };
         Ok(Contact {

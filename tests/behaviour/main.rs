@@ -27,6 +27,7 @@ mod ml_uncertainty;
 mod names_and_escaping;
 mod paper_golden;
 mod paper_readings_files;
+mod pendant_units;
 mod plan;
 mod readings_corners;
 #[cfg(feature = "rerun")]
