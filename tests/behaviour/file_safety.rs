@@ -18,6 +18,7 @@ const REFUSAL_DEADLINE: Duration = Duration::from_secs(20);
 struct Ran {
     code: Option<i32>,
     stderr: String,
+    #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
     elapsed: Duration,
 }
 
