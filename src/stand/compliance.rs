@@ -57,6 +57,22 @@ pub struct StandPoints {
     pub gravity_m_per_s2: Vector3<f64>,
 }
 
+impl StandPoints {
+    /// The same points in another frame: `frame_from_this` applied.
+    pub fn transformed(&self, frame_from_this: &crate::pose::Pose) -> StandPoints {
+        let point = |p: &Vector3<f64>| frame_from_this.transform_point(&(*p).into()).coords;
+        let axis = |a: &Unit<Vector3<f64>>| Unit::new_normalize(frame_from_this.rotation * a.into_inner());
+        StandPoints {
+            carriage_m: point(&self.carriage_m),
+            pivot_m: point(&self.pivot_m),
+            pivot_axis: axis(&self.pivot_axis),
+            stand_z: axis(&self.stand_z),
+            seats_m: self.seats_m.map(|seat| point(&seat)),
+            gravity_m_per_s2: frame_from_this.rotation * self.gravity_m_per_s2,
+        }
+    }
+}
+
 /// A force on a cup, N, acting at a point, m (the needle ball's centre).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CupLoad {

@@ -304,6 +304,31 @@ impl StandChain {
         Vector3::new(0.0, 0.0, self.geometry.rod_cup_rise_m)
     }
 
+    /// Where the locked stand's compliant parts are at physical coordinates
+    /// `[slide, angle, length]`, stand frame (see
+    /// [`compliance::StandCompliance::cup_motions`]), with gravity
+    /// `gravity_m_per_s2` in that frame.
+    pub fn points(&self, physical: [f64; 3], gravity_m_per_s2: Vector3<f64>) -> compliance::StandPoints {
+        let [slide_m, rod_angle_rad, rod_length_m] = physical;
+        let stand_from_table = self.stand_from_table(slide_m);
+        let stand_from_pivot = stand_from_table * self.table_from_pivot(rod_angle_rad);
+        compliance::StandPoints {
+            carriage_m: stand_from_table.translation.vector,
+            pivot_m: stand_from_pivot.translation.vector,
+            pivot_axis: nalgebra::Unit::new_normalize(stand_from_pivot.rotation * Vector3::z()),
+            stand_z: nalgebra::Unit::new_normalize(stand_from_table.rotation * Vector3::z()),
+            seats_m: [
+                self.seat_point(&CupReading::Slide { slide_m }),
+                self.seat_point(&CupReading::Rod {
+                    slide_m,
+                    rod_angle_rad,
+                    rod_length_m,
+                }),
+            ],
+            gravity_m_per_s2,
+        }
+    }
+
     /// The seat point of the touched cup at physical coordinates, stand frame, m.
     pub fn seat_point(&self, physical: &CupReading) -> Vector3<f64> {
         let stand_from_table = self.stand_from_table(physical.slide_m());

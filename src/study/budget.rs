@@ -629,40 +629,27 @@ pub fn only_source(scene: &Scene, source: Source) -> Scene {
 /// zero for a rigid stand. The stand's parts are placed by its nominal
 /// geometry.
 pub fn stand_deflection_stand(scene: &Scene, reading: &CupReading) -> Vector3<f64> {
-    use crate::stand::compliance::{CupLoad, StandPoints};
+    use crate::stand::compliance::CupLoad;
     let compliance = scene.stand_compliance;
     if compliance.is_rigid() {
         return Vector3::zeros();
     }
-    let (slide_m, rod) = match *reading {
-        CupReading::Slide { slide_m } => (slide_m, None),
+    // The nominal stand as a chain: no tilt, a straight rail.
+    let nominal = crate::stand::StandChain {
+        geometry: scene.stand,
+        pivot_tilt: nalgebra::UnitQuaternion::identity(),
+        rail_bow: Default::default(),
+    };
+    let (physical, touched) = match *reading {
+        CupReading::Slide { slide_m } => ([slide_m, 0.0, scene.rod_length_range_m[0]], 0),
         CupReading::Rod {
             slide_m,
             rod_angle_rad,
             rod_length_m,
-        } => (slide_m, Some((rod_angle_rad, rod_length_m))),
+        } => ([slide_m, rod_angle_rad, rod_length_m], 1),
     };
-    let (rod_angle_rad, rod_length_m) = rod.unwrap_or((0.0, scene.rod_length_range_m[0]));
-    let rod_reading = |length_m: f64| CupReading::Rod {
-        slide_m,
-        rod_angle_rad,
-        rod_length_m: length_m,
-    };
-    let seat = |reading: &CupReading| scene.stand.seat_point_in(&crate::pose::Pose::identity(), reading, None);
-    let carriage_m = Vector3::new(slide_m, 0.0, 0.0);
-    let rod_seat = seat(&rod_reading(rod_length_m));
-    // The rod's root: the pivot axis at the rod's height.
-    let pivot_m = seat(&rod_reading(0.0)) - Vector3::new(0.0, 0.0, scene.stand.rod_cup_rise_m);
-    let points = StandPoints {
-        carriage_m,
-        pivot_m,
-        pivot_axis: Vector3::z_axis(),
-        stand_z: Vector3::z_axis(),
-        seats_m: [seat(&CupReading::Slide { slide_m }), rod_seat],
-        gravity_m_per_s2: scene.world_from_stand.rotation.inverse()
-            * Vector3::new(0.0, 0.0, -crate::scene::GRAVITY_M_PER_S2),
-    };
-    let touched = usize::from(rod.is_some());
+    let gravity = scene.world_from_stand.rotation.inverse() * Vector3::new(0.0, 0.0, -crate::scene::GRAVITY_M_PER_S2);
+    let points = nominal.points(physical, gravity);
     let mut loads = [CupLoad::NONE; 2];
     loads[touched] = CupLoad {
         force_n: Vector3::new(0.0, 0.0, -scene.simulation.press_force_n),

@@ -1205,36 +1205,27 @@ impl TwinWorld {
         }
     }
 
-    /// Where the stand's compliant parts are now, world: the table body's
-    /// origin (the carriage), the pivot body's (on the pivot axis, its z
-    /// the axis), the table's z, the cups' seat points.
+    /// Where the stand's compliant parts are at the stand's coordinates,
+    /// world: the stand chain's points (`StandChain::points`) in the rail
+    /// body's frame, which is the stand frame.
     fn stand_points(&self) -> Option<StandPoints> {
-        let [_, table, pivot, _] = self.stand.bodies;
-        let table = to_na(self.bodies.get(table)?.position());
-        let pivot = to_na(self.bodies.get(pivot)?.position());
-        let seat = |cup: ColliderHandle| -> Option<na::Vector3<f64>> {
-            let collider = self.colliders.get(cup)?;
-            let holder = self.bodies.get(collider.parent()?)?;
-            let pose = to_na(holder.position()) * to_na(collider.position_wrt_parent()?);
-            Some(pose.translation.vector)
-        };
-        Some(StandPoints {
-            carriage_m: table.translation.vector,
-            pivot_m: pivot.translation.vector,
-            pivot_axis: na::Unit::new_normalize(pivot.rotation * na::Vector3::z()),
-            stand_z: na::Unit::new_normalize(table.rotation * na::Vector3::z()),
-            seats_m: [seat(self.stand.cups[0])?, seat(self.stand.cups[1])?],
-            gravity_m_per_s2: na::Vector3::new(self.gravity.x, self.gravity.y, self.gravity.z),
-        })
+        // The rail body is the stand frame; the chain places the rest.
+        let world_from_stand = to_na(self.bodies.get(self.stand.bodies[0])?.position());
+        let gravity_world = na::Vector3::new(self.gravity.x, self.gravity.y, self.gravity.z);
+        let gravity_in_stand = world_from_stand.rotation.inverse() * gravity_world;
+        let in_stand = self.stand.chain.points(self.stand_coordinates(), gravity_in_stand);
+        Some(in_stand.transformed(&world_from_stand))
     }
 
     /// The impulse on a collider from each collider touching it over the
     /// last step (normal and friction impulses, as vectors), world, N·s.
     /// Rapier keeps each point's friction impulse in a basis it builds
     /// from the contact normal alone (`friction_basis`).
-    fn contact_impulses_on(&self, collider: ColliderHandle) -> Vec<(ColliderHandle, na::Vector3<f64>)> {
-        let mut impulses = Vec::new();
-        for pair in self.narrow_phase.contact_pairs_with(collider) {
+    fn contact_impulses_on(
+        &self,
+        collider: ColliderHandle,
+    ) -> impl Iterator<Item = (ColliderHandle, na::Vector3<f64>)> + '_ {
+        self.narrow_phase.contact_pairs_with(collider).map(move |pair| {
             // Impulses are those on the pair's first collider.
             let (sign, other) = if pair.collider1 == collider {
                 (1.0, pair.collider2)
@@ -1252,21 +1243,8 @@ impl TwinWorld {
                     impulse += sign * (push * data.impulse + friction);
                 }
             }
-            impulses.push((other, impulse));
-        }
-        impulses
-    }
-
-    /// The impulse on an arm's needle ball from each cup touching it over
-    /// the last step, world, N·s, with the cup's index (0: slide, 1: rod).
-    pub fn cup_loads_by(&self, arm: usize) -> Vec<(usize, na::Vector3<f64>)> {
-        self.contact_impulses_on(self.arms[arm].tip_collider)
-            .into_iter()
-            .filter_map(|(other, impulse)| {
-                let cup = self.stand.cups.iter().position(|cup| *cup == other)?;
-                Some((cup, -impulse / self.params.dt))
-            })
-            .collect()
+            (other, impulse)
+        })
     }
 
     /// Loads a locked compliant stand's cups (slide, rod: each a force on the
@@ -1293,11 +1271,6 @@ impl TwinWorld {
         flex.to = to;
         flex.moving_s = CUP_MOVE_S;
         change
-    }
-
-    /// Whether a compliant stand's cups are still moving to their loads' deflection.
-    pub fn cups_moving(&self) -> bool {
-        self.stand.flex.as_ref().is_some_and(|flex| flex.moving_s > 0.0)
     }
 
     /// A locked compliant stand's step: the cups' anchors a step further
@@ -1444,7 +1417,6 @@ impl TwinWorld {
     pub fn needle_contact_force_world_n(&self, arm: usize) -> na::Vector3<f64> {
         let impulse: na::Vector3<f64> = self
             .contact_impulses_on(self.arms[arm].tip_collider)
-            .into_iter()
             .map(|(_, impulse)| impulse)
             .sum();
         impulse / self.params.dt

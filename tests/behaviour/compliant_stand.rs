@@ -14,9 +14,14 @@ use basecal::study::overrides::{Override, load_scene_with};
 use basecal::twin::world::TwinWorld;
 use basecal::twin::{NoObserver, run_episode};
 
-fn scene_with(texts: &[String]) -> basecal::scene::Scene {
+/// A shipped scene with `--set` overrides.
+fn load(scene: &str, texts: &[String]) -> basecal::scene::Scene {
     let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
-    load_scene_with(Path::new("scenes/paper-exp1.toml"), &overrides, PlanRanges::Check).unwrap()
+    load_scene_with(Path::new(scene), &overrides, PlanRanges::Check).unwrap()
+}
+
+fn scene_with(texts: &[String]) -> basecal::scene::Scene {
+    load("scenes/paper-exp1.toml", texts)
 }
 
 /// Moves the stand to `[slide, angle, length]` and locks it.
@@ -74,8 +79,20 @@ fn an_end_load_bends_the_rod_as_beam_theory_says() {
 }
 
 fn ur5e_scara_with(texts: &[String]) -> basecal::scene::Scene {
-    let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
-    load_scene_with(Path::new("scenes/ur5e-scara-6m.toml"), &overrides, PlanRanges::Check).unwrap()
+    load("scenes/ur5e-scara-6m.toml", texts)
+}
+
+/// `ur5e-scara-6m` with `texts` run in physics and solved by the rigid
+/// method: the episode and its e_tran against the truth, m.
+fn rigid_fit(texts: &[String]) -> (basecal::twin::Episode, f64) {
+    use basecal::readings::Readings;
+    use basecal::solve::{Method, SolveOptions, solve};
+    let scene = ur5e_scara_with(texts);
+    let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+    let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
+    let solution = solve(&readings, Method::Rigid, &SolveOptions::default()).unwrap();
+    let e_tran_m = solution.transforms[0].error.unwrap().tran_m;
+    (episode, e_tran_m)
 }
 
 const TUBE_25_BY_2_ALUMINIUM: &str =
@@ -140,15 +157,7 @@ fn a_press_bends_the_rod_by_beam_theory_and_the_needle_follows() {
 /// stiffer rod shrinks it.
 #[test]
 fn the_bent_rod_moves_the_solution_with_the_press() {
-    use basecal::readings::Readings;
-    use basecal::solve::{Method, SolveOptions, solve};
-    let e_tran_m = |texts: &[String]| {
-        let scene = ur5e_scara_with(texts);
-        let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
-        let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
-        let solution = solve(&readings, Method::Rigid, &SolveOptions::default()).unwrap();
-        solution.transforms[0].error.unwrap().tran_m
-    };
+    let e_tran_m = |texts: &[String]| rigid_fit(texts).1;
     let rigid = e_tran_m(&[]);
     let soft_5 = e_tran_m(&[TUBE_25_BY_2_ALUMINIUM.to_string(), "simulation.press_force_n=5".into()]);
     let soft_50 = e_tran_m(&[TUBE_25_BY_2_ALUMINIUM.to_string(), "simulation.press_force_n=50".into()]);
@@ -213,15 +222,7 @@ fn the_budget_has_a_compliance_row_linear_in_press_over_stiffness() {
 /// stand's.
 #[test]
 fn reading_at_a_hold_force_beats_the_rods_compliance() {
-    use basecal::readings::Readings;
-    use basecal::solve::{Method, SolveOptions, solve};
-    let run = |texts: &[String]| {
-        let scene = ur5e_scara_with(texts);
-        let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
-        let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
-        let solution = solve(&readings, Method::Rigid, &SolveOptions::default()).unwrap();
-        (episode, solution.transforms[0].error.unwrap().tran_m)
-    };
+    let run = rigid_fit;
     let (_, rigid_m) = run(&[]);
     let pressed = [TUBE_25_BY_2_ALUMINIUM.to_string(), "simulation.press_force_n=50".into()];
     let (_, at_press_m) = run(&pressed);
