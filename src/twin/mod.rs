@@ -404,6 +404,19 @@ pub const CONVERGED_JOINT_CHANGE: f64 = 5e-7;
 /// See [`CONVERGED_JOINT_CHANGE`], m.
 pub const CONVERGED_TIP_CHANGE_M: f64 = 5e-7;
 
+/// A settle's watchdog (`watchdog_s`) counts the time in which the needle
+/// makes no progress: its tip's window mean moves less than this between
+/// two progress checks (m). A ball that still slides into its cup keeps
+/// settling: a folded arm's drives drag it (the kincal scene's ur5e at
+/// contacts[11] with a 5 N press slides its 1 mm teaching error in at
+/// 0.12 mm/s, for 8 s).
+pub const SETTLE_PROGRESS_M: f64 = 10e-6;
+/// Progress checks per `watchdog_s` (see [`SETTLE_PROGRESS_M`]).
+pub const SETTLE_PROGRESS_CHECKS: usize = 5;
+/// A settle that makes progress ends in the watchdog after this many
+/// `watchdog_s` in all (the episode's own bound, `watchdog_s` per phase,
+/// holds too).
+pub const SETTLE_MAX_WATCHDOGS: usize = 6;
 /// A settle that has not come to rest after this fraction of `watchdog_s`
 /// doubles the contact substeps (up to `max_solver_iterations`) and goes
 /// on (the kincal scene's longest settle takes 2.4 of its 5 s).
@@ -1050,7 +1063,26 @@ impl Runner<'_> {
         // doubles the contact substeps (as an unbalanced force does).
         let escalate_after = ((limit as f64 * SETTLE_ESCALATE_AFTER) as usize).max(1);
         let mut since_escalation = 0;
-        for _ in 0..limit {
+        // The watchdog counts the time without progress: a needle that
+        // still slides into its cup (the tip's window mean moving more than
+        // SETTLE_PROGRESS_M per progress check) keeps settling, up to
+        // SETTLE_MAX_WATCHDOGS watchdogs in all.
+        let progress_check = (limit / SETTLE_PROGRESS_CHECKS).max(1);
+        let mut last_progress = 0;
+        let mut progress_mark: Option<Vector3<f64>> = None;
+        let most_steps = limit.saturating_mul(SETTLE_MAX_WATCHDOGS);
+        for step in 0..most_steps {
+            if step - last_progress >= limit {
+                break;
+            }
+            if step % progress_check == 0 && history.len() >= window {
+                let samples = history.make_contiguous();
+                let tip_now = mean_of(&samples[samples.len() - window..]).0;
+                if progress_mark.is_some_and(|mark| (tip_now - mark).norm() > SETTLE_PROGRESS_M) {
+                    last_progress = step;
+                }
+                progress_mark = Some(tip_now);
+            }
             since_escalation += 1;
             if since_escalation > escalate_after && self.substeps_now < sim.max_substeps() {
                 self.substeps_now = (2 * self.substeps_now).min(sim.max_substeps());
@@ -1166,11 +1198,25 @@ impl Runner<'_> {
             index,
             scene,
             format!(
-                "watchdog: the needle of '{}' did not settle within {} s (last window: tip drift {drift:.2e} m/s, \
+                "watchdog: the needle of '{}' did not settle within {} s{} (last window: tip drift {drift:.2e} m/s, \
                  limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; force change \
                  {force_change_n:.3} N, limit {force_limit_n:.3}){}",
                 scene.robots[robot].name,
                 sim.watchdog_s,
+                if last_progress + limit >= most_steps {
+                    format!(
+                        " of {} s in all, its tip still moving more than {SETTLE_PROGRESS_M:.0e} m in {:.2} s",
+                        sim.watchdog_s * SETTLE_MAX_WATCHDOGS as f64,
+                        progress_check as f64 * sim.dt_s
+                    )
+                } else if last_progress > 0 {
+                    format!(
+                        " without progress, after its tip slid for {:.2} s",
+                        last_progress as f64 * sim.dt_s
+                    )
+                } else {
+                    String::new()
+                },
                 joint_drift_at.0 + 1,
                 joint_drift_at.1,
                 if slowness > 1.0 {

@@ -394,6 +394,45 @@ fn rotational_damping_settles_the_ur5e_sooner_and_seats_as_well() {
     }
 }
 
+/// The settle's watchdog counts the time in which the needle makes no
+/// progress. The kincal scene's ur5e at contacts[11] (elbow 2.78 rad: its
+/// drives' damping drags the tip) with a 5 N press slides its ball into the
+/// cup for about 3 s; with a 1.5 s watchdog it still settles, where it
+/// settles with the shipped 5 s. A needle that stops short of the
+/// criterion still ends in the watchdog (the test below).
+#[test]
+fn a_needle_still_sliding_into_its_cup_outlives_the_watchdog() {
+    let episode = |watchdog_s: f64| {
+        let overrides = [
+            "simulation.press_force_n=5".to_string(),
+            format!("simulation.watchdog_s={watchdog_s}"),
+        ]
+        .map(|text| basecal::study::overrides::Override::parse(&text).unwrap());
+        let mut scene = basecal::study::overrides::load_scene_with(
+            &repo().join("scenes/ur5e-scara-6m-kincal.toml"),
+            &overrides,
+            basecal::scene::PlanRanges::Check,
+        )
+        .unwrap();
+        scene.contacts = vec![scene.contacts[11].clone()];
+        run(&scene)
+    };
+    let (short, shipped) = (episode(1.5), episode(5.0));
+    let (a, b) = (&short.contacts[0], &shipped.contacts[0]);
+    assert!(a.settle_time_s > 3.0, "settled in {} s", a.settle_time_s);
+    let joint_difference = a
+        .joints_true
+        .iter()
+        .zip(&b.joints_true)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "settle {} s and {} s; joints {joint_difference:e} rad apart",
+        a.settle_time_s, b.settle_time_s
+    );
+    assert!(joint_difference < 1e-6, "{joint_difference} rad");
+}
+
 /// A needle that never meets the settle criterion ends in one error line that
 /// names the contact and every criterion's last value against its limit.
 /// (A seated needle comes to rest exactly, at any speed limit: here the
