@@ -210,12 +210,12 @@ enum Command {
         #[arg(long, value_enum, default_value = "text")]
         format: ReportFormat,
     },
-    /// Turn a ROS 2 bag of a calibration (MCAP) into a readings file: still windows near the planned cups, averaged.
+    /// Turn a ROS 2 bag of a calibration (MCAP or SQLite) into a readings file: still windows near the planned cups, averaged.
     #[command(
         after_help = "Examples:\n  basecal import episode.mcap --scene scenes/paper-exp1.toml --out readings.json\n  basecal import rosbag2_2026_01_01/ --scene cell.toml --out readings.json --topic ur5e=/ur/joint_states\n\nTopics (docs/bags.md): /<robot>/joint_states and /stand/joint_states (rail m, pivot rad, rod m),\nsensor_msgs/msg/JointState; optional /calibration/contact, std_msgs/msg/UInt32 (the contact index)."
     )]
     Import {
-        /// The bag: a `.mcap` file, or a rosbag2 folder with its `metadata.yaml`.
+        /// The bag: a `.mcap` or `.db3` file, or a rosbag2 folder with its `metadata.yaml`.
         bag: PathBuf,
         /// The scene whose `[[contacts]]` the bag recorded (robots, stand, planned cups).
         #[arg(long)]
@@ -247,6 +247,11 @@ enum Command {
         /// Write the scene's robot placement as the readings' `truth` (for a twin's bag).
         #[arg(long)]
         scene_truth: bool,
+        /// Set the joint σ from the windows' scatter (the standard error of a window's mean, pooled per
+        /// robot and joint, corrected for lag-1 autocorrelation, floored at the encoder's quantum/√12;
+        /// docs/bags.md) instead of the scene's joint sensor model.
+        #[arg(long)]
+        sigma_from_data: bool,
         /// Replace an existing output file.
         #[arg(long)]
         force: bool,
@@ -503,6 +508,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             max_seat_distance_m,
             stand_still,
             scene_truth,
+            sigma_from_data,
             force,
             format,
         } => {
@@ -521,6 +527,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 out,
                 overwrite: force,
                 scene_truth,
+                sigma_from_data,
             };
             let report = basecal::bag::import(&scene, &options)?;
             emit(&match format {

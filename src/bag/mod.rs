@@ -20,6 +20,8 @@ use crate::scene::Scene;
 
 pub mod cdr;
 pub mod read;
+#[cfg(feature = "sqlite")]
+pub mod sqlite;
 pub mod write;
 
 use read::{Decoded, TopicKind};
@@ -70,7 +72,7 @@ impl Default for WindowCriteria {
 /// What `basecal import` reads and writes.
 #[derive(Debug, Clone)]
 pub struct ImportOptions {
-    /// The bag: a `.mcap` file or a bag folder.
+    /// The bag: a `.mcap` or `.db3` file, or a bag folder (`metadata.yaml`).
     pub bag: PathBuf,
     /// Robot name → its joint-state topic (default [`robot_topic`]).
     pub topics: BTreeMap<String, String>,
@@ -82,6 +84,8 @@ pub struct ImportOptions {
     pub overwrite: bool,
     /// Write the scene's placement as the readings' `truth` (a twin's bag).
     pub scene_truth: bool,
+    /// Set the joint σ from the windows' scatter ([`sigma_from_data`]).
+    pub sigma_from_data: bool,
 }
 
 /// A topic's samples: log time (s from the bag's first message) and values
@@ -97,6 +101,20 @@ impl Samples {
     fn row(&self, k: usize) -> &[f64] {
         &self.values[k * self.dof..(k + 1) * self.dof]
     }
+
+    /// The samples in time order (a split MCAP bag's files, or an MCAP
+    /// file's chunks, need not be); stable, so equal times keep file order.
+    fn sort_by_time(&mut self) {
+        if self.time_s.is_sorted() {
+            return;
+        }
+        let mut order: Vec<usize> = (0..self.time_s.len()).collect();
+        order.sort_by(|&a, &b| self.time_s[a].total_cmp(&self.time_s[b]));
+        let time_s = order.iter().map(|&k| self.time_s[k]).collect();
+        let values = order.iter().flat_map(|&k| self.row(k).to_vec()).collect();
+        self.time_s = time_s;
+        self.values = values;
+    }
 }
 
 /// A still window of one robot.
@@ -110,8 +128,16 @@ pub struct Window {
     pub samples: usize,
     /// Mean joints, chain order.
     pub mean: Vec<f64>,
-    /// Per-joint standard deviation.
+    /// Per-joint standard deviation of the samples (divided by the count).
     pub std: Vec<f64>,
+    /// Per joint, the sum of the squared deviations from the mean.
+    pub sum_sq_dev: Vec<f64>,
+    /// Per joint, the sum of the products of consecutive samples' deviations
+    /// (the lag-1 autocovariance times the count).
+    pub lag1_sum: Vec<f64>,
+    /// Per joint, the smallest nonzero change between consecutive samples
+    /// (a quantised encoder's step, or less); infinite when the joint never changed.
+    pub min_step: Vec<f64>,
     /// Distance of the mean's nominal FK to the nearest planned seat point of its robot, m.
     pub seat_distance_m: f64,
 }
@@ -127,9 +153,14 @@ pub struct ImportReport {
 
 /// Reads a bag and writes the readings of `scene`'s contacts.
 pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
-    let mcap = read::mcap_path(&options.bag)?;
+    let files = read::bag_files(&options.bag)?;
+    // Errors after the reading name the bag's one file, or a split bag's folder.
+    let bag_path = match files.files.as_slice() {
+        [one] => one.clone(),
+        _ => options.bag.clone(),
+    };
     let mut inputs = scene.input_files();
-    inputs.push(&mcap);
+    inputs.extend(files.files.iter().map(PathBuf::as_path));
     inputs.push(&options.bag);
     crate::files::check_outputs(&inputs, &[&options.out])?;
     let criteria = &options.criteria;
@@ -176,7 +207,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     let mut samples: BTreeMap<String, Samples> = BTreeMap::new();
     let mut markers: Vec<(f64, u32)> = Vec::new();
     let mut first_ns: Option<u64> = None;
-    let messages = read::stream_messages(&mcap, &wanted, |topic, index, log_ns, decoded| {
+    let messages = read::stream_bag(&files, &wanted, |file, topic, index, log_ns, decoded| {
         let t0 = *first_ns.get_or_insert(log_ns);
         let time_s = (log_ns as f64 - t0 as f64) * 1e-9;
         match decoded {
@@ -195,7 +226,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                 for name in names {
                     let Some(at) = state.name.iter().position(|n| n == name) else {
                         return Err(Error::invalid(
-                            &mcap,
+                            file,
                             format!("topic '{}' message {index}", crate::names::text_escape(topic)),
                             format!(
                                 "has no joint '{}' (it names {})",
@@ -207,7 +238,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                     let value = state.position[at];
                     if !value.is_finite() {
                         return Err(Error::invalid(
-                            &mcap,
+                            file,
                             format!("topic '{}' message {index}", crate::names::text_escape(topic)),
                             format!("joint '{}' is {value}", crate::names::text_escape(name)),
                         ));
@@ -222,11 +253,14 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     for topic in joints_of.keys() {
         if samples.get(topic).is_none_or(|s| s.time_s.is_empty()) {
             return Err(Error::invalid(
-                &mcap,
+                &bag_path,
                 format!("topic '{}'", crate::names::text_escape(topic)),
                 format!("has no messages (topics read: {})", topics_read(&messages)),
             ));
         }
+    }
+    for topic_samples in samples.values_mut() {
+        topic_samples.sort_by_time();
     }
     let stand = &samples[STAND_TOPIC];
 
@@ -269,7 +303,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                     }
                     None => {
                         return Err(Error::invalid(
-                            &mcap,
+                            &bag_path,
                             format!("topic '{}'", crate::names::text_escape(&topic)),
                             format!(
                                 "no still window near a cup after the marker of contacts[{index}] at t = {t:.3} s ({})",
@@ -281,7 +315,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
             }
             if let Some(missing) = planned.iter().find(|&&i| chosen[i].is_none()) {
                 return Err(Error::invalid(
-                    &mcap,
+                    &bag_path,
                     format!("topic '{MARKER_TOPIC}'"),
                     format!(
                         "no marker for contacts[{missing}] (robot '{}')",
@@ -292,7 +326,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
         } else {
             if windows.len() != planned.len() {
                 return Err(Error::invalid(
-                    &mcap,
+                    &bag_path,
                     format!("topic '{}'", crate::names::text_escape(&topic)),
                     format!(
                         "{} still windows near a planned cup, the scene plans {} contacts of '{}': {}",
@@ -314,7 +348,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
                 let distance = (tip - seat).norm();
                 if distance > criteria.max_seat_distance_m {
                     return Err(Error::invalid(
-                        &mcap,
+                        &bag_path,
                         format!("topic '{}'", crate::names::text_escape(&topic)),
                         format!(
                             "the window at {:.3}-{:.3} s matched to contacts[{index}] is {:.1} mm from its seat point (more than {:.1} mm): windows out of the planned order?",
@@ -329,7 +363,16 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
         }
     }
 
-    let sigma = crate::sensors::solver_sigma(scene);
+    let mut sigma = crate::sensors::solver_sigma(scene);
+    let mut file_meta = json!({ "scene": scene.name, "bag": options.bag.display().to_string() });
+    if options.sigma_from_data {
+        let from_data = sigma_from_data(scene, &chosen, &bag_path)?;
+        sigma.joint_rad = from_data.joint_rad.unwrap_or(sigma.joint_rad);
+        sigma.joint_m = from_data.joint_m.unwrap_or(sigma.joint_m);
+        // The scatter holds whatever noise scales with the joint value: no relative term on top.
+        sigma.joint_relative = 0.0;
+        file_meta["sigma_from_data"] = from_data.meta;
+    }
     let mut contacts = Vec::with_capacity(scene.contacts.len());
     let mut report = Vec::with_capacity(scene.contacts.len());
     for (index, planned) in scene.contacts.iter().enumerate() {
@@ -339,7 +382,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
         let (stand_mean, stand_std, stand_n, stand_range) = stand_over(stand, window.start_s, window.end_s);
         if stand_n == 0 {
             return Err(Error::invalid(
-                &mcap,
+                &bag_path,
                 format!("topic '{STAND_TOPIC}'"),
                 format!(
                     "no message in the window of contacts[{index}] ({:.3}-{:.3} s)",
@@ -349,7 +392,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
         }
         if let Some(at) = stand_range.iter().position(|r| *r > criteria.stand_still_tolerance) {
             return Err(Error::invalid(
-                &mcap,
+                &bag_path,
                 format!("topic '{STAND_TOPIC}'"),
                 format!(
                     "the stand's '{}' moved by {:.3e} (more than {:.1e}) in the window of contacts[{index}] ({:.3}-{:.3} s)",
@@ -381,7 +424,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     }
     let mut file = crate::readings::build::scene_document(scene, &sigma)
         .contacts(contacts)
-        .meta(json!({ "scene": scene.name, "bag": options.bag.display().to_string() }))
+        .meta(file_meta)
         .build();
     if !options.scene_truth {
         file.truth = Default::default();
@@ -390,6 +433,135 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     Ok(ImportReport {
         windows: report,
         messages,
+    })
+}
+
+/// The largest lag-1 autocorrelation [`sigma_from_data`] corrects for: the
+/// AR(1) variance factor `(1+ρ)/(1−ρ)` is 19 there, and a larger estimate
+/// from a window of ~100 samples says more about drift than about noise.
+pub const MAX_LAG1_AUTOCORRELATION: f64 = 0.9;
+
+/// The joint σ `--sigma-from-data` sets: `None` for a joint kind no robot
+/// has (the scene's value stays), and what each joint gave, for the file's `meta`.
+#[derive(Debug, Clone)]
+pub struct SigmaFromData {
+    /// The revolute joints' σ, rad.
+    pub joint_rad: Option<f64>,
+    /// The prismatic joints' σ, m.
+    pub joint_m: Option<f64>,
+    /// Per robot and joint: sample std, lag-1 autocorrelation, fewest
+    /// samples in a window, quantum, standard error and σ.
+    pub meta: serde_json::Value,
+}
+
+/// The joint σ of a reading from the scatter in the matched windows
+/// (docs/bags.md, "σ from the data"). A reading is a window's mean, so its
+/// σ is the standard error of that mean. Per robot and joint, over that
+/// robot's windows: the pooled sample variance `s² = Σ Σ (q − mean_w)² /
+/// Σ (n_w − 1)`, the pooled lag-1 autocorrelation `ρ` (clamped to
+/// `[0, MAX_LAG1_AUTOCORRELATION]`), and the standard error of the mean of
+/// the robot's shortest window, `s·√((1+ρ)/(1−ρ)/n_min)` (the AR(1)
+/// variance of a mean); floored at `quantum/√12` (the error of a mean of
+/// quantised samples that noise does not dither), the quantum being the
+/// smallest change seen between consecutive samples of that joint or, for a
+/// joint that never changed, the scene's joint sensor `resolution`. The
+/// readings format has one σ per joint kind, so each kind's σ is the
+/// largest of its joints' (no joint weighed above its own scatter). A kind
+/// whose joints all gave 0 (constant, no resolution stated) is an error.
+pub fn sigma_from_data(scene: &Scene, chosen: &[Option<Window>], bag: &Path) -> Result<SigmaFromData> {
+    use crate::robot::JointKind;
+    let resolution = scene.sensors.joint.resolution;
+    let mut largest: BTreeMap<&'static str, f64> = BTreeMap::new();
+    let mut constant: Vec<String> = Vec::new();
+    let mut per_robot = serde_json::Map::new();
+    for (r, robot) in scene.robots.iter().enumerate() {
+        let windows: Vec<&Window> = chosen
+            .iter()
+            .zip(&scene.contacts)
+            .filter(|(_, c)| c.robot == r)
+            .filter_map(|(w, _)| w.as_ref())
+            .collect();
+        let Some(n_min) = windows.iter().map(|w| w.samples).min() else {
+            continue;
+        };
+        let dof_free: usize = windows.iter().map(|w| w.samples.saturating_sub(1)).sum();
+        let mut joints = Vec::new();
+        for (j, joint) in robot.nominal.chain.joints.iter().enumerate() {
+            let sum_sq: f64 = windows.iter().map(|w| w.sum_sq_dev[j]).sum();
+            let lag1: f64 = windows.iter().map(|w| w.lag1_sum[j]).sum();
+            let s = if dof_free > 0 {
+                (sum_sq / dof_free as f64).sqrt()
+            } else {
+                0.0
+            };
+            let rho = if sum_sq > 0.0 {
+                (lag1 / sum_sq).clamp(0.0, MAX_LAG1_AUTOCORRELATION)
+            } else {
+                0.0
+            };
+            let standard_error = s * ((1.0 + rho) / (1.0 - rho) / n_min as f64).sqrt();
+            let seen_step = windows.iter().map(|w| w.min_step[j]).fold(f64::INFINITY, f64::min);
+            let quantum = if seen_step.is_finite() { seen_step } else { resolution };
+            let sigma = standard_error.max(quantum / 12f64.sqrt());
+            let kind = match joint.kind {
+                JointKind::Revolute => "joint_rad",
+                JointKind::Prismatic => "joint_m",
+            };
+            let entry = largest.entry(kind).or_insert(0.0);
+            *entry = entry.max(sigma);
+            if sigma == 0.0 {
+                constant.push(format!(
+                    "'{}' of '{}'",
+                    crate::names::text_escape(&joint.name),
+                    crate::names::text_escape(&robot.name)
+                ));
+            }
+            joints.push(json!({
+                "joint": joint.name,
+                "sample_std": s,
+                "lag1_autocorrelation": rho,
+                "fewest_samples": n_min,
+                "quantum": quantum,
+                "standard_error": standard_error,
+                "sigma": sigma,
+            }));
+        }
+        per_robot.insert(robot.name.clone(), serde_json::Value::Array(joints));
+    }
+    for (kind, value) in &largest {
+        if *value == 0.0 {
+            return Err(Error::invalid(
+                bag,
+                "--sigma-from-data",
+                format!(
+                    "every {} joint is constant in every window ({}) and the scene's [sensors] joint states no resolution: the scatter cannot set sigma.{kind} (state the encoder's resolution, or drop --sigma-from-data)",
+                    if *kind == "joint_rad" { "revolute" } else { "prismatic" },
+                    constant.join(", ")
+                ),
+            ));
+        }
+        if *value > crate::readings::MAX_SIGMA {
+            return Err(Error::invalid(
+                bag,
+                "--sigma-from-data",
+                format!(
+                    "the windows' scatter gives sigma.{kind} = {value:.3e}, more than {}: are the windows still?",
+                    crate::readings::MAX_SIGMA
+                ),
+            ));
+        }
+    }
+    let floor = |v: Option<&f64>| v.map(|v| v.max(crate::readings::MIN_SIGMA));
+    let (joint_rad, joint_m) = (floor(largest.get("joint_rad")), floor(largest.get("joint_m")));
+    Ok(SigmaFromData {
+        joint_rad,
+        joint_m,
+        meta: json!({
+            "joint_rad": joint_rad,
+            "joint_m": joint_m,
+            "joint_relative": 0.0,
+            "joints": per_robot,
+        }),
     })
 }
 
@@ -515,21 +687,31 @@ fn still_windows(samples: &Samples, kinds: &[crate::robot::JointKind], c: &Windo
         if time[end - 1] - time[start] >= c.min_duration_s {
             let count = end - start;
             let means: Vec<f64> = (0..dof).map(|j| mean(j, start, end)).collect();
-            let std = (0..dof)
-                .map(|j| {
-                    let sum: f64 = order[start..end]
-                        .iter()
-                        .map(|&i| (samples.row(i)[j] - means[j]).powi(2))
-                        .sum();
-                    (sum / count as f64).sqrt()
-                })
-                .collect();
+            let rows = &order[start..end];
+            let (mut sum_sq_dev, mut lag1_sum, mut min_step) =
+                (vec![0.0; dof], vec![0.0; dof], vec![f64::INFINITY; dof]);
+            for j in 0..dof {
+                let value = |i: usize| samples.row(i)[j];
+                sum_sq_dev[j] = rows.iter().map(|&i| (value(i) - means[j]).powi(2)).sum();
+                for pair in rows.windows(2) {
+                    let (a, b) = (value(pair[0]), value(pair[1]));
+                    lag1_sum[j] += (a - means[j]) * (b - means[j]);
+                    let step = (b - a).abs();
+                    if step > 0.0 {
+                        min_step[j] = min_step[j].min(step);
+                    }
+                }
+            }
+            let std = sum_sq_dev.iter().map(|s| (s / count as f64).sqrt()).collect();
             windows.push(Window {
                 start_s: time[start],
                 end_s: time[end - 1],
                 samples: count,
                 mean: means,
                 std,
+                sum_sq_dev,
+                lag1_sum,
+                min_step,
                 seat_distance_m: f64::INFINITY,
             });
         }

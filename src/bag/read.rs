@@ -1,7 +1,8 @@
-//! Reading a rosbag2 recording: a `.mcap` file, or a bag folder whose
-//! `metadata.yaml` names it, streamed through mcap's sans-io linear reader
-//! (a fixed buffer per record, never the whole file); the wanted topics'
-//! messages decoded from CDR ([`super::cdr`]).
+//! Reading a rosbag2 recording: a `.mcap` or `.db3` file, or a bag folder
+//! whose `metadata.yaml` names its files; MCAP streamed through mcap's
+//! sans-io linear reader (a fixed buffer per record, never the whole file),
+//! SQLite through [`super::sqlite`]; the wanted topics' messages decoded
+//! from CDR ([`super::cdr`]).
 
 use std::collections::BTreeMap;
 use std::io::Read as _;
@@ -45,71 +46,221 @@ pub enum Decoded {
     UInt32(u32),
 }
 
-/// The `.mcap` file of a bag: the file itself, or the one a bag folder's
-/// `metadata.yaml` names (SQLite storage is refused with a message).
-pub fn mcap_path(bag: &Path) -> Result<PathBuf> {
+/// A bag's storage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Storage {
+    /// MCAP files (rosbag2's default since Iron).
+    Mcap,
+    /// SQLite `.db3` files (rosbag2's default before Iron).
+    Sqlite,
+}
+
+/// The files of a bag, in the order they are read (a split bag's in its
+/// `metadata.yaml`'s `relative_file_paths` order, which is time order).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BagFiles {
+    /// Their storage.
+    pub storage: Storage,
+    /// The files, each a path that exists or is named by the bag's `metadata.yaml`.
+    pub files: Vec<PathBuf>,
+}
+
+/// Most files a split bag's `metadata.yaml` may name.
+pub const MAX_BAG_FILES: usize = 10_000;
+
+/// The storage a single file's name says: `.db3` is SQLite, anything else MCAP.
+fn storage_of_file(path: &Path) -> Storage {
+    if path.extension().is_some_and(|e| e == "db3") {
+        Storage::Sqlite
+    } else {
+        Storage::Mcap
+    }
+}
+
+/// The files of a bag: a `.mcap` or `.db3` file itself, or those a bag
+/// folder's `metadata.yaml` names (`storage_identifier` `mcap` or `sqlite3`;
+/// a compressed bag is refused with a message).
+pub fn bag_files(bag: &Path) -> Result<BagFiles> {
     let metadata = std::fs::metadata(bag).map_err(|error| Error::Io {
         path: bag.to_path_buf(),
         error,
     })?;
-    if metadata.is_dir() {
-        let yaml_path = bag.join("metadata.yaml");
-        let text = crate::files::read_text(&yaml_path, crate::files::Input::UrKinematics)?;
-        let docs = yaml_rust2::YamlLoader::load_from_str(&text)
-            .map_err(|e| Error::invalid(&yaml_path, "", format!("not YAML: {e}")))?;
-        let info = docs
-            .first()
-            .map(|d| &d["rosbag2_bagfile_information"])
-            .ok_or_else(|| Error::invalid(&yaml_path, "", "empty"))?;
-        let storage = info["storage_identifier"].as_str().unwrap_or("");
-        if storage != "mcap" {
+    if !metadata.is_dir() {
+        return Ok(BagFiles {
+            storage: storage_of_file(bag),
+            files: vec![bag.to_path_buf()],
+        });
+    }
+    let yaml_path = bag.join("metadata.yaml");
+    let text = crate::files::read_text(&yaml_path, crate::files::Input::UrKinematics)?;
+    let docs = yaml_rust2::YamlLoader::load_from_str(&text)
+        .map_err(|e| Error::invalid(&yaml_path, "", format!("not YAML: {e}")))?;
+    let info = docs
+        .first()
+        .map(|d| &d["rosbag2_bagfile_information"])
+        .ok_or_else(|| Error::invalid(&yaml_path, "", "empty"))?;
+    let field = |name: &str| format!("rosbag2_bagfile_information.{name}");
+    let storage = match info["storage_identifier"].as_str().unwrap_or("") {
+        "mcap" => Storage::Mcap,
+        "sqlite3" => Storage::Sqlite,
+        other => {
             return Err(Error::invalid(
                 &yaml_path,
-                "rosbag2_bagfile_information.storage_identifier",
+                field("storage_identifier"),
                 format!(
-                    "storage '{}' is not supported: basecal reads MCAP bags (`ros2 bag convert` turns a SQLite bag into one)",
-                    crate::names::text_escape(storage)
+                    "storage '{}' is not supported: basecal reads mcap and sqlite3 bags",
+                    crate::names::text_escape(other)
                 ),
             ));
         }
-        let files = info["relative_file_paths"].as_vec().map(Vec::as_slice).unwrap_or(&[]);
-        return match files {
-            [one] => match one.as_str() {
-                Some(name) => Ok(bag.join(name)),
-                None => Err(Error::invalid(&yaml_path, "relative_file_paths[0]", "not a file name")),
-            },
-            [] => Err(Error::invalid(&yaml_path, "relative_file_paths", "names no file")),
-            more => Err(Error::invalid(
-                &yaml_path,
-                "relative_file_paths",
-                format!(
-                    "names {} files: basecal reads single-file bags (not split ones)",
-                    more.len()
-                ),
-            )),
-        };
-    }
-    if bag.extension().is_some_and(|e| e == "db3") {
+    };
+    let compression = info["compression_format"].as_str().unwrap_or("");
+    if !compression.is_empty() {
         return Err(Error::invalid(
-            bag,
-            "",
-            "SQLite storage (.db3) is not supported: basecal reads MCAP bags (`ros2 bag convert` turns it into one)",
+            &yaml_path,
+            field("compression_format"),
+            format!(
+                "the bag is compressed ('{}', mode '{}'): basecal reads uncompressed bags (`ros2 bag convert` writes an uncompressed copy)",
+                crate::names::text_escape(compression),
+                crate::names::text_escape(info["compression_mode"].as_str().unwrap_or(""))
+            ),
         ));
     }
-    Ok(bag.to_path_buf())
+    let names = info["relative_file_paths"].as_vec().map(Vec::as_slice).unwrap_or(&[]);
+    if names.is_empty() {
+        return Err(Error::invalid(
+            &yaml_path,
+            field("relative_file_paths"),
+            "names no file",
+        ));
+    }
+    if names.len() > MAX_BAG_FILES {
+        return Err(Error::invalid(
+            &yaml_path,
+            field("relative_file_paths"),
+            format!("names {} files, more than {MAX_BAG_FILES}", names.len()),
+        ));
+    }
+    let mut files = Vec::with_capacity(names.len());
+    for (i, name) in names.iter().enumerate() {
+        match name.as_str() {
+            // A name is relative to the bag folder, and stays inside it.
+            Some(name)
+                if !name.is_empty()
+                    && Path::new(name)
+                        .components()
+                        .all(|c| matches!(c, std::path::Component::Normal(_))) =>
+            {
+                files.push(bag.join(name));
+            }
+            _ => {
+                return Err(Error::invalid(
+                    &yaml_path,
+                    field(&format!("relative_file_paths[{i}]")),
+                    "not a file name inside the bag folder",
+                ));
+            }
+        }
+    }
+    Ok(BagFiles { storage, files })
+}
+
+/// Streams every file of `bag` in order and calls `each(file, topic,
+/// message_index, log_time_ns, decoded)` for every message on a topic of
+/// `wanted` (topic → kind); `message_index` counts that topic's messages
+/// from 0 across the files. MCAP files are read in file order, SQLite files
+/// in timestamp order. Returns the messages read per wanted topic.
+pub fn stream_bag(
+    bag: &BagFiles,
+    wanted: &BTreeMap<String, TopicKind>,
+    mut each: impl FnMut(&Path, &str, usize, u64, Decoded) -> Result<()>,
+) -> Result<BTreeMap<String, usize>> {
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    for file in &bag.files {
+        match bag.storage {
+            Storage::Mcap => stream_messages(file, wanted, &mut counts, |t, i, ns, d| each(file, t, i, ns, d))?,
+            Storage::Sqlite => stream_sqlite(file, wanted, &mut counts, |t, i, ns, d| each(file, t, i, ns, d))?,
+        }
+    }
+    Ok(counts)
+}
+
+#[cfg(feature = "sqlite")]
+fn stream_sqlite(
+    path: &Path,
+    wanted: &BTreeMap<String, TopicKind>,
+    counts: &mut BTreeMap<String, usize>,
+    each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
+) -> Result<()> {
+    super::sqlite::stream_messages(path, wanted, counts, each)
+}
+
+#[cfg(not(feature = "sqlite"))]
+fn stream_sqlite(
+    path: &Path,
+    _wanted: &BTreeMap<String, TopicKind>,
+    _counts: &mut BTreeMap<String, usize>,
+    _each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
+) -> Result<()> {
+    Err(Error::invalid(
+        path,
+        "",
+        "SQLite storage (.db3) needs basecal built with the `sqlite` feature (on by default); `ros2 bag convert` turns the bag into MCAP",
+    ))
+}
+
+/// Decodes one CDR message of `kind`; the error names the file, the topic
+/// and the message's index.
+pub fn decode(path: &Path, topic: &str, index: usize, kind: TopicKind, data: &[u8]) -> Result<Decoded> {
+    match kind {
+        TopicKind::JointState => cdr::decode_joint_state(data).map(Decoded::JointState),
+        TopicKind::UInt32 => cdr::decode_uint32(data).map(Decoded::UInt32),
+    }
+    .map_err(|message| {
+        Error::invalid(
+            path,
+            format!("topic '{}' message {index}", crate::names::text_escape(topic)),
+            format!("does not decode as {}: {message}", kind.type_name()),
+        )
+    })
+}
+
+/// A wanted topic's type and serialization checked: the error names the
+/// file and the topic.
+pub fn check_topic(path: &Path, topic: &str, kind: TopicKind, type_name: &str, encoding: &str) -> Result<()> {
+    if type_name != kind.type_name() {
+        return Err(Error::invalid(
+            path,
+            format!("topic '{}'", crate::names::text_escape(topic)),
+            format!(
+                "is of type '{}', not {}",
+                crate::names::text_escape(type_name),
+                kind.type_name()
+            ),
+        ));
+    }
+    if encoding != "cdr" {
+        return Err(Error::invalid(
+            path,
+            format!("topic '{}'", crate::names::text_escape(topic)),
+            format!("messages encoded as '{}', not cdr", crate::names::text_escape(encoding)),
+        ));
+    }
+    Ok(())
 }
 
 /// Streams `path` (an MCAP file) and calls `each(topic, message_index,
 /// log_time_ns, decoded)` for every message on a topic of `wanted` (topic →
-/// kind), in file order; `message_index` counts that topic's messages from 0.
-/// A wanted topic of another type, a message that does not decode, a
-/// compressed chunk or a truncated file is an error naming the file, the
-/// topic and the message.
+/// kind), in file order; `message_index` counts that topic's messages
+/// (`counts`, carried from a split bag's earlier files). A wanted topic of
+/// another type, a message that does not decode, a compressed chunk or a
+/// truncated file is an error naming the file, the topic and the message.
 pub fn stream_messages(
     path: &Path,
     wanted: &BTreeMap<String, TopicKind>,
+    counts: &mut BTreeMap<String, usize>,
     mut each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
-) -> Result<BTreeMap<String, usize>> {
+) -> Result<()> {
     let io = |error| Error::Io {
         path: path.to_path_buf(),
         error,
@@ -124,7 +275,6 @@ pub fn stream_messages(
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     // channel id → (topic, kind) for wanted topics.
     let mut channels: BTreeMap<u16, (String, TopicKind)> = BTreeMap::new();
-    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let mut read_bytes: u64 = 0;
     // Bounded: every ReadRequest consumes file bytes or ends the loop.
     while let Some(event) = reader.next_event() {
@@ -154,27 +304,7 @@ pub fn stream_messages(
                     Record::Channel(channel) => {
                         if let Some(kind) = wanted.get(&channel.topic) {
                             let type_name = schemas.get(&channel.schema_id).map_or("", String::as_str);
-                            if type_name != kind.type_name() {
-                                return Err(Error::invalid(
-                                    path,
-                                    format!("topic '{}'", crate::names::text_escape(&channel.topic)),
-                                    format!(
-                                        "is of type '{}', not {}",
-                                        crate::names::text_escape(type_name),
-                                        kind.type_name()
-                                    ),
-                                ));
-                            }
-                            if channel.message_encoding != "cdr" {
-                                return Err(Error::invalid(
-                                    path,
-                                    format!("topic '{}'", crate::names::text_escape(&channel.topic)),
-                                    format!(
-                                        "messages encoded as '{}', not cdr",
-                                        crate::names::text_escape(&channel.message_encoding)
-                                    ),
-                                ));
-                            }
+                            check_topic(path, &channel.topic, *kind, type_name, &channel.message_encoding)?;
                             channels.insert(channel.id, (channel.topic.clone(), *kind));
                         }
                     }
@@ -183,17 +313,7 @@ pub fn stream_messages(
                             let count = counts.entry(topic.clone()).or_insert(0);
                             let index = *count;
                             *count += 1;
-                            let decoded = match kind {
-                                TopicKind::JointState => cdr::decode_joint_state(&data).map(Decoded::JointState),
-                                TopicKind::UInt32 => cdr::decode_uint32(&data).map(Decoded::UInt32),
-                            }
-                            .map_err(|message| {
-                                Error::invalid(
-                                    path,
-                                    format!("topic '{}' message {index}", crate::names::text_escape(topic)),
-                                    format!("does not decode as {}: {message}", kind.type_name()),
-                                )
-                            })?;
+                            let decoded = decode(path, topic, index, *kind, &data)?;
                             each(topic, index, header.log_time, decoded)?;
                         }
                     }
@@ -202,7 +322,7 @@ pub fn stream_messages(
             }
         }
     }
-    Ok(counts)
+    Ok(())
 }
 
 /// The chunk compressions this build reads: mcap's zstd and lz4 decoders

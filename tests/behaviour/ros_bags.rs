@@ -68,6 +68,7 @@ fn options(bag: &Path, out: &Path) -> ImportOptions {
         out: out.to_path_buf(),
         overwrite: false,
         scene_truth: true,
+        sigma_from_data: false,
     }
 }
 
