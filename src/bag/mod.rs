@@ -472,7 +472,7 @@ pub fn sigma_from_data(scene: &Scene, chosen: &[Option<Window>], bag: &Path) -> 
     use crate::robot::JointKind;
     let resolution = scene.sensors.joint.resolution;
     let mut largest: BTreeMap<&'static str, f64> = BTreeMap::new();
-    let mut constant: Vec<String> = Vec::new();
+    let mut constant: BTreeMap<&'static str, Vec<String>> = BTreeMap::new();
     let mut per_robot = serde_json::Map::new();
     for (r, robot) in scene.robots.iter().enumerate() {
         let windows: Vec<&Window> = chosen
@@ -510,7 +510,7 @@ pub fn sigma_from_data(scene: &Scene, chosen: &[Option<Window>], bag: &Path) -> 
             let entry = largest.entry(kind).or_insert(0.0);
             *entry = entry.max(sigma);
             if sigma == 0.0 {
-                constant.push(format!(
+                constant.entry(kind).or_default().push(format!(
                     "'{}' of '{}'",
                     crate::names::text_escape(&joint.name),
                     crate::names::text_escape(&robot.name)
@@ -528,15 +528,18 @@ pub fn sigma_from_data(scene: &Scene, chosen: &[Option<Window>], bag: &Path) -> 
         }
         per_robot.insert(robot.name.clone(), serde_json::Value::Array(joints));
     }
-    for (kind, value) in &largest {
+    for kind in ["joint_rad", "joint_m"] {
+        let Some(value) = largest.get(kind) else {
+            continue;
+        };
         if *value == 0.0 {
             return Err(Error::invalid(
                 bag,
                 "--sigma-from-data",
                 format!(
                     "every {} joint is constant in every window ({}) and the scene's [sensors] joint states no resolution: the scatter cannot set sigma.{kind} (state the encoder's resolution, or drop --sigma-from-data)",
-                    if *kind == "joint_rad" { "revolute" } else { "prismatic" },
-                    constant.join(", ")
+                    if kind == "joint_rad" { "revolute" } else { "prismatic" },
+                    constant.get(kind).map(|c| c.join(", ")).unwrap_or_default()
                 ),
             ));
         }
@@ -691,11 +694,15 @@ fn still_windows(samples: &Samples, kinds: &[crate::robot::JointKind], c: &Windo
             let (mut sum_sq_dev, mut lag1_sum, mut min_step) =
                 (vec![0.0; dof], vec![0.0; dof], vec![f64::INFINITY; dof]);
             for j in 0..dof {
-                let value = |i: usize| samples.row(i)[j];
-                sum_sq_dev[j] = rows.iter().map(|&i| (value(i) - means[j]).powi(2)).sum();
+                // Deviations from the first sample, then from their mean: a
+                // constant joint gives exactly 0 (the prefix-sum mean can be an ulp off).
+                let first = samples.row(rows[0])[j];
+                let value = |i: usize| samples.row(i)[j] - first;
+                let shifted_mean = rows.iter().map(|&i| value(i)).sum::<f64>() / count as f64;
+                sum_sq_dev[j] = rows.iter().map(|&i| (value(i) - shifted_mean).powi(2)).sum();
                 for pair in rows.windows(2) {
                     let (a, b) = (value(pair[0]), value(pair[1]));
-                    lag1_sum[j] += (a - means[j]) * (b - means[j]);
+                    lag1_sum[j] += (a - shifted_mean) * (b - shifted_mean);
                     let step = (b - a).abs();
                     if step > 0.0 {
                         min_step[j] = min_step[j].min(step);

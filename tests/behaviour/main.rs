@@ -8,6 +8,7 @@
 mod common;
 
 mod bad_readings;
+mod bag_sigma_from_data;
 mod ball_in_cone;
 mod budget;
 mod calibrated_studies;
@@ -38,6 +39,8 @@ mod settle_convergence;
 mod shard_identity;
 mod slurm_script;
 mod solver_recovery;
+#[cfg(feature = "sqlite")]
+mod sqlite_bags;
 mod study_inputs;
 mod sweep;
 mod sweep_resume;

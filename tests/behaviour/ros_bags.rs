@@ -60,7 +60,8 @@ fn episode() -> Episode {
     }
 }
 
-fn options(bag: &Path, out: &Path) -> ImportOptions {
+/// The import of `bag` into `out` with the default criteria and the scene's truth.
+pub fn options(bag: &Path, out: &Path) -> ImportOptions {
     ImportOptions {
         bag: bag.to_path_buf(),
         topics: BTreeMap::new(),
@@ -131,7 +132,7 @@ fn run_bag_then_import_gives_the_runs_readings_and_solution() {
 }
 
 /// A copy of `bag` with `keep(topic)` messages only and each message passed through `edit`.
-fn rewrite(bag: &Path, out: &Path, keep: impl Fn(&str) -> bool, edit: impl Fn(&str, usize, Vec<u8>) -> Vec<u8>) {
+pub fn rewrite(bag: &Path, out: &Path, keep: impl Fn(&str) -> bool, edit: impl Fn(&str, usize, Vec<u8>) -> Vec<u8>) {
     let bytes = std::fs::read(bag).unwrap();
     let mut writer = mcap::Writer::new(std::io::Cursor::new(Vec::new())).unwrap();
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
@@ -170,7 +171,8 @@ fn one_topic_bag(out: &Path, topic: &str, type_name: &str, data: &[u8]) {
     std::fs::write(out, writer.into_inner().into_inner()).unwrap();
 }
 
-fn import_error(scene: &basecal::scene::Scene, options: &ImportOptions) -> String {
+/// The import's error, asserted to be one line with no output written.
+pub fn import_error(scene: &basecal::scene::Scene, options: &ImportOptions) -> String {
     let error = import(scene, options).unwrap_err().to_string();
     assert!(!error.contains('\n'), "{error}");
     assert!(!options.out.exists(), "an output was written: {error}");
@@ -308,18 +310,23 @@ fn bad_bags_get_one_clear_line() {
 }
 
 /// The bags `rosbags` wrote (tests/behaviour/fixtures/bags/README.md).
-fn fixture(name: &str) -> PathBuf {
+pub fn fixture(name: &str) -> PathBuf {
     repo().join("tests/behaviour/fixtures/bags").join(name)
 }
 
-#[test]
-fn a_bag_written_by_rosbags_imports_and_solves() {
-    let scene = load_scene_with(
+/// paper-exp1's scene (the fixtures' scene).
+pub fn paper_exp1() -> basecal::scene::Scene {
+    load_scene_with(
         &repo().join("scenes/paper-exp1.toml"),
         &[],
         basecal::scene::PlanRanges::Check,
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn a_bag_written_by_rosbags_imports_and_solves() {
+    let scene = paper_exp1();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fixture.json");
     let report = import(&scene, &options(&fixture("paper-exp1-rosbags"), &out)).unwrap();
@@ -339,13 +346,7 @@ fn a_bag_written_by_rosbags_imports_and_solves() {
     let error = solution.transforms[0].error.unwrap();
     // The joints' noise (2e-5 rad over ~33 samples) and the stand's (2e-5 over ~16): tens of µm.
     assert!(error.tran_m < 2e-4 && error.rot_geodesic_rad < 3e-4, "{error:?}");
-
-    let sqlite = options(&fixture("paper-exp1-rosbags-sqlite"), &dir.path().join("sqlite.json"));
-    let error = import_error(&scene, &sqlite);
-    assert!(
-        error.contains("metadata.yaml") && error.contains("storage 'sqlite3' is not supported"),
-        "{error}"
-    );
+    // The SQLite copy of the same messages: tests/behaviour/sqlite_bags.rs.
 }
 
 /// `bag`'s bytes with every chunk record's compression field set to `name`
