@@ -80,7 +80,7 @@ fn open(path: &Path) -> Result<Connection> {
         return Err(Error::invalid(
             path,
             "",
-            "has a write-ahead log beside it (-wal): the recording is still open or was not closed; basecal reads closed bags (`sqlite3 FILE 'PRAGMA wal_checkpoint'` on a copy merges it)",
+            "has a write-ahead log beside it (-wal): the recording is still open or was not closed; basecal reads closed bags (`sqlite3 FILE 'PRAGMA wal_checkpoint'` merges the log into the file)",
         ));
     }
     let flags = OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_URI | OpenFlags::SQLITE_OPEN_NO_MUTEX;
