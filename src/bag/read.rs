@@ -1,7 +1,7 @@
 //! Reading a rosbag2 recording: a `.mcap` or `.db3` file, or a bag folder
 //! whose `metadata.yaml` names its files; MCAP streamed through mcap's
 //! sans-io linear reader (a fixed buffer per record, never the whole file),
-//! SQLite through [`super::sqlite`]; the wanted topics' messages decoded
+//! SQLite through `bag::sqlite` (the `sqlite` feature); the wanted topics' messages decoded
 //! from CDR ([`super::cdr`]).
 
 use std::collections::BTreeMap;
@@ -209,6 +209,18 @@ fn stream_sqlite(
     ))
 }
 
+/// An error unless `path` is a regular file (`what` it should be, for the message).
+pub fn check_regular_file(path: &Path, what: &str) -> Result<()> {
+    let metadata = std::fs::metadata(path).map_err(|error| Error::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    if !metadata.is_file() {
+        return Err(Error::invalid(path, "", format!("is not a regular file ({what})")));
+    }
+    Ok(())
+}
+
 /// Decodes one CDR message of `kind`; the error names the file, the topic
 /// and the message's index.
 pub fn decode(path: &Path, topic: &str, index: usize, kind: TopicKind, data: &[u8]) -> Result<Decoded> {
@@ -261,14 +273,11 @@ pub fn stream_messages(
     counts: &mut BTreeMap<String, usize>,
     mut each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
 ) -> Result<()> {
+    check_regular_file(path, "an MCAP bag")?;
     let io = |error| Error::Io {
         path: path.to_path_buf(),
         error,
     };
-    let metadata = std::fs::metadata(path).map_err(io)?;
-    if !metadata.is_file() {
-        return Err(Error::invalid(path, "", "is not a regular file (an MCAP bag)"));
-    }
     let mut file = std::fs::File::open(path).map_err(io)?;
     let options = LinearReaderOptions::default().with_record_length_limit(MAX_RECORD_BYTES);
     let mut reader = LinearReader::new_with_options(options);

@@ -18,7 +18,7 @@ use std::path::Path;
 use rusqlite::types::ValueRef;
 use rusqlite::{Connection, OpenFlags};
 
-use super::read::{Decoded, TopicKind, check_topic, decode};
+use super::read::{Decoded, TopicKind, check_regular_file, check_topic, decode};
 use crate::error::{Error, Result};
 
 /// Largest value (a message's `data` blob, a topic's name) basecal lets
@@ -63,14 +63,7 @@ fn sqlite_error(path: &Path, error: &rusqlite::Error) -> Error {
 
 /// The file opened read-only and immutable, with the value length capped.
 fn open(path: &Path) -> Result<Connection> {
-    let io = |error| Error::Io {
-        path: path.to_path_buf(),
-        error,
-    };
-    let metadata = std::fs::metadata(path).map_err(io)?;
-    if !metadata.is_file() {
-        return Err(Error::invalid(path, "", "is not a regular file (an SQLite bag)"));
-    }
+    check_regular_file(path, "an SQLite bag")?;
     // A recorder that is still writing, or stopped without closing the
     // database, leaves messages in the write-ahead log, which an immutable
     // open would silently skip.
