@@ -40,14 +40,14 @@ pub fn check_available(_path: &Path) -> Result<()> {
     Ok(())
 }
 
+mod blueprint;
+
 use rerun::RecordingStream;
-use rerun::blueprint::{
-    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
-};
 
 use crate::error::{Error, Result};
 use crate::files::AtomicFile;
 use crate::pose::Pose;
+use crate::robot::JointKind;
 use crate::robot::urdf::Shape;
 use crate::scene::Scene;
 use crate::solve::Solution;
@@ -77,6 +77,10 @@ fn color(rgba: Option<[f64; 4]>) -> rerun::Color {
         (c[2] * 255.0) as u8,
         (c[3] * 255.0) as u8,
     )
+}
+
+fn rgb([r, g, b]: [u8; 3]) -> rerun::Color {
+    rerun::Color::from_rgb(r, g, b)
 }
 
 fn rerun_error(path: &Path, error: impl std::fmt::Display) -> Error {
@@ -203,6 +207,121 @@ fn write_failed(path: &Path, error: impl std::fmt::Display) -> Error {
     )
 }
 
+/// Colours the recording draws with, by role.
+mod palette {
+    use super::rerun::Color;
+
+    /// Ten distinct series colours (joints, cases), in order.
+    const SERIES: [[u8; 3]; 10] = [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [127, 127, 127],
+        [188, 189, 34],
+        [23, 190, 207],
+    ];
+
+    /// The `k`-th series colour (repeating after ten).
+    pub fn series(k: usize) -> Color {
+        let [r, g, b] = SERIES[k % SERIES.len()];
+        Color::from_rgb(r, g, b)
+    }
+
+    /// A method's colour: its base frame's dot, its sweep series.
+    pub fn method(name: &str) -> [u8; 3] {
+        match name {
+            "paper" => [255, 140, 0],
+            "rigid" => [0, 190, 230],
+            "ml" => [230, 60, 200],
+            _ => [150, 150, 150],
+        }
+    }
+
+    /// `rgb` made lighter (`shade` > 0) or darker (`shade` < 0), `shade` in [-1, 1].
+    pub fn shaded([r, g, b]: [u8; 3], shade: f64) -> Color {
+        let mix = |c: u8| {
+            let c = f64::from(c);
+            let mixed = if shade >= 0.0 { c + (255.0 - c) * shade } else { c * (1.0 + shade) };
+            mixed.round().clamp(0.0, 255.0) as u8
+        };
+        Color::from_rgb(mix(r), mix(g), mix(b))
+    }
+
+    /// The true base frames' label dots.
+    pub const TRUE_FRAME: [u8; 3] = [240, 240, 240];
+    /// The seat point of a contact.
+    pub const SEAT: [u8; 3] = [40, 200, 80];
+    /// The settled needle tip of a contact.
+    pub const TIP: [u8; 3] = [230, 60, 40];
+    /// The force setpoint line.
+    pub const SETPOINT: [u8; 3] = [200, 200, 200];
+    /// The wrist force.
+    pub const FORCE: [u8; 3] = [230, 80, 60];
+}
+
+/// A method's base frame drawn at the end: its axes' length, m (the true
+/// frame's longest, each method's shorter, so nested axes stay apart).
+fn frame_axis_length_m(method: &str) -> f32 {
+    match method {
+        "true" => 0.3,
+        "paper" => 0.25,
+        "rigid" => 0.2,
+        _ => 0.15,
+    }
+}
+
+/// The smallest and largest value seen of one plot.
+#[derive(Debug, Clone, Copy)]
+struct Extent {
+    low: f64,
+    high: f64,
+}
+
+impl Extent {
+    const EMPTY: Extent = Extent {
+        low: f64::INFINITY,
+        high: f64::NEG_INFINITY,
+    };
+
+    fn include(&mut self, value: f64) {
+        if value.is_finite() {
+            self.low = self.low.min(value);
+            self.high = self.high.max(value);
+        }
+    }
+
+    /// The plot range: the values with 5 % margins and `headroom` (a
+    /// fraction of the span) above them for the legend; `None` if empty.
+    fn range(&self, headroom: f64) -> Option<[f64; 2]> {
+        if self.low > self.high {
+            return None;
+        }
+        let span = (self.high - self.low).max(1e-3 * self.high.abs().max(1e-6));
+        Some([self.low - 0.05 * span, self.high + (0.05 + headroom) * span])
+    }
+}
+
+/// What the recorder saw of one robot, for its plots' ranges.
+struct RobotExtents {
+    joints_rad: Extent,
+    joints_m: Extent,
+    seating_um: Extent,
+}
+
+/// One contact's result, for the summary.
+struct ContactRow {
+    index: usize,
+    robot: String,
+    cup: &'static str,
+    seating_um: f64,
+    axial_n: f64,
+    lateral_n: f64,
+}
+
 /// Logs an episode to a Rerun recording as it runs.
 pub struct Recorder {
     rec: RecordingStream,
@@ -211,25 +330,44 @@ pub struct Recorder {
     path: std::path::PathBuf,
     scene_robots: Vec<String>,
     joint_names: Vec<Vec<String>>,
+    /// Per robot and joint, whether it is prismatic (m; else rad).
+    joint_prismatic: Vec<Vec<bool>>,
     contact_robots: Vec<usize>,
+    /// Per contact, its cup's name.
+    contact_cups: Vec<&'static str>,
+    /// The needle's tip ball radius, m (drawn at its true size).
+    needle_tip_radius_m: f64,
     /// Simulated time of the next frame, s (the step varies near and away from the cups).
     next_frame_s: f64,
     /// Simulated time of the next point of the working robot's tip path, s.
     next_path_point_s: f64,
+    /// Simulated time of the last logged frame, s (the plots' time axis ends there).
+    last_frame_s: f64,
     last_phase: Option<(usize, Phase)>,
     paths: Vec<Vec<[f32; 3]>>,
+    robot_extents: Vec<RobotExtents>,
+    stand_m: Extent,
+    stand_rad: Extent,
+    contacts: Vec<ContactRow>,
     error: Option<String>,
 }
+
+/// The application id of episode recordings.
+const APPLICATION_ID: &str = "basecal";
+/// The application id of sweep recordings.
+const SWEEP_APPLICATION_ID: &str = "basecal-sweep";
+
+/// The stand's coordinates as plotted: entity name and whether it is a length.
+const STAND_COORDINATES: [(&str, bool); 3] = [("slide_m", true), ("rod_angle_rad", false), ("rod_length_m", true)];
 
 impl Recorder {
     /// A recorder writing the `.rrd` file `path`, named after the scene and
     /// the episode's seed; an existing file is an error unless `overwrite`.
     /// The file appears at `path` only when [`Recorder::finish`] succeeds.
     pub fn to_file(scene: &Scene, seed: u64, path: &Path, overwrite: bool) -> Result<Recorder> {
-        let builder = rerun::RecordingStreamBuilder::new("basecal")
+        let builder = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(format!("{} seed {seed}", scene.name))
-            .send_properties(true)
-            .with_blueprint(blueprint(scene));
+            .send_properties(true);
         let (rec, file) = RrdFile::open(builder, path, overwrite)?;
         Recorder::new(scene, rec, Some(file), path)
     }
@@ -237,10 +375,9 @@ impl Recorder {
     /// A recorder into memory (tests); returns the storage holding the messages.
     pub fn in_memory(scene: &Scene) -> Result<(Recorder, rerun::sink::MemorySinkStorage)> {
         let path = Path::new("<memory>");
-        let (rec, storage) = rerun::RecordingStreamBuilder::new("basecal")
+        let (rec, storage) = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(format!("{} seed {}", scene.name, scene.seed))
             .send_properties(true)
-            .with_blueprint(blueprint(scene))
             .memory()
             .map_err(|e| rerun_error(path, e))?;
         Ok((Recorder::new(scene, rec, None, path)?, storage))
@@ -258,37 +395,102 @@ impl Recorder {
                 .iter()
                 .map(|r| r.nominal.chain.joints.iter().map(|j| j.name.clone()).collect())
                 .collect(),
+            joint_prismatic: scene
+                .robots
+                .iter()
+                .map(|r| {
+                    r.nominal
+                        .chain
+                        .joints
+                        .iter()
+                        .map(|j| j.kind == JointKind::Prismatic)
+                        .collect()
+                })
+                .collect(),
             contact_robots: scene.contacts.iter().map(|c| c.robot).collect(),
+            contact_cups: scene.contacts.iter().map(|c| c.reading.cup_name()).collect(),
+            needle_tip_radius_m: scene.needle.tip_radius_m,
             next_frame_s: 0.0,
             next_path_point_s: 0.0,
+            last_frame_s: 0.0,
             last_phase: None,
             paths: vec![Vec::new(); scene.robots.len()],
+            robot_extents: scene
+                .robots
+                .iter()
+                .map(|_| RobotExtents {
+                    joints_rad: Extent::EMPTY,
+                    joints_m: Extent::EMPTY,
+                    seating_um: Extent::EMPTY,
+                })
+                .collect(),
+            stand_m: Extent::EMPTY,
+            stand_rad: Extent::EMPTY,
+            contacts: Vec::new(),
             error: None,
         };
         recorder.log_static(scene).map_err(|e| rerun_error(path, e))?;
         Ok(recorder)
     }
 
+    /// The series' names and colours (static), and the force setpoints at the start.
     fn log_static(&self, scene: &Scene) -> rerun::RecordingStreamResult<()> {
         let rec = &self.rec;
         rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        let reading_points = |name: &str, color: rerun::Color| {
+            rerun::SeriesPoints::new()
+                .with_names([name])
+                .with_colors([color])
+                .with_markers([rerun::components::MarkerShape::Circle])
+                .with_marker_sizes([4.0])
+        };
         for (i, robot) in self.scene_robots.iter().enumerate() {
-            for joint in &self.joint_names[i] {
+            // A reading carries its joint's name and colour: one legend entry per joint.
+            for (j, joint) in self.joint_names[i].iter().enumerate() {
+                let color = palette::series(j);
                 rec.log_static(
                     format!("plots/{robot}/joints/{joint}"),
-                    &rerun::SeriesLines::new().with_names([joint.as_str()]),
+                    &rerun::SeriesLines::new().with_names([joint.as_str()]).with_colors([color]),
+                )?;
+                rec.log_static(
+                    format!("plots/{robot}/joints/readings/{joint}"),
+                    &reading_points(joint, color),
                 )?;
             }
             rec.log_static(
                 format!("plots/{robot}/force/contact_force_n"),
-                &rerun::SeriesLines::new().with_names(["contact force N"]),
+                &rerun::SeriesLines::new()
+                    .with_names([format!("{robot} wrist force N")])
+                    .with_colors([rgb(palette::FORCE)]),
+            )?;
+            rec.log_static(
+                format!("plots/{robot}/force/setpoint_n"),
+                &rerun::SeriesLines::new()
+                    .with_names(["press setpoint N"])
+                    .with_colors([rgb(palette::SETPOINT)])
+                    .with_widths([1.0]),
+            )?;
+            if scene.robots[i].press.read_force_n.is_some() {
+                rec.log_static(
+                    format!("plots/{robot}/force/read_setpoint_n"),
+                    &rerun::SeriesLines::new()
+                        .with_names(["read setpoint N"])
+                        .with_colors([rgb(palette::SETPOINT)])
+                        .with_widths([1.0]),
+                )?;
+            }
+            rec.log_static(
+                format!("plots/{robot}/seating/seating_error_um"),
+                &reading_points("seating µm", palette::series(2)),
             )?;
         }
-        for name in ["slide_m", "rod_angle_rad", "rod_length_m"] {
+        for (k, (name, _)) in STAND_COORDINATES.iter().enumerate() {
+            let color = palette::series(k);
             rec.log_static(
                 format!("plots/stand/{name}"),
-                &rerun::SeriesLines::new().with_names([name]),
+                &rerun::SeriesLines::new().with_names([*name]).with_colors([color]),
             )?;
+            rec.log_static(format!("plots/stand/readings/{name}"), &reading_points(name, color))?;
         }
         rec.log_static(
             "summary",
@@ -297,9 +499,27 @@ impl Recorder {
                 crate::names::markdown_escape(&scene.name)
             )),
         )?;
-        Ok(())
+        self.log_setpoints(scene, 0.0)
     }
 
+    /// The force setpoints at `time_s` (logged at the start and the end: a line over the episode).
+    fn log_setpoints(&self, scene: &Scene, time_s: f64) -> rerun::RecordingStreamResult<()> {
+        let rec = &self.rec;
+        rec.set_duration_secs("sim_time", time_s);
+        for (robot, name) in scene.robots.iter().zip(&self.scene_robots) {
+            rec.log(
+                format!("plots/{name}/force/setpoint_n"),
+                &rerun::Scalars::single(scene.simulation.press_force_n),
+            )?;
+            if let Some(read_force_n) = robot.press.read_force_n {
+                rec.log(
+                    format!("plots/{name}/force/read_setpoint_n"),
+                    &rerun::Scalars::single(read_force_n),
+                )?;
+            }
+        }
+        Ok(())
+    }
     /// Logs the shapes of every body (once, static) and their first poses.
     fn log_shapes(&self, world: &TwinWorld) -> rerun::RecordingStreamResult<()> {
         for body in &world.visuals {
@@ -353,16 +573,30 @@ impl Recorder {
         let rec = &self.rec;
         rec.set_duration_secs("sim_time", world.time_s);
         rec.set_time_sequence("step", world.steps as i64);
+        self.last_frame_s = world.time_s;
         for (label, pose) in world.body_poses() {
             rec.log(format!("world/{label}"), &transform(&pose))?;
         }
         for (i, robot) in self.scene_robots.iter().enumerate() {
             let tip = world.tip_pose(i).translation.vector;
+            // The needle's tip ball at its true radius.
             rec.log(
                 format!("world/{robot}/needle_tip"),
-                &rerun::Points3D::new([f32x3(&tip)]).with_radii([0.004]),
+                &rerun::Points3D::new([f32x3(&tip)])
+                    .with_radii([self.needle_tip_radius_m as f32])
+                    .with_colors([rgb([200, 200, 215])]),
             )?;
-            for (joint, value) in self.joint_names[i].iter().zip(world.arm_joints(i)) {
+            let extents = &mut self.robot_extents[i];
+            for ((joint, value), prismatic) in self.joint_names[i]
+                .iter()
+                .zip(world.arm_joints(i))
+                .zip(&self.joint_prismatic[i])
+            {
+                if *prismatic {
+                    extents.joints_m.include(value);
+                } else {
+                    extents.joints_rad.include(value);
+                }
                 rec.log(format!("plots/{robot}/joints/{joint}"), &rerun::Scalars::single(value))?;
             }
             rec.log(
@@ -370,10 +604,15 @@ impl Recorder {
                 &rerun::Scalars::single(world.needle_contact_force_world_n(i).norm()),
             )?;
         }
-        let [slide, angle, length] = world.stand_coordinates();
-        rec.log("plots/stand/slide_m", &rerun::Scalars::single(slide))?;
-        rec.log("plots/stand/rod_angle_rad", &rerun::Scalars::single(angle))?;
-        rec.log("plots/stand/rod_length_m", &rerun::Scalars::single(length))?;
+        let coordinates = world.stand_coordinates();
+        for ((name, length), value) in STAND_COORDINATES.iter().zip(coordinates) {
+            if *length {
+                self.stand_m.include(value);
+            } else {
+                self.stand_rad.include(value);
+            }
+            rec.log(format!("plots/stand/{name}"), &rerun::Scalars::single(value))?;
+        }
         Ok(())
     }
 
@@ -385,11 +624,14 @@ impl Recorder {
         }
     }
 
-    /// Logs the true and recovered frames and the error summary, then
-    /// flushes and moves the file into place; a write failure (full disk)
-    /// is an error here, naming the file.
+    /// Logs the true and recovered frames, the summary and the layout,
+    /// then flushes and moves the file into place; a write failure (full
+    /// disk) is an error here, naming the file.
     pub fn finish(self, scene: &Scene, solutions: &[(String, std::result::Result<Solution, String>)]) -> Result<()> {
-        let result = self.log_results(scene, solutions);
+        let result = self
+            .log_results(scene, solutions)
+            .and_then(|()| self.log_setpoints(scene, self.last_frame_s))
+            .and_then(|()| self.layout(scene).send(&self.rec, APPLICATION_ID));
         if let Some(error) = &self.error {
             return Err(rerun_error(&self.path, error));
         }
@@ -413,21 +655,33 @@ impl Recorder {
             "# {}\n\n| method | robot | DOF | e_tran mm | e_rot rad | geodesic rad |\n|---|---|---|---|---|---|\n",
             crate::names::markdown_escape(&scene.name)
         );
-        let frame = |entity: String, pose: &Pose, label: &str| -> rerun::RecordingStreamResult<()> {
+        // Each frame: its axes (shorter for each method) and a dot in the
+        // method's colour; only the true frame is labelled.
+        let frame = |entity: String, pose: &Pose, method: &str, label: Option<String>| {
             rec.log(entity.as_str(), &transform(pose))?;
-            rec.log(entity.as_str(), &rerun::TransformAxes3D::new(0.3))?;
             rec.log(
                 entity.as_str(),
-                &rerun::Points3D::new([[0.0f32; 3]])
-                    .with_labels([label])
-                    .with_radii([0.01]),
-            )
+                &rerun::TransformAxes3D::new(frame_axis_length_m(method)),
+            )?;
+            let color = if method == "true" {
+                palette::TRUE_FRAME
+            } else {
+                palette::method(method)
+            };
+            let dot = rerun::Points3D::new([[0.0f32; 3]])
+                .with_radii([rerun::components::Radius::new_ui_points(5.0)])
+                .with_colors([rgb(color)]);
+            match label {
+                Some(label) => rec.log(entity.as_str(), &dot.with_labels([label])),
+                None => rec.log(entity.as_str(), &dot),
+            }
         };
         for robot in &scene.robots {
             frame(
                 format!("world/frames/{}/true", robot.name),
                 &robot.world_from_base,
-                &format!("{} (true)", robot.name),
+                "true",
+                Some(format!("{} base", robot.name)),
             )?;
         }
         for (method, solution) in solutions {
@@ -435,11 +689,7 @@ impl Recorder {
                 Ok(solution) => {
                     for t in &solution.transforms {
                         let pose = world_from_reference * t.reference_from_robot;
-                        frame(
-                            format!("world/frames/{}/{method}", t.robot),
-                            &pose,
-                            &format!("{} ({method})", t.robot),
-                        )?;
+                        frame(format!("world/frames/{}/{method}", t.robot), &pose, method, None)?;
                         if let Some(e) = &t.error {
                             summary.push_str(&format!(
                                 "| {method} | {} | {} | {:.4} | {:.3e} | {:.3e} |\n",
@@ -476,6 +726,25 @@ impl Recorder {
                 }
             }
         }
+        summary.push_str(
+            "\nBase frames in the 3-D view (`world/frames/<robot>/<method>`): the true frame has the \
+             longest axes (0.3 m) and a white dot labelled `<robot> base`; paper 0.25 m, orange dot; \
+             rigid 0.2 m, cyan dot; ml 0.15 m, magenta dot. A method that did not solve has no frame.\n",
+        );
+        summary.push_str(
+            "\n| contact | robot | cup | seating µm | axial N | lateral N |\n|---|---|---|---|---|---|\n",
+        );
+        for c in &self.contacts {
+            summary.push_str(&format!(
+                "| {} | {} | {} | {:.4} | {:.1} | {:.3} |\n",
+                c.index,
+                crate::names::markdown_escape(&c.robot),
+                c.cup,
+                c.seating_um,
+                c.axial_n,
+                c.lateral_n
+            ));
+        }
         rec.log_static("summary", &rerun::TextDocument::from_markdown(summary))
     }
 }
@@ -490,6 +759,8 @@ impl Observer for Recorder {
             self.last_phase = Some((contact, phase));
             self.rec.set_duration_secs("sim_time", world.time_s);
             self.rec.set_time_sequence("step", world.steps as i64);
+            // The contact timeline: one point per contact, to step from one to the next.
+            self.rec.set_time_sequence("contact", contact as i64);
             let result = self.rec.log(
                 "log",
                 &rerun::TextLog::new(format!("contact {contact}: {}", phase.name()))
@@ -516,6 +787,17 @@ impl Observer for Recorder {
     fn on_contact(&mut self, world: &TwinWorld, outcome: &ContactOutcome) {
         let robot = self.scene_robots[outcome.robot].clone();
         let path = std::mem::take(&mut self.paths[outcome.robot]);
+        let seating_um = outcome.seating_error_m() * 1e6;
+        self.robot_extents[outcome.robot].seating_um.include(seating_um);
+        let cup = self.contact_cups.get(outcome.index).copied().unwrap_or("?");
+        self.contacts.push(ContactRow {
+            index: outcome.index,
+            robot: robot.clone(),
+            cup,
+            seating_um,
+            axial_n: outcome.contact_force_n,
+            lateral_n: outcome.lateral_force_n,
+        });
         let rec = &self.rec;
         rec.set_duration_secs("sim_time", world.time_s);
         rec.set_time_sequence("step", world.steps as i64);
@@ -526,72 +808,56 @@ impl Observer for Recorder {
             .zip(&outcome.joints_read)
             .map(|(joint, value)| (format!("plots/{robot}/joints/readings/{joint}"), *value))
             .collect();
-        for (name, value) in ["slide_m", "rod_angle_rad", "rod_length_m"]
-            .iter()
-            .zip(outcome.stand_read)
-        {
+        for ((name, _), value) in STAND_COORDINATES.iter().zip(outcome.stand_read) {
             readings.push((format!("plots/stand/readings/{name}"), value));
         }
         let mut first_error = None;
         for (entity, value) in &readings {
-            let result = rec
-                .log(
-                    entity.as_str(),
-                    &rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]),
-                )
-                .and_then(|()| rec.log(entity.as_str(), &rerun::Scalars::single(*value)));
-            if let Err(error) = result {
+            if let Err(error) = rec.log(entity.as_str(), &rerun::Scalars::single(*value)) {
                 first_error.get_or_insert(error);
             }
         }
         let result = first_error
             .map_or(Ok(()), Err)
             .and_then(|()| {
+                // A hairline (one screen point wide at any zoom): the cup and the needle stay visible.
                 rec.log(
                     format!("world/{robot}/path/contact_{i}"),
-                    &rerun::LineStrips3D::new([path]).with_radii([0.0015]),
+                    &rerun::LineStrips3D::new([path])
+                        .with_radii([rerun::components::Radius::new_ui_points(0.75)])
+                        .with_colors([palette::series(outcome.robot + 4)]),
                 )
             })
             .and_then(|()| {
+                // One entity per contact (select it to jump there), labelled with its result.
                 rec.log(
                     format!("world/contacts/contact_{i}"),
-                    &rerun::Points3D::new([f32x3(&outcome.seat_world_m), f32x3(&outcome.tip_world_m)])
-                        .with_labels([format!("seat {i}"), format!("tip {i}")])
-                        .with_colors([rerun::Color::from_rgb(40, 200, 80), rerun::Color::from_rgb(230, 60, 40)])
-                        .with_radii([0.003, 0.002]),
+                    &rerun::Points3D::new([f32x3(&outcome.seat_world_m)])
+                        .with_labels([format!("{i}: {seating_um:.4} µm")])
+                        .with_colors([rgb(palette::SEAT)])
+                        .with_radii([rerun::components::Radius::new_ui_points(3.0)]),
                 )
             })
             .and_then(|()| {
-                // The same two points at 2 µm: a 10 µm seating error shows when zoomed in.
                 rec.log(
-                    format!("world/contacts/contact_{i}/seated"),
-                    &rerun::Points3D::new([f32x3(&outcome.seat_world_m), f32x3(&outcome.tip_world_m)])
-                        .with_colors([rerun::Color::from_rgb(40, 200, 80), rerun::Color::from_rgb(230, 60, 40)])
-                        .with_radii([2e-6, 2e-6]),
+                    format!("world/contacts/contact_{i}/tip"),
+                    &rerun::Points3D::new([f32x3(&outcome.tip_world_m)])
+                        .with_colors([rgb(palette::TIP)])
+                        .with_radii([rerun::components::Radius::new_ui_points(1.5)]),
                 )
             })
             .and_then(|()| {
-                let entity = format!("plots/{robot}/seating/seating_error_um");
                 rec.log(
-                    entity.as_str(),
-                    &rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]),
+                    format!("plots/{robot}/seating/seating_error_um"),
+                    &rerun::Scalars::single(seating_um),
                 )
-                .and_then(|()| {
-                    rec.log(
-                        entity.as_str(),
-                        &rerun::Scalars::single(outcome.seating_error_m() * 1e6),
-                    )
-                })
             })
             .and_then(|()| {
                 rec.log(
                     "log",
                     &rerun::TextLog::new(format!(
-                        "contact {i} ({robot}): seating error {:.4} µm, wrist force {:.2} N axial, {:.3} N lateral, settled in {:.3} s",
-                        outcome.seating_error_m() * 1e6,
-                        outcome.contact_force_n,
-                        outcome.lateral_force_n,
-                        outcome.settle_time_s
+                        "contact {i} ({robot}, {cup} cup): seating error {seating_um:.4} µm, wrist force {:.1} N axial, {:.3} N lateral, settled in {:.3} s",
+                        outcome.contact_force_n, outcome.lateral_force_n, outcome.settle_time_s
                     ))
                     .with_level(rerun::TextLogLevel::INFO),
                 )
@@ -600,196 +866,435 @@ impl Observer for Recorder {
     }
 }
 
-/// The layout a recording opens with: the 3-D view; per robot its joints
-/// (rad, m) beside tabs with the contact force (N) and the seating errors
-/// (µm), each on its own axis; the stand; the log and the summary.
-fn blueprint(scene: &Scene) -> Blueprint {
-    let mut plots: Vec<rerun::blueprint::ContainerLike> = scene
-        .robots
-        .iter()
-        .map(|robot| {
-            let name = robot.name.as_str();
-            Horizontal::new([
-                TimeSeriesView::new(format!("{name} joints (rad, m)"))
-                    .with_origin(format!("/plots/{name}/joints"))
-                    .into(),
-                Tabs::new([
-                    TimeSeriesView::new(format!("{name} contact force (N)"))
-                        .with_origin(format!("/plots/{name}/force"))
-                        .into(),
-                    TimeSeriesView::new(format!("{name} seating error (µm)"))
-                        .with_origin(format!("/plots/{name}/seating"))
-                        .into(),
-                ])
-                .into(),
-            ])
-            .with_column_shares([2.0, 1.0])
-            .into()
-        })
-        .collect();
-    plots.push(TimeSeriesView::new("stand (m, rad)").with_origin("/plots/stand").into());
-    Blueprint::new(Horizontal::new([
-        Spatial3DView::new("3D").with_origin("/world").into(),
-        Vertical::new([
-            Vertical::new(plots).into(),
-            Tabs::new([
-                TextLogView::new("log").with_origin("/log").into(),
-                TextDocumentView::new("summary").with_origin("/summary").into(),
-            ])
-            .into(),
-        ])
-        .with_row_shares([3.0, 1.0])
-        .into(),
-    ]))
-    // Open on simulated time (a 5 s episode plays for 5 s, not one frame per step).
-    .with_time_panel(TimePanel::new().with_timeline("sim_time"))
+/// A camera that frames `points`: it looks at the middle of their box
+/// from the side `side` (horizontal, unit), 30° up, far enough back that
+/// the box (at least `min_extent_m` across) fills most of the view.
+fn eye_framing(points: &[nalgebra::Vector3<f64>], side: &nalgebra::Vector3<f64>, min_extent_m: f64) -> ([f32; 3], [f32; 3]) {
+    let mut low = nalgebra::Vector3::repeat(f64::INFINITY);
+    let mut high = nalgebra::Vector3::repeat(f64::NEG_INFINITY);
+    for p in points {
+        low = low.inf(p);
+        high = high.sup(p);
+    }
+    if points.is_empty() {
+        low = nalgebra::Vector3::zeros();
+        high = nalgebra::Vector3::zeros();
+    }
+    let center = (low + high) / 2.0;
+    let extent = (high - low).norm().max(min_extent_m);
+    let elevation = 30f64.to_radians();
+    let direction = side * elevation.cos() + nalgebra::Vector3::z() * elevation.sin();
+    let eye = center + direction * (1.1 * extent);
+    (f32x3(&eye), f32x3(&center))
 }
 
-/// The layout a sweep recording opens with: one view per quantity across
-/// cases and methods (translation, rotation, ml's prediction, seating), each
-/// listing its series (`paths` gives a series' entity path from the case and
-/// the path below it), the summary, and the time panel on `trial`; with
-/// `model_frames`, the errors between the robots' model bases too.
-fn sweep_blueprint(
-    cases: &[String],
-    methods: &[&str],
-    model_frames: bool,
-    paths: &dyn Fn(&str, &[&str]) -> String,
-) -> Blueprint {
-    // `below`: the path parts under each case, one list per series.
-    let view = |name: &str, below: &[Vec<&str>]| -> rerun::blueprint::ContainerLike {
-        let queries: Vec<String> = cases
+impl Recorder {
+    /// The layout the recording opens with (sent at the end, when the
+    /// plots' ranges are known): 3-D views in tabs (the whole stand, then
+    /// each robot's workspace), per robot its joints (rad; m for a
+    /// prismatic joint), the wrist force (clipped at twice the setpoint) and
+    /// the seating errors (µm); the stand (m, rad); tabs with the log, the
+    /// summary and the forces over their full range. Every plot spans the
+    /// whole episode.
+    fn layout(&self, scene: &Scene) -> blueprint::Layout {
+        use blueprint::{View, horizontal, tabs, vertical};
+        use blueprint::Corner2D;
+        let end_ns = (self.last_frame_s.max(FRAME_INTERVAL_S) * 1e9).round() as i64;
+        let over_episode = |view: View| view.with_time_range([0, end_ns]);
+        // The legend in the top left, over headroom left above the data.
+        let with_range = |view: View, extent: &Extent, headroom: f64| match extent.range(headroom) {
+            Some(range) => view.with_value_range(range),
+            None => view,
+        };
+        let rail = scene.world_from_stand.rotation * nalgebra::Vector3::x();
+        let side = nalgebra::Vector3::z()
+            .cross(&rail)
+            .try_normalize(1e-9)
+            .unwrap_or_else(nalgebra::Vector3::y);
+        let mut all_points = Vec::new();
+        for end in scene.rail_travel_m {
+            all_points.push(
+                scene
+                    .world_from_stand
+                    .transform_point(&nalgebra::Point3::new(end, 0.0, 0.0))
+                    .coords,
+            );
+        }
+        let mut workspaces = Vec::new();
+        let mut close_ups = Vec::new();
+        for (i, robot) in scene.robots.iter().enumerate() {
+            let base = robot.world_from_base.translation.vector;
+            let mut points = vec![base, base + nalgebra::Vector3::z() * 0.6];
+            for planned in scene.contacts.iter().filter(|c| c.robot == i) {
+                let (seat, _) = scene.seat_in_base(i, &planned.reading);
+                points.push(robot.world_from_base.transform_point(&nalgebra::Point3::from(seat)).coords);
+            }
+            all_points.extend(points.iter().copied());
+            let (eye, target) = eye_framing(&points, &side, 1.2);
+            workspaces.push(
+                View::spatial_3d(format!("{} workspace", robot.name), "/world")
+                    .with_eye(eye, target)
+                    .into(),
+            );
+            // 6 cm from the needle's tip, following it: the cup, the ball and the seat at true size.
+            if let Some(&seat) = points.get(2) {
+                let (eye, target) = eye_framing(&[seat], &side, 0.06);
+                close_ups.push(
+                    View::spatial_3d(format!("{} needle", robot.name), "/world")
+                        .with_eye_tracking(eye, target, &format!("/world/{}/needle_tip", robot.name))
+                        .into(),
+                );
+            }
+        }
+        let (eye, target) = eye_framing(&all_points, &side, 1.5);
+        let mut spatial = vec![View::spatial_3d("stand and robots", "/world").with_eye(eye, target).into()];
+        spatial.extend(workspaces);
+        spatial.extend(close_ups);
+
+        let mut rows = Vec::new();
+        for (i, name) in self.scene_robots.iter().enumerate() {
+            let extents = &self.robot_extents[i];
+            let joints = |prismatic: bool| -> Vec<String> {
+                self.joint_names[i]
+                    .iter()
+                    .zip(&self.joint_prismatic[i])
+                    .filter(|(_, p)| **p == prismatic)
+                    .flat_map(|(joint, _)| {
+                        [
+                            format!("/plots/{name}/joints/{joint}"),
+                            format!("/plots/{name}/joints/readings/{joint}"),
+                        ]
+                    })
+                    .collect()
+            };
+            let mut row: Vec<blueprint::Part> = Vec::new();
+            let mut shares = Vec::new();
+            // Headroom above the data for the legend, by its number of entries.
+            let legend_headroom = |entries: usize| 0.16 * entries as f64;
+            let revolute = joints(false);
+            if !revolute.is_empty() {
+                let headroom = legend_headroom(revolute.len() / 2);
+                let view = View::time_series(format!("{name} joints rad"), format!("/plots/{name}/joints"))
+                    .with_entities(revolute)
+                    .with_legend(Some(Corner2D::LeftTop));
+                row.push(over_episode(with_range(view, &extents.joints_rad, headroom)).into());
+                shares.push(2.0);
+            }
+            let prismatic = joints(true);
+            if !prismatic.is_empty() {
+                let headroom = legend_headroom(prismatic.len() / 2);
+                let view = View::time_series(format!("{name} joints m"), format!("/plots/{name}/joints"))
+                    .with_entities(prismatic)
+                    .with_legend(Some(Corner2D::LeftTop));
+                row.push(over_episode(with_range(view, &extents.joints_m, headroom)).into());
+                shares.push(1.2);
+            }
+            let setpoint = scene.robots[i]
+                .press
+                .read_force_n
+                .unwrap_or(0.0)
+                .max(scene.simulation.press_force_n);
+            let force = View::time_series(format!("{name} force N"), format!("/plots/{name}/force"))
+                .with_value_range([0.0, 2.0 * setpoint])
+                .with_legend(Some(Corner2D::LeftTop));
+            let seating = View::time_series(format!("{name} seating µm"), format!("/plots/{name}/seating"))
+                .with_legend(None);
+            let seating = match extents.seating_um.range(0.0) {
+                Some([_, high]) => seating.with_value_range([0.0, high.max(1e-6) * 1.25]),
+                None => seating,
+            };
+            row.push(vertical(vec![over_episode(force).into(), over_episode(seating).into()], Vec::new()));
+            shares.push(1.6);
+            rows.push(horizontal(row, shares));
+        }
+        let stand = |length: bool| -> Vec<String> {
+            STAND_COORDINATES
+                .iter()
+                .filter(|(_, l)| *l == length)
+                .flat_map(|(name, _)| [format!("/plots/stand/{name}"), format!("/plots/stand/readings/{name}")])
+                .collect()
+        };
+        rows.push(horizontal(
+            vec![
+                over_episode(with_range(
+                    View::time_series("stand m", "/plots/stand")
+                        .with_entities(stand(true))
+                        .with_legend(Some(Corner2D::LeftTop)),
+                    &self.stand_m,
+                    0.6,
+                ))
+                .into(),
+                over_episode(with_range(
+                    View::time_series("stand rod_angle rad", "/plots/stand")
+                        .with_entities(stand(false))
+                        .with_legend(None),
+                    &self.stand_rad,
+                    0.0,
+                ))
+                .into(),
+            ],
+            vec![1.0, 1.0],
+        ));
+        let forces: Vec<String> = self
+            .scene_robots
             .iter()
-            .flat_map(|case| below.iter().map(move |parts| format!("+ {}", paths(case, parts))))
+            .map(|name| format!("/plots/{name}/force/contact_force_n"))
             .collect();
-        TimeSeriesView::new(name)
-            .with_origin("/sweep")
-            .with_contents(queries)
-            .into()
-    };
-    let per_method = |quantity| methods.iter().map(|m| vec![*m, quantity]).collect::<Vec<_>>();
-    let mut errors = vec![
-        view("e_tran (mm)", &per_method("e_tran_mm")),
-        view("e_rot (mrad)", &per_method("e_rot_mrad")),
-    ];
-    if model_frames {
-        errors.push(view("e_tran between the model bases (mm)", &per_method(MODEL_TRAN)));
-        errors.push(view("e_rot between the model bases (mrad)", &per_method(MODEL_ROT)));
-    }
-    Blueprint::new(Horizontal::new([
-        Vertical::new(errors).into(),
-        Vertical::new([
-            Tabs::new([
-                view("ml predicted e_tran (mm)", &[vec!["ml_pred_tran_mm"]]),
-                view("ml predicted e_rot (mrad)", &[vec!["ml_pred_rot_mrad"]]),
-                view("mean seating (mm)", &[vec!["seating_mean_mm"]]),
-            ])
+        let texts = tabs(vec![
+            View::text_log("log", "/log").into(),
+            View::text_document("summary", "/summary").into(),
+            over_episode(
+                View::time_series("force, full range", "/plots")
+                    .with_entities(forces)
+                    .with_legend(Some(Corner2D::RightTop)),
+            )
             .into(),
-            TextDocumentView::new("summary").with_origin("/summary").into(),
-        ])
-        .into(),
-    ]))
-    .with_time_panel(TimePanel::new().with_timeline("trial"))
+        ]);
+        let mut row_shares = vec![1.0; self.scene_robots.len()];
+        row_shares.push(0.6);
+        blueprint::Layout {
+            root: horizontal(
+                vec![
+                    vertical(vec![tabs(spatial), texts], vec![3.0, 1.2]),
+                    vertical(rows, row_shares),
+                ],
+                vec![1.1, 1.0],
+            ),
+            timeline: "sim_time",
+        }
+    }
 }
 
 /// Entity names of the errors between the robots' model bases in a sweep recording.
 const MODEL_TRAN: &str = "e_tran_model_mm";
 const MODEL_ROT: &str = "e_rot_model_mrad";
 
+/// The marker of a sweep's `case`-th case (its series in every view).
+fn case_marker(case: usize) -> rerun::components::MarkerShape {
+    use rerun::components::MarkerShape;
+    const MARKERS: [MarkerShape; 10] = [
+        MarkerShape::Circle,
+        MarkerShape::Diamond,
+        MarkerShape::Square,
+        MarkerShape::Up,
+        MarkerShape::Down,
+        MarkerShape::Cross,
+        MarkerShape::Plus,
+        MarkerShape::Left,
+        MarkerShape::Right,
+        MarkerShape::Asterisk,
+    ];
+    MARKERS[case % MARKERS.len()]
+}
+
+/// One plotted series of a sweep: where it lives, how it is named and
+/// drawn, and its points `(trial, value)`.
+struct SweepSeries {
+    entity: rerun::EntityPath,
+    name: String,
+    color: rerun::Color,
+    marker: rerun::components::MarkerShape,
+    points: Vec<(i64, f64)>,
+}
+
+/// A view of a sweep recording: its title and the quantity (entity name) it shows.
+struct SweepView {
+    title: &'static str,
+    quantity: &'static str,
+    /// Per method (`true`) or per case.
+    per_method: bool,
+}
+
 /// Writes a sweep to a Rerun recording: per case and method, `e_tran_mm`,
 /// `e_rot_mrad` (with errors between the robots' model bases in the table,
-/// also `e_tran_model_mm`, `e_rot_model_mrad`; and `ml`'s predicted RMS
-/// errors, the mean seating error)
-/// as points on the `trial` timeline, one per trial, under
-/// `sweep/<case>/<method>/`, each series named in full; the summary as a
-/// text document; a blueprint with one view per quantity. The recording is
-/// named `sweep <file stem>`. An existing file is an error unless `overwrite`.
+/// also `e_tran_model_mm`, `e_rot_model_mrad`), and per case `ml`'s
+/// predicted RMS errors and the mean seating error (µm), as points on the
+/// `trial` timeline, one per trial, under `sweep/<case>/[<method>/]`, each
+/// series named `<case> <method>` in its method's colour (lighter or darker
+/// by case) with its case's marker; a series without points (a method that
+/// never solved) is not logged. The summary as a text document; a layout
+/// with one view per quantity, each ranging from 0 over its points and over
+/// every trial. The recording is named `sweep <file stem>`. An existing file
+/// is an error unless `overwrite`.
 pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwrite: bool) -> Result<()> {
     use rerun::{EntityPath, EntityPathPart};
-    let series = |case: &str, parts: &[&str]| {
+    let entity = |case: &str, parts: &[&str]| {
         let mut all = vec![EntityPathPart::new("sweep"), EntityPathPart::new(case)];
         all.extend(parts.iter().map(|p| EntityPathPart::new(*p)));
         EntityPath::new(all)
     };
-    let labels: Vec<String> = (0..=table.case_indices().last().copied().unwrap_or(0))
+    let cases = table.case_indices();
+    let labels: Vec<String> = (0..=cases.last().copied().unwrap_or(0))
         .map(|case| table.case_label(case))
         .collect();
-    let methods: Vec<&str> = table.methods.iter().map(|m| m.name()).collect();
-    let model_frames = table.has_model_frames();
-    let mut quantities = vec![("e_tran_mm", "e_tran mm"), ("e_rot_mrad", "e_rot mrad")];
-    if model_frames {
-        quantities.push((MODEL_TRAN, "e_tran between the model bases mm"));
-        quantities.push((MODEL_ROT, "e_rot between the model bases mrad"));
+    let case_count = cases.len().max(1);
+    // The case's shade of its method's colour, from darker to lighter.
+    let shade = |case: usize| {
+        let rank = cases.iter().position(|c| *c == case).unwrap_or(0);
+        if case_count == 1 {
+            0.0
+        } else {
+            -0.4 + 0.8 * rank as f64 / (case_count - 1) as f64
+        }
+    };
+    let mut views = vec![
+        SweepView {
+            title: "e_tran mm",
+            quantity: "e_tran_mm",
+            per_method: true,
+        },
+        SweepView {
+            title: "e_rot mrad",
+            quantity: "e_rot_mrad",
+            per_method: true,
+        },
+    ];
+    if table.has_model_frames() {
+        views.push(SweepView {
+            title: "e_tran between the model bases mm",
+            quantity: MODEL_TRAN,
+            per_method: true,
+        });
+        views.push(SweepView {
+            title: "e_rot between the model bases mrad",
+            quantity: MODEL_ROT,
+            per_method: true,
+        });
     }
+    let tabbed = [
+        SweepView {
+            title: "ml predicted e_tran mm",
+            quantity: "ml_pred_tran_mm",
+            per_method: false,
+        },
+        SweepView {
+            title: "ml predicted e_rot mrad",
+            quantity: "ml_pred_rot_mrad",
+            per_method: false,
+        },
+        SweepView {
+            title: "mean seating µm",
+            quantity: "seating_mean_um",
+            per_method: false,
+        },
+    ];
+    // Every series, with its points, in view order.
+    let mut series: Vec<(&'static str, SweepSeries)> = Vec::new();
+    for view in views.iter().chain(&tabbed) {
+        for &case in &cases {
+            let label = &labels[case];
+            let value_of = |row: &crate::study::sweep::TrialRow, method: Option<usize>| -> Option<f64> {
+                let pick = |errors: &Vec<Option<crate::study::sweep::MethodErrors>>, tran: bool| {
+                    method
+                        .and_then(|m| errors.get(m).copied().flatten())
+                        .map(|e| if tran { e.e_tran_mm } else { e.e_rot_mrad })
+                };
+                match view.quantity {
+                    "e_tran_mm" => pick(&row.methods, true),
+                    "e_rot_mrad" => pick(&row.methods, false),
+                    MODEL_TRAN => pick(&row.model_frames, true),
+                    MODEL_ROT => pick(&row.model_frames, false),
+                    "ml_pred_tran_mm" => row.ml_pred_tran_mm,
+                    "ml_pred_rot_mrad" => row.ml_pred_rot_mrad,
+                    _ => row.seating_mean_mm.map(|mm| mm * 1e3),
+                }
+            };
+            let points_of = |method: Option<usize>| -> Vec<(i64, f64)> {
+                table
+                    .case_rows(case)
+                    .filter_map(|row| value_of(row, method).map(|v| (row.trial as i64, v)))
+                    .filter(|(_, v)| v.is_finite())
+                    .collect()
+            };
+            if view.per_method {
+                for (m, method) in table.methods.iter().enumerate() {
+                    series.push((
+                        view.quantity,
+                        SweepSeries {
+                            entity: entity(label, &[method.name(), view.quantity]),
+                            name: format!("{label} {}", method.name()),
+                            color: palette::shaded(palette::method(method.name()), shade(case)),
+                            marker: case_marker(case),
+                            points: points_of(Some(m)),
+                        },
+                    ));
+                }
+            } else {
+                series.push((
+                    view.quantity,
+                    SweepSeries {
+                        entity: entity(label, &[view.quantity]),
+                        name: label.clone(),
+                        color: palette::series(case),
+                        marker: case_marker(case),
+                        points: points_of(None),
+                    },
+                ));
+            }
+        }
+    }
+    series.retain(|(_, s)| !s.points.is_empty());
+    let trials: Vec<i64> = table.rows.iter().map(|r| r.trial as i64).collect();
+    let trial_range = [
+        trials.iter().copied().min().unwrap_or(0) - 1,
+        trials.iter().copied().max().unwrap_or(0) + 1,
+    ];
+    let layout_view = |view: &SweepView| -> blueprint::View {
+        let shown: Vec<&SweepSeries> = series
+            .iter()
+            .filter(|(q, _)| *q == view.quantity)
+            .map(|(_, s)| s)
+            .collect();
+        let high = shown
+            .iter()
+            .flat_map(|s| s.points.iter().map(|(_, v)| *v))
+            .fold(0.0f64, f64::max);
+        // From zero, with headroom above the points for the legend.
+        let high = if high > 0.0 { high * 1.6 } else { 1.0 };
+        blueprint::View::time_series(view.title, "/sweep")
+            .with_entities(shown.iter().map(|s| s.entity.to_string()))
+            .with_value_range([0.0, high])
+            .with_time_range(trial_range)
+            .with_legend(Some(blueprint::Corner2D::RightTop))
+    };
+    let errors: Vec<blueprint::Part> = views.iter().map(|v| layout_view(v).into()).collect();
+    let mut top = errors;
+    top.push(blueprint::tabs(tabbed.iter().map(|v| layout_view(v).into()).collect()));
+    let layout = blueprint::Layout {
+        root: blueprint::vertical(
+            vec![
+                blueprint::horizontal(top, Vec::new()),
+                blueprint::View::text_document("summary", "/summary").into(),
+            ],
+            vec![2.0, 1.0],
+        ),
+        timeline: "trial",
+    };
     let name = path
         .file_stem()
         .map_or_else(|| "sweep".to_string(), |s| s.to_string_lossy().into_owned());
-    let rec = rerun::RecordingStreamBuilder::new("basecal-sweep")
+    let builder = rerun::RecordingStreamBuilder::new(SWEEP_APPLICATION_ID)
         .recording_name(format!("sweep {name}"))
-        .send_properties(true)
-        .with_blueprint(sweep_blueprint(&labels, &methods, model_frames, &|case, parts| {
-            series(case, parts).to_string()
-        }));
-    let (rec, file) = RrdFile::open(rec, path, overwrite)?;
+        .send_properties(true);
+    let (rec, file) = RrdFile::open(builder, path, overwrite)?;
     rec.set_log_time_enabled(false);
-    let points = rerun::SeriesPoints::new().with_markers([rerun::components::MarkerShape::Circle]);
     let log = |e: rerun::RecordingStreamError| rerun_error(path, e);
-    for (case, label) in labels.iter().enumerate() {
-        if table.case_rows(case).next().is_none() {
-            continue;
-        }
-        // Each series named in full ("<case> <method> e_tran mm"): the
-        // viewer would otherwise cut the entity path to its last parts.
-        for method in &table.methods {
-            for &(quantity, shown) in &quantities {
-                let named = points
-                    .clone()
-                    .with_names([format!("{label} {} {shown}", method.name())]);
-                rec.log_static(series(label, &[method.name(), quantity]), &named)
-                    .map_err(log)?;
-            }
-        }
-        for (quantity, shown) in [
-            ("ml_pred_tran_mm", "ml predicted e_tran mm"),
-            ("ml_pred_rot_mrad", "ml predicted e_rot mrad"),
-            ("seating_mean_mm", "mean seating mm"),
-        ] {
-            let named = points.clone().with_names([format!("{label} {shown}")]);
-            rec.log_static(series(label, &[quantity]), &named).map_err(log)?;
-        }
+    layout.send(&rec, SWEEP_APPLICATION_ID).map_err(log)?;
+    for (_, s) in &series {
+        rec.log_static(
+            s.entity.clone(),
+            &rerun::SeriesPoints::new()
+                .with_names([s.name.as_str()])
+                .with_colors([s.color])
+                .with_markers([s.marker])
+                .with_marker_sizes([3.0]),
+        )
+        .map_err(log)?;
     }
-    for row in &table.rows {
-        let label = &labels[row.case];
-        rec.set_time_sequence("trial", row.trial as i64);
-        let kinds = [
-            (&row.methods, ["e_tran_mm", "e_rot_mrad"]),
-            (&row.model_frames, [MODEL_TRAN, MODEL_ROT]),
-        ];
-        for (errors_of, [tran, rot]) in kinds {
-            for (method, errors) in table.methods.iter().zip(errors_of) {
-                if let Some(e) = errors {
-                    rec.log(
-                        series(label, &[method.name(), tran]),
-                        &rerun::Scalars::single(e.e_tran_mm),
-                    )
-                    .map_err(log)?;
-                    rec.log(
-                        series(label, &[method.name(), rot]),
-                        &rerun::Scalars::single(e.e_rot_mrad),
-                    )
-                    .map_err(log)?;
-                }
-            }
-        }
-        for (quantity, value) in [
-            ("ml_pred_tran_mm", row.ml_pred_tran_mm),
-            ("ml_pred_rot_mrad", row.ml_pred_rot_mrad),
-            ("seating_mean_mm", row.seating_mean_mm),
-        ] {
-            if let Some(value) = value {
-                rec.log(series(label, &[quantity]), &rerun::Scalars::single(value))
-                    .map_err(log)?;
-            }
+    for (_, s) in &series {
+        for &(trial, value) in &s.points {
+            rec.set_time_sequence("trial", trial);
+            rec.log(s.entity.clone(), &rerun::Scalars::single(value)).map_err(log)?;
         }
     }
     rec.log_static(

@@ -887,14 +887,24 @@ impl TwinWorld {
         parts
     }
 
-    /// The cups' cone meshes in the recording's visuals of the table and the rod.
+    /// The cups' cone meshes in the recording's visuals of the table and the
+    /// rod, each on a holder block from the part's structure box up to the
+    /// cone's apex (drawn only: the holders are no colliders, so the
+    /// physics and the collision checks are those of the structure boxes).
     fn add_cup_visuals(&mut self, scene: &Scene) {
         let stand = &scene.stand_as_built;
         let (vertices, triangles) = Self::cup_mesh(scene);
         let brass = Some([0.85, 0.65, 0.25, 1.0]);
-        for (label, seat) in [
-            ("stand/table", stand.slide_cup_m),
-            ("stand/rod", [0.0, 0.0, stand.rod_cup_rise_m]),
+        let grey = Some([0.55, 0.57, 0.6, 1.0]);
+        // As in `add_stand_structure`: the boxes' tops below the cups.
+        let depth = scene.cup.rim_radius_m / scene.cup_half_angle_rad.tan() + 0.03;
+        let apex_below_seat = scene.needle.tip_radius_m / scene.cup_half_angle_rad.sin();
+        let half_width = scene.cup.rim_radius_m;
+        for (label, seat, (x_from, box_top)) in [
+            // The table's box: x within ±0.12 m, top at −depth − 0.02.
+            ("stand/table", stand.slide_cup_m, (stand.slide_cup_m[0] - half_width, -depth - 0.02)),
+            // The rod's box ends at x = −0.02 m, top at −depth + 0.01: the holder reaches back over it.
+            ("stand/rod", [0.0, 0.0, stand.rod_cup_rise_m], (-0.03, -depth + 0.01)),
         ] {
             if let Some(visuals) = self.visuals.iter_mut().find(|v| v.label == label) {
                 let mesh = Visual::Mesh {
@@ -904,6 +914,17 @@ impl TwinWorld {
                 visuals
                     .shapes
                     .push((NaPose::translation(seat[0], seat[1], seat[2]), mesh, brass));
+                let x_to = seat[0] + half_width;
+                let z_to = seat[2] - apex_below_seat;
+                let z_from = box_top - 0.02;
+                if z_to > z_from {
+                    let size_m = [x_to - x_from, 2.0 * half_width, z_to - z_from];
+                    visuals.shapes.push((
+                        NaPose::translation((x_from + x_to) / 2.0, seat[1], (z_from + z_to) / 2.0),
+                        Visual::Primitive(Shape::Box { size_m }),
+                        grey,
+                    ));
+                }
             }
         }
     }
