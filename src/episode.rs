@@ -262,7 +262,7 @@ pub fn run_text(scene: &Scene, run: &RunReport) -> String {
     for outcome in &episode.contacts {
         let _ = writeln!(
             out,
-            "{:<8} {:<8} {:<6} {:>12.4} {:>10.2} {:>10.3} {:>9.3} {:>12.2}",
+            "{:<8} {:<8} {:<6} {:>12.4} {:>10.1} {:>10.3} {:>9.3} {:>12.1}",
             outcome.index,
             scene.robots[outcome.robot].name,
             scene.contacts[outcome.index].reading.cup_name(),

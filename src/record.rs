@@ -245,7 +245,11 @@ mod palette {
     pub fn shaded([r, g, b]: [u8; 3], shade: f64) -> Color {
         let mix = |c: u8| {
             let c = f64::from(c);
-            let mixed = if shade >= 0.0 { c + (255.0 - c) * shade } else { c * (1.0 + shade) };
+            let mixed = if shade >= 0.0 {
+                c + (255.0 - c) * shade
+            } else {
+                c * (1.0 + shade)
+            };
             mixed.round().clamp(0.0, 255.0) as u8
         };
         Color::from_rgb(mix(r), mix(g), mix(b))
@@ -429,7 +433,12 @@ impl Recorder {
             contacts: Vec::new(),
             error: None,
         };
-        recorder.log_static(scene).map_err(|e| rerun_error(path, e))?;
+        // The layout first, without the plots' ranges (what a viewer shows while the file
+        // loads); `finish` sends it again with them.
+        recorder
+            .log_static(scene)
+            .and_then(|()| recorder.layout(scene).send(&recorder.rec, APPLICATION_ID))
+            .map_err(|e| rerun_error(path, e))?;
         Ok(recorder)
     }
 
@@ -450,7 +459,9 @@ impl Recorder {
                 let color = palette::series(j);
                 rec.log_static(
                     format!("plots/{robot}/joints/{joint}"),
-                    &rerun::SeriesLines::new().with_names([joint.as_str()]).with_colors([color]),
+                    &rerun::SeriesLines::new()
+                        .with_names([joint.as_str()])
+                        .with_colors([color]),
                 )?;
                 rec.log_static(
                     format!("plots/{robot}/joints/readings/{joint}"),
@@ -731,9 +742,7 @@ impl Recorder {
              longest axes (0.3 m) and a white dot labelled `<robot> base`; paper 0.25 m, orange dot; \
              rigid 0.2 m, cyan dot; ml 0.15 m, magenta dot. A method that did not solve has no frame.\n",
         );
-        summary.push_str(
-            "\n| contact | robot | cup | seating µm | axial N | lateral N |\n|---|---|---|---|---|---|\n",
-        );
+        summary.push_str("\n| contact | robot | cup | seating µm | axial N | lateral N |\n|---|---|---|---|---|---|\n");
         for c in &self.contacts {
             summary.push_str(&format!(
                 "| {} | {} | {} | {:.4} | {:.1} | {:.3} |\n",
@@ -869,7 +878,11 @@ impl Observer for Recorder {
 /// A camera that frames `points`: it looks at the middle of their box
 /// from the side `side` (horizontal, unit), 30° up, far enough back that
 /// the box (at least `min_extent_m` across) fills most of the view.
-fn eye_framing(points: &[nalgebra::Vector3<f64>], side: &nalgebra::Vector3<f64>, min_extent_m: f64) -> ([f32; 3], [f32; 3]) {
+fn eye_framing(
+    points: &[nalgebra::Vector3<f64>],
+    side: &nalgebra::Vector3<f64>,
+    min_extent_m: f64,
+) -> ([f32; 3], [f32; 3]) {
     let mut low = nalgebra::Vector3::repeat(f64::INFINITY);
     let mut high = nalgebra::Vector3::repeat(f64::NEG_INFINITY);
     for p in points {
@@ -884,23 +897,30 @@ fn eye_framing(points: &[nalgebra::Vector3<f64>], side: &nalgebra::Vector3<f64>,
     let extent = (high - low).norm().max(min_extent_m);
     let elevation = 30f64.to_radians();
     let direction = side * elevation.cos() + nalgebra::Vector3::z() * elevation.sin();
-    let eye = center + direction * (1.1 * extent);
+    let eye = center + direction * (0.85 * extent);
     (f32x3(&eye), f32x3(&center))
 }
 
 impl Recorder {
-    /// The layout the recording opens with (sent at the end, when the
-    /// plots' ranges are known): 3-D views in tabs (the whole stand, then
+    /// The layout the recording opens with (sent at the start, and again at
+    /// the end with the plots' ranges): 3-D views in tabs (the whole stand, then
     /// each robot's workspace), per robot its joints (rad; m for a
     /// prismatic joint), the wrist force (clipped at twice the setpoint) and
     /// the seating errors (µm); the stand (m, rad); tabs with the log, the
     /// summary and the forces over their full range. Every plot spans the
     /// whole episode.
     fn layout(&self, scene: &Scene) -> blueprint::Layout {
-        use blueprint::{View, horizontal, tabs, vertical};
         use blueprint::Corner2D;
-        let end_ns = (self.last_frame_s.max(FRAME_INTERVAL_S) * 1e9).round() as i64;
-        let over_episode = |view: View| view.with_time_range([0, end_ns]);
+        use blueprint::{View, horizontal, tabs, vertical};
+        let end_ns = (self.last_frame_s * 1e9).round() as i64;
+        // Before the first frame the episode's end is unknown: the viewer's default range.
+        let over_episode = |view: View| {
+            if end_ns > 0 {
+                view.with_time_range([0, end_ns])
+            } else {
+                view
+            }
+        };
         // The legend in the top left, over headroom left above the data.
         let with_range = |view: View, extent: &Extent, headroom: f64| match extent.range(headroom) {
             Some(range) => view.with_value_range(range),
@@ -927,7 +947,12 @@ impl Recorder {
             let mut points = vec![base, base + nalgebra::Vector3::z() * 0.6];
             for planned in scene.contacts.iter().filter(|c| c.robot == i) {
                 let (seat, _) = scene.seat_in_base(i, &planned.reading);
-                points.push(robot.world_from_base.transform_point(&nalgebra::Point3::from(seat)).coords);
+                points.push(
+                    robot
+                        .world_from_base
+                        .transform_point(&nalgebra::Point3::from(seat))
+                        .coords,
+                );
             }
             all_points.extend(points.iter().copied());
             let (eye, target) = eye_framing(&points, &side, 1.2);
@@ -947,7 +972,11 @@ impl Recorder {
             }
         }
         let (eye, target) = eye_framing(&all_points, &side, 1.5);
-        let mut spatial = vec![View::spatial_3d("stand and robots", "/world").with_eye(eye, target).into()];
+        let mut spatial = vec![
+            View::spatial_3d("stand and robots", "/world")
+                .with_eye(eye, target)
+                .into(),
+        ];
         spatial.extend(workspaces);
         spatial.extend(close_ups);
 
@@ -970,7 +999,7 @@ impl Recorder {
             let mut row: Vec<blueprint::Part> = Vec::new();
             let mut shares = Vec::new();
             // Headroom above the data for the legend, by its number of entries.
-            let legend_headroom = |entries: usize| 0.16 * entries as f64;
+            let legend_headroom = |entries: usize| 0.1 * entries as f64;
             let revolute = joints(false);
             if !revolute.is_empty() {
                 let headroom = legend_headroom(revolute.len() / 2);
@@ -997,13 +1026,16 @@ impl Recorder {
             let force = View::time_series(format!("{name} force N"), format!("/plots/{name}/force"))
                 .with_value_range([0.0, 2.0 * setpoint])
                 .with_legend(Some(Corner2D::LeftTop));
-            let seating = View::time_series(format!("{name} seating µm"), format!("/plots/{name}/seating"))
-                .with_legend(None);
+            let seating =
+                View::time_series(format!("{name} seating µm"), format!("/plots/{name}/seating")).with_legend(None);
             let seating = match extents.seating_um.range(0.0) {
                 Some([_, high]) => seating.with_value_range([0.0, high.max(1e-6) * 1.25]),
                 None => seating,
             };
-            row.push(vertical(vec![over_episode(force).into(), over_episode(seating).into()], Vec::new()));
+            row.push(vertical(
+                vec![over_episode(force).into(), over_episode(seating).into()],
+                Vec::new(),
+            ));
             shares.push(1.6);
             rows.push(horizontal(row, shares));
         }

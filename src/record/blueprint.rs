@@ -18,8 +18,8 @@ use re_sdk_types::blueprint::archetypes::{
 };
 pub(crate) use re_sdk_types::blueprint::components::Corner2D;
 use re_sdk_types::blueprint::components::{
-    ColumnShare, ContainerKind, Eye3DKind, IncludedContent, LinkAxis, LockRangeDuringZoom, PanelState,
-    QueryExpression, RootContainer, RowShare, TimelineName, ViewClass,
+    ColumnShare, ContainerKind, Eye3DKind, IncludedContent, LinkAxis, LockRangeDuringZoom, PanelState, QueryExpression,
+    RootContainer, RowShare, TimelineName, ViewClass,
 };
 use re_sdk_types::components::{Name, Position3D, Range1D, Vector3D, Visible};
 use re_sdk_types::datatypes::{self, TimeInt, TimeRange, TimeRangeBoundary};
@@ -213,11 +213,7 @@ fn id(n: u64) -> (datatypes::Uuid, String) {
 }
 
 /// Logs `part` (children first) and returns its blueprint path and id.
-fn log_part(
-    rec: &RecordingStream,
-    part: &Part,
-    next_id: &mut u64,
-) -> RecordingStreamResult<(String, datatypes::Uuid)> {
+fn log_part(rec: &RecordingStream, part: &Part, next_id: &mut u64) -> RecordingStreamResult<(String, datatypes::Uuid)> {
     *next_id += 1;
     let (uuid, text) = id(*next_id);
     match part {
@@ -226,8 +222,8 @@ fn log_part(
             for child in children {
                 paths.push(log_part(rec, child, next_id)?.0);
             }
-            let mut container = ContainerBlueprint::new(*kind)
-                .with_contents(paths.iter().map(|p| IncludedContent(p.clone().into())));
+            let mut container =
+                ContainerBlueprint::new(*kind).with_contents(paths.iter().map(|p| IncludedContent(p.clone().into())));
             if !shares.is_empty() {
                 container = match kind {
                     ContainerKind::Horizontal => {
@@ -263,14 +259,27 @@ fn log_part(
 impl Layout {
     /// The layout's blueprint messages (a blueprint store of `application_id`).
     fn messages(&self, application_id: &'static str) -> RecordingStreamResult<Vec<LogMsg>> {
-        let (rec, storage) = RecordingStreamBuilder::new(application_id).blueprint().memory()?;
+        let (rec, storage) = RecordingStreamBuilder::new(application_id)
+            .send_properties(false)
+            .blueprint()
+            .memory()?;
+        rec.set_log_time_enabled(false);
         // The viewer finds blueprint data on this timeline.
         rec.set_time_sequence("blueprint", 0);
         let mut next_id = 0;
         let (_, root) = log_part(&rec, &self.root, &mut next_id)?;
-        rec.log("viewport", &ViewportBlueprint::new().with_root_container(RootContainer(root)))?;
-        rec.log("blueprint_panel", &PanelBlueprint::new().with_state(PanelState::Collapsed))?;
-        rec.log("selection_panel", &PanelBlueprint::new().with_state(PanelState::Collapsed))?;
+        rec.log(
+            "viewport",
+            &ViewportBlueprint::new().with_root_container(RootContainer(root)),
+        )?;
+        rec.log(
+            "blueprint_panel",
+            &PanelBlueprint::new().with_state(PanelState::Collapsed),
+        )?;
+        rec.log(
+            "selection_panel",
+            &PanelBlueprint::new().with_state(PanelState::Collapsed),
+        )?;
         rec.log(
             "time_panel",
             &TimePanelBlueprint::new()

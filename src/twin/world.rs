@@ -902,7 +902,11 @@ impl TwinWorld {
         let half_width = scene.cup.rim_radius_m;
         for (label, seat, (x_from, box_top)) in [
             // The table's box: x within ±0.12 m, top at −depth − 0.02.
-            ("stand/table", stand.slide_cup_m, (stand.slide_cup_m[0] - half_width, -depth - 0.02)),
+            (
+                "stand/table",
+                stand.slide_cup_m,
+                (stand.slide_cup_m[0] - half_width, -depth - 0.02),
+            ),
             // The rod's box ends at x = −0.02 m, top at −depth + 0.01: the holder reaches back over it.
             ("stand/rod", [0.0, 0.0, stand.rod_cup_rise_m], (-0.03, -depth + 0.01)),
         ] {

@@ -32,6 +32,8 @@ mod plan;
 mod readings_corners;
 #[cfg(feature = "rerun")]
 mod recording;
+#[cfg(feature = "rerun")]
+mod recording_layout;
 mod ros_bags;
 mod scene_files;
 mod settle_convergence;

@@ -260,7 +260,7 @@ fn sweep_recording_has_one_point_per_trial_on_the_trial_timeline() {
     }
     assert_eq!(points, 30);
     // A blueprint on the trial timeline, one view per quantity across cases,
-    // and every series named in full (not cut to `.../ml/e_rot_mrad`).
+    // and every series named by its case and method (not cut to `.../ml/e_rot_mrad`).
     let text = |kind: re_sdk::StoreKind| {
         messages
             .iter()
@@ -294,8 +294,8 @@ fn sweep_recording_has_one_point_per_trial_on_the_trial_timeline() {
         .count();
     assert!(view_contents >= 5, "{view_contents} views with contents");
     assert!(
-        text(re_sdk::StoreKind::Recording).contains("sensors.joint.lambda=0.5 ml e_rot mrad"),
-        "series not named in full"
+        text(re_sdk::StoreKind::Recording).contains("sensors.joint.lambda=0.5 ml"),
+        "series not named by case and method"
     );
     let summary = summarize(messages);
     for line in [
@@ -340,7 +340,7 @@ fn sweep_recording_has_the_errors_between_the_model_bases() {
     }
     assert_eq!(points, 12);
     assert!(
-        blueprint.contains("e_tran between the model bases (mm)"),
+        blueprint.contains("e_tran between the model bases mm"),
         "no view of them"
     );
 }
