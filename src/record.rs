@@ -1,6 +1,7 @@
-//! Rerun recordings of episodes: the only module that speaks rerun.
-//!
-//! Entity layout (z-up world, SI units; timelines `sim_time` (s) and `step`):
+//! Rerun recordings of episodes and sweeps: the only module that speaks
+//! rerun (its layouts in `blueprint`). docs/recording.md describes the
+//! layout; the entity layout (z-up world, SI units; timelines `sim_time`
+//! (s), `step` and `contact`):
 //!
 //! | entity | archetypes | what |
 //! |---|---|---|
@@ -8,19 +9,22 @@
 //! | `world/<robot>/<link>` | Transform3D | `world_from_link` of each arm body, over time |
 //! | `world/<robot>/<link>/shape_<k>` | Transform3D, Boxes3D / Cylinders3D / Capsules3D / Ellipsoids3D (static) | URDF visuals in the link frame |
 //! | `world/stand/<part>` | Transform3D | rail, table, pivot, rod |
-//! | `world/stand/<part>/shape_<k>` | Transform3D, Boxes3D / Mesh3D (static) | structure and the cone cups |
-//! | `world/<robot>/needle_tip` | Points3D | needle tip centre over time |
-//! | `world/<robot>/path/contact_<i>` | LineStrips3D | the tip's path from approach to reading |
-//! | `world/contacts/contact_<i>` | Points3D | seat point (labelled) and the settled tip |
-//! | `world/contacts/contact_<i>/seated` | Points3D | the same two points at 2 µm radius (a 10 µm seating error shows when zoomed) |
-//! | `plots/<robot>/seating/seating_error_um` | Scalars, SeriesPoints | seating error of each contact (tip against the cup after the settle), µm |
-//! | `world/frames/<robot>/true`, `.../<method>` | Transform3D, TransformAxes3D, Points3D (label) | true and recovered base frames, in the reference robot's frame placed at its true pose |
-//! | `plots/<robot>/joints/<joint>` | Scalars | joint coordinates, rad or m |
-//! | `plots/<robot>/force/contact_force_n` | Scalars | the wrist force sensor's force (the cups' normal and friction forces on the needle), magnitude per step, N |
-//! | `plots/stand/{slide_m,rod_angle_rad,rod_length_m}` | Scalars | stand coordinates |
-//! | `plots/<robot>/joints/readings/<joint>`, `plots/stand/readings/<name>` | Scalars, SeriesPoints | what the sensors reported at each contact (sensor models applied) |
-//! | `log` | TextLog | controller phases, contacts, results |
-//! | `summary` | TextDocument | errors per method (end) |
+//! | `world/stand/<part>/shape_<k>` | Transform3D, Boxes3D / Mesh3D (static) | structure boxes, the cone cups and their holder blocks |
+//! | `world/<robot>/needle_tip` | Points3D | the needle's tip ball over time, at its radius |
+//! | `world/<robot>/path/contact_<i>` | LineStrips3D | the tip's path from approach to reading (hairline) |
+//! | `world/contacts/contact_<i>` | Points3D | the seat point, labelled `<i>: <seating error> µm` |
+//! | `world/contacts/contact_<i>/tip` | Points3D | the settled tip centre |
+//! | `world/frames/<robot>/true`, `.../<method>` | Transform3D, TransformAxes3D, Points3D | true (labelled) and recovered base frames, in the reference robot's frame placed at its true pose |
+//! | `plots/<robot>/joints/<joint>` | Scalars, SeriesLines (static) | joint coordinates, rad or m |
+//! | `plots/<robot>/joints/readings/<joint>` | Scalars, SeriesPoints (static) | what the joint sensor reported at each contact (sensor model applied) |
+//! | `plots/<robot>/force/contact_force_n` | Scalars, SeriesLines (static) | the wrist force sensor's force (the cups' normal and friction forces on the needle, summed as vectors), magnitude per frame, N |
+//! | `plots/<robot>/force/setpoint_n` | Scalars, SeriesLines (static) | `simulation.press_force_n` at the start and the end (a line over the episode), N |
+//! | `plots/<robot>/force/read_setpoint_n` | Scalars, SeriesLines (static) | with `press.read_force_n`: that force, as the setpoint, N |
+//! | `plots/<robot>/seating/seating_error_um` | Scalars, SeriesPoints (static) | each contact's seating error (tip against the cup after the settle), µm |
+//! | `plots/stand/{slide_m,rod_angle_rad,rod_length_m}` | Scalars, SeriesLines (static) | stand coordinates |
+//! | `plots/stand/readings/{slide_m,rod_angle_rad,rod_length_m}` | Scalars, SeriesPoints (static) | what the stand sensors reported at each contact |
+//! | `log` | TextLog | controller phases; per contact its seating error (µm) and wrist force (N, one decimal axial); per method its errors |
+//! | `summary` | TextDocument | errors per method, the frames' legend, per contact seating (µm) and forces (N) (end) |
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
