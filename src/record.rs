@@ -880,12 +880,13 @@ impl Observer for Recorder {
 }
 
 /// A camera that frames `points`: it looks at the middle of their box
-/// from the side `side` (horizontal, unit), 30° up, far enough back that
-/// the box (at least `min_extent_m` across) fills most of the view.
+/// from the side `side` (horizontal, unit), `elevation_deg` up, far enough
+/// back that the box (at least `min_extent_m` across) fills most of the view.
 fn eye_framing(
     points: &[nalgebra::Vector3<f64>],
     side: &nalgebra::Vector3<f64>,
     min_extent_m: f64,
+    elevation_deg: f64,
 ) -> ([f32; 3], [f32; 3]) {
     let mut low = nalgebra::Vector3::repeat(f64::INFINITY);
     let mut high = nalgebra::Vector3::repeat(f64::NEG_INFINITY);
@@ -899,9 +900,9 @@ fn eye_framing(
     }
     let center = (low + high) / 2.0;
     let extent = (high - low).norm().max(min_extent_m);
-    let elevation = 30f64.to_radians();
+    let elevation = elevation_deg.to_radians();
     let direction = side * elevation.cos() + nalgebra::Vector3::z() * elevation.sin();
-    let eye = center + direction * (0.85 * extent);
+    let eye = center + direction * (1.05 * extent);
     (f32x3(&eye), f32x3(&center))
 }
 
@@ -959,15 +960,22 @@ impl Recorder {
                 );
             }
             all_points.extend(points.iter().copied());
-            let (eye, target) = eye_framing(&points, &side, 1.2);
+            // From across the rail on the seats' side, so the arm is behind its seats.
+            let seats_middle = points[2..].iter().sum::<nalgebra::Vector3<f64>>() / (points.len() - 2).max(1) as f64;
+            let robot_side = if (seats_middle - base).dot(&side) >= 0.0 {
+                side
+            } else {
+                -side
+            };
+            let (eye, target) = eye_framing(&points, &robot_side, 1.4, 45.0);
             workspaces.push(
                 View::spatial_3d(format!("{} workspace", robot.name), "/world")
                     .with_eye(eye, target)
                     .into(),
             );
-            // 6 cm from the needle's tip, following it: the cup, the ball and the seat at true size.
+            // 6 cm from the needle's tip, 60° up (into the cup), following it: the cup, the ball and the seat at true size.
             if let Some(&seat) = points.get(2) {
-                let (eye, target) = eye_framing(&[seat], &side, 0.06);
+                let (eye, target) = eye_framing(&[seat], &side, 0.06, 60.0);
                 close_ups.push(
                     View::spatial_3d(format!("{} needle", robot.name), "/world")
                         .with_eye_tracking(eye, target, &format!("/world/{}/needle_tip", robot.name))
@@ -975,7 +983,7 @@ impl Recorder {
                 );
             }
         }
-        let (eye, target) = eye_framing(&all_points, &side, 1.5);
+        let (eye, target) = eye_framing(&all_points, &side, 1.5, 30.0);
         let mut spatial = vec![
             View::spatial_3d("stand and robots", "/world")
                 .with_eye(eye, target)

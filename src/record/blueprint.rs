@@ -18,8 +18,8 @@ use re_sdk_types::blueprint::archetypes::{
 };
 pub(crate) use re_sdk_types::blueprint::components::Corner2D;
 use re_sdk_types::blueprint::components::{
-    ColumnShare, ContainerKind, Eye3DKind, IncludedContent, LinkAxis, LockRangeDuringZoom, PanelState, QueryExpression,
-    RootContainer, RowShare, TimelineName, ViewClass,
+    ColumnShare, ContainerKind, Eye3DKind, IncludedContent, LinkAxis, LockRangeDuringZoom, PanelState, PlayState,
+    QueryExpression, RootContainer, RowShare, TimelineName, ViewClass,
 };
 use re_sdk_types::components::{Name, Position3D, Range1D, Vector3D, Visible};
 use re_sdk_types::datatypes::{self, TimeInt, TimeRange, TimeRangeBoundary};
@@ -183,8 +183,9 @@ pub(crate) fn tabs(children: Vec<Part>) -> Part {
     }
 }
 
-/// A whole layout: the root part, the timeline the time panel opens on, and
-/// the blueprint and selection panels collapsed (the views get the width).
+/// A whole layout: the root part, the timeline the time panel opens on (at
+/// the latest data), and the blueprint, selection and time panels collapsed
+/// (the views get the width; the time panel keeps its play bar).
 pub(crate) struct Layout {
     /// The viewport's root.
     pub(crate) root: Part,
@@ -284,7 +285,9 @@ impl Layout {
             "time_panel",
             &TimePanelBlueprint::new()
                 .with_state(PanelState::Collapsed)
-                .with_timeline(TimelineName::from(self.timeline)),
+                .with_timeline(TimelineName::from(self.timeline))
+                // The time cursor at the end: the results (contacts, frames) on the first screen.
+                .with_play_state(PlayState::Following),
         )?;
         Ok(storage.take())
     }
