@@ -360,6 +360,17 @@ pub struct Recorder {
     error: Option<String>,
 }
 
+/// How the stream gathers rows into chunks: by size only (2 MiB per
+/// entity), not every 200 ms of wall time as by default, so a recording's
+/// chunks do not depend on how fast the machine ran the episode, and a
+/// recording has few chunks (each carries its schema).
+fn batching() -> re_sdk::log::ChunkBatcherConfig {
+    re_sdk::log::ChunkBatcherConfig {
+        flush_tick: std::time::Duration::MAX,
+        ..re_sdk::log::ChunkBatcherConfig::DEFAULT
+    }
+}
+
 /// The application id of episode recordings.
 const APPLICATION_ID: &str = "basecal";
 /// The application id of sweep recordings.
@@ -375,7 +386,8 @@ impl Recorder {
     pub fn to_file(scene: &Scene, seed: u64, path: &Path, overwrite: bool) -> Result<Recorder> {
         let builder = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(format!("{} seed {seed}", scene.name))
-            .send_properties(true);
+            .send_properties(true)
+            .batcher_config(batching());
         let (rec, file) = RrdFile::open(builder, path, overwrite)?;
         Recorder::new(scene, rec, Some(file), path)
     }
@@ -386,6 +398,7 @@ impl Recorder {
         let (rec, storage) = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(format!("{} seed {}", scene.name, scene.seed))
             .send_properties(true)
+            .batcher_config(batching())
             .memory()
             .map_err(|e| rerun_error(path, e))?;
         Ok((Recorder::new(scene, rec, None, path)?, storage))
@@ -1012,23 +1025,21 @@ impl Recorder {
             let mut shares = Vec::new();
             // Headroom above the data for the legend, by its number of entries.
             let legend_headroom = |entries: usize| 0.1 * entries as f64;
-            let revolute = joints(false);
-            if !revolute.is_empty() {
-                let headroom = legend_headroom(revolute.len() / 2);
-                let view = View::time_series(format!("{name} joints rad"), format!("/plots/{name}/joints"))
-                    .with_entities(revolute)
+            // Revolute joints (rad), then prismatic ones (m), each on its own axis.
+            for (prismatic, unit, extent, share) in [
+                (false, "rad", &extents.joints_rad, 2.0),
+                (true, "m", &extents.joints_m, 1.2),
+            ] {
+                let entities = joints(prismatic);
+                if entities.is_empty() {
+                    continue;
+                }
+                let headroom = legend_headroom(entities.len() / 2);
+                let view = View::time_series(format!("{name} joints {unit}"), format!("/plots/{name}/joints"))
+                    .with_entities(entities)
                     .with_legend(Some(Corner2D::LeftTop));
-                row.push(over_episode(with_range(view, &extents.joints_rad, headroom)).into());
-                shares.push(2.0);
-            }
-            let prismatic = joints(true);
-            if !prismatic.is_empty() {
-                let headroom = legend_headroom(prismatic.len() / 2);
-                let view = View::time_series(format!("{name} joints m"), format!("/plots/{name}/joints"))
-                    .with_entities(prismatic)
-                    .with_legend(Some(Corner2D::LeftTop));
-                row.push(over_episode(with_range(view, &extents.joints_m, headroom)).into());
-                shares.push(1.2);
+                row.push(over_episode(with_range(view, extent, headroom)).into());
+                shares.push(share);
             }
             let setpoint = scene.robots[i]
                 .press
@@ -1319,7 +1330,8 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
         .map_or_else(|| "sweep".to_string(), |s| s.to_string_lossy().into_owned());
     let builder = rerun::RecordingStreamBuilder::new(SWEEP_APPLICATION_ID)
         .recording_name(format!("sweep {name}"))
-        .send_properties(true);
+        .send_properties(true)
+        .batcher_config(batching());
     let (rec, file) = RrdFile::open(builder, path, overwrite)?;
     rec.set_log_time_enabled(false);
     let log = |e: rerun::RecordingStreamError| rerun_error(path, e);

@@ -92,26 +92,14 @@ impl View {
 
     /// The 3-D camera: an orbit around `look_target_m` from `eye_m`, z up.
     pub(crate) fn with_eye(self, eye_m: [f32; 3], look_target_m: [f32; 3]) -> View {
-        self.with_property(
-            "EyeControls3D",
-            &EyeControls3D::new()
-                .with_kind(Eye3DKind::Orbital)
-                .with_position(Position3D::from(eye_m))
-                .with_look_target(Position3D::from(look_target_m))
-                .with_eye_up(Vector3D::from([0.0, 0.0, 1.0])),
-        )
+        self.with_property("EyeControls3D", &orbit(eye_m, look_target_m))
     }
 
     /// The 3-D camera following `entity` (it keeps its offset from it), starting at `eye_m`.
     pub(crate) fn with_eye_tracking(self, eye_m: [f32; 3], look_target_m: [f32; 3], entity: &str) -> View {
         self.with_property(
             "EyeControls3D",
-            &EyeControls3D::new()
-                .with_kind(Eye3DKind::Orbital)
-                .with_position(Position3D::from(eye_m))
-                .with_look_target(Position3D::from(look_target_m))
-                .with_eye_up(Vector3D::from([0.0, 0.0, 1.0]))
-                .with_tracking_entity(re_sdk_types::components::EntityPath::from(entity)),
+            &orbit(eye_m, look_target_m).with_tracking_entity(re_sdk_types::components::EntityPath::from(entity)),
         )
     }
 
@@ -148,6 +136,15 @@ impl View {
         };
         self.with_property("PlotLegend", &legend)
     }
+}
+
+/// An orbit camera around `look_target_m` from `eye_m`, z up.
+fn orbit(eye_m: [f32; 3], look_target_m: [f32; 3]) -> EyeControls3D {
+    EyeControls3D::new()
+        .with_kind(Eye3DKind::Orbital)
+        .with_position(Position3D::from(eye_m))
+        .with_look_target(Position3D::from(look_target_m))
+        .with_eye_up(Vector3D::from([0.0, 0.0, 1.0]))
 }
 
 impl From<View> for Part {

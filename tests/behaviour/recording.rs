@@ -18,7 +18,7 @@ use std::process::Command;
 use crate::common::*;
 use basecal::readings::Readings;
 use basecal::record::Recorder;
-use basecal::scene::load_scene;
+use basecal::scene::{Scene, load_scene};
 use basecal::solve::{Method, SolveOptions, solve};
 use basecal::twin::run_episode;
 use re_log_encoding::DecoderApp;
@@ -66,8 +66,9 @@ fn summarize(messages: impl IntoIterator<Item = LogMsg>) -> BTreeSet<String> {
     lines
 }
 
-#[test]
-fn in_memory_recording_has_the_documented_layout() {
+/// The paper-exp1 episode recorded into memory with every method's
+/// solution: the scene, the simulated time (s) and the messages.
+pub(crate) fn paper_exp1_in_memory() -> (Scene, f64, Vec<LogMsg>) {
     let scene = load_scene(&repo().join("scenes/paper-exp1.toml")).unwrap();
     let (mut recorder, storage) = Recorder::in_memory(&scene).unwrap();
     let episode = run_episode(&scene, scene.seed, &mut recorder).unwrap();
@@ -82,7 +83,13 @@ fn in_memory_recording_has_the_documented_layout() {
         })
         .collect();
     recorder.finish(&scene, &solutions).unwrap();
-    let summary: Vec<String> = summarize(storage.take()).into_iter().collect();
+    (scene, episode.sim_time_s, storage.take())
+}
+
+#[test]
+fn in_memory_recording_has_the_documented_layout() {
+    let (_, _, messages) = paper_exp1_in_memory();
+    let summary: Vec<String> = summarize(messages).into_iter().collect();
     let text = summary.join("\n") + "\n";
     let golden = repo().join("tests/behaviour/golden/paper-exp1-recording.txt");
     if std::env::var_os("BASECAL_BLESS").is_some() {
@@ -218,7 +225,7 @@ fn recordings_are_not_overwritten_and_bad_paths_are_errors() {
 }
 
 /// `basecal sweep ARGS --rrd FILE` in the repository, and the recording's messages.
-fn sweep_recording(args: &[&str]) -> Vec<LogMsg> {
+pub(crate) fn sweep_recording(args: &[&str]) -> Vec<LogMsg> {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sweep.rrd");
     let output = Command::new(env!("CARGO_BIN_EXE_basecal"))

@@ -12,16 +12,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::BTreeMap;
-use std::path::Path;
-use std::process::Command;
 
-use crate::common::*;
-use basecal::readings::Readings;
-use basecal::record::Recorder;
-use basecal::scene::load_scene;
-use basecal::solve::{Method, SolveOptions, solve};
-use basecal::twin::run_episode;
-use re_log_encoding::DecoderApp;
+use crate::recording::{paper_exp1_in_memory, sweep_recording};
 use re_sdk::log::{Chunk, LogMsg};
 use re_sdk::{ComponentDescriptor, StoreKind};
 use re_sdk_types::blueprint::archetypes::{
@@ -130,21 +122,7 @@ fn value_range(view: &ViewSeen) -> Option<[f64; 2]> {
 
 #[test]
 fn an_episode_recording_frames_the_stand_the_robots_and_the_plots() {
-    let scene = load_scene(&repo().join("scenes/paper-exp1.toml")).unwrap();
-    let (mut recorder, storage) = Recorder::in_memory(&scene).unwrap();
-    let episode = run_episode(&scene, scene.seed, &mut recorder).unwrap();
-    let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
-    let solutions: Vec<_> = Method::ALL
-        .iter()
-        .map(|m| {
-            (
-                m.name().to_string(),
-                solve(&readings, *m, &SolveOptions::default()).map_err(|e| e.to_string()),
-            )
-        })
-        .collect();
-    recorder.finish(&scene, &solutions).unwrap();
-    let messages = storage.take();
+    let (scene, sim_time_s, messages) = paper_exp1_in_memory();
 
     // A layout before the first frame, and the final one at the end.
     let first_blueprint = messages
@@ -208,7 +186,7 @@ fn an_episode_recording_frames_the_stand_the_robots_and_the_plots() {
     );
 
     // Every plot: a legend setting and the time axis over the whole episode.
-    let end_ns = (episode.sim_time_s * 1e9) as i64;
+    let end_ns = (sim_time_s * 1e9) as i64;
     let plots: Vec<&ViewSeen> = views.iter().filter(|v| v.class == "TimeSeries").collect();
     assert!(plots.len() >= 9, "{} plots", plots.len());
     for plot in &plots {
@@ -247,26 +225,6 @@ fn an_episode_recording_frames_the_stand_the_robots_and_the_plots() {
     // Joint ranges enclose the joints with room for the legend above them.
     let [low, high] = value_range(view(views, "arm6 joints rad")).unwrap();
     assert!(low < high);
-}
-
-/// `basecal sweep ARGS --rrd FILE` in the repository, and the recording's messages.
-fn sweep_recording(args: &[&str]) -> Vec<LogMsg> {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("sweep.rrd");
-    let output = Command::new(env!("CARGO_BIN_EXE_basecal"))
-        .arg("sweep")
-        .args(args)
-        .arg("--rrd")
-        .arg(&path)
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    let file = std::io::BufReader::new(std::fs::File::open(&path).unwrap());
-    DecoderApp::decode_eager(file)
-        .unwrap()
-        .collect::<Result<_, _>>()
-        .unwrap()
 }
 
 #[test]
