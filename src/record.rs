@@ -450,11 +450,16 @@ impl Recorder {
             contacts: Vec::new(),
             error: None,
         };
-        // The layout first, without the plots' ranges (what a viewer shows while the file
-        // loads); `finish` sends it again with them.
+        // The layout first, without the plots' axes and legends (what a viewer shows
+        // while the file loads); `finish` sends it again with them.
         recorder
             .log_static(scene)
-            .and_then(|()| recorder.layout(scene).send(&recorder.rec, APPLICATION_ID))
+            .and_then(|()| {
+                recorder
+                    .layout(scene)
+                    .without_plot_properties()
+                    .send(&recorder.rec, APPLICATION_ID)
+            })
             .map_err(|e| rerun_error(path, e))?;
         Ok(recorder)
     }
