@@ -1223,17 +1223,17 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
     }
     let tabbed = [
         SweepView {
-            title: "ml predicted e_tran mm",
+            title: "ml pred e_tran mm",
             quantity: "ml_pred_tran_mm",
             per_method: false,
         },
         SweepView {
-            title: "ml predicted e_rot mrad",
+            title: "ml pred e_rot mrad",
             quantity: "ml_pred_rot_mrad",
             per_method: false,
         },
         SweepView {
-            title: "mean seating µm",
+            title: "seating µm",
             quantity: "seating_mean_um",
             per_method: false,
         },
