@@ -675,7 +675,11 @@ const EXIT_DESIGN_FAILED: u8 = 3;
 /// Exit codes: 0 done, 1 error (bad input, I/O, a failed episode), 2 usage
 /// error (clap), 3 a design check failed.
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => return usage_error(&error),
+    };
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             use std::io::Write as _;
@@ -689,6 +693,41 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// Prints clap's help or version (exit 0), or a usage error as one line
+/// (the problem, what it names and the usage, joined) and clap's hint
+/// (exit 2).
+fn usage_error(error: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    use std::io::Write as _;
+    if matches!(error.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        let _ = error.print();
+        return ExitCode::SUCCESS;
+    }
+    let rendered = error.render().to_string();
+    let mut problem = Vec::new();
+    let mut usage = None;
+    let mut hint = None;
+    for line in rendered.lines().map(str::trim).filter(|line| !line.is_empty()) {
+        if line.starts_with("Usage:") {
+            usage = Some(line);
+        } else if line.starts_with("For more information") {
+            hint = Some(line);
+        } else if usage.is_none() {
+            problem.push(line);
+        }
+    }
+    let mut line = problem.join(" ");
+    if let Some(usage) = usage {
+        line.push_str(&format!(" ({usage})"));
+    }
+    let mut stderr = std::io::stderr();
+    let _ = writeln!(stderr, "{line}");
+    if let Some(hint) = hint {
+        let _ = writeln!(stderr, "{hint}");
+    }
+    ExitCode::from(2)
 }
 
 #[cfg(test)]

@@ -340,3 +340,22 @@ fn solve_format_json_is_solve_json() {
     assert_eq!(json, format);
     assert_eq!(format["format"], "basecal/solution@1");
 }
+
+/// A usage error is one line (the problem, what it names and the usage)
+/// and clap's hint, exit 2; `--help` still prints the help, exit 0.
+#[test]
+fn a_usage_error_is_one_line_and_the_hint() {
+    let output = basecal(&["run"]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 2, "{stderr}");
+    assert!(
+        lines[0].starts_with("error: the following required arguments were not provided: <SCENE> (Usage: basecal run"),
+        "{stderr}"
+    );
+    assert_eq!(lines[1], "For more information, try '--help'.");
+    let help = basecal(&["run", "--help"]);
+    assert_eq!(help.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&help.stdout).contains("Usage: basecal run"));
+}
