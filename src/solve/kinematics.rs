@@ -21,7 +21,8 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::Serialize;
 
-use super::ml::{Normal, RobotFit, residual_jacobian, weight};
+use super::gauss_newton::{self, Failure, LeastSquares, Normal, NormalSolve, Settings, Tolerances};
+use super::ml::{RobotFit, contact_residuals, residual_jacobian, weight};
 use super::{Dof, Observation, SolveOptions, perturb, residual, rigid};
 use crate::error::{Error, Result};
 use crate::pose::Pose;
@@ -199,12 +200,14 @@ pub const MIN_RELATIVE_SINGULAR_VALUE: f64 = 1e-3;
 /// A parameter whose residual column is below this fraction of a base
 /// translation's (a lever arm below 10 nm for a zero offset) is not observable.
 pub const MIN_LEVER_ARM_M: f64 = 1e-8;
-const MAX_ITERATIONS: usize = 50;
-/// A Gauss-Newton step shorter than this (m and rad mixed) ends the iteration.
-const STEP_TOLERANCE: f64 = 1e-13;
-/// A relative χ² improvement below this ends the iteration (tighter than
-/// plain `ml`'s: the kinematic parameters are small and converge last).
-const CHI2_TOLERANCE: f64 = 1e-14;
+/// How the calibration is minimised: the shared tolerances tightened to a
+/// 0.1 pm / 0.1 prad step and a relative χ² improvement of 1e-14 (the
+/// kinematic parameters are small and converge last), the normal matrix
+/// Jacobi-scaled (metres and radians in one matrix).
+const SETTINGS: Settings = Settings {
+    tolerances: Tolerances::DEFAULT.tightened(1e-13, 1e-14),
+    solve: NormalSolve::JacobiScaled,
+};
 /// Null-vector components above this fraction of the largest name the parameters a direction mixes.
 const NULL_COMPONENT_FRACTION: f64 = 0.1;
 
@@ -263,45 +266,72 @@ impl Problem<'_> {
     }
 }
 
-impl Normal {
-    /// The inverse of the normal matrix, through its Jacobi-scaled form
-    /// `D·H·D` (`D = diag(H)^-½`) so that metres and radians do not meet in one pivot.
-    fn inverse(&self) -> Option<DMatrix<f64>> {
-        let scale = DVector::from_iterator(
-            self.hessian.nrows(),
-            self.hessian
-                .diagonal()
-                .iter()
-                .map(|d| if *d > 0.0 { 1.0 / d.sqrt() } else { 1.0 }),
-        );
-        let d = DMatrix::from_diagonal(&scale);
-        let scaled = &d * &self.hessian * &d;
-        let inverse = scaled.cholesky()?.inverse();
-        Some(&d * inverse * &d)
-    }
+/// A point of the calibration: the pose, the correction and the contacts evaluated at them.
+struct CalibrationState {
+    pose: Pose,
+    correction: KinematicCorrection,
+    evaluated: Vec<Evaluated>,
 }
 
-fn normal_equations(
-    problem: &Problem,
-    pose: &Pose,
+/// The pose and the identified parameters of one robot, as Gauss-Newton minimises them.
+struct CalibrationFit<'a> {
+    problem: &'a Problem<'a>,
     dof: Dof,
-    evaluated: &[Evaluated],
-    identified: &[usize],
-) -> Result<Normal> {
-    let n = dof.count() + identified.len();
-    let mut normal = Normal::zeros(n);
-    for contact in evaluated {
-        let o = &contact.observation;
-        let w = weight(pose, o).ok_or_else(|| problem.not_positive_definite(o.contact_index))?;
-        let mut j = DMatrix::zeros(3, n);
-        j.view_mut((0, 0), (3, dof.count()))
-            .copy_from(&residual_jacobian(pose, dof, o));
-        for (column, &k) in identified.iter().enumerate() {
-            j.set_column(dof.count() + column, &contact.kinematic[k]);
+    /// Every parameter of the mode.
+    all: &'a [Parameter],
+    /// The fitted ones (indices into `all`): the columns after the pose's.
+    identified: &'a [usize],
+}
+
+impl LeastSquares for CalibrationFit<'_> {
+    type State = CalibrationState;
+
+    fn normal_equations(&self, state: &CalibrationState) -> Result<Normal> {
+        let (pose, dof) = (&state.pose, self.dof);
+        let n = dof.count() + self.identified.len();
+        let mut normal = Normal::zeros(n);
+        for contact in &state.evaluated {
+            let o = &contact.observation;
+            let w = weight(pose, o).ok_or_else(|| self.problem.not_positive_definite(o.contact_index))?;
+            let mut j = DMatrix::zeros(3, n);
+            j.view_mut((0, 0), (3, dof.count()))
+                .copy_from(&residual_jacobian(pose, dof, o));
+            for (column, &k) in self.identified.iter().enumerate() {
+                j.set_column(dof.count() + column, &contact.kinematic[k]);
+            }
+            normal.add(&j, &w, &residual(pose, o));
         }
-        normal.add(&j, &w, &residual(pose, o));
+        Ok(normal)
     }
-    Ok(normal)
+
+    fn moved(&self, state: &CalibrationState, step: &DVector<f64>) -> Result<CalibrationState> {
+        let n_pose = self.dof.count();
+        let pose = perturb(&state.pose, self.dof, &step.as_slice()[..n_pose]);
+        let mut correction = state.correction.clone();
+        for (i, &k) in self.identified.iter().enumerate() {
+            self.all[k].add_to(&mut correction, step[n_pose + i]);
+        }
+        let evaluated = self.problem.evaluate(&correction, self.all)?;
+        Ok(CalibrationState {
+            pose,
+            correction,
+            evaluated,
+        })
+    }
+
+    fn failure(&self, failure: Failure) -> Error {
+        let message = match failure {
+            Failure::Singular => "the normal equations of the calibration are singular".to_string(),
+            Failure::NotConverged { chi2 } => format!(
+                "the calibration fit did not converge in {} iterations (χ² = {chi2:.3e})",
+                gauss_newton::MAX_ITERATIONS
+            ),
+        };
+        Error::Degenerate {
+            robot: self.problem.robot.to_string(),
+            message,
+        }
+    }
 }
 
 /// The base-frame pose parameters' names, in the order of [`base_frame_columns`].
@@ -590,7 +620,7 @@ pub fn fit_robot(
     let all = parameters(chain, mode);
     let names: Vec<String> = all.iter().map(|p| p.name(chain)).collect();
 
-    let (mut pose, dof) = rigid::fit_robot(robot, nominal, options)?;
+    let (pose, dof) = rigid::fit_robot(robot, nominal, options)?;
     let rows = 3 * nominal.len();
     let unknowns = dof.count() + all.len();
     if rows < unknowns {
@@ -607,70 +637,31 @@ pub fn fit_robot(
             ),
         });
     }
-    let mut correction = KinematicCorrection::zeros(chain.dof());
-    let evaluated = problem.evaluate(&correction, &all)?;
+    let evaluated = problem.evaluate(&KinematicCorrection::zeros(chain.dof()), &all)?;
     let identification = identification(&pose, dof, &evaluated, &problem)?;
     let (identified, reasons) = identify(&identification, dof.count(), &names, robot)?;
     let mut kept: Vec<usize> = (0..dof.count()).collect();
     kept.extend(identified.iter().map(|k| dof.count() + k));
     let (condition_number, observability_o1) = conditioning(&identification, &kept, robot)?;
 
-    let singular = || Error::Degenerate {
-        robot: robot.to_string(),
-        message: "the normal equations of the calibration are singular".to_string(),
+    let fit = CalibrationFit {
+        problem: &problem,
+        dof,
+        all: &all,
+        identified: &identified,
     };
-    let mut evaluated = evaluated;
-    let mut normal = normal_equations(&problem, &pose, dof, &evaluated, &identified)?;
-    let mut converged = false;
-    for _ in 0..MAX_ITERATIONS {
-        let step = normal.inverse().ok_or_else(singular)? * -&normal.gradient;
-        let mut scale = 1.0;
-        let mut accepted = None;
-        for _ in 0..20 {
-            let scaled = &step * scale;
-            let candidate_pose = perturb(&pose, dof, &scaled.as_slice()[..dof.count()]);
-            let mut candidate_correction = correction.clone();
-            for (i, &k) in identified.iter().enumerate() {
-                all[k].add_to(&mut candidate_correction, scaled[dof.count() + i]);
-            }
-            let candidate_evaluated = problem.evaluate(&candidate_correction, &all)?;
-            let candidate_normal = normal_equations(&problem, &candidate_pose, dof, &candidate_evaluated, &identified)?;
-            if candidate_normal.chi2 <= normal.chi2 * (1.0 + 1e-12) + 1e-300 {
-                accepted = Some((
-                    candidate_pose,
-                    candidate_correction,
-                    candidate_evaluated,
-                    candidate_normal,
-                ));
-                break;
-            }
-            scale *= 0.5;
-        }
-        let Some((candidate_pose, candidate_correction, candidate_evaluated, candidate_normal)) = accepted else {
-            converged = true;
-            break;
-        };
-        let improvement = normal.chi2 - candidate_normal.chi2;
-        let step_norm = step.norm() * scale;
-        pose = candidate_pose;
-        correction = candidate_correction;
-        evaluated = candidate_evaluated;
-        normal = candidate_normal;
-        if step_norm < STEP_TOLERANCE || improvement <= CHI2_TOLERANCE * (1.0 + normal.chi2) {
-            converged = true;
-            break;
-        }
-    }
-    if !converged || !normal.chi2.is_finite() {
-        return Err(Error::Degenerate {
-            robot: robot.to_string(),
-            message: format!(
-                "the calibration fit did not converge in {MAX_ITERATIONS} iterations (χ² = {:.3e})",
-                normal.chi2
-            ),
-        });
-    }
-    let covariance = normal.inverse().ok_or_else(singular)?;
+    let start = CalibrationState {
+        pose,
+        correction: KinematicCorrection::zeros(chain.dof()),
+        evaluated,
+    };
+    let minimum = gauss_newton::minimise(&fit, start, &SETTINGS)?;
+    let CalibrationState {
+        pose,
+        correction,
+        evaluated,
+    } = minimum.state;
+    let covariance = minimum.covariance;
     let n_pose = dof.count();
     let pose_covariance = covariance.view((0, 0), (n_pose, n_pose)).into_owned();
 
@@ -704,20 +695,14 @@ pub fn fit_robot(
     });
 
     let observations: Vec<Observation> = evaluated.into_iter().map(|e| e.observation).collect();
-    let mut contact_residuals = Vec::with_capacity(observations.len());
-    let mut residuals_m = Vec::with_capacity(observations.len());
-    for o in &observations {
-        let r = residual(&pose, o);
-        let w = weight(&pose, o).ok_or_else(|| problem.not_positive_definite(o.contact_index))?;
-        contact_residuals.push((o.contact_index, (r.transpose() * w * r)[(0, 0)].max(0.0).sqrt()));
-        residuals_m.push(r);
-    }
+    let (contact_residuals, residuals_m) =
+        contact_residuals(&pose, &observations, |contact| problem.not_positive_definite(contact))?;
     let fit = RobotFit {
         robot: robot.to_string(),
         robot_from_stand: pose,
         dof,
         covariance: pose_covariance,
-        chi2: normal.chi2,
+        chi2: minimum.normal.chi2,
         residual_dof: rows.saturating_sub(n_pose + identified.len()),
         contact_residuals,
         residuals_m,

@@ -12,22 +12,19 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::kinematics::{Calibration, has_joint_readings};
-use super::{
-    Dof, Method, Observation, PoseStd, Solution, SolveOptions, TransformEstimate, levelled_note, observations,
-    parameter_jacobian, perturb, residual, rigid,
-};
+use super::gauss_newton::{self, Failure, LeastSquares, Normal, NormalSolve, Settings, Tolerances};
+use super::{Dof, Observation, Plausibility, SolveOptions, perturb, residual, rigid};
 use crate::error::{Error, Result};
 use crate::pose::{Pose, skew};
-use crate::readings::Readings;
 
 pub use super::IMPLAUSIBLE_P;
 
-const MAX_ITERATIONS: usize = 50;
-/// A Gauss-Newton step shorter than this (m and rad mixed) ends the iteration.
-const STEP_TOLERANCE: f64 = 1e-12;
-/// A relative χ² improvement below this ends the iteration.
-const CHI2_TOLERANCE: f64 = 1e-10;
+/// How `ml`'s pose fit is minimised: the shared tolerances, the normal
+/// matrix (a pose's six parameters) solved as it is.
+const SETTINGS: Settings = Settings {
+    tolerances: Tolerances::DEFAULT,
+    solve: NormalSolve::Cholesky,
+};
 
 /// The ML fit of one robot.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,6 +45,42 @@ pub struct RobotFit {
     pub contact_residuals: Vec<(usize, f64)>,
     /// Residual vectors, m, in contact order.
     pub residuals_m: Vec<Vector3<f64>>,
+}
+
+impl RobotFit {
+    /// The fit's residuals against the stated σ, for [`super::plausibility_notes`].
+    pub fn plausibility(&self) -> Plausibility {
+        Plausibility {
+            robot: self.robot.clone(),
+            chi2: self.chi2,
+            residual_dof: self.residual_dof,
+            contact_residuals: self.contact_residuals.clone(),
+        }
+    }
+}
+
+/// Each contact's Mahalanobis distance `sqrt(r_iᵀ C_i⁻¹ r_i)` (with its
+/// index in the file) and residual at `robot_from_stand`;
+/// `not_positive_definite` is the error for a contact, by index, whose
+/// covariance is not.
+pub fn contact_residuals(
+    robot_from_stand: &Pose,
+    observations: &[Observation],
+    not_positive_definite: impl Fn(usize) -> Error,
+) -> Result<(Vec<(usize, f64)>, Vec<Vector3<f64>>)> {
+    let mut distances = Vec::with_capacity(observations.len());
+    let mut residuals_m = Vec::with_capacity(observations.len());
+    for observation in observations {
+        let r = residual(robot_from_stand, observation);
+        let w =
+            weight(robot_from_stand, observation).ok_or_else(|| not_positive_definite(observation.contact_index))?;
+        distances.push((
+            observation.contact_index,
+            (r.transpose() * w * r)[(0, 0)].max(0.0).sqrt(),
+        ));
+        residuals_m.push(r);
+    }
+    Ok((distances, residuals_m))
 }
 
 /// The residual's Jacobian with respect to the perturbation of [`perturb`], 3×n.
@@ -77,235 +110,81 @@ pub fn weight(robot_from_stand: &Pose, observation: &Observation) -> Option<Matr
     covariance.cholesky().map(|c| c.inverse())
 }
 
-/// The Gauss-Newton normal equations `Jᵀ·W·J`, `Jᵀ·W·r` and `rᵀ·W·r`
-/// summed over contacts (shared with the calibrated fit).
-pub(super) struct Normal {
-    pub(super) hessian: DMatrix<f64>,
-    pub(super) gradient: DVector<f64>,
-    pub(super) chi2: f64,
+/// One robot's `robot_from_stand` against its contacts, as Gauss-Newton minimises it.
+struct PoseFit<'a> {
+    robot: &'a str,
+    dof: Dof,
+    observations: &'a [Observation],
 }
 
-impl Normal {
-    /// Zero equations of `n` parameters.
-    pub(super) fn zeros(n: usize) -> Normal {
-        Normal {
-            hessian: DMatrix::zeros(n, n),
-            gradient: DVector::zeros(n),
-            chi2: 0.0,
+impl PoseFit<'_> {
+    fn singular(&self) -> Error {
+        Error::Degenerate {
+            robot: self.robot.to_string(),
+            message: "the normal equations are singular: the contacts do not fix the pose".to_string(),
         }
     }
-
-    /// Adds one contact: its 3×n residual Jacobian, weight and residual.
-    pub(super) fn add(&mut self, jacobian: &DMatrix<f64>, weight: &Matrix3<f64>, residual: &Vector3<f64>) {
-        let w = DMatrix::from_column_slice(3, 3, weight.as_slice());
-        let r = DVector::from_column_slice(residual.as_slice());
-        let jt_w = jacobian.transpose() * &w;
-        self.hessian += &jt_w * jacobian;
-        self.gradient += &jt_w * &r;
-        self.chi2 += (r.transpose() * &w * &r)[(0, 0)];
-    }
 }
 
-fn normal_equations(robot: &str, pose: &Pose, dof: Dof, observations: &[Observation]) -> Result<Normal> {
-    let mut normal = Normal::zeros(dof.count());
-    for observation in observations {
-        let w = weight(pose, observation).ok_or_else(|| Error::Degenerate {
-            robot: robot.to_string(),
-            message: format!(
-                "contact {}: its covariance is not positive definite",
-                observation.contact_index
-            ),
-        })?;
-        normal.add(
-            &residual_jacobian(pose, dof, observation),
-            &w,
-            &residual(pose, observation),
-        );
+impl LeastSquares for PoseFit<'_> {
+    type State = Pose;
+
+    fn normal_equations(&self, pose: &Pose) -> Result<Normal> {
+        let mut normal = Normal::zeros(self.dof.count());
+        for observation in self.observations {
+            let w = weight(pose, observation).ok_or_else(|| Error::Degenerate {
+                robot: self.robot.to_string(),
+                message: format!(
+                    "contact {}: its covariance is not positive definite",
+                    observation.contact_index
+                ),
+            })?;
+            normal.add(
+                &residual_jacobian(pose, self.dof, observation),
+                &w,
+                &residual(pose, observation),
+            );
+        }
+        Ok(normal)
     }
-    Ok(normal)
+
+    fn moved(&self, pose: &Pose, step: &DVector<f64>) -> Result<Pose> {
+        Ok(perturb(pose, self.dof, step.as_slice()))
+    }
+
+    fn failure(&self, failure: Failure) -> Error {
+        match failure {
+            Failure::Singular => self.singular(),
+            Failure::NotConverged { chi2 } => Error::Degenerate {
+                robot: self.robot.to_string(),
+                message: format!(
+                    "the maximum-likelihood fit did not converge in {} iterations (χ² = {chi2:.3e})",
+                    gauss_newton::MAX_ITERATIONS
+                ),
+            },
+        }
+    }
 }
 
 /// Fits one robot by Gauss-Newton from the `rigid` solution.
 pub fn fit_robot(robot: &str, observations: &[Observation], options: &SolveOptions) -> Result<RobotFit> {
-    let (mut pose, dof) = rigid::fit_robot(robot, observations, options)?;
-    let singular = || Error::Degenerate {
-        robot: robot.to_string(),
-        message: "the normal equations are singular: the contacts do not fix the pose".to_string(),
+    let (start, dof) = rigid::fit_robot(robot, observations, options)?;
+    let problem = PoseFit {
+        robot,
+        dof,
+        observations,
     };
-    let mut normal = normal_equations(robot, &pose, dof, observations)?;
-    let mut converged = false;
-    for _ in 0..MAX_ITERATIONS {
-        let step = normal
-            .hessian
-            .clone()
-            .cholesky()
-            .ok_or_else(singular)?
-            .solve(&(-&normal.gradient));
-        // Backtrack if a full step raises χ² (it should not near the optimum).
-        let mut scale = 1.0;
-        let mut accepted = None;
-        for _ in 0..20 {
-            let candidate = perturb(&pose, dof, (step.clone() * scale).as_slice());
-            let candidate_normal = normal_equations(robot, &candidate, dof, observations)?;
-            if candidate_normal.chi2 <= normal.chi2 * (1.0 + 1e-12) + 1e-300 {
-                accepted = Some((candidate, candidate_normal));
-                break;
-            }
-            scale *= 0.5;
-        }
-        let Some((candidate, candidate_normal)) = accepted else {
-            // No step lowers χ²: the optimum to machine precision.
-            converged = true;
-            break;
-        };
-        let improvement = normal.chi2 - candidate_normal.chi2;
-        pose = candidate;
-        normal = candidate_normal;
-        // Converged: the step is below a picometre / picoradian, or χ² no longer falls.
-        if step.norm() * scale < STEP_TOLERANCE || improvement <= CHI2_TOLERANCE * (1.0 + normal.chi2) {
-            converged = true;
-            break;
-        }
-    }
-    if !converged || !normal.chi2.is_finite() {
-        return Err(Error::Degenerate {
-            robot: robot.to_string(),
-            message: format!(
-                "the maximum-likelihood fit did not converge in {MAX_ITERATIONS} iterations (χ² = {:.3e})",
-                normal.chi2
-            ),
-        });
-    }
-    let covariance = normal.hessian.clone().cholesky().ok_or_else(singular)?.inverse();
-    let mut contact_residuals = Vec::with_capacity(observations.len());
-    let mut residuals_m = Vec::with_capacity(observations.len());
-    for observation in observations {
-        let r = residual(&pose, observation);
-        let w = weight(&pose, observation).ok_or_else(singular)?;
-        contact_residuals.push((
-            observation.contact_index,
-            (r.transpose() * w * r)[(0, 0)].max(0.0).sqrt(),
-        ));
-        residuals_m.push(r);
-    }
+    let minimum = gauss_newton::minimise(&problem, start, &SETTINGS)?;
+    let (contact_residuals, residuals_m) = contact_residuals(&minimum.state, observations, |_| problem.singular())?;
     Ok(RobotFit {
         robot: robot.to_string(),
-        robot_from_stand: pose,
+        robot_from_stand: minimum.state,
         dof,
-        covariance,
-        chi2: normal.chi2,
+        covariance: minimum.covariance,
+        chi2: minimum.normal.chi2,
         residual_dof: (3 * observations.len()).saturating_sub(dof.count()),
         contact_residuals,
         residuals_m,
-    })
-}
-
-/// Propagates two fits' covariances to `[x, y, z, roll, pitch, yaw]` of
-/// `reference_from_robot = reference_from_stand · inverse(robot_from_stand)`.
-pub fn composed_std(reference: &RobotFit, robot: &RobotFit) -> PoseStd {
-    let a = reference.robot_from_stand;
-    let b = robot.robot_from_stand;
-    let b_inverse = b.inverse();
-    let ja = parameter_jacobian(&a, reference.dof, &|a_perturbed| a_perturbed * b_inverse);
-    let jb = parameter_jacobian(&b, robot.dof, &|b_perturbed| a * b_perturbed.inverse());
-    let covariance = &ja * &reference.covariance * ja.transpose() + &jb * &robot.covariance * jb.transpose();
-    let sigma = |i: usize| covariance[(i, i)].max(0.0).sqrt();
-    PoseStd {
-        xyz_m: [sigma(0), sigma(1), sigma(2)],
-        rpy_rad: [sigma(3), sigma(4), sigma(5)],
-    }
-}
-
-/// `ml` on a readings file.
-pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
-    solve_with(readings, options, None)
-}
-
-/// `ml` on a readings file, with `calibration` also each robot's kinematic
-/// parameters (robots whose contacts give joint readings; [`super::kinematics`]).
-pub fn solve_with(readings: &Readings, options: &SolveOptions, calibration: Option<Calibration>) -> Result<Solution> {
-    let mut notes = Vec::new();
-    let mut fits = Vec::new();
-    let mut fit_observations = Vec::new();
-    let mut kinematics = Vec::new();
-    if calibration.is_some() && !readings.robots.keys().any(|robot| has_joint_readings(readings, robot)) {
-        return Err(Error::invalid(
-            &readings.path,
-            "contacts",
-            "--calibrate needs joint readings, but every contact gives tip_m",
-        ));
-    }
-    for robot in readings.robots.keys() {
-        let mut obs = observations(readings, robot)?;
-        let fit = match calibration {
-            Some(mode) if has_joint_readings(readings, robot) => {
-                let (fit, calibrated, corrected) = super::kinematics::fit_robot(readings, robot, &obs, options, mode)?;
-                kinematics.push(calibrated);
-                obs = corrected;
-                fit
-            }
-            Some(_) => {
-                notes.push(format!(
-                    "{robot}'s contacts give tip_m, not joint readings: its kinematics are not calibrated"
-                ));
-                fit_robot(robot, &obs, options)?
-            }
-            None => fit_robot(robot, &obs, options)?,
-        };
-        if fit.dof == Dof::Levelled4 {
-            notes.push(levelled_note(robot, obs.len(), options.assume_levelled));
-        }
-        fits.push(fit);
-        fit_observations.push(obs);
-    }
-    let Some(reference_fit) = fits.iter().find(|f| f.robot == readings.reference) else {
-        return Err(Error::invalid(&readings.path, "reference", "no contacts"));
-    };
-    let transforms = fits
-        .iter()
-        .filter(|f| f.robot != readings.reference)
-        .map(|fit| TransformEstimate {
-            reference: readings.reference.clone(),
-            robot: fit.robot.clone(),
-            dof: if fit.dof == Dof::Full6 && reference_fit.dof == Dof::Full6 {
-                Dof::Full6
-            } else {
-                Dof::Levelled4
-            },
-            reference_from_robot: reference_fit.robot_from_stand * fit.robot_from_stand.inverse(),
-            std: Some(composed_std(reference_fit, fit)),
-            error: None,
-            error_model_frames: None,
-        })
-        .collect();
-
-    let checks: Vec<super::Plausibility> = fits
-        .iter()
-        .map(|fit| super::Plausibility {
-            robot: fit.robot.clone(),
-            chi2: fit.chi2,
-            residual_dof: fit.residual_dof,
-            contact_residuals: fit.contact_residuals.clone(),
-        })
-        .collect();
-    let (plausibility, suspects) = super::plausibility_notes(&checks);
-    notes.extend(plausibility);
-
-    let chi2: f64 = fits.iter().map(|f| f.chi2).sum();
-    let residual_dof: usize = fits.iter().map(|f| f.residual_dof).sum();
-    let residuals: Vec<(&Pose, &[Observation])> = fits
-        .iter()
-        .zip(&fit_observations)
-        .map(|(fit, obs)| (&fit.robot_from_stand, obs.as_slice()))
-        .collect();
-    Ok(Solution {
-        method: Method::Ml,
-        transforms,
-        residual_rms_m: Some(super::residual_rms(&residuals)),
-        chi2_per_dof: (residual_dof > 0).then(|| chi2 / residual_dof as f64),
-        suspects,
-        notes,
-        kinematics,
     })
 }
 

@@ -8,6 +8,7 @@
 //! inverse(robot_from_stand)`; `paper` runs the seed's projection method.
 
 pub mod gauge;
+pub mod gauss_newton;
 pub mod kinematics;
 pub mod ml;
 pub mod paper;
@@ -16,7 +17,7 @@ pub mod stats;
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
@@ -151,6 +152,15 @@ pub struct PoseStd {
     pub rpy_rad: [f64; 3],
 }
 
+impl PoseStd {
+    /// The predicted RMS `e_tran` (m) and `e_rot` (rad): the norms
+    /// `sqrt(σx² + σy² + σz²)` and `sqrt(σroll² + σpitch² + σyaw²)`.
+    pub fn predicted_rms(&self) -> (f64, f64) {
+        let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        (norm(self.xyz_m), norm(self.rpy_rad))
+    }
+}
+
 /// The answer for one robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TransformEstimate {
@@ -235,7 +245,7 @@ pub fn solve_calibrated(
     let mut solution = match method {
         Method::Paper => paper::solve(readings)?,
         Method::Rigid => rigid::solve(readings, options)?,
-        Method::Ml => ml::solve_with(readings, options, calibration)?,
+        Method::Ml => solve_ml(readings, options, calibration)?,
     };
     for estimate in &solution.transforms {
         let pose = &estimate.reference_from_robot;
@@ -283,6 +293,149 @@ pub fn solve_calibrated(
         }
     }
     Ok(solution)
+}
+
+/// `ml` on a readings file, with `calibration` also each robot's kinematic
+/// parameters (robots whose contacts give joint readings; [`kinematics`]).
+fn solve_ml(
+    readings: &Readings,
+    options: &SolveOptions,
+    calibration: Option<kinematics::Calibration>,
+) -> Result<Solution> {
+    let mut notes = Vec::new();
+    let mut fitted = Vec::new();
+    let mut calibrated = Vec::new();
+    if calibration.is_some()
+        && !readings
+            .robots
+            .keys()
+            .any(|robot| kinematics::has_joint_readings(readings, robot))
+    {
+        return Err(Error::invalid(
+            &readings.path,
+            "contacts",
+            "--calibrate needs joint readings, but every contact gives tip_m",
+        ));
+    }
+    for robot in readings.robots.keys() {
+        let mut obs = observations(readings, robot)?;
+        let fit = match calibration {
+            Some(mode) if kinematics::has_joint_readings(readings, robot) => {
+                let (fit, calibration, corrected) = kinematics::fit_robot(readings, robot, &obs, options, mode)?;
+                calibrated.push(calibration);
+                obs = corrected;
+                fit
+            }
+            Some(_) => {
+                notes.push(format!(
+                    "{robot}'s contacts give tip_m, not joint readings: its kinematics are not calibrated"
+                ));
+                ml::fit_robot(robot, &obs, options)?
+            }
+            None => ml::fit_robot(robot, &obs, options)?,
+        };
+        if fit.dof == Dof::Levelled4 {
+            notes.push(levelled_note(robot, obs.len(), options.assume_levelled));
+        }
+        fitted.push(FittedRobot {
+            plausibility: fit.plausibility(),
+            robot: fit.robot,
+            robot_from_stand: fit.robot_from_stand,
+            dof: fit.dof,
+            covariance: Some(fit.covariance),
+            observations: obs,
+        });
+    }
+    compose(readings, Method::Ml, &fitted, notes, calibrated)
+}
+
+/// One robot's fitted `robot_from_stand`, as [`compose`] takes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedRobot {
+    /// The robot.
+    pub robot: String,
+    /// The fitted `robot_from_stand`.
+    pub robot_from_stand: Pose,
+    /// 4 or 6 parameters.
+    pub dof: Dof,
+    /// Covariance of the parameters of [`perturb`], n×n (methods that estimate it).
+    pub covariance: Option<DMatrix<f64>>,
+    /// The observations it was fitted to (at the corrected model after a calibration).
+    pub observations: Vec<Observation>,
+    /// Its residuals against the stated σ.
+    pub plausibility: Plausibility,
+}
+
+/// A method's fits, one per robot in name order, composed into its
+/// [`Solution`]: `reference_from_robot = reference_from_stand ·
+/// inverse(robot_from_stand)` with the DOF both fits have (6 only if both
+/// are 6) and, where both fits have a covariance, its 1σ; the plausibility
+/// notes after `notes`, the residual RMS and χ²/dof over every robot.
+pub fn compose(
+    readings: &Readings,
+    method: Method,
+    fitted: &[FittedRobot],
+    mut notes: Vec<String>,
+    kinematics: Vec<kinematics::KinematicCalibration>,
+) -> Result<Solution> {
+    let Some(reference) = fitted.iter().find(|f| f.robot == readings.reference) else {
+        return Err(Error::invalid(&readings.path, "reference", "no contacts"));
+    };
+    let transforms = fitted
+        .iter()
+        .filter(|f| f.robot != readings.reference)
+        .map(|fit| TransformEstimate {
+            reference: readings.reference.clone(),
+            robot: fit.robot.clone(),
+            dof: if fit.dof == Dof::Full6 && reference.dof == Dof::Full6 {
+                Dof::Full6
+            } else {
+                Dof::Levelled4
+            },
+            reference_from_robot: reference.robot_from_stand * fit.robot_from_stand.inverse(),
+            std: composed_std(reference, fit),
+            error: None,
+            error_model_frames: None,
+        })
+        .collect();
+    let checks: Vec<Plausibility> = fitted.iter().map(|f| f.plausibility.clone()).collect();
+    let (plausibility, suspects) = plausibility_notes(&checks);
+    notes.extend(plausibility);
+    let chi2: f64 = checks.iter().map(|c| c.chi2).sum();
+    let residual_dof: usize = checks.iter().map(|c| c.residual_dof).sum();
+    let residuals: Vec<(&Pose, &[Observation])> = fitted
+        .iter()
+        .map(|f| (&f.robot_from_stand, f.observations.as_slice()))
+        .collect();
+    Ok(Solution {
+        method,
+        transforms,
+        residual_rms_m: Some(residual_rms(&residuals)),
+        chi2_per_dof: (residual_dof > 0).then(|| chi2 / residual_dof as f64),
+        suspects,
+        notes,
+        kinematics,
+    })
+}
+
+/// Propagates two fits' covariances to `[x, y, z, roll, pitch, yaw]` of
+/// `reference_from_robot = reference_from_stand · inverse(robot_from_stand)`
+/// (`None` unless both fits have one).
+fn composed_std(reference: &FittedRobot, robot: &FittedRobot) -> Option<PoseStd> {
+    let (Some(reference_covariance), Some(robot_covariance)) = (&reference.covariance, &robot.covariance) else {
+        return None;
+    };
+    let a = reference.robot_from_stand;
+    let b = robot.robot_from_stand;
+    let b_inverse = b.inverse();
+    let ja = parameter_jacobian(&a, reference.dof, &|a_perturbed| a_perturbed * b_inverse);
+    let jb = parameter_jacobian(&b, robot.dof, &|b_perturbed| a * b_perturbed.inverse());
+    let covariance = &ja * reference_covariance * ja.transpose() + &jb * robot_covariance * jb.transpose();
+    let sigma = |i: usize| covariance[(i, i)].max(0.0).sqrt();
+    Some(PoseStd {
+        xyz_m: [sigma(0), sigma(1), sigma(2)],
+        rpy_rad: [sigma(3), sigma(4), sigma(5)],
+    })
 }
 
 /// Which fit a robot's contacts allow, judged against their noise: 6 DOF

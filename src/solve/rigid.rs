@@ -7,7 +7,10 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
-use super::{Dof, Observation, Solution, SolveOptions, TransformEstimate, choose_dof, levelled_note, observations};
+use super::{
+    Dof, FittedRobot, Method, Observation, Solution, SolveOptions, choose_dof, compose, levelled_note, observations,
+    pose_plausibility,
+};
 use crate::error::{Error, Result};
 use crate::pose::{Pose, rot_z};
 use crate::readings::Readings;
@@ -87,51 +90,20 @@ pub fn fit_robot(robot: &str, observations: &[Observation], options: &SolveOptio
 pub fn solve(readings: &Readings, options: &SolveOptions) -> Result<Solution> {
     let mut notes = Vec::new();
     let mut fitted = Vec::new();
-    let mut checks = Vec::new();
     for robot in readings.robots.keys() {
-        let obs = observations(readings, robot)?;
-        let (pose, dof) = fit_robot(robot, &obs, options)?;
+        let observations = observations(readings, robot)?;
+        let (robot_from_stand, dof) = fit_robot(robot, &observations, options)?;
         if dof == Dof::Levelled4 {
-            notes.push(levelled_note(robot, obs.len(), options.assume_levelled));
+            notes.push(levelled_note(robot, observations.len(), options.assume_levelled));
         }
-        checks.push(super::pose_plausibility(robot, &pose, dof, &obs));
-        fitted.push((robot.clone(), pose, dof, obs));
+        fitted.push(FittedRobot {
+            robot: robot.clone(),
+            plausibility: pose_plausibility(robot, &robot_from_stand, dof, &observations),
+            robot_from_stand,
+            dof,
+            covariance: None,
+            observations,
+        });
     }
-    let Some((_, reference_from_stand, reference_dof, _)) =
-        fitted.iter().find(|(name, ..)| *name == readings.reference)
-    else {
-        return Err(Error::invalid(&readings.path, "reference", "no contacts"));
-    };
-    let transforms = fitted
-        .iter()
-        .filter(|(name, ..)| *name != readings.reference)
-        .map(|(name, robot_from_stand, dof, _)| TransformEstimate {
-            reference: readings.reference.clone(),
-            robot: name.clone(),
-            dof: if *dof == Dof::Full6 && *reference_dof == Dof::Full6 {
-                Dof::Full6
-            } else {
-                Dof::Levelled4
-            },
-            reference_from_robot: reference_from_stand * robot_from_stand.inverse(),
-            std: None,
-            error: None,
-            error_model_frames: None,
-        })
-        .collect();
-    let residuals: Vec<(&Pose, &[Observation])> =
-        fitted.iter().map(|(_, pose, _, obs)| (pose, obs.as_slice())).collect();
-    let (plausibility, suspects) = super::plausibility_notes(&checks);
-    notes.extend(plausibility);
-    let chi2: f64 = checks.iter().map(|c| c.chi2).sum();
-    let residual_dof: usize = checks.iter().map(|c| c.residual_dof).sum();
-    Ok(Solution {
-        method: super::Method::Rigid,
-        transforms,
-        residual_rms_m: Some(super::residual_rms(&residuals)),
-        chi2_per_dof: (residual_dof > 0).then(|| chi2 / residual_dof as f64),
-        suspects,
-        notes,
-        kinematics: Vec::new(),
-    })
+    compose(readings, Method::Rigid, &fitted, notes, Vec::new())
 }

@@ -173,11 +173,11 @@ fn estimate(readings: &Readings, robot: &str, calibration: Option<Calibration>) 
 }
 
 /// `ml`'s own predicted RMS `e_tran` (mm) and `e_rot` (mrad) of a
-/// transform: the norms of its per-axis 1σ (0 for a method without σ).
+/// transform ([`crate::solve::PoseStd::predicted_rms`]; 0 for a method without σ).
 pub fn predicted_rms(transform: &TransformEstimate) -> (f64, f64) {
     transform.std.map_or((0.0, 0.0), |s| {
-        let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        (norm(s.xyz_m) * 1e3, norm(s.rpy_rad) * 1e3)
+        let (tran_m, rot_rad) = s.predicted_rms();
+        (tran_m * 1e3, rot_rad * 1e3)
     })
 }
 

@@ -490,9 +490,8 @@ fn row_of(
                     row.model_frames[slot] = Some(MethodErrors { e_tran_mm, e_rot_mrad });
                 }
                 if *method == Method::Ml {
-                    let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-                    row.ml_pred_tran_mm = largest(solution, |t| t.std.map(|s| norm(s.xyz_m) * 1e3));
-                    row.ml_pred_rot_mrad = largest(solution, |t| t.std.map(|s| norm(s.rpy_rad) * 1e3));
+                    row.ml_pred_tran_mm = largest(solution, |t| t.std.map(|s| s.predicted_rms().0 * 1e3));
+                    row.ml_pred_rot_mrad = largest(solution, |t| t.std.map(|s| s.predicted_rms().1 * 1e3));
                     row.ml_chi2_per_dof = solution.chi2_per_dof;
                 }
             }
