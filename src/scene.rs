@@ -76,6 +76,10 @@ pub struct SimulationFile {
     pub free_motion_substeps: usize,
 }
 
+/// Largest 1σ a scene's sensor model or a readings file may state, m or rad
+/// (defined here, used by `readings` too: `scene` does not import `readings`).
+pub const MAX_SIGMA: f64 = 0.1;
+
 /// The twin steps at `dt_s` when a needle is closer to a cup than this plus
 /// twice the distance the fastest needle covers in a free-motion step, m.
 pub const FINE_STEP_CLEARANCE_M: f64 = 0.001;
@@ -1582,14 +1586,14 @@ fn validate_sensors(at: &Located, sensors: &SensorsFile) -> Result<()> {
         // The readings file states this 1σ (`sensors::solver_sigma`); it
         // must be one a readings file may state.
         let sigma = sensor.sigma_of(1.0);
-        if sigma > crate::readings::MAX_SIGMA {
+        if sigma > MAX_SIGMA {
             return Err(at.err(
                 format!("sensors.{name}"),
                 format!(
                     "its noise and resolution give a 1σ of {}, more than {} (the largest a readings file \
                      states); lower sigma, half_width or resolution",
                     show_number(sigma),
-                    show_number(crate::readings::MAX_SIGMA)
+                    show_number(MAX_SIGMA)
                 ),
             ));
         }

@@ -207,7 +207,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     let mut samples: BTreeMap<String, Samples> = BTreeMap::new();
     let mut markers: Vec<(f64, u32)> = Vec::new();
     let mut first_ns: Option<u64> = None;
-    let messages = read::stream_bag(&files, &wanted, |file, topic, index, log_ns, decoded| {
+    let messages = stream_bag(&files, &wanted, |file, topic, index, log_ns, decoded| {
         let t0 = *first_ns.get_or_insert(log_ns);
         let time_s = (log_ns as f64 - t0 as f64) * 1e-9;
         match decoded {
@@ -773,4 +773,50 @@ pub fn import_json(options: &ImportOptions, report: &ImportReport) -> String {
         "messages": report.messages,
     });
     serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
+}
+
+/// Streams every file of `bag` in order and calls `each(file, topic,
+/// message_index, log_time_ns, decoded)` for every message on a topic of
+/// `wanted` (topic → kind); `message_index` counts that topic's messages
+/// from 0 across the files. MCAP files are read in file order, SQLite files
+/// in timestamp order. Returns the messages read per wanted topic.
+pub fn stream_bag(
+    bag: &read::BagFiles,
+    wanted: &BTreeMap<String, TopicKind>,
+    mut each: impl FnMut(&Path, &str, usize, u64, Decoded) -> Result<()>,
+) -> Result<BTreeMap<String, usize>> {
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    for file in &bag.files {
+        match bag.storage {
+            read::Storage::Mcap => {
+                read::stream_messages(file, wanted, &mut counts, |t, i, ns, d| each(file, t, i, ns, d))?
+            }
+            read::Storage::Sqlite => stream_sqlite(file, wanted, &mut counts, |t, i, ns, d| each(file, t, i, ns, d))?,
+        }
+    }
+    Ok(counts)
+}
+
+#[cfg(feature = "sqlite")]
+fn stream_sqlite(
+    path: &Path,
+    wanted: &BTreeMap<String, TopicKind>,
+    counts: &mut BTreeMap<String, usize>,
+    each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
+) -> Result<()> {
+    sqlite::stream_messages(path, wanted, counts, each)
+}
+
+#[cfg(not(feature = "sqlite"))]
+fn stream_sqlite(
+    path: &Path,
+    _wanted: &BTreeMap<String, TopicKind>,
+    _counts: &mut BTreeMap<String, usize>,
+    _each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
+) -> Result<()> {
+    Err(Error::invalid(
+        path,
+        "",
+        "SQLite storage (.db3) needs basecal built with the `sqlite` feature (on by default); `ros2 bag convert` turns the bag into MCAP",
+    ))
 }

@@ -165,50 +165,6 @@ pub fn bag_files(bag: &Path) -> Result<BagFiles> {
     Ok(BagFiles { storage, files })
 }
 
-/// Streams every file of `bag` in order and calls `each(file, topic,
-/// message_index, log_time_ns, decoded)` for every message on a topic of
-/// `wanted` (topic → kind); `message_index` counts that topic's messages
-/// from 0 across the files. MCAP files are read in file order, SQLite files
-/// in timestamp order. Returns the messages read per wanted topic.
-pub fn stream_bag(
-    bag: &BagFiles,
-    wanted: &BTreeMap<String, TopicKind>,
-    mut each: impl FnMut(&Path, &str, usize, u64, Decoded) -> Result<()>,
-) -> Result<BTreeMap<String, usize>> {
-    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
-    for file in &bag.files {
-        match bag.storage {
-            Storage::Mcap => stream_messages(file, wanted, &mut counts, |t, i, ns, d| each(file, t, i, ns, d))?,
-            Storage::Sqlite => stream_sqlite(file, wanted, &mut counts, |t, i, ns, d| each(file, t, i, ns, d))?,
-        }
-    }
-    Ok(counts)
-}
-
-#[cfg(feature = "sqlite")]
-fn stream_sqlite(
-    path: &Path,
-    wanted: &BTreeMap<String, TopicKind>,
-    counts: &mut BTreeMap<String, usize>,
-    each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
-) -> Result<()> {
-    super::sqlite::stream_messages(path, wanted, counts, each)
-}
-
-#[cfg(not(feature = "sqlite"))]
-fn stream_sqlite(
-    path: &Path,
-    _wanted: &BTreeMap<String, TopicKind>,
-    _counts: &mut BTreeMap<String, usize>,
-    _each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
-) -> Result<()> {
-    Err(Error::invalid(
-        path,
-        "",
-        "SQLite storage (.db3) needs basecal built with the `sqlite` feature (on by default); `ros2 bag convert` turns the bag into MCAP",
-    ))
-}
-
 /// An error unless `path` is a regular file (`what` it should be, for the message).
 pub fn check_regular_file(path: &Path, what: &str) -> Result<()> {
     let metadata = std::fs::metadata(path).map_err(|error| Error::Io {

@@ -34,8 +34,8 @@ pub const MAX_ROD_ANGLE_READING_RAD: f64 = 2.0 * std::f64::consts::TAU;
 /// Smallest 1σ a readings file may state, m or rad: a smaller one squares
 /// below what the solvers can weigh (1 nm, 1 nrad).
 pub const MIN_SIGMA: f64 = 1e-9;
-/// Largest 1σ a readings file may state, m or rad.
-pub const MAX_SIGMA: f64 = 0.1;
+/// Largest 1σ a readings file may state, m or rad (a scene's sensor models too).
+pub use crate::scene::MAX_SIGMA;
 /// Most robots a readings file may name.
 pub const MAX_ROBOTS: usize = 16;
 /// Most contacts a readings file may hold.

@@ -13,6 +13,18 @@ use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Translation3, Unit, UnitQ
 use crate::error::{Error, Result};
 use crate::pose::Pose;
 
+/// The UR kinematics file a robot model's joint origins came from
+/// ([`ur::with_kinematics_file`]; here, not in `ur`, so that `urdf`'s
+/// `RobotModel` holds it without importing `ur`, which imports `urdf`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrSource {
+    /// The file.
+    pub path: std::path::PathBuf,
+    /// ur_description's frames on the URDF's own chain, before the file
+    /// replaced its origins: the frames the model is written back in.
+    pub frames: ur::UrFrames,
+}
+
 /// The kind of motion of a moving joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointKind {

@@ -31,11 +31,12 @@
 //! passes a link called `base_link_inertia`, which is then used.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use yaml_rust2::Yaml;
 
+pub use super::UrSource;
 use super::urdf::RobotModel;
 use super::{Chain, JointKind, KinematicCorrection};
 use crate::error::{Error, Result};
@@ -83,16 +84,6 @@ pub struct UrKinematics {
     pub origins: [Pose; 6],
     /// The file's `hash` as written, if any (ur_description does not read it).
     pub hash: Option<String>,
-}
-
-/// The UR kinematics file a robot model's joint origins came from.
-#[derive(Debug, Clone, PartialEq)]
-pub struct UrSource {
-    /// The file.
-    pub path: PathBuf,
-    /// ur_description's frames on the URDF's own chain, before the file
-    /// replaced its origins: the frames the model is written back in.
-    pub frames: UrFrames,
 }
 
 /// Where ur_description's link frames sit on a chain.

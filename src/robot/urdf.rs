@@ -82,7 +82,7 @@ pub struct RobotModel {
     pub links: BTreeMap<String, LinkDescription>,
     /// The UR kinematics file whose joint origins replace the URDF's, if any
     /// ([`crate::robot::ur::with_kinematics_file`]).
-    pub ur_kinematics: Option<crate::robot::ur::UrSource>,
+    pub ur_kinematics: Option<super::UrSource>,
 }
 
 /// A primitive shape from a URDF `<geometry>`.

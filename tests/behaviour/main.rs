@@ -25,6 +25,7 @@ mod hostile_input;
 mod kinematic_calibration;
 mod kinematics;
 mod ml_uncertainty;
+mod module_graph;
 mod names_and_escaping;
 mod paper_golden;
 mod paper_readings_files;
