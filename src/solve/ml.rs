@@ -59,6 +59,9 @@ impl RobotFit {
     }
 }
 
+/// Per contact: (index in the file, Mahalanobis distance `sqrt(r_iᵀ C_i⁻¹ r_i)`).
+pub type ContactDistances = Vec<(usize, f64)>;
+
 /// Each contact's Mahalanobis distance `sqrt(r_iᵀ C_i⁻¹ r_i)` (with its
 /// index in the file) and residual at `robot_from_stand`;
 /// `not_positive_definite` is the error for a contact, by index, whose
@@ -67,7 +70,7 @@ pub fn contact_residuals(
     robot_from_stand: &Pose,
     observations: &[Observation],
     not_positive_definite: impl Fn(usize) -> Error,
-) -> Result<(Vec<(usize, f64)>, Vec<Vector3<f64>>)> {
+) -> Result<(ContactDistances, Vec<Vector3<f64>>)> {
     let mut distances = Vec::with_capacity(observations.len());
     let mut residuals_m = Vec::with_capacity(observations.len());
     for observation in observations {

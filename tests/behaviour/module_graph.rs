@@ -99,7 +99,7 @@ fn strip(text: &str) -> String {
         } else if c == 'r'
             && (i == 0 || !is_ident(chars[i - 1]) || chars[i - 1] == 'b')
             && matches!(next, Some('"') | Some('#'))
-            && chars[i + 1..].iter().skip_while(|c| **c == '#').next() == Some(&'"')
+            && chars[i + 1..].iter().find(|c| **c != '#') == Some(&'"')
         {
             let hashes = chars[i + 1..].iter().take_while(|c| **c == '#').count();
             i += 2 + hashes;

@@ -414,7 +414,7 @@ fn a_needle_still_sliding_into_its_cup_outlives_the_watchdog() {
             basecal::scene::PlanRanges::Check,
         )
         .unwrap();
-        scene.contacts = vec![scene.contacts[11].clone()];
+        scene.contacts = vec![scene.contacts[11]];
         run(&scene)
     };
     let (short, shipped) = (episode(1.5), episode(5.0));
