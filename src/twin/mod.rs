@@ -408,7 +408,7 @@ pub const CONVERGED_TIP_CHANGE_M: f64 = 5e-7;
 /// makes no progress: its tip's window mean moves less than this between
 /// two progress checks (m). A ball that still slides into its cup keeps
 /// settling: a folded arm's drives drag it (the kincal scene's ur5e at
-/// contacts[11] with a 5 N press slides its 1 mm teaching error in at
+/// `contacts[11]` with a 5 N press slides its 1 mm teaching error in at
 /// 0.12 mm/s, for 8 s).
 pub const SETTLE_PROGRESS_M: f64 = 10e-6;
 /// Progress checks per `watchdog_s` (see [`SETTLE_PROGRESS_M`]).
