@@ -1198,15 +1198,21 @@ impl Runner<'_> {
             index,
             scene,
             format!(
-                "watchdog: the needle of '{}' did not settle within {} s{} (last window: tip drift {drift:.2e} m/s, \
+                "watchdog: the needle of '{}' did not settle within {}{} (last window: tip drift {drift:.2e} m/s, \
                  limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; force change \
                  {force_change_n:.3} N, limit {force_limit_n:.3}){}",
                 scene.robots[robot].name,
-                sim.watchdog_s,
                 if last_progress + limit >= most_steps {
                     format!(
-                        " of {} s in all, its tip still moving more than {SETTLE_PROGRESS_M:.0e} m in {:.2} s",
-                        sim.watchdog_s * SETTLE_MAX_WATCHDOGS as f64,
+                        "{} s ({SETTLE_MAX_WATCHDOGS} × watchdog_s)",
+                        sim.watchdog_s * SETTLE_MAX_WATCHDOGS as f64
+                    )
+                } else {
+                    format!("{} s", sim.watchdog_s)
+                },
+                if last_progress + limit >= most_steps {
+                    format!(
+                        ", its tip still moving more than {SETTLE_PROGRESS_M:.0e} m per {:.2} s",
                         progress_check as f64 * sim.dt_s
                     )
                 } else if last_progress > 0 {
