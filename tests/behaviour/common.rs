@@ -224,3 +224,19 @@ pub fn ur_macro_tool0(entries: &BTreeMap<String, BTreeMap<String, f64>>, q: &[f6
     pose * pose_from_xyz_rpy([0.0; 3], [0.0, -FRAC_PI_2, -FRAC_PI_2])
         * pose_from_xyz_rpy([0.0; 3], [FRAC_PI_2, 0.0, FRAC_PI_2])
 }
+
+/// A path as `&str` for a command line (the tests' paths are UTF-8).
+pub fn path_str(path: &std::path::Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// Runs basecal, asserts it is refused (exit 1) with one `error: ` line,
+/// and returns that line.
+pub fn refused_one_line(args: &[&str]) -> String {
+    let output = basecal(args);
+    assert_eq!(output.status.code(), Some(1), "{args:?} should be refused");
+    let stderr = String::from_utf8(output.stderr).unwrap();
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    stderr.trim_end().to_string()
+}

@@ -6,22 +6,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use crate::common::*;
-
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn refused(args: &[&str]) -> String {
-    let output = basecal(args);
-    assert_eq!(output.status.code(), Some(1), "{args:?} should be refused");
-    let stderr = String::from_utf8(output.stderr).unwrap();
-    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
-    assert!(stderr.starts_with("error: "), "{stderr}");
-    stderr.trim_end().to_string()
-}
 
 #[test]
 fn merge_refuses_mismatched_leftover_and_edited_shards_and_names_missing_ones() {
@@ -34,9 +21,9 @@ fn merge_refuses_mismatched_leftover_and_edited_shards_and_names_missing_ones() 
     std::fs::write(&scene, &original).unwrap();
     let shard = |name: &str, k_of_n: &str, extra: &[&str]| -> PathBuf {
         let path = dir.path().join(name);
-        let mut args = vec!["sweep", s(&scene), "--fast", "--trials", "8", "--shard", k_of_n];
+        let mut args = vec!["sweep", path_str(&scene), "--fast", "--trials", "8", "--shard", k_of_n];
         args.extend_from_slice(extra);
-        args.extend(["--out", s(&path)]);
+        args.extend(["--out", path_str(&path)]);
         basecal_stdout(&args, &[]);
         path
     };
@@ -46,11 +33,19 @@ fn merge_refuses_mismatched_leftover_and_edited_shards_and_names_missing_ones() 
     let four = shard("shard-4.csv", "4/4", &[]);
     let merged = dir.path().join("merged.csv");
     basecal_stdout(
-        &["merge", s(&four), s(&two), s(&one), s(&three), "--out", s(&merged)],
+        &[
+            "merge",
+            path_str(&four),
+            path_str(&two),
+            path_str(&one),
+            path_str(&three),
+            "--out",
+            path_str(&merged),
+        ],
         &[],
     );
 
-    let missing = refused(&["merge", s(&one), s(&three), s(&four)]);
+    let missing = refused_one_line(&["merge", path_str(&one), path_str(&three), path_str(&four)]);
     assert!(
         missing.contains(
             "merge: 6 of 8 trials present: shard 2 of 4 missing (no file given holds its trials; its first trial: case 0 trial 1)"
@@ -60,19 +55,38 @@ fn merge_refuses_mismatched_leftover_and_edited_shards_and_names_missing_ones() 
 
     // Another flag in one shard.
     let flagged = shard("flagged-2.csv", "2/4", &["--set", "design.seating_sigma_m=2e-5"]);
-    let flag = refused(&["merge", s(&one), s(&flagged), s(&three), s(&four)]);
+    let flag = refused_one_line(&[
+        "merge",
+        path_str(&one),
+        path_str(&flagged),
+        path_str(&three),
+        path_str(&four),
+    ]);
     assert!(
         flag.contains("flagged-2.csv: case 0 trial 1: --set 'design.seating_sigma_m=2e-5', but ")
             && flag.ends_with("shard-1.csv has --set (none): not shards of one sweep"),
         "{flag}"
     );
     let seeded = shard("seeded-2.csv", "2/4", &["--seed", "7"]);
-    let seed = refused(&["merge", s(&one), s(&seeded), s(&three), s(&four)]);
+    let seed = refused_one_line(&[
+        "merge",
+        path_str(&one),
+        path_str(&seeded),
+        path_str(&three),
+        path_str(&four),
+    ]);
     assert!(seed.contains("seeded-2.csv: case 0 trial 1: --set 'seed=7'"), "{seed}");
 
     // A leftover of an earlier run split in 8, picked up by a glob.
     let leftover = shard("shard-5.csv", "5/8", &[]);
-    let stray = refused(&["merge", s(&one), s(&two), s(&three), s(&four), s(&leftover)]);
+    let stray = refused_one_line(&[
+        "merge",
+        path_str(&one),
+        path_str(&two),
+        path_str(&three),
+        path_str(&four),
+        path_str(&leftover),
+    ]);
     assert!(
         stray.contains("shard-5.csv: case 0 trial 4: shard 5 of 8, but ")
             && stray.ends_with(
@@ -88,7 +102,13 @@ fn merge_refuses_mismatched_leftover_and_edited_shards_and_names_missing_ones() 
     )
     .unwrap();
     let edited = shard("edited-2.csv", "2/4", &[]);
-    let content = refused(&["merge", s(&one), s(&edited), s(&three), s(&four)]);
+    let content = refused_one_line(&[
+        "merge",
+        path_str(&one),
+        path_str(&edited),
+        path_str(&three),
+        path_str(&four),
+    ]);
     assert!(
         content.contains(
             "edited-2.csv: case 0: its scene_sha256 (the scene after --set and --vary, and its robot files) "

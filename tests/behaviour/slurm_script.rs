@@ -36,26 +36,8 @@ fn array_tasks_merge_into_the_single_run() {
     args.extend(shards.iter().map(String::as_str));
     args.extend(["--out", merged.to_str().unwrap()]);
     assert!(basecal(&args).status.success());
-    let output = basecal(&[
-        "sweep",
-        "scenes/paper-exp2.toml",
-        "--trials",
-        "20",
-        "--vary",
-        "sensors.joint.lambda=0.1,0.5",
-        "--fast",
-        "--out",
-        single.to_str().unwrap(),
-    ]);
-    assert!(output.status.success());
-    let strip = |p: &std::path::Path| {
-        std::fs::read_to_string(p)
-            .unwrap()
-            .lines()
-            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
-            .collect::<Vec<_>>()
-    };
-    let (a, b) = (strip(&merged), strip(&single));
+    single_sweep(&single);
+    let (a, b) = (without_wall_s(&merged), without_wall_s(&single));
     assert_eq!(a.len(), 41);
     assert_eq!(a, b);
 }
@@ -173,26 +155,8 @@ fn a_stopped_task_run_again_continues_and_the_merge_names_what_is_missing() {
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
 
     let single = dir.path().join("single.csv");
-    let ran = basecal(&[
-        "sweep",
-        "scenes/paper-exp2.toml",
-        "--trials",
-        "20",
-        "--vary",
-        "sensors.joint.lambda=0.1,0.5",
-        "--fast",
-        "--out",
-        single.to_str().unwrap(),
-    ]);
-    assert!(ran.status.success());
-    let strip = |p: &std::path::Path| {
-        std::fs::read_to_string(p)
-            .unwrap()
-            .lines()
-            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(strip(&out_dir.join("merged.csv")), strip(&single));
+    single_sweep(&single);
+    assert_eq!(without_wall_s(&out_dir.join("merged.csv")), without_wall_s(&single));
 }
 
 /// `submit.sh` run from another folder, with a stand-in `sbatch` that logs
@@ -281,4 +245,29 @@ fn submit_passes_options_through_and_merges_after_any_end() {
         "{}",
         calls[0]
     );
+}
+
+/// The unsharded sweep the array tasks' merge must equal, written to `single`.
+fn single_sweep(single: &std::path::Path) {
+    let output = basecal(&[
+        "sweep",
+        "scenes/paper-exp2.toml",
+        "--trials",
+        "20",
+        "--vary",
+        "sensors.joint.lambda=0.1,0.5",
+        "--fast",
+        "--out",
+        single.to_str().unwrap(),
+    ]);
+    assert!(output.status.success());
+}
+
+/// A results CSV's lines without their last column (`wall_s`).
+fn without_wall_s(path: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect()
 }

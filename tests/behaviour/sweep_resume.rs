@@ -25,19 +25,6 @@ fn read(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap()
 }
 
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn refused(args: &[&str]) -> String {
-    let output = basecal(args);
-    assert_eq!(output.status.code(), Some(1), "{args:?} should be refused");
-    let stderr = String::from_utf8(output.stderr).unwrap();
-    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
-    assert!(stderr.starts_with("error: "), "{stderr}");
-    stderr.trim_end().to_string()
-}
-
 fn as_str(words: &[String]) -> Vec<&str> {
     words.iter().map(String::as_str).collect()
 }
@@ -56,7 +43,7 @@ fn a_killed_shard_resumes_and_merges_into_the_single_run() {
     let shard1 = dir.path().join("shard-1.csv");
     let partial = partial_of(&shard1);
     let mut args: Vec<&str> = sweep.to_vec();
-    args.extend(["--jobs", "1", "--shard", "1/2", "--out", s(&shard1)]);
+    args.extend(["--jobs", "1", "--shard", "1/2", "--out", path_str(&shard1)]);
     let mut child = Command::new(env!("CARGO_BIN_EXE_basecal"))
         .args(&args)
         .current_dir(repo())
@@ -82,14 +69,14 @@ fn a_killed_shard_resumes_and_merges_into_the_single_run() {
     assert_eq!((table.rows[0].case, table.rows[0].trial), (0, 0));
 
     // The partial file is refused without --resume, and by merge.
-    let again = refused(&args);
+    let again = refused_one_line(&args);
     assert!(
         again.ends_with(
             "shard-1.csv.partial: the rows of an interrupted sweep: continue it with --resume (and the same flags), or start again with --force"
         ),
         "{again}"
     );
-    let merge_partial = refused(&["merge", s(&partial)]);
+    let merge_partial = refused_one_line(&["merge", path_str(&partial)]);
     assert!(
         merge_partial.contains("shard-1.csv.partial: an unfinished shard"),
         "{merge_partial}"
@@ -109,13 +96,22 @@ fn a_killed_shard_resumes_and_merges_into_the_single_run() {
 
     let shard2 = dir.path().join("shard-2.csv");
     let mut args2: Vec<&str> = sweep.to_vec();
-    args2.extend(["--shard", "2/2", "--out", s(&shard2)]);
+    args2.extend(["--shard", "2/2", "--out", path_str(&shard2)]);
     basecal_stdout(&args2, &[]);
     let merged = dir.path().join("merged.csv");
-    basecal_stdout(&["merge", s(&shard2), s(&shard1), "--out", s(&merged)], &[]);
+    basecal_stdout(
+        &[
+            "merge",
+            path_str(&shard2),
+            path_str(&shard1),
+            "--out",
+            path_str(&merged),
+        ],
+        &[],
+    );
     let single = dir.path().join("single.csv");
     let mut args1: Vec<&str> = sweep.to_vec();
-    args1.extend(["--jobs", "2", "--out", s(&single)]);
+    args1.extend(["--jobs", "2", "--out", path_str(&single)]);
     basecal_stdout(&args1, &[]);
     assert_eq!(without_wall_time(&read(&merged)), without_wall_time(&read(&single)));
     assert_eq!(read(&single).lines().count(), 5);
@@ -152,7 +148,7 @@ fn a_cut_off_partial_file_resumes_into_the_uninterrupted_file() {
         "2/3",
     ];
     let full = dir.path().join("full.csv");
-    basecal_stdout(&sweep, &["--out", s(&full)]);
+    basecal_stdout(&sweep, &["--out", path_str(&full)]);
     let table = SweepTable::from_csv(&read(&full), &full).unwrap();
     assert_eq!(table.rows.len(), 7);
 
@@ -166,7 +162,7 @@ fn a_cut_off_partial_file_resumes_into_the_uninterrupted_file() {
     partial.push_str(&line[..line.len() / 2]);
     std::fs::write(partial_of(&cut), &partial).unwrap();
 
-    let text = basecal_stdout(&sweep, &["--out", s(&cut), "--resume"]);
+    let text = basecal_stdout(&sweep, &["--out", path_str(&cut), "--resume"]);
     assert!(text.contains("7 trials (3 done before, resumed; 4 run now)"), "{text}");
     assert!(
         text.contains("(7 rows, 3 of them from") && text.contains("cut.csv.partial"),
@@ -185,7 +181,7 @@ fn a_cut_off_partial_file_resumes_into_the_uninterrupted_file() {
     let finished = read(&full);
     let lines: Vec<&str> = finished.lines().take(3).collect();
     std::fs::write(partial_of(&head), format!("{}\n", lines.join("\n"))).unwrap();
-    let text = basecal_stdout(&sweep, &["--out", s(&head), "--resume"]);
+    let text = basecal_stdout(&sweep, &["--out", path_str(&head), "--resume"]);
     assert!(text.contains("7 trials (2 done before, resumed; 5 run now)"), "{text}");
     assert_eq!(without_wall_time(&read(&head)), without_wall_time(&read(&full)));
 }
@@ -204,12 +200,12 @@ fn resume_refuses_a_partial_file_of_another_sweep() {
     std::fs::write(&scene, &original).unwrap();
     let out = dir.path().join("shard-2.csv");
     let sweep = |extra: &[&str]| {
-        let mut args = vec!["sweep", s(&scene), "--fast", "--shard", "2/2"];
+        let mut args = vec!["sweep", path_str(&scene), "--fast", "--shard", "2/2"];
         if !extra.contains(&"--trials") {
             args.extend(["--trials", "6"]);
         }
         args.extend_from_slice(extra);
-        args.extend(["--out", s(&out)]);
+        args.extend(["--out", path_str(&out)]);
         args.into_iter().map(str::to_string).collect::<Vec<_>>()
     };
     basecal_stdout(&as_str(&sweep(&[])), &[]);
@@ -219,7 +215,7 @@ fn resume_refuses_a_partial_file_of_another_sweep() {
     partial.push_str(&table.partial_line(&table.rows[0]));
     std::fs::write(partial_of(&out), &partial).unwrap();
 
-    let flag = refused(&as_str(&sweep(&["--set", "sensors.joint.lambda=0.3", "--resume"])));
+    let flag = refused_one_line(&as_str(&sweep(&["--set", "sensors.joint.lambda=0.3", "--resume"])));
     assert!(
         flag.ends_with(
             "shard-2.csv.partial: case 0 trial 1: --set (none) in the file, 'sensors.joint.lambda=0.3' in this sweep: \
@@ -227,7 +223,7 @@ fn resume_refuses_a_partial_file_of_another_sweep() {
         ),
         "{flag}"
     );
-    let method = refused(&as_str(&sweep(&["--method", "ml", "--resume"])));
+    let method = refused_one_line(&as_str(&sweep(&["--method", "ml", "--resume"])));
     assert!(
         method.contains(
             "shard-2.csv.partial: header: column 13 is 'paper_e_tran_mm' in the file, 'ml_e_tran_mm' in this sweep \
@@ -235,7 +231,7 @@ fn resume_refuses_a_partial_file_of_another_sweep() {
         ),
         "{method}"
     );
-    let shard = refused(&as_str(&sweep(&["--resume", "--trials", "8"])));
+    let shard = refused_one_line(&as_str(&sweep(&["--resume", "--trials", "8"])));
     assert!(
         shard.contains("case 0 trial 1: trials_per_case 6 in the file, 8 in this sweep"),
         "{shard}"
@@ -246,7 +242,7 @@ fn resume_refuses_a_partial_file_of_another_sweep() {
         original.replace("teaching_error_m = 0.0", "teaching_error_m = 0.001"),
     )
     .unwrap();
-    let content = refused(&as_str(&sweep(&["--resume"])));
+    let content = refused_one_line(&as_str(&sweep(&["--resume"])));
     assert!(
         content.contains(&format!(
             "case 0 trial 1: scene_sha256 {} in the file, ",
