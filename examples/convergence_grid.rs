@@ -1,12 +1,18 @@
 //! Issue 21's convergence grid: each shipped scene as shipped and with one
 //! key changed (press force 5 and 50 N, friction 0 and 1, lateral
 //! stiffness ×0.5 and ×10 of 2000 N/m, cone half angle 55 and 65°,
-//! teaching error 2.5 mm), each episode against the same episode at 8
-//! substeps of 0.25 ms (the converged reference). Per variant: whether every
-//! contact settled, the largest difference of a true joint (µrad, or µm for
-//! a prismatic joint) and of the true tip (µm) at a reading, and the most
-//! contact substeps the settle raised itself to. Markdown, one table per
-//! scene; the episodes run in parallel (rayon).
+//! teaching error 2.5 mm), each episode as the scene steps it and with
+//! `simulation.convergence_check`, against the same episode at 8 substeps
+//! of 0.25 ms (the converged reference). Per variant and stepping: whether
+//! every contact settled, the largest difference of a true joint (µrad, or
+//! µm for a prismatic joint) and of the seating error vector (tip minus
+//! seat, µm) at a reading; the most contact substeps the settle raised
+//! itself to; the check's finest step and its last change; and how far the
+//! stand locked from where the reference's did (the stand moves at the
+//! free-motion step, so its lock, which the readings record, differs by
+//! fractions of a µm, and a cup moved that much turns a nearly straight
+//! arm's joints by µrad). Markdown, one table per scene; the episodes run
+//! in parallel (rayon).
 //!
 //! `cargo run --release --example convergence_grid [-- SCENE.toml ...]`
 //! (default: the four shipped scenes), from the repository root.
@@ -40,10 +46,21 @@ const REFERENCE: [&str; 4] = [
     "simulation.free_motion_dt_s=0.001",
 ];
 
-fn episode(scene: &str, variant: Option<&str>, reference: bool) -> Result<Episode, String> {
+/// How an episode is stepped: as the scene says, with the convergence
+/// check, or at the reference's steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stepping {
+    Scene,
+    Checked,
+    Reference,
+}
+
+fn episode(scene: &str, variant: Option<&str>, stepping: Stepping) -> Result<Episode, String> {
     let mut texts: Vec<&str> = variant.into_iter().collect();
-    if reference {
-        texts.extend(REFERENCE);
+    match stepping {
+        Stepping::Scene => {}
+        Stepping::Checked => texts.push("simulation.convergence_check=true"),
+        Stepping::Reference => texts.extend(REFERENCE),
     }
     let overrides = texts
         .iter()
@@ -53,21 +70,42 @@ fn episode(scene: &str, variant: Option<&str>, reference: bool) -> Result<Episod
     run_episode(&scene, scene.seed, &mut NoObserver).map_err(|e| format!("{e:#}"))
 }
 
-/// The largest joint and tip differences between two episodes' readings.
-fn largest_differences(episode: &Episode, reference: &Episode) -> (f64, f64) {
-    episode
-        .contacts
-        .iter()
-        .zip(&reference.contacts)
-        .fold((0.0_f64, 0.0_f64), |(joint, tip), (a, b)| {
+/// Between two episodes' readings, the largest differences of a true
+/// joint (rad or m), of the seating error vector (tip minus seat, m), and
+/// of the stand's lock (its slide or rod length, m, and its rod angle, rad).
+fn largest_differences(episode: &Episode, reference: &Episode) -> (f64, f64, f64, f64) {
+    episode.contacts.iter().zip(&reference.contacts).fold(
+        (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64),
+        |(joint, seating, stand_m, stand_rad), (a, b)| {
             let joint_now = a
                 .joints_true
                 .iter()
                 .zip(&b.joints_true)
                 .map(|(x, y)| (x - y).abs())
                 .fold(0.0, f64::max);
-            (joint.max(joint_now), tip.max((a.tip_world_m - b.tip_world_m).norm()))
-        })
+            let seating_now = ((a.tip_world_m - a.seat_world_m) - (b.tip_world_m - b.seat_world_m)).norm();
+            let stand = |i: usize| (a.stand_true[i] - b.stand_true[i]).abs();
+            (
+                joint.max(joint_now),
+                seating.max(seating_now),
+                stand_m.max(stand(0)).max(stand(2)),
+                stand_rad.max(stand(1)),
+            )
+        },
+    )
+}
+
+/// One table cell: the joint and seating differences against the
+/// reference, or why there are none.
+fn cell(episode: &Result<Episode, String>, reference: &Result<Episode, String>) -> String {
+    match (episode, reference) {
+        (Ok(episode), Ok(reference)) => {
+            let (joint, seating, _, _) = largest_differences(episode, reference);
+            format!("{:.3} µrad, {:.3} µm", joint * 1e6, seating * 1e6)
+        }
+        (Err(error), _) => format!("not settled: {}", error.replace('|', "/")),
+        (Ok(_), Err(error)) => format!("(reference failed: {})", error.replace('|', "/")),
+    }
 }
 
 fn main() {
@@ -84,35 +122,64 @@ fn main() {
     } else {
         arguments
     };
-    let jobs: Vec<(usize, usize, bool)> = (0..scenes.len())
-        .flat_map(|s| (0..VARIANTS.len()).flat_map(move |v| [(s, v, false), (s, v, true)]))
+    let steppings = [Stepping::Scene, Stepping::Checked, Stepping::Reference];
+    let jobs: Vec<(usize, usize, Stepping)> = (0..scenes.len())
+        .flat_map(|s| (0..VARIANTS.len()).flat_map(move |v| steppings.map(|stepping| (s, v, stepping))))
         .collect();
     let episodes: Vec<Result<Episode, String>> = jobs
         .par_iter()
-        .map(|&(s, v, reference)| episode(&scenes[s], VARIANTS[v], reference))
+        .map(|&(s, v, stepping)| episode(&scenes[s], VARIANTS[v], stepping))
         .collect();
     for (s, scene) in scenes.iter().enumerate() {
         println!("\n**{scene}**\n");
-        println!("| variant | settled | largest joint difference µrad | largest tip difference µm | most substeps |");
-        println!("|---|---|---|---|---|");
+        println!(
+            "| variant | as the scene steps: joint, seating error | most substeps | with the convergence check | \
+             finest step ms | check's last change µrad, µm | the stand's lock, scene against reference µm, µrad |"
+        );
+        println!("|---|---|---|---|---|---|---|");
         for (v, variant) in VARIANTS.iter().enumerate() {
-            let index = |reference: bool| {
-                jobs.iter()
-                    .position(|&job| job == (s, v, reference))
-                    .unwrap_or(usize::MAX)
+            let of = |stepping: Stepping| {
+                let index = jobs
+                    .iter()
+                    .position(|&job| job == (s, v, stepping))
+                    .unwrap_or(usize::MAX);
+                &episodes[index]
             };
             let name = variant.map_or("(as shipped)".to_string(), |text| format!("`{text}`"));
-            match (&episodes[index(false)], &episodes[index(true)]) {
-                (Ok(episode), Ok(reference)) => {
-                    let (joint, tip) = largest_differences(episode, reference);
-                    let substeps = episode.contacts.iter().map(|c| c.solver_substeps).max().unwrap_or(0);
-                    println!("| {name} | yes | {:.3} | {:.3} | {substeps} |", joint * 1e6, tip * 1e6);
+            let (scene_stepped, checked, reference) =
+                (of(Stepping::Scene), of(Stepping::Checked), of(Stepping::Reference));
+            let substeps = scene_stepped.as_ref().map_or(String::new(), |e| {
+                e.contacts
+                    .iter()
+                    .map(|c| c.solver_substeps)
+                    .max()
+                    .unwrap_or(0)
+                    .to_string()
+            });
+            let (finest, change) = checked.as_ref().map_or((String::new(), String::new()), |e| {
+                let finest = e.contacts.iter().map(|c| c.contact_dt_s).fold(f64::INFINITY, f64::min);
+                let (joint, tip) = e
+                    .contacts
+                    .iter()
+                    .filter_map(|c| c.convergence_change)
+                    .fold((0.0_f64, 0.0_f64), |(j, t), (a, b)| (j.max(a), t.max(b)));
+                (
+                    format!("{:.3}", finest * 1e3),
+                    format!("{:.3}, {:.3}", joint * 1e6, tip * 1e6),
+                )
+            });
+            let stand = match (scene_stepped, reference) {
+                (Ok(a), Ok(b)) => {
+                    let (_, _, metres, radians) = largest_differences(a, b);
+                    format!("{:.3}, {:.3}", metres * 1e6, radians * 1e6)
                 }
-                (Err(error), _) => println!("| {name} | no: {} | | | |", error.replace('|', "/")),
-                (Ok(_), Err(error)) => {
-                    println!("| {name} | yes (reference failed: {}) | | | |", error.replace('|', "/"))
-                }
-            }
+                _ => String::new(),
+            };
+            println!(
+                "| {name} | {} | {substeps} | {} | {finest} | {change} | {stand} |",
+                cell(scene_stepped, reference),
+                cell(checked, reference)
+            );
         }
     }
 }

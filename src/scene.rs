@@ -43,10 +43,11 @@ pub struct SimulationFile {
     /// raise `solver_iterations` to (default 16, or `solver_iterations` if
     /// more); equal to `solver_iterations`, it forces them.
     pub max_solver_iterations: Option<usize>,
-    /// Settle every reading again at twice the substeps and keep doubling
-    /// until it moves less than 0.5 µrad and 0.5 µm, up to
-    /// `max_solver_iterations` (default false: it slows an episode by about
-    /// a third and does not see the time step's share of the error).
+    /// Press every reading again from the same state (the arm at rest above
+    /// its cup) at half the time steps (`dt_s` and the free-motion step)
+    /// and keep halving until it moves less than 0.5 µrad and 0.5 µm, at
+    /// most [`MAX_REFINEMENTS`] times; the finest reading stands (default
+    /// false: each halving costs about twice the press before it).
     pub convergence_check: bool,
     /// Contact stiffness as a natural frequency, Hz (default 2000).
     pub contact_frequency_hz: f64,
@@ -110,6 +111,25 @@ impl SimulationFile {
 /// The most solver substeps an episode may take ([`episode_substeps_bound`]).
 pub const MAX_EPISODE_SUBSTEPS: f64 = 1e8;
 
+/// The most times `simulation.convergence_check` halves the time steps of
+/// a press (down to an eighth of `dt_s`).
+pub const MAX_REFINEMENTS: u32 = 3;
+
+/// An episode with `simulation.convergence_check` may take this many times
+/// [`MAX_EPISODE_SUBSTEPS`] ([`episode_substeps_limit`]): it presses again
+/// at up to 8 times the step density.
+pub const CHECKED_EPISODE_SUBSTEPS_FACTOR: f64 = 10.0;
+
+/// The most solver substeps a scene's episode may take: [`MAX_EPISODE_SUBSTEPS`],
+/// times [`CHECKED_EPISODE_SUBSTEPS_FACTOR`] with `convergence_check`.
+pub fn episode_substeps_limit(simulation: &SimulationFile) -> f64 {
+    if simulation.convergence_check {
+        MAX_EPISODE_SUBSTEPS * CHECKED_EPISODE_SUBSTEPS_FACTOR
+    } else {
+        MAX_EPISODE_SUBSTEPS
+    }
+}
+
 /// The longest an episode may simulate, s: `watchdog_s` for every phase it
 /// can run (per contact: the arms home (one per robot), the stand move,
 /// approach, descent, settle, retract; and one more).
@@ -121,13 +141,21 @@ pub fn episode_limit_s(simulation: &SimulationFile, robots: usize, contacts: usi
 /// The most solver substeps an episode can take: [`episode_limit_s`] at the
 /// densest stepping, `max(max_solver_iterations / dt_s, free_motion_substeps /
 /// free_motion_dt_s, stand_move_substeps / free_motion_dt_s)` substeps per
-/// simulated second.
+/// simulated second; with `convergence_check`, plus the presses again at
+/// 2, 4 and 8 times that density, each simulating at most its first press's
+/// time plus `watchdog_s` (the first presses take at most the episode).
 pub fn episode_substeps_bound(simulation: &SimulationFile, robots: usize, contacts: usize) -> f64 {
     let free_dt_s = simulation.free_motion_dt_s();
     let per_s = (simulation.max_substeps() as f64 / simulation.dt_s)
         .max(simulation.free_motion_substeps as f64 / free_dt_s)
         .max(simulation.stand_move_substeps() as f64 / free_dt_s);
-    episode_limit_s(simulation, robots, contacts) * per_s
+    let presses_again = if simulation.convergence_check {
+        let density: f64 = (1..=MAX_REFINEMENTS).map(|k| 2.0_f64.powi(k as i32)).sum();
+        (episode_limit_s(simulation, robots, contacts) + contacts as f64 * simulation.watchdog_s) * per_s * density
+    } else {
+        0.0
+    };
+    episode_limit_s(simulation, robots, contacts) * per_s + presses_again
 }
 
 /// The default `simulation.max_solver_iterations`.
@@ -1138,10 +1166,11 @@ pub const MAX_SOLVER_ITERATIONS: usize = 64;
 /// Most triangles around a cup's cone.
 pub const MAX_CUP_SEGMENTS: usize = 512;
 
-/// An episode's solver substeps within [`MAX_EPISODE_SUBSTEPS`], or an error naming the keys.
+/// An episode's solver substeps within [`episode_substeps_limit`], or an error naming the keys.
 fn check_episode_bound(at: &Located, sim: &SimulationFile, robots: usize, contacts: usize) -> Result<()> {
     let bound = episode_substeps_bound(sim, robots, contacts);
-    if bound <= MAX_EPISODE_SUBSTEPS {
+    let limit = episode_substeps_limit(sim);
+    if bound <= limit {
         return Ok(());
     }
     Err(at.err(
@@ -1150,10 +1179,10 @@ fn check_episode_bound(at: &Located, sim: &SimulationFile, robots: usize, contac
             "an episode may take {} solver substeps, more than the limit {}: {} s of simulated time \
              (simulation.watchdog_s {} · ((robots {robots} + 5) · contacts {contacts} + 1)) at up to {} substeps \
              per simulated second (simulation.max_solver_iterations {} / simulation.dt_s {}, or \
-             simulation.free_motion_substeps {} / simulation.free_motion_dt_s {}); lower watchdog_s or \
+             simulation.free_motion_substeps {} / simulation.free_motion_dt_s {}){}; lower watchdog_s or \
              max_solver_iterations, raise dt_s, or plan fewer contacts",
             show_number(bound.round()),
-            show_number(MAX_EPISODE_SUBSTEPS),
+            show_number(limit),
             show_number(episode_limit_s(sim, robots, contacts)),
             show_number(sim.watchdog_s),
             show_number((bound / episode_limit_s(sim, robots, contacts)).round()),
@@ -1161,6 +1190,11 @@ fn check_episode_bound(at: &Located, sim: &SimulationFile, robots: usize, contac
             show_number(sim.dt_s),
             sim.free_motion_substeps,
             show_number(sim.free_motion_dt_s()),
+            if sim.convergence_check {
+                ", and the convergence check's presses again at 2, 4 and 8 times that"
+            } else {
+                ""
+            },
         ),
     ))
 }

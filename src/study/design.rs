@@ -321,12 +321,12 @@ fn stand_move_checks(scene: &Scene) -> Vec<Check> {
     }
 }
 
-/// The episode's solver substeps against [`crate::scene::MAX_EPISODE_SUBSTEPS`]
+/// The episode's solver substeps against [`crate::scene::episode_substeps_limit`]
 /// (a scene over it does not load, so this passes; it shows the margin).
 fn episode_bound_check(scene: &Scene) -> Check {
     let (robots, contacts) = (scene.robots.len(), scene.contacts.len());
     let bound = crate::scene::episode_substeps_bound(&scene.simulation, robots, contacts);
-    let limit = crate::scene::MAX_EPISODE_SUBSTEPS;
+    let limit = crate::scene::episode_substeps_limit(&scene.simulation);
     check(
         "episode length",
         bound <= limit,

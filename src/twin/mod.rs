@@ -36,7 +36,7 @@ use crate::error::{Error, Result};
 use crate::readings::build::scene_document;
 use crate::readings::{Contact, Measurement, ReadingsFile};
 use crate::robot::needle_joints;
-use crate::scene::{FINE_STEP_CLEARANCE_M, PressMode, Scene};
+use crate::scene::{FINE_STEP_CLEARANCE_M, PressMode, Scene, SimulationFile};
 use crate::sensors::{self, solver_sigma};
 use crate::stand::CupReading;
 use crate::stand::compliance::CupLoad;
@@ -127,9 +127,12 @@ pub struct ContactOutcome {
     /// Solver substeps of the contact steps at the reading (the settle's
     /// convergence checks may raise `simulation.solver_iterations`).
     pub solver_substeps: usize,
-    /// The convergence check's change of the reading from half the
-    /// substeps: the largest joint (rad or m) and the tip (m); `None` when
-    /// not checked.
+    /// The contact time step the reading was settled at, s (`dt_s`, or
+    /// finer where the convergence check halved it).
+    pub contact_dt_s: f64,
+    /// The convergence check's change of the reading from the same press
+    /// at twice the time steps: the largest joint (rad or m) and the tip
+    /// (m); `None` when not checked.
     pub convergence_change: Option<(f64, f64)>,
 }
 
@@ -185,6 +188,9 @@ pub fn rehearse_stand_moves(scene: &Scene) -> Result<Vec<StandMoveOverlap>> {
         step_planned: false,
         contact_substeps: vec![scene.simulation.solver_iterations; scene.robots.len()],
         substeps_now: scene.simulation.solver_iterations,
+        refinement: 0,
+        observing: true,
+        press_deadline_s: None,
         overlaps: Some(Vec::new()),
     };
     let mut stand_pose: Option<StandGoal> = None;
@@ -213,6 +219,9 @@ pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observe
         step_planned: false,
         contact_substeps: vec![scene.simulation.solver_iterations; scene.robots.len()],
         substeps_now: scene.simulation.solver_iterations,
+        refinement: 0,
+        observing: true,
+        press_deadline_s: None,
         overlaps: None,
     };
     runner.profile.start();
@@ -310,6 +319,14 @@ struct Runner<'a> {
     contact_substeps: Vec<usize>,
     /// The contact substeps of the robot touching now.
     substeps_now: usize,
+    /// Halvings of the time steps (`dt_s`, `free_motion_dt_s`) the runner
+    /// steps at: 0, or the convergence check's re-press ([`Runner::sim`]).
+    refinement: u32,
+    /// Steps reach the observer (not while the convergence check presses again).
+    observing: bool,
+    /// The convergence check's press again may not simulate past this, s:
+    /// its first press's time plus `watchdog_s` from the same start.
+    press_deadline_s: Option<f64>,
 }
 
 /// An arm link overlapping the stand while the stand moved for a contact.
@@ -337,8 +354,11 @@ struct Settled {
     landing_world_m: Option<Vector3<f64>>,
     /// The contact substeps the reading was settled at.
     substeps: usize,
-    /// The convergence check's change from half these substeps: the largest
-    /// joint (rad or m) and the tip (m); `None` when not checked.
+    /// The contact time step the reading was settled at, s.
+    dt_s: f64,
+    /// The convergence check's change of the reading from the same press
+    /// at twice this time step: the largest joint (rad or m) and the tip
+    /// (m); `None` when not checked.
     convergence_change: Option<(f64, f64)>,
 }
 
@@ -394,12 +414,13 @@ pub const FORCE_MODE_JOINT_DAMPING_FRACTION: f64 = 0.05;
 /// presses' τ (`lateral_damping / lateral_stiffness`, 100 / 2000) is this.
 pub const SETTLE_TIME_CONSTANT_FLOOR_S: f64 = 0.05;
 
-/// The convergence check (`simulation.convergence_check`): a reading
-/// settled at n substeps is settled again at 2n; it stands (the 2n one)
-/// when no joint moved more than this, rad or m, and the tip no more than
-/// [`CONVERGED_TIP_CHANGE_M`]; else the substeps double again. Substep
-/// convergence is about first order, so the reading is then within about
-/// this of the converged one.
+/// The convergence check (`simulation.convergence_check`): a reading is
+/// pressed again from the same state (the arm above its cup) at half the
+/// time steps, contact and free-motion, and the finer reading stands when
+/// no joint moved more than this, rad or m, and the tip no more than
+/// [`CONVERGED_TIP_CHANGE_M`]; else the steps halve again, at most
+/// [`crate::scene::MAX_REFINEMENTS`] times. The step's error is about first
+/// order, so the reading is then within about this of the converged one.
 pub const CONVERGED_JOINT_CHANGE: f64 = 5e-7;
 /// See [`CONVERGED_JOINT_CHANGE`], m.
 pub const CONVERGED_TIP_CHANGE_M: f64 = 5e-7;
@@ -487,6 +508,17 @@ impl Runner<'_> {
                 ),
             ));
         }
+        if let Some(deadline_s) = self.press_deadline_s.filter(|&d| self.world.time_s > d) {
+            return Err(contact_error(
+                contact,
+                self.scene,
+                format!(
+                    "watchdog: the convergence check's press ran past {deadline_s:.3} s of simulated time (the \
+                     first press's time plus watchdog_s) during {}",
+                    phase.name()
+                ),
+            ));
+        }
         if !self.step_planned {
             self.plan_step(phase);
         }
@@ -496,7 +528,9 @@ impl Runner<'_> {
         let physics = step_started.elapsed();
         let stages = self.world.stage_times();
         let observer_started = Instant::now();
-        self.observer.on_step(self.world, contact, phase);
+        if self.observing {
+            self.observer.on_step(self.world, contact, phase);
+        }
         let observer = observer_started.elapsed();
         let overlap_started = Instant::now();
         let overlap = if self.world.steps.is_multiple_of(OVERLAP_CHECK_EVERY) {
@@ -550,9 +584,24 @@ impl Runner<'_> {
         Ok(1.0 / axis_base.dot(&(compliance * axis_base)).max(1e-12))
     }
 
+    /// The scene's simulation settings with the time steps (`dt_s`,
+    /// `free_motion_dt_s`) halved [`Runner::refinement`] times.
+    fn sim(&self) -> SimulationFile {
+        let sim = self.scene.simulation;
+        if self.refinement == 0 {
+            return sim;
+        }
+        let scale = 0.5_f64.powi(self.refinement as i32);
+        SimulationFile {
+            dt_s: sim.dt_s * scale,
+            free_motion_dt_s: Some(sim.free_motion_dt_s() * scale),
+            ..sim
+        }
+    }
+
     /// Steps of `seconds` at the contact time step `dt_s`.
     fn steps_for(&self, seconds: f64) -> usize {
-        (seconds / self.scene.simulation.dt_s).ceil().max(1.0) as usize
+        (seconds / self.sim().dt_s).ceil().max(1.0) as usize
     }
 
     /// Chooses the next step's length and returns it, s: `dt_s` (in
@@ -565,7 +614,7 @@ impl Runner<'_> {
     /// force-mode descent far above the cup runs its law at
     /// `1/free_motion_dt_s`; contacts always see `dt_s`.
     fn plan_step(&mut self, phase: Phase) -> f64 {
-        let sim = self.scene.simulation;
+        let sim = self.sim();
         let free_dt = sim.free_motion_dt_s();
         let fine = (sim.dt_s, self.substeps_now);
         let (dt, substeps) = if free_dt <= sim.dt_s || matches!(phase, Phase::Settle) {
@@ -638,7 +687,7 @@ impl Runner<'_> {
         }
         let tolerance = [1e-5, 1e-5, 1e-5];
         self.world.command_stand(goal, false);
-        let deadline_s = self.world.time_s + self.scene.simulation.watchdog_s;
+        let deadline_s = self.world.time_s + self.sim().watchdog_s;
         while self.world.time_s < deadline_s {
             self.world.guide_table();
             self.step(contact, Phase::StandMove)?;
@@ -657,7 +706,13 @@ impl Runner<'_> {
             self.scene,
             format!(
                 "watchdog: the stand did not reach slide {:.4} m, angle {:.4} rad, length {:.4} m within {} s (at {:.4}, {:.4}, {:.4})",
-                goal[0], goal[1], goal[2], self.scene.simulation.watchdog_s, now[0], now[1], now[2]
+                goal[0],
+                goal[1],
+                goal[2],
+                self.sim().watchdog_s,
+                now[0],
+                now[1],
+                now[2]
             ),
         ))
     }
@@ -670,7 +725,7 @@ impl Runner<'_> {
             return Ok(());
         }
         let start_s = self.world.time_s;
-        let duration_s = self.scene.simulation.move_time_s;
+        let duration_s = self.sim().move_time_s;
         loop {
             // The target where the trajectory is at the end of this step.
             let dt = self.plan_step(phase);
@@ -720,7 +775,7 @@ impl Runner<'_> {
     ) -> Result<Settled> {
         let (taught_base, axis_base) = (&taught.base_m, &taught.axis_base);
         let scene = self.scene;
-        let sim = scene.simulation;
+        let sim = self.sim();
         let robot_scene = &scene.robots[robot];
         self.world.set_arm_gains(robot, robot_scene.servo.gains(true));
         let press_depth_m = sim.press_force_n / self.axis_stiffness(robot, &above, axis_base)?;
@@ -762,7 +817,6 @@ impl Runner<'_> {
             robot,
             &axis_world,
             sim.press_force_n,
-            true,
             &mut |runner: &mut Runner| runner.command(robot, &q),
         )
     }
@@ -785,7 +839,7 @@ impl Runner<'_> {
         reference: &[f64],
     ) -> Result<Settled> {
         let scene = self.scene;
-        let sim = scene.simulation;
+        let sim = self.sim();
         let robot_scene = &scene.robots[robot];
         // The drives become torque sources (the servo's spring off) with a
         // little joint damping of their own.
@@ -906,7 +960,6 @@ impl Runner<'_> {
             robot,
             &axis_world,
             sim.press_force_n,
-            press.read_force_n.is_none(),
             &mut |runner: &mut Runner| law(runner, false).map(|_| ()),
         )?;
         // The reading procedure: hold the seated tip across the axis (the
@@ -916,14 +969,9 @@ impl Runner<'_> {
             let seated = chain.forward(&self.world.arm_joints(robot))?.translation.vector;
             lateral_reference_m.set(seated);
             setpoint_n.set(read_force_n);
-            settled = self.settle(
-                index,
-                robot,
-                &axis_world,
-                read_force_n,
-                true,
-                &mut |runner: &mut Runner| law(runner, false).map(|_| ()),
-            )?;
+            settled = self.settle(index, robot, &axis_world, read_force_n, &mut |runner: &mut Runner| {
+                law(runner, false).map(|_| ())
+            })?;
         }
         self.targets[robot] = self.world.arm_joints(robot);
         Ok(Settled {
@@ -950,7 +998,7 @@ impl Runner<'_> {
     /// `settle_speed_m_per_s`), as a controller does before it switches
     /// to force mode; bounded by the watchdog.
     fn come_to_rest(&mut self, index: usize, robot: usize) -> Result<()> {
-        let sim = self.scene.simulation;
+        let sim = self.sim();
         let deadline_s = self.world.time_s + sim.watchdog_s;
         while self.world.time_s < deadline_s {
             if self.world.tip_speed(robot) < sim.settle_speed_m_per_s {
@@ -1021,11 +1069,10 @@ impl Runner<'_> {
         robot: usize,
         axis_world: &Vector3<f64>,
         setpoint_n: f64,
-        reading: bool,
         control: &mut dyn FnMut(&mut Runner) -> Result<()>,
     ) -> Result<Settled> {
         let scene = self.scene;
-        let sim = scene.simulation;
+        let sim = self.sim();
         let needed = self.steps_for(sim.settle_time_s);
         let limit = self.steps_for(sim.watchdog_s);
         // At rest, not only slow: the drift limits shrink with a slow press.
@@ -1051,9 +1098,6 @@ impl Runner<'_> {
         };
         let mut still = 0;
         let mut moves = 0;
-        // The convergence check: the settled joints and tip at the substeps
-        // they were read at, waiting for the same at twice the substeps.
-        let mut coarse: Option<(Vec<f64>, Vector3<f64>, usize)> = None;
         let mut drift = f64::INFINITY;
         // The last window's joint drift (joint, rad/s or m/s) and force change (N).
         let mut joint_drift_at = (0, f64::INFINITY);
@@ -1140,7 +1184,6 @@ impl Runner<'_> {
                     // The compliant stand's cup moves to this load: settle anew.
                     still = 0;
                     history.clear();
-                    coarse = None;
                     moves += 1;
                     if moves > MAX_CUP_MOVES {
                         return Err(contact_error(
@@ -1155,40 +1198,16 @@ impl Runner<'_> {
                         ));
                     }
                 } else if still >= needed {
-                    let check = reading && sim.convergence_check;
-                    let change = coarse.as_ref().map(|(joints, tip, _)| {
-                        let joint_change = joints_now
-                            .iter()
-                            .zip(joints)
-                            .map(|(a, b)| (a - b).abs())
-                            .fold(0.0, f64::max);
-                        (joint_change, (tip_now - tip).norm())
+                    return Ok(Settled {
+                        force_n: force_now,
+                        lateral_force_n: lateral_now,
+                        tip_world_m: tip_now,
+                        joints: joints_now,
+                        landing_world_m: None,
+                        substeps: self.substeps_now,
+                        dt_s: sim.dt_s,
+                        convergence_change: None,
                     });
-                    let converged = change
-                        .is_some_and(|(joint, tip)| joint <= CONVERGED_JOINT_CHANGE && tip <= CONVERGED_TIP_CHANGE_M);
-                    let at_most = self.substeps_now >= sim.max_substeps();
-                    if !check || converged || at_most {
-                        if let Some((_, _, coarse_substeps)) = coarse.as_ref().filter(|_| converged) {
-                            // The coarser substeps were enough: the robot's next contacts start there.
-                            self.contact_substeps[robot] = *coarse_substeps;
-                        }
-                        return Ok(Settled {
-                            force_n: force_now,
-                            lateral_force_n: lateral_now,
-                            tip_world_m: tip_now,
-                            joints: joints_now,
-                            landing_world_m: None,
-                            substeps: self.substeps_now,
-                            convergence_change: change,
-                        });
-                    }
-                    // Settle again at twice the substeps and compare.
-                    coarse = Some((joints_now, tip_now, self.substeps_now));
-                    self.substeps_now = (2 * self.substeps_now).min(sim.max_substeps());
-                    self.contact_substeps[robot] = self.substeps_now;
-                    since_escalation = 0;
-                    still = 0;
-                    history.clear();
                 }
             } else {
                 still = 0;
@@ -1322,17 +1341,15 @@ impl Runner<'_> {
     }
 
     /// Presses and settles: force mode (impedance in the cup frame) or the
-    /// position servo.
+    /// position servo; with `simulation.convergence_check`, until the
+    /// reading stays under finer time steps ([`Runner::press_converged`]).
     fn press(&mut self, index: usize, robot: usize, taught: &Taught, above: Vec<f64>) -> Result<Settled> {
         let scene = self.scene;
         let robot_scene = &scene.robots[robot];
-        let settled = match robot_scene.press.mode {
-            PressMode::Force => {
-                let reference = self.ik(index, robot, &taught.base_m, &taught.needle_base, &above)?;
-                self.come_to_rest(index, robot)?;
-                self.press_in_force_mode(index, robot, &taught.base_m, &taught.axis_base, &reference)?
-            }
-            PressMode::Position => self.press_in_position_mode(index, robot, taught, above)?,
+        let settled = if scene.simulation.convergence_check {
+            self.press_converged(index, robot, taught, &above)?
+        } else {
+            self.press_once(index, robot, taught, above)?
         };
         if settled.force_n <= 0.0 {
             return Err(contact_error(
@@ -1344,6 +1361,84 @@ impl Runner<'_> {
                 ),
             ));
         }
+        Ok(settled)
+    }
+
+    /// One press, at the runner's time steps.
+    fn press_once(&mut self, index: usize, robot: usize, taught: &Taught, above: Vec<f64>) -> Result<Settled> {
+        match self.scene.robots[robot].press.mode {
+            PressMode::Force => {
+                let reference = self.ik(index, robot, &taught.base_m, &taught.needle_base, &above)?;
+                self.come_to_rest(index, robot)?;
+                self.press_in_force_mode(index, robot, &taught.base_m, &taught.axis_base, &reference)
+            }
+            PressMode::Position => self.press_in_position_mode(index, robot, taught, above),
+        }
+    }
+
+    /// The convergence check ([`CONVERGED_JOINT_CHANGE`]): the press at the
+    /// scene's steps (what the observer sees), then again from the same
+    /// state (world, servo targets, substeps) at half the steps, unobserved,
+    /// until the reading moves less than the check's tolerance or the steps
+    /// have halved [`crate::scene::MAX_REFINEMENTS`] times. The rest of
+    /// the episode goes on from the finest press, on the observed press's
+    /// clock (both end at rest). Each press is bounded by its own watchdogs.
+    fn press_converged(&mut self, index: usize, robot: usize, taught: &Taught, above: &[f64]) -> Result<Settled> {
+        let start = (
+            self.world.clone(),
+            self.targets.clone(),
+            self.contact_substeps.clone(),
+            self.substeps_now,
+        );
+        let mut settled = self.press_once(index, robot, taught, above.to_vec())?;
+        let observed_clock = (self.world.time_s, self.world.steps);
+        self.press_deadline_s = Some(self.world.time_s + self.scene.simulation.watchdog_s);
+        let mut outcome = Ok(());
+        for refinement in 1..=crate::scene::MAX_REFINEMENTS {
+            *self.world = start.0.clone();
+            self.targets.clone_from(&start.1);
+            self.contact_substeps.clone_from(&start.2);
+            self.substeps_now = start.3;
+            self.refinement = refinement;
+            self.observing = false;
+            let finer = match self.press_once(index, robot, taught, above.to_vec()) {
+                Ok(finer) => finer,
+                Err(Error::Invalid { path, field, message }) => {
+                    let step_ms = self.sim().dt_s * 1e3;
+                    outcome = Err(Error::Invalid {
+                        path,
+                        field,
+                        message: format!("{message} (the convergence check's press at a {step_ms} ms contact step)"),
+                    });
+                    break;
+                }
+                Err(error) => {
+                    outcome = Err(error);
+                    break;
+                }
+            };
+            let joint_change = finer
+                .joints
+                .iter()
+                .zip(&settled.joints)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let tip_change = (finer.tip_world_m - settled.tip_world_m).norm();
+            settled = Settled {
+                convergence_change: Some((joint_change, tip_change)),
+                ..finer
+            };
+            if joint_change <= CONVERGED_JOINT_CHANGE && tip_change <= CONVERGED_TIP_CHANGE_M {
+                break;
+            }
+        }
+        self.refinement = 0;
+        self.observing = true;
+        self.press_deadline_s = None;
+        outcome?;
+        (self.world.time_s, self.world.steps) = observed_clock;
+        // The finest press's substeps are where the robot's next contact starts.
+        self.substeps_now = self.contact_substeps[robot];
         Ok(settled)
     }
 
@@ -1390,6 +1485,7 @@ impl Runner<'_> {
             stand_read,
             retract_peak_force_n: 0.0,
             solver_substeps: settled.substeps,
+            contact_dt_s: settled.dt_s,
             convergence_change: settled.convergence_change,
         }
     }
@@ -1399,7 +1495,7 @@ impl Runner<'_> {
     /// the load taken over smoothly. Returns the largest contact force on the
     /// needle meanwhile, N.
     fn lift_off(&mut self, index: usize, robot: usize, taught: &Taught) -> Result<f64> {
-        let sim = self.scene.simulation;
+        let sim = self.sim();
         let joints_now = self.world.arm_joints(robot);
         self.world.set_arm_joint_torques(robot, None);
         self.world
@@ -1461,7 +1557,7 @@ impl ContactOutcome {
     /// forces, settle time, true joints and stand coordinates.
     pub fn meta(&self) -> serde_json::Value {
         let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
-        serde_json::json!({
+        let mut meta = serde_json::json!({
             "true_tip_world_m": v(&self.tip_world_m),
             "seat_point_world_m": v(&self.seat_world_m),
             "taught_point_world_m": v(&self.taught_world_m),
@@ -1475,7 +1571,11 @@ impl ContactOutcome {
             "convergence_change_tip_m": self.convergence_change.map(|c| c.1),
             "true_joints": self.joints_true,
             "true_stand": self.stand_true,
-        })
+        });
+        if self.convergence_change.is_some() {
+            meta["contact_dt_s"] = serde_json::json!(self.contact_dt_s);
+        }
+        meta
     }
 }
 

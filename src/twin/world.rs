@@ -234,6 +234,34 @@ pub struct TwinWorld {
     pub steps: u64,
 }
 
+/// A copy of the world to step from again (the twin's convergence check
+/// presses a reading again from the same state): every body, collider,
+/// joint, contact and island as it is; a new pipeline (it holds only
+/// scratch buffers and counters).
+impl Clone for TwinWorld {
+    fn clone(&self) -> TwinWorld {
+        TwinWorld {
+            bodies: self.bodies.clone(),
+            colliders: self.colliders.clone(),
+            impulse_joints: self.impulse_joints.clone(),
+            multibody_joints: self.multibody_joints.clone(),
+            pipeline: new_pipeline(),
+            islands: self.islands.clone(),
+            broad_phase: self.broad_phase.clone(),
+            narrow_phase: self.narrow_phase.clone(),
+            ccd: self.ccd.clone(),
+            soft_bodies: self.soft_bodies.clone(),
+            params: self.params,
+            gravity: self.gravity,
+            arms: self.arms.clone(),
+            stand: self.stand.clone(),
+            visuals: self.visuals.clone(),
+            time_s: self.time_s,
+            steps: self.steps,
+        }
+    }
+}
+
 fn collider_of(shape: &Shape, link: &str, robot: &str) -> Result<ColliderBuilder> {
     // parry's cylinders run along y; URDF's along z.
     let to_z = Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2));

@@ -3,8 +3,9 @@
 //! reads the same within 1 µrad and 1 µm on a soft, overdamped press); a
 //! settle that does not come to rest doubles the contact substeps and
 //! goes on (a 65° cone on `ur5e-scara-6m`, which ended in the watchdog at
-//! the scene's one substep); `simulation.convergence_check` settles each
-//! reading again at twice the substeps until it stays.
+//! the scene's one substep); `simulation.convergence_check` presses each
+//! reading again at half the time steps until it stays, and then reads
+//! what a converged reference reads.
 
 use std::path::Path;
 
@@ -75,22 +76,71 @@ fn a_settle_that_does_not_come_to_rest_doubles_its_substeps() {
 }
 
 #[test]
-fn the_convergence_check_settles_each_reading_again_until_it_stays() {
+fn the_convergence_check_presses_each_reading_again_until_it_stays() {
     let checked = episode("scenes/paper-exp1.toml", &["simulation.convergence_check=true"]);
     for contact in &checked.contacts {
         let (joint, tip) = contact.convergence_change.expect("checked");
-        assert!(contact.solver_substeps >= 2, "{}", contact.solver_substeps);
-        assert!(joint <= 5e-7 && tip <= 5e-7, "{joint} {tip}");
+        // At least one halving of the scene's 1 ms step, at most three.
+        assert!(
+            contact.contact_dt_s <= 0.0005 + 1e-15 && contact.contact_dt_s >= 0.000125 - 1e-15,
+            "{}",
+            contact.contact_dt_s
+        );
+        let stayed = joint <= 5e-7 && tip <= 5e-7;
+        assert!(
+            stayed || contact.contact_dt_s < 0.00013,
+            "{joint} {tip} at {}",
+            contact.contact_dt_s
+        );
     }
     let unchecked = episode("scenes/paper-exp1.toml", &[]);
     assert!(unchecked.contacts.iter().all(|c| c.convergence_change.is_none()));
     let (joint, tip) = largest_difference(&checked, &unchecked);
     println!(
-        "checked against the scene's one substep: joints {:.4} µrad, tip {:.4} µm",
+        "checked against the scene's 1 ms step: joints {:.4} µrad, tip {:.4} µm",
         joint * 1e6,
         tip * 1e6
     );
     assert!(joint < 1e-6 && tip < 1e-6, "{joint} {tip}");
+}
+
+/// Where the scene's steps are not enough, the check finds the reading a
+/// converged reference has: the kincal scene's SCARA at `contacts[19]`
+/// (its elbow nearly straight, so a tip moved 0.2 µm turns its first two
+/// joints by µrad) reads within 1 µrad and 1 µm of the same contact at 8
+/// substeps of 0.25 ms with a 1 ms free-motion step.
+#[test]
+fn the_convergence_check_reads_what_a_converged_reference_reads() {
+    let single = |texts: &[&str]| {
+        let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
+        let mut scene = load_scene_with(
+            Path::new("scenes/ur5e-scara-6m-kincal.toml"),
+            &overrides,
+            PlanRanges::Check,
+        )
+        .unwrap();
+        scene.contacts = vec![scene.contacts[19]];
+        run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
+    };
+    let reference = single(&[
+        "simulation.solver_iterations=8",
+        "simulation.max_solver_iterations=8",
+        "simulation.dt_s=0.00025",
+        "simulation.free_motion_dt_s=0.001",
+    ]);
+    let checked = single(&["simulation.convergence_check=true"]);
+    let unchecked = single(&[]);
+    let (joint, tip) = largest_difference(&checked, &reference);
+    let (joint_unchecked, tip_unchecked) = largest_difference(&unchecked, &reference);
+    println!(
+        "against the reference: checked (at {} ms) {:.3} µrad, {:.3} µm; unchecked {:.3} µrad, {:.3} µm",
+        checked.contacts[0].contact_dt_s * 1e3,
+        joint * 1e6,
+        tip * 1e6,
+        joint_unchecked * 1e6,
+        tip_unchecked * 1e6
+    );
+    assert!(joint < 1e-6 && tip < 1e-6, "{joint} rad, {tip} m");
 }
 
 #[test]
@@ -107,4 +157,32 @@ fn a_substep_cap_below_the_start_is_refused() {
         error.contains("simulation.max_solver_iterations") && error.contains("below simulation.solver_iterations 3"),
         "{error}"
     );
+}
+
+/// The convergence check presses again from a copy of the world: a copy
+/// taken mid-move steps exactly as the original does (bodies, joints,
+/// contacts and islands copied; a new pipeline holds no state).
+#[test]
+fn a_copied_world_steps_as_the_original() {
+    let scene = load_scene_with(Path::new("scenes/paper-exp1.toml"), &[], PlanRanges::Check).unwrap();
+    let mut world = basecal::twin::world::TwinWorld::build(&scene).unwrap();
+    world.set_step(0.001, 1);
+    let mut goal = scene.robots[0].home_joints.clone();
+    goal[0] += 0.2;
+    world.set_arm_targets(0, &goal);
+    for _ in 0..150 {
+        world.step();
+    }
+    let mut copy = world.clone();
+    for _ in 0..300 {
+        world.step();
+        copy.step();
+    }
+    assert!(
+        world.arm_joints(0)[0] - scene.robots[0].home_joints[0] > 0.01,
+        "the arm moved"
+    );
+    assert_eq!(world.arm_joints(0), copy.arm_joints(0));
+    assert_eq!(world.tip_pose(1), copy.tip_pose(1));
+    assert_eq!(world.time_s, copy.time_s);
 }
