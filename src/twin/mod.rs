@@ -488,6 +488,22 @@ fn cup_index(cup: &CupReading) -> usize {
     }
 }
 
+/// A stand move ends once every joint is within its tolerance and moves
+/// slower than this, m/s or rad/s (or the stand sleeps).
+const STAND_REST_SPEED: f64 = 1e-5;
+
+/// A stand move stalled short of its tolerance, slower than this (m/s or
+/// rad/s) for [`STAND_STALL_S`], moves its motors' targets by the remaining error over
+/// [`STAND_INTEGRAL_TIME_S`]: the motors' springs (200 rad/s, critically
+/// damped) approach a goal at about 200 × the remaining error, so a stand
+/// on its way is faster than this until it is within its tolerance.
+const STAND_INTEGRAL_SPEED: f64 = 1e-3;
+/// The stand's integral action's time constant, s.
+const STAND_INTEGRAL_TIME_S: f64 = 0.05;
+/// A stand move stalls once slower than [`STAND_INTEGRAL_SPEED`] short of
+/// its tolerance for this long, s; then the integral action starts.
+const STAND_STALL_S: f64 = 1.0;
+
 /// Force mode: the needle is in contact once the cup pushes back with this fraction of the press force.
 const CONTACT_FRACTION: f64 = 0.5;
 
@@ -688,6 +704,10 @@ impl Runner<'_> {
         let tolerance = [1e-5, 1e-5, 1e-5];
         self.world.command_stand(goal, false);
         let deadline_s = self.world.time_s + self.sim().watchdog_s;
+        // The integral action's offset of the motors' targets from the goal,
+        // and since when the stand has been slow short of its goal, s.
+        let mut offset = [0.0; 3];
+        let mut stalled_since_s: Option<f64> = None;
         while self.world.time_s < deadline_s {
             self.world.guide_table();
             self.step(contact, Phase::StandMove)?;
@@ -695,9 +715,26 @@ impl Runner<'_> {
             let close = (0..3).all(|i| (now[i] - goal[i]).abs() < tolerance[i]);
             // A stand that rapier put to sleep keeps its last joint
             // velocity on record, but it is still.
-            if close && (self.world.stand_speed() < 1e-5 || self.world.stand_is_sleeping()) {
+            if close && (self.world.stand_speed() < STAND_REST_SPEED || self.world.stand_is_sleeping()) {
                 self.world.command_stand(goal, true);
                 return Ok(());
+            }
+            // A load the motors' springs hold short of the goal (a tilted
+            // pivot's rod under its weight: 1.8e-5 rad at a 0.02 rad tilt)
+            // is taken up by integral action once the stand has stalled
+            // there; a stand that reaches its goal never has it.
+            let slow = !close && self.world.stand_speed() < STAND_INTEGRAL_SPEED;
+            stalled_since_s = if slow {
+                stalled_since_s.or(Some(self.world.time_s))
+            } else {
+                None
+            };
+            if stalled_since_s.is_some_and(|since_s| self.world.time_s - since_s >= STAND_STALL_S) {
+                let dt_s = self.world.dt_s();
+                for i in 0..3 {
+                    offset[i] += (goal[i] - now[i]) * dt_s / STAND_INTEGRAL_TIME_S;
+                }
+                self.world.retarget_stand([0, 1, 2].map(|i| goal[i] + offset[i]));
             }
         }
         let now = self.world.stand_coordinates();
@@ -705,14 +742,21 @@ impl Runner<'_> {
             contact,
             self.scene,
             format!(
-                "watchdog: the stand did not reach slide {:.4} m, angle {:.4} rad, length {:.4} m within {} s (at {:.4}, {:.4}, {:.4})",
+                "watchdog: the stand did not reach slide {:.4} m, angle {:.4} rad, length {:.4} m within {} s (at {:.6}, \
+                 {:.6}, {:.6}: off by {:.1e}, {:.1e}, {:.1e}, limit {:.0e}; its joints moving {:.1e} per s, limit {:.0e})",
                 goal[0],
                 goal[1],
                 goal[2],
                 self.sim().watchdog_s,
                 now[0],
                 now[1],
-                now[2]
+                now[2],
+                (now[0] - goal[0]).abs(),
+                (now[1] - goal[1]).abs(),
+                (now[2] - goal[2]).abs(),
+                tolerance[0],
+                self.world.stand_speed(),
+                STAND_REST_SPEED
             ),
         ))
     }

@@ -1170,6 +1170,29 @@ impl TwinWorld {
         ]
     }
 
+    /// Moves the unlocked stand's motor targets to `targets` (the stand's
+    /// integral action, see `Runner::move_stand`), without touching its
+    /// limits or cups; wakes the stand.
+    pub fn retarget_stand(&mut self, targets: [f64; 3]) {
+        let axes = [JointAxis::LinX, JointAxis::AngX, JointAxis::LinX];
+        for (i, axis) in axes.into_iter().enumerate() {
+            if let Some((multibody, id)) = self.multibody_joints.get_mut(self.stand.joints[i])
+                && let Some(link) = multibody.link_mut(id)
+            {
+                link.joint
+                    .data
+                    .set_motor_position(axis, targets[i], STAND_STIFFNESS, STAND_DAMPING);
+            }
+        }
+        for body in self.stand.bodies {
+            if let Some(body) = self.bodies.get_mut(body)
+                && body.is_dynamic()
+            {
+                body.wake_up(true);
+            }
+        }
+    }
+
     /// Drives the stand's motors to a pose; `lock` holds each joint at its
     /// current coordinate (limits closed), `lock = false` frees it to its range.
     ///

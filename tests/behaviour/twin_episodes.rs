@@ -490,3 +490,24 @@ fn an_arm_link_through_a_locked_cup_is_an_overlap() {
         }
     }
 }
+
+/// A pivot tilted 0.02 rad (within the stated ±0.1 rad) loads the rod's
+/// angle drive with the rod's weight, and its motor's spring alone holds it
+/// 1.8e-5 rad short of its goal, outside the stand move's 1e-5 tolerance;
+/// the stand's integral action takes it up, so the episode runs and every
+/// contact seats (it ended in the stand-move watchdog at `contacts[2]`).
+#[test]
+fn a_tilted_pivot_still_reaches_its_stand_poses() {
+    let overrides = [basecal::study::overrides::Override::parse("stand.as_built.pivot_tilt_rad=[0.01,-0.02]").unwrap()];
+    let scene = basecal::study::overrides::load_scene_with(
+        &repo().join("scenes/ur5e-scara-6m.toml"),
+        &overrides,
+        basecal::scene::PlanRanges::Check,
+    )
+    .unwrap();
+    let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(episode.contacts.len(), scene.contacts.len());
+    for contact in &episode.contacts {
+        assert!(contact.seating_error_m() < 1e-5, "{}", contact.seating_error_m());
+    }
+}
