@@ -32,6 +32,7 @@ mod paper_readings_files;
 mod pendant_units;
 mod plan;
 mod readings_corners;
+mod readme_quick_start;
 #[cfg(feature = "rerun")]
 mod recording;
 #[cfg(feature = "rerun")]
