@@ -63,7 +63,7 @@ fn ci_test_command() -> Vec<String> {
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty() && !l.starts_with('#'))
-        .last()
+        .next_back()
         .expect(".ci/run has commands");
     last.split_whitespace().map(String::from).collect()
 }
