@@ -62,8 +62,7 @@ fn ci_test_command() -> Vec<String> {
     let last = script
         .lines()
         .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with('#'))
-        .next_back()
+        .rfind(|l| !l.is_empty() && !l.starts_with('#'))
         .expect(".ci/run has commands");
     last.split_whitespace().map(String::from).collect()
 }
