@@ -12,7 +12,8 @@
 //! | `world/stand/<part>/shape_<k>` | Transform3D, Boxes3D / Mesh3D (static) | structure boxes, the cone cups and their holder blocks |
 //! | `world/<robot>/needle_tip` | Points3D | the needle's tip ball over time, at its radius |
 //! | `world/<robot>/path/contact_<i>` | LineStrips3D | the tip's path from approach to reading (hairline) |
-//! | `world/contacts/contact_<i>` | Points3D | the seat point, labelled `<i>: <seating error> µm` |
+//! | `world/contacts/contact_<i>` | Points3D | the seat point, labelled `<i>: <seating error> µm` (the label hidden in a scene of more than 8 contacts) |
+//! | `world/contacts/latest` | Points3D | in a scene of more than 8 contacts: the latest contact's seat point and label, from its reading on |
 //! | `world/contacts/contact_<i>/tip` | Points3D | the settled tip centre |
 //! | `world/frames/<robot>/true`, `.../<method>` | Transform3D, TransformAxes3D, Points3D | true (labelled) and recovered base frames, in the reference robot's frame placed at its true pose |
 //! | `plots/<robot>/joints/<joint>` | Scalars, SeriesLines (static) | joint coordinates, rad or m |
@@ -143,6 +144,66 @@ impl rerun::sink::LogSink for RrdSink {
     }
 }
 
+/// A sink that holds a stream's recording messages back until its layout
+/// (a blueprint and its activation command) arrives, then passes the layout
+/// on, the held messages after it, and every later message as it comes. So
+/// the layout, sent once at the end with the plots' ranges, is the first
+/// thing a viewer reads, and it opens the file on it while the rest loads.
+/// A stream that sends no layout passes its messages on when the sink is
+/// dropped (not on a flush: swapping the sink in flushes it).
+struct LayoutFirst<S: rerun::sink::LogSink> {
+    inner: S,
+    /// The recording's messages until the layout came (`None` after).
+    held: Mutex<Option<Vec<rerun::log::LogMsg>>>,
+}
+
+impl<S: rerun::sink::LogSink> LayoutFirst<S> {
+    fn new(inner: S) -> LayoutFirst<S> {
+        LayoutFirst {
+            inner,
+            held: Mutex::new(Some(Vec::new())),
+        }
+    }
+}
+
+impl<S: rerun::sink::LogSink> Drop for LayoutFirst<S> {
+    fn drop(&mut self) {
+        let mut held = self.held.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        self.release(&mut held);
+    }
+}
+
+impl<S: rerun::sink::LogSink> LayoutFirst<S> {
+    /// Passes the held messages on (once).
+    fn release(&self, held: &mut Option<Vec<rerun::log::LogMsg>>) {
+        if let Some(messages) = held.take() {
+            self.inner.send_all(messages);
+        }
+    }
+}
+
+impl<S: rerun::sink::LogSink> rerun::sink::LogSink for LayoutFirst<S> {
+    fn send(&self, msg: rerun::log::LogMsg) {
+        let mut held = self.held.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        match (&mut *held, &msg) {
+            (Some(_), rerun::log::LogMsg::BlueprintActivationCommand(_)) => {
+                self.inner.send(msg);
+                self.release(&mut held);
+            }
+            (Some(messages), _) if msg.store_id().kind() == rerun::StoreKind::Recording => messages.push(msg),
+            _ => self.inner.send(msg),
+        }
+    }
+
+    fn flush_blocking(&self, timeout: std::time::Duration) -> std::result::Result<(), rerun::sink::SinkFlushError> {
+        self.inner.flush_blocking(timeout)
+    }
+
+    fn defers_finalization_to_shutdown(&self) -> bool {
+        self.inner.defers_finalization_to_shutdown()
+    }
+}
+
 /// The `.rrd` file of a recording: written to a temporary file in the same
 /// folder and moved into place by [`RrdFile::finish`] once complete, so an
 /// interrupted or failed recording leaves no partial file at `path`.
@@ -171,7 +232,7 @@ impl RrdFile {
             error: None,
         }));
         let rec = builder.buffered().map_err(|e| rerun_error(path, e))?;
-        rec.set_sink(Box::new(RrdSink(Arc::clone(&state))));
+        rec.set_sink(Box::new(LayoutFirst::new(RrdSink(Arc::clone(&state)))));
         Ok((
             rec,
             RrdFile {
@@ -371,6 +432,11 @@ fn batching() -> re_sdk::log::ChunkBatcherConfig {
     }
 }
 
+/// The most contacts whose labels all show in the 3-D views; a scene with
+/// more labels only its latest contact (`world/contacts/latest`), so the
+/// labels do not pile up at the robots.
+const LABELLED_CONTACTS_MAX: usize = 8;
+
 /// The application id of episode recordings.
 const APPLICATION_ID: &str = "basecal";
 /// The application id of sweep recordings.
@@ -395,12 +461,15 @@ impl Recorder {
     /// A recorder into memory (tests); returns the storage holding the messages.
     pub fn in_memory(scene: &Scene) -> Result<(Recorder, rerun::sink::MemorySinkStorage)> {
         let path = Path::new("<memory>");
-        let (rec, storage) = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
+        let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(format!("{} seed {}", scene.name, scene.seed))
             .send_properties(true)
             .batcher_config(batching())
-            .memory()
+            .buffered()
             .map_err(|e| rerun_error(path, e))?;
+        let sink = rerun::sink::MemorySink::new(rec.clone());
+        let storage = sink.buffer();
+        rec.set_sink(Box::new(LayoutFirst::new(sink)));
         Ok((Recorder::new(scene, rec, None, path)?, storage))
     }
 
@@ -450,17 +519,8 @@ impl Recorder {
             contacts: Vec::new(),
             error: None,
         };
-        // The layout first, without the plots' axes and legends (what a viewer shows
-        // while the file loads); `finish` sends it again with them.
-        recorder
-            .log_static(scene)
-            .and_then(|()| {
-                recorder
-                    .layout(scene)
-                    .without_plot_properties()
-                    .send(&recorder.rec, APPLICATION_ID)
-            })
-            .map_err(|e| rerun_error(path, e))?;
+        // The layout is sent by `finish`, with the plots' ranges; the sink puts it first.
+        recorder.log_static(scene).map_err(|e| rerun_error(path, e))?;
         Ok(recorder)
     }
 
@@ -860,13 +920,23 @@ impl Observer for Recorder {
                 )
             })
             .and_then(|()| {
-                // One entity per contact (select it to jump there), labelled with its result.
+                // One entity per contact (select it to jump there), labelled with its result;
+                // in a scene of many contacts the label shows only on the latest one.
+                let label = format!("{i}: {seating_um:.4} µm");
+                let seat = rerun::Points3D::new([f32x3(&outcome.seat_world_m)])
+                    .with_labels([label.clone()])
+                    .with_colors([rgb(palette::SEAT)])
+                    .with_radii([rerun::components::Radius::new_ui_points(3.0)]);
+                if self.contact_robots.len() <= LABELLED_CONTACTS_MAX {
+                    return rec.log(format!("world/contacts/contact_{i}"), &seat);
+                }
                 rec.log(
                     format!("world/contacts/contact_{i}"),
-                    &rerun::Points3D::new([f32x3(&outcome.seat_world_m)])
-                        .with_labels([format!("{i}: {seating_um:.4} µm")])
-                        .with_colors([rgb(palette::SEAT)])
-                        .with_radii([rerun::components::Radius::new_ui_points(3.0)]),
+                    &seat.clone().with_show_labels(false),
+                )?;
+                rec.log(
+                    "world/contacts/latest",
+                    &seat.with_show_labels(true),
                 )
             })
             .and_then(|()| {
@@ -925,8 +995,8 @@ fn eye_framing(
 }
 
 impl Recorder {
-    /// The layout the recording opens with (sent at the start, and again at
-    /// the end with the plots' ranges): 3-D views in tabs (the whole stand, then
+    /// The layout the recording opens with (sent once, at the end with the
+    /// plots' ranges; [`LayoutFirst`] writes it first): 3-D views in tabs (the whole stand, then
     /// each robot's workspace), per robot its joints (rad; m for a
     /// prismatic joint), the wrist force (clipped at twice the setpoint) and
     /// the seating errors (µm); the stand (m, rad); tabs with the log, the

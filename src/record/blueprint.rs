@@ -254,26 +254,7 @@ fn log_part(rec: &RecordingStream, part: &Part, next_id: &mut u64) -> RecordingS
     }
 }
 
-impl Part {
-    /// Drops the plots' axis and legend properties of every view in this part.
-    fn drop_plot_properties(&mut self) {
-        match self {
-            Part::Container { children, .. } => children.iter_mut().for_each(Part::drop_plot_properties),
-            Part::View(view) => view
-                .properties
-                .retain(|(name, _)| !matches!(*name, "ScalarAxis" | "TimeAxis" | "PlotLegend")),
-        }
-    }
-}
-
 impl Layout {
-    /// The layout without the plots' axes and legends (views, containers
-    /// and cameras only): a smaller blueprint for while a file loads.
-    pub(crate) fn without_plot_properties(mut self) -> Layout {
-        self.root.drop_plot_properties();
-        self
-    }
-
     /// The layout's blueprint messages (a blueprint store of `application_id`).
     fn messages(&self, application_id: &'static str) -> RecordingStreamResult<Vec<LogMsg>> {
         let (rec, storage) = RecordingStreamBuilder::new(application_id)

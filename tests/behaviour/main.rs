@@ -35,6 +35,8 @@ mod readings_corners;
 #[cfg(feature = "rerun")]
 mod recording;
 #[cfg(feature = "rerun")]
+mod recording_labels;
+#[cfg(feature = "rerun")]
 mod recording_layout;
 mod ros_bags;
 mod scene_files;

@@ -1,7 +1,7 @@
 //! A recording opens on a layout that frames the work (issue 25), read back
-//! from the blueprint it carries: the episode's layout comes before the
-//! first frame (what a viewer shows while the file loads) and again at the
-//! end; the last one sets a camera on every 3-D view (the whole stand, each
+//! from the blueprint it carries: the layout is sent once, and it comes
+//! before the first frame (a viewer shows it while the file loads), with
+//! its activation, in the episode's and the sweep's files alike; it sets a camera on every 3-D view (the whole stand, each
 //! robot's workspace near its base, each needle followed), a legend and a
 //! time axis over the whole episode on every plot, the force axis at twice
 //! the press setpoint, and keeps the SCARA's prismatic joint (m) off the
@@ -91,6 +91,30 @@ fn blueprints(messages: &[LogMsg]) -> Vec<Vec<ViewSeen>> {
         .collect()
 }
 
+/// The layout comes first, once: every blueprint chunk, then its one
+/// activation, then every chunk of the recording.
+fn assert_layout_first(messages: &[LogMsg]) {
+    let activations: Vec<usize> = messages
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| matches!(m, LogMsg::BlueprintActivationCommand(_)))
+        .map(|(k, _)| k)
+        .collect();
+    assert_eq!(activations.len(), 1, "activations at {activations:?}");
+    for (k, message) in messages.iter().enumerate() {
+        if let LogMsg::ArrowMsg(id, _) = message {
+            let blueprint = id.kind() == StoreKind::Blueprint;
+            assert_eq!(
+                k < activations[0],
+                blueprint,
+                "message {k} ({:?}) on the wrong side of the activation at {}",
+                id.kind(),
+                activations[0]
+            );
+        }
+    }
+}
+
 fn view<'a>(views: &'a [ViewSeen], name: &str) -> &'a ViewSeen {
     views.iter().find(|v| v.name == name).unwrap_or_else(|| {
         panic!(
@@ -124,26 +148,10 @@ fn value_range(view: &ViewSeen) -> Option<[f64; 2]> {
 fn an_episode_recording_frames_the_stand_the_robots_and_the_plots() {
     let (scene, sim_time_s, messages) = paper_exp1_in_memory();
 
-    // A layout before the first frame, and the final one at the end.
-    let first_blueprint = messages
-        .iter()
-        .position(|m| matches!(m, LogMsg::ArrowMsg(id, _) if id.kind() == StoreKind::Blueprint))
-        .unwrap();
-    let first_frame = messages
-        .iter()
-        .position(|m| match m {
-            LogMsg::ArrowMsg(id, arrow) if id.kind() == StoreKind::Recording => Chunk::from_arrow_msg(arrow)
-                .unwrap()
-                .entity_path()
-                .to_string()
-                .starts_with("/world/arm6/link"),
-            _ => false,
-        })
-        .unwrap();
-    assert!(first_blueprint < first_frame, "the layout comes after the first frame");
+    assert_layout_first(&messages);
     let all = blueprints(&messages);
-    assert_eq!(all.len(), 2, "a layout at the start and one at the end");
-    let views = &all[1];
+    assert_eq!(all.len(), 1, "one layout");
+    let views = &all[0];
 
     // A camera on every 3-D view; the overview looks at the middle of the
     // stand and robots from metres away, each workspace view at its robot.
@@ -279,8 +287,10 @@ fn sweep_plots_range_over_every_point_and_trial_in_distinct_colours() {
     distinct.dedup();
     assert_eq!(distinct.len(), e_tran.len(), "colours repeat: {e_tran:?}");
 
+    assert_layout_first(&messages);
     let all = blueprints(&messages);
-    let views = all.last().unwrap();
+    assert_eq!(all.len(), 1, "one layout");
+    let views = &all[0];
     let plots: Vec<&ViewSeen> = views.iter().filter(|v| v.class == "TimeSeries").collect();
     assert!(plots.len() >= 5);
     for plot in plots {
