@@ -148,7 +148,8 @@ impl rerun::sink::LogSink for RrdSink {
 /// (a blueprint and its activation command) arrives, then passes the layout
 /// on, the held messages after it, and every later message as it comes. So
 /// the layout, sent once at the end with the plots' ranges, is the first
-/// thing a viewer reads, and it opens the file on it while the rest loads.
+/// thing a viewer reads, and it opens the file on it while the rest loads
+/// (the price: the episode's messages are held in memory, kincal's 3.5 MB).
 /// A stream that sends no layout passes its messages on when the sink is
 /// dropped (not on a flush: swapping the sink in flushes it).
 struct LayoutFirst<S: rerun::sink::LogSink> {
@@ -924,7 +925,7 @@ impl Observer for Recorder {
                 // in a scene of many contacts the label shows only on the latest one.
                 let label = format!("{i}: {seating_um:.4} µm");
                 let seat = rerun::Points3D::new([f32x3(&outcome.seat_world_m)])
-                    .with_labels([label.clone()])
+                    .with_labels([label])
                     .with_colors([rgb(palette::SEAT)])
                     .with_radii([rerun::components::Radius::new_ui_points(3.0)]);
                 if self.contact_robots.len() <= LABELLED_CONTACTS_MAX {
