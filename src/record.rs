@@ -149,7 +149,7 @@ impl rerun::sink::LogSink for RrdSink {
 /// on, the held messages after it, and every later message as it comes. So
 /// the layout, sent once at the end with the plots' ranges, is the first
 /// thing a viewer reads, and it opens the file on it while the rest loads
-/// (the price: the episode's messages are held in memory, kincal's 3.5 MB).
+/// (the price: the episode's messages are held in memory until its end).
 /// A stream that sends no layout passes its messages on when the sink is
 /// dropped (not on a flush: swapping the sink in flushes it).
 struct LayoutFirst<S: rerun::sink::LogSink> {
