@@ -36,6 +36,8 @@ mod readme_quick_start;
 #[cfg(feature = "rerun")]
 mod recording;
 #[cfg(feature = "rerun")]
+mod recording_labels;
+#[cfg(feature = "rerun")]
 mod recording_layout;
 mod ros_bags;
 mod scene_files;
