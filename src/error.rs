@@ -39,6 +39,40 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
+    /// An episode of the twin failed at a contact (what kind: `failure`).
+    #[error("{}: contacts[{contact}]: {message}", path.display())]
+    Episode {
+        /// The scene file.
+        path: PathBuf,
+        /// The contact (index into the scene's contacts).
+        contact: usize,
+        /// What kind of failure, for a caller to match on.
+        failure: EpisodeFailure,
+        /// What happened, with the values against their limits.
+        message: String,
+    },
+    /// An output file exists and may not be replaced (no `--force`).
+    #[error("{}: file exists; not overwriting it (pass --force to replace it)", path.display())]
+    OutputExists {
+        /// The file.
+        path: PathBuf,
+    },
+    /// What was asked needs a cargo feature this build was made without.
+    #[error("{}: {message}", path.display())]
+    FeatureDisabled {
+        /// The file the request was about.
+        path: PathBuf,
+        /// The cargo feature, e.g. `rerun`.
+        feature: &'static str,
+        /// What is refused and how to get it.
+        message: String,
+    },
+    /// The twin cannot build a robot's or the stand's geometry.
+    #[error("method 'twin': {message}")]
+    UnsupportedGeometry {
+        /// What, and why.
+        message: String,
+    },
     /// A URDF file could not be parsed or uses a feature basecal does not support.
     #[error("{}: {message}", path.display())]
     Urdf {
@@ -90,10 +124,42 @@ pub enum Error {
     },
 }
 
+/// The kinds of [`Error::Episode`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EpisodeFailure {
+    /// A phase, a press again of the convergence check, or the whole
+    /// episode ran past its watchdog (a needle that did not settle, a
+    /// stand that did not reach its pose).
+    Watchdog,
+    /// A robot or the stand cannot reach a commanded pose (inverse
+    /// kinematics, joint limits, the stand's ranges).
+    Unreachable,
+    /// An arm link collided with the stand.
+    Collision,
+    /// The needle missed its cup: it descended past it, or settled without
+    /// touching it.
+    MissedCup,
+}
+
 impl Error {
     /// The error for an output file that exists and may not be replaced.
     pub fn file_exists(path: impl Into<PathBuf>) -> Self {
-        Error::invalid(path, "", "file exists; not overwriting it (pass --force to replace it)")
+        Error::OutputExists { path: path.into() }
+    }
+
+    /// [`Error::Episode`], its message escaped as [`Error::invalid`]'s.
+    pub fn episode(
+        path: impl Into<PathBuf>,
+        contact: usize,
+        failure: EpisodeFailure,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Episode {
+            path: path.into(),
+            contact,
+            failure,
+            message: crate::names::text_escape(&message.into()),
+        }
     }
 
     /// Shorthand for [`Error::Invalid`] (an empty `field` is left out of the message).

@@ -9,12 +9,13 @@ use crate::solve::Solution;
 use crate::twin::Observer;
 
 fn unavailable(path: &Path) -> Error {
-    Error::invalid(
-        path,
-        "",
-        "this basecal was built without Rerun support (cargo feature `rerun`); \
-         rebuild with default features to write .rrd recordings",
-    )
+    Error::FeatureDisabled {
+        path: path.to_path_buf(),
+        feature: "rerun",
+        message: "this basecal was built without Rerun support (cargo feature `rerun`); \
+                  rebuild with default features to write .rrd recordings"
+            .to_string(),
+    }
 }
 
 /// Refuses: this build cannot write Rerun recordings.

@@ -814,9 +814,12 @@ fn stream_sqlite(
     _counts: &mut BTreeMap<String, usize>,
     _each: impl FnMut(&str, usize, u64, Decoded) -> Result<()>,
 ) -> Result<()> {
-    Err(Error::invalid(
-        path,
-        "",
-        "SQLite storage (.db3) needs basecal built with the `sqlite` feature (on by default); `ros2 bag convert` turns the bag into MCAP",
-    ))
+    Err(Error::FeatureDisabled {
+        path: path.to_path_buf(),
+        feature: "sqlite",
+        message:
+            "SQLite storage (.db3) needs basecal built with the `sqlite` feature (on by default); `ros2 bag convert` \
+                  turns the bag into MCAP"
+                .to_string(),
+    })
 }

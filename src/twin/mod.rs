@@ -32,7 +32,7 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::error::{Error, Result};
+use crate::error::{EpisodeFailure, Error, Result};
 use crate::readings::build::scene_document;
 use crate::readings::{Contact, Measurement, ReadingsFile};
 use crate::robot::needle_joints;
@@ -156,8 +156,9 @@ pub struct Episode {
     pub steps: u64,
 }
 
-fn contact_error(index: usize, scene: &Scene, message: impl Into<String>) -> Error {
-    Error::invalid(&scene.path, format!("contacts[{index}]"), message)
+/// An episode's failure at contact `index` of `scene`.
+fn contact_error(index: usize, scene: &Scene, failure: EpisodeFailure, message: impl Into<String>) -> Error {
+    Error::episode(&scene.path, index, failure, message)
 }
 
 /// Rehearses a scene's stand moves in physics as an episode makes them
@@ -517,6 +518,7 @@ impl Runner<'_> {
             return Err(contact_error(
                 contact,
                 self.scene,
+                EpisodeFailure::Watchdog,
                 format!(
                     "watchdog: the episode ran past {:.1} s of simulated time (watchdog_s for each of its phases) during {}",
                     self.episode_limit_s,
@@ -528,6 +530,7 @@ impl Runner<'_> {
             return Err(contact_error(
                 contact,
                 self.scene,
+                EpisodeFailure::Watchdog,
                 format!(
                     "watchdog: the convergence check's press ran past {deadline_s:.3} s of simulated time (the \
                      first press's time plus watchdog_s) during {}",
@@ -574,7 +577,7 @@ impl Runner<'_> {
             match &mut self.overlaps {
                 Some(log) if log.last().is_some_and(|o| o.contact == contact) => {}
                 Some(log) => log.push(StandMoveOverlap { contact, message }),
-                None => return Err(contact_error(contact, self.scene, message)),
+                None => return Err(contact_error(contact, self.scene, EpisodeFailure::Collision, message)),
             }
         }
         Ok(())
@@ -694,6 +697,7 @@ impl Runner<'_> {
                 return Err(contact_error(
                     contact,
                     self.scene,
+                    EpisodeFailure::Unreachable,
                     format!(
                         "the stand cannot reach {name} = {value}: outside the {what} [{}, {}]",
                         range[0], range[1]
@@ -741,6 +745,7 @@ impl Runner<'_> {
         Err(contact_error(
             contact,
             self.scene,
+            EpisodeFailure::Watchdog,
             format!(
                 "watchdog: the stand did not reach slide {:.4} m, angle {:.4} rad, length {:.4} m within {} s (at {:.6}, \
                  {:.6}, {:.6}: off by {:.1e}, {:.1e}, {:.1e}, limit {:.0e}; its joints moving {:.1e} per s, limit {:.0e})",
@@ -799,6 +804,7 @@ impl Runner<'_> {
             contact_error(
                 contact,
                 self.scene,
+                EpisodeFailure::Unreachable,
                 format!(
                     "robot '{}' cannot reach its taught cup position: {e}",
                     self.scene.robots[robot].name
@@ -829,6 +835,7 @@ impl Runner<'_> {
             return Err(contact_error(
                 index,
                 scene,
+                EpisodeFailure::Watchdog,
                 format!(
                     "watchdog: the descent of '{}' would take {descent_s:.3} s ({travel:.4} m at {} m/s), longer than watchdog_s = {} s",
                     robot_scene.name, sim.descent_speed_m_per_s, sim.watchdog_s
@@ -979,6 +986,7 @@ impl Runner<'_> {
             return Err(contact_error(
                 index,
                 scene,
+                EpisodeFailure::MissedCup,
                 format!(
                     "the needle of '{}' descended {:.4} m past its taught point in force mode without touching the cup \
                      (teaching error {} m against a rim radius of {} m?)",
@@ -990,6 +998,7 @@ impl Runner<'_> {
             return Err(contact_error(
                 index,
                 scene,
+                EpisodeFailure::MissedCup,
                 format!(
                     "watchdog: the needle of '{}' descended for {} s in force mode without touching the cup \
                      (teaching error {} m against a rim radius of {} m?)",
@@ -1053,6 +1062,7 @@ impl Runner<'_> {
         Err(contact_error(
             index,
             self.scene,
+            EpisodeFailure::Watchdog,
             format!(
                 "watchdog: the arm '{}' did not come to rest above the cup within {} s",
                 self.scene.robots[robot].name, sim.watchdog_s
@@ -1233,6 +1243,7 @@ impl Runner<'_> {
                         return Err(contact_error(
                             index,
                             scene,
+                            EpisodeFailure::Watchdog,
                             format!(
                                 "the compliant stand did not come to rest under the needle of '{}' within {MAX_CUP_MOVES} \
                                  moves of its cup (each more than {CUP_REST_SHIFT_M:.0e} m or {CUP_REST_TURN_RAD:.0e} rad \
@@ -1260,6 +1271,7 @@ impl Runner<'_> {
         Err(contact_error(
             index,
             scene,
+            EpisodeFailure::Watchdog,
             format!(
                 "watchdog: the needle of '{}' did not settle within {}{} (last window: tip drift {drift:.2e} m/s, \
                  limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; force change \
@@ -1346,6 +1358,7 @@ impl Runner<'_> {
                 contact_error(
                     index,
                     scene,
+                    EpisodeFailure::Unreachable,
                     format!("robot '{}' cannot reach its taught cup position: {e}", robot_scene.name),
                 )
             })?;
@@ -1374,6 +1387,7 @@ impl Runner<'_> {
             return Err(contact_error(
                 index,
                 scene,
+                EpisodeFailure::Unreachable,
                 format!(
                     "joint {j} of robot '{}' would be at {value}, outside its limits",
                     robot_scene.name
@@ -1399,6 +1413,7 @@ impl Runner<'_> {
             return Err(contact_error(
                 index,
                 scene,
+                EpisodeFailure::MissedCup,
                 format!(
                     "the needle of '{}' settled without touching the cup (teaching error {} m against a rim radius of {} m?)",
                     robot_scene.name, scene.teaching_error_m, scene.cup.rim_radius_m
@@ -1447,11 +1462,17 @@ impl Runner<'_> {
             self.observing = false;
             let finer = match self.press_once(index, robot, taught, above.to_vec()) {
                 Ok(finer) => finer,
-                Err(Error::Invalid { path, field, message }) => {
+                Err(Error::Episode {
+                    path,
+                    contact,
+                    failure,
+                    message,
+                }) => {
                     let step_ms = self.sim().dt_s * 1e3;
-                    outcome = Err(Error::Invalid {
+                    outcome = Err(Error::Episode {
                         path,
-                        field,
+                        contact,
+                        failure,
                         message: format!("{message} (the convergence check's press at a {step_ms} ms contact step)"),
                     });
                     break;

@@ -271,8 +271,7 @@ fn collider_of(shape: &Shape, link: &str, robot: &str) -> Result<ColliderBuilder
         Shape::Capsule { radius_m, length_m } => ColliderBuilder::capsule_z(length_m / 2.0, radius_m),
         Shape::Sphere { radius_m } => ColliderBuilder::ball(radius_m),
         Shape::Mesh { ref filename } => {
-            return Err(Error::NotApplicable {
-                method: "twin".to_string(),
+            return Err(Error::UnsupportedGeometry {
                 message: format!(
                     "robot '{robot}' link '{link}': mesh collision geometry ({filename}) is not supported; use primitives"
                 ),
@@ -652,8 +651,7 @@ impl TwinWorld {
         let (vertices, triangles) = Self::cup_mesh(scene);
         let vertices: Vec<Vector> = vertices.iter().map(|v| Vector::new(v[0], v[1], v[2])).collect();
         let builder = ColliderBuilder::trimesh_with_flags(vertices, triangles, TriMeshFlags::FIX_INTERNAL_EDGES)
-            .map_err(|e| Error::NotApplicable {
-                method: "twin".into(),
+            .map_err(|e| Error::UnsupportedGeometry {
                 message: format!("cup mesh: {e}"),
             })?;
         // A needle ball meets the true cone through `ConeCupContacts`, or the facets.
@@ -756,8 +754,7 @@ impl TwinWorld {
                 .contacts_enabled(false)
                 .build()
         };
-        let insert_error = || Error::NotApplicable {
-            method: "twin".into(),
+        let insert_error = || Error::UnsupportedGeometry {
             message: "stand joints form a loop".into(),
         };
         let table_joint = self

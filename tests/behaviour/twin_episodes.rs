@@ -168,9 +168,15 @@ fn seating_error_comes_from_the_physics() {
 }
 
 fn episode_error(scene: &Scene) -> String {
+    episode_failure(scene).1
+}
+
+/// An episode's failure: its kind (a caller matches on it) and its message.
+fn episode_failure(scene: &Scene) -> (basecal::error::EpisodeFailure, String) {
     match run_episode(scene, scene.seed, &mut NoObserver) {
         Ok(_) => panic!("the episode should fail"),
-        Err(e) => e.to_string(),
+        Err(e @ basecal::error::Error::Episode { failure, .. }) => (failure, e.to_string()),
+        Err(e) => panic!("not an episode's failure: {e:?}"),
     }
 }
 
@@ -181,8 +187,11 @@ fn unreachable_plans_are_errors_naming_the_contact() {
         if let basecal::stand::CupReading::Rod { rod_length_m, .. } = &mut far.contacts[2].reading {
             *rod_length_m += by;
         }
-        episode_error(&far)
+        let (failure, message) = episode_failure(&far);
+        assert_eq!(failure, basecal::error::EpisodeFailure::Unreachable, "{message}");
+        message
     };
+    use basecal::error::EpisodeFailure;
     // The third contact's cup 0.3 m further out: beyond the SCARA's reach.
     let message = extend(0.3);
     assert!(
@@ -198,7 +207,8 @@ fn unreachable_plans_are_errors_naming_the_contact() {
 
     let mut hurried = scene("paper-exp1.toml");
     hurried.simulation.watchdog_s = 0.02;
-    let message = episode_error(&hurried);
+    let (failure, message) = episode_failure(&hurried);
+    assert_eq!(failure, EpisodeFailure::Watchdog, "{message}");
     assert!(
         message.contains("contacts[0]") && message.contains("watchdog"),
         "{message}"
@@ -206,7 +216,8 @@ fn unreachable_plans_are_errors_naming_the_contact() {
 
     let mut missed = noise_free(scene("paper-exp1.toml"));
     missed.teaching_error_m = 3.0 * missed.cup.rim_radius_m;
-    let message = episode_error(&missed);
+    let (failure, message) = episode_failure(&missed);
+    assert_eq!(failure, EpisodeFailure::MissedCup, "{message}");
     assert!(
         message.contains("contacts[0]")
             && message.contains("past its taught point in force mode without touching the cup"),
@@ -219,7 +230,8 @@ fn an_arm_hitting_the_stand_is_an_error() {
     let mut high = scene("paper-exp1.toml");
     // Lift the stand 0.25 m: the rod swings into the SCARA's outer arm.
     high.world_from_stand.translation.vector.z += 0.25;
-    let message = episode_error(&high);
+    let (failure, message) = episode_failure(&high);
+    assert_eq!(failure, basecal::error::EpisodeFailure::Collision, "{message}");
     assert!(
         message.contains("contacts[2]") && message.contains("robot 'scara' link 'arm_2' collides with the stand"),
         "{message}"
