@@ -32,10 +32,7 @@ fn rate(scene: &str, mode: Mode, trials: usize, jobs: usize, runs: usize) -> (f6
     let mut rates: Vec<f64> = (0..runs)
         .map(|_| {
             let (table, wall_s) = run_sweep(&spec).expect("sweep");
-            assert!(
-                table.rows.iter().all(|r| !r.status.starts_with("failed")),
-                "a trial failed"
-            );
+            assert!(table.rows.iter().all(|r| !r.status.is_failed()), "a trial failed");
             table.rows.len() as f64 / wall_s
         })
         .collect();

@@ -1125,10 +1125,6 @@ impl Recorder {
     }
 }
 
-/// Entity names of the errors between the robots' model bases in a sweep recording.
-const MODEL_TRAN: &str = "e_tran_model_mm";
-const MODEL_ROT: &str = "e_rot_model_mrad";
-
 /// The marker of a sweep's `case`-th case (its series in every view).
 fn case_marker(case: usize) -> rerun::components::MarkerShape {
     use rerun::components::MarkerShape;
@@ -1157,12 +1153,52 @@ struct SweepSeries {
     points: Vec<(i64, f64)>,
 }
 
-/// A view of a sweep recording: its title and the quantity (entity name) it shows.
+use crate::study::sweep::Column;
+
+/// A view of a sweep recording: its title, the quantity (entity name) it
+/// shows, and the results file's column its points come from.
 struct SweepView {
     title: &'static str,
     quantity: &'static str,
+    /// The column; per method, its method slot is each series' own.
+    column: Column,
+    /// From the column's unit to the view's.
+    scale: f64,
     /// Per method (`true`) or per case.
     per_method: bool,
+}
+
+impl SweepView {
+    /// A view per method of a method column (`ETran`, `ERot`), named by its quantity.
+    fn per_method(title: &'static str, column: Column) -> SweepView {
+        SweepView {
+            title,
+            quantity: column.quantity().unwrap_or_default(),
+            column,
+            scale: 1.0,
+            per_method: true,
+        }
+    }
+
+    /// A view per case of a column, named by it.
+    fn per_case(title: &'static str, column: Column) -> SweepView {
+        SweepView {
+            title,
+            quantity: column.fixed_name().unwrap_or_default(),
+            column,
+            scale: 1.0,
+            per_method: false,
+        }
+    }
+
+    /// The column of the method in `slot` (per method), or the view's column.
+    fn column_of(&self, slot: Option<usize>) -> Column {
+        match (self.column, slot) {
+            (Column::ETran { model_frames, .. }, Some(method)) => Column::ETran { method, model_frames },
+            (Column::ERot { model_frames, .. }, Some(method)) => Column::ERot { method, model_frames },
+            (column, _) => column,
+        }
+    }
 }
 
 /// Writes a sweep to a Rerun recording: per case and method, `e_tran_mm`,
@@ -1197,45 +1233,39 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
             -0.4 + 0.8 * rank as f64 / (case_count - 1) as f64
         }
     };
+    let errors = |model_frames: bool| {
+        (
+            Column::ETran {
+                method: 0,
+                model_frames,
+            },
+            Column::ERot {
+                method: 0,
+                model_frames,
+            },
+        )
+    };
     let mut views = vec![
-        SweepView {
-            title: "e_tran mm",
-            quantity: "e_tran_mm",
-            per_method: true,
-        },
-        SweepView {
-            title: "e_rot mrad",
-            quantity: "e_rot_mrad",
-            per_method: true,
-        },
+        SweepView::per_method("e_tran mm", errors(false).0),
+        SweepView::per_method("e_rot mrad", errors(false).1),
     ];
     if table.has_model_frames() {
-        views.push(SweepView {
-            title: "e_tran between the model bases mm",
-            quantity: MODEL_TRAN,
-            per_method: true,
-        });
-        views.push(SweepView {
-            title: "e_rot between the model bases mrad",
-            quantity: MODEL_ROT,
-            per_method: true,
-        });
+        views.push(SweepView::per_method(
+            "e_tran between the model bases mm",
+            errors(true).0,
+        ));
+        views.push(SweepView::per_method(
+            "e_rot between the model bases mrad",
+            errors(true).1,
+        ));
     }
     let tabbed = [
+        SweepView::per_case("ml pred e_tran mm", Column::MlPredTranMm),
+        SweepView::per_case("ml pred e_rot mrad", Column::MlPredRotMrad),
         SweepView {
-            title: "ml pred e_tran mm",
-            quantity: "ml_pred_tran_mm",
-            per_method: false,
-        },
-        SweepView {
-            title: "ml pred e_rot mrad",
-            quantity: "ml_pred_rot_mrad",
-            per_method: false,
-        },
-        SweepView {
-            title: "seating µm",
             quantity: "seating_mean_um",
-            per_method: false,
+            scale: 1e3,
+            ..SweepView::per_case("seating µm", Column::SeatingMeanMm)
         },
     ];
     // Every series, with its points, in view order.
@@ -1243,26 +1273,11 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
     for view in views.iter().chain(&tabbed) {
         for &case in &cases {
             let label = &labels[case];
-            let value_of = |row: &crate::study::sweep::TrialRow, method: Option<usize>| -> Option<f64> {
-                let pick = |errors: &Vec<Option<crate::study::sweep::MethodErrors>>, tran: bool| {
-                    method
-                        .and_then(|m| errors.get(m).copied().flatten())
-                        .map(|e| if tran { e.e_tran_mm } else { e.e_rot_mrad })
-                };
-                match view.quantity {
-                    "e_tran_mm" => pick(&row.methods, true),
-                    "e_rot_mrad" => pick(&row.methods, false),
-                    MODEL_TRAN => pick(&row.model_frames, true),
-                    MODEL_ROT => pick(&row.model_frames, false),
-                    "ml_pred_tran_mm" => row.ml_pred_tran_mm,
-                    "ml_pred_rot_mrad" => row.ml_pred_rot_mrad,
-                    _ => row.seating_mean_mm.map(|mm| mm * 1e3),
-                }
-            };
             let points_of = |method: Option<usize>| -> Vec<(i64, f64)> {
+                let column = view.column_of(method);
                 table
                     .case_rows(case)
-                    .filter_map(|row| value_of(row, method).map(|v| (row.trial as i64, v)))
+                    .filter_map(|row| column.value(row).map(|v| (row.trial as i64, v * view.scale)))
                     .filter(|(_, v)| v.is_finite())
                     .collect()
             };

@@ -3,7 +3,7 @@
 //! write its output files — the CSV, the SVG box plots and the Rerun
 //! recording ([`crate::record::write_sweep`]) — and return the summary as
 //! text or as the `basecal/sweep@1` report
-//! ([`crate::study::sweep_report`]), both from the same run. The recording
+//! ([`crate::study::sweep::summary`]), the text rendered from the report. The recording
 //! writer is called from here, so that the studies do not depend on
 //! [`crate::record`] (which reads the sweep's [`SweepTable`]).
 
@@ -15,11 +15,11 @@ use crate::names::{path_command_word, path_text};
 use std::sync::Mutex;
 
 use crate::files::{PartialFile, partial_path};
+use crate::study::sweep::summary::{ShardRecord, SweepReport, WrittenFiles};
 use crate::study::sweep::{
     SweepSpec, SweepTable, TrialRow, cases, empty_table, merge, plot_svg, read_resumed, run_cases_resumed,
     trials_in_shard,
 };
-use crate::study::sweep_report::{ShardRecord, SweepReport, WrittenFiles};
 
 /// Output files of a sweep or a merge.
 #[derive(Debug, Clone, Copy)]
@@ -295,14 +295,30 @@ fn merge_and_write(inputs: &[PathBuf], outputs: &Outputs) -> Result<(SweepTable,
     Ok((table, written))
 }
 
-/// `basecal sweep`: runs the sweep, writes its outputs, returns the summary.
+/// The `basecal/sweep@1` report of a sweep run.
+fn sweep_run_report(spec: &SweepSpec, outputs: &Outputs, run: &SweepRun) -> SweepReport {
+    let mut report = SweepReport::of(&run.table, "sweep", outputs.written());
+    report.scene_path = Some(spec.scene_path.display().to_string());
+    report.shard = spec.shard.map(|s| ShardRecord {
+        index: s.index,
+        count: s.count,
+    });
+    report.jobs = Some(spec.jobs);
+    report.wall_s = Some(run.wall_s);
+    report
+}
+
+/// `basecal sweep`: runs the sweep, writes its outputs, returns the summary
+/// (the text of the report [`sweep_report`] returns).
 pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
+    let run = run_and_write(spec, outputs)?;
+    let report = sweep_run_report(spec, outputs, &run);
     let SweepRun {
         table,
         wall_s,
         resumed,
         written,
-    } = run_and_write(spec, outputs)?;
+    } = run;
     let mut out = String::new();
     let shard = spec
         .shard
@@ -324,7 +340,7 @@ pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
         spec.jobs,
         ran as f64 / wall_s.max(1e-9)
     );
-    out.push_str(&table.summary());
+    out.push_str(&report.summary_text());
     out.push('\n');
     out.push_str(&written);
     Ok(out)
@@ -333,24 +349,17 @@ pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
 /// `basecal sweep --format json`: runs the sweep, writes its outputs (the
 /// same files as the text format), returns the `basecal/sweep@1` report.
 pub fn sweep_report(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepReport> {
-    let SweepRun { table, wall_s, .. } = run_and_write(spec, outputs)?;
-    let mut report = SweepReport::of(&table, "sweep", outputs.written());
-    report.scene_path = Some(spec.scene_path.display().to_string());
-    report.shard = spec.shard.map(|s| ShardRecord {
-        index: s.index,
-        count: s.count,
-    });
-    report.jobs = Some(spec.jobs);
-    report.wall_s = Some(wall_s);
-    Ok(report)
+    let run = run_and_write(spec, outputs)?;
+    Ok(sweep_run_report(spec, outputs, &run))
 }
 
 /// `basecal merge`: reads shard results files, merges them, writes the
 /// outputs, returns the summary.
 pub fn merge_command(inputs: &[PathBuf], outputs: &Outputs) -> Result<String> {
     let (table, written) = merge_and_write(inputs, outputs)?;
+    let report = merge_run_report(inputs, outputs, &table);
     let mut out = format!("merged {} files: {} trials\n", inputs.len(), table.rows.len());
-    out.push_str(&table.summary());
+    out.push_str(&report.summary_text());
     out.push('\n');
     out.push_str(&written);
     Ok(out)
@@ -360,7 +369,12 @@ pub fn merge_command(inputs: &[PathBuf], outputs: &Outputs) -> Result<String> {
 /// files, writes the outputs, returns the `basecal/sweep@1` report.
 pub fn merge_report(inputs: &[PathBuf], outputs: &Outputs) -> Result<SweepReport> {
     let (table, _) = merge_and_write(inputs, outputs)?;
-    let mut report = SweepReport::of(&table, "merge", outputs.written());
+    Ok(merge_run_report(inputs, outputs, &table))
+}
+
+/// The `basecal/sweep@1` report of a merge.
+fn merge_run_report(inputs: &[PathBuf], outputs: &Outputs, table: &SweepTable) -> SweepReport {
+    let mut report = SweepReport::of(table, "merge", outputs.written());
     report.inputs = inputs.iter().map(|p| p.display().to_string()).collect();
-    Ok(report)
+    report
 }

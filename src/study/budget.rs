@@ -723,7 +723,10 @@ pub fn add_physics(scene: &Scene, budgets: &mut [Budget], trials: usize, jobs: u
             rot_rms_mrad: rms(&|e| e.e_rot_mrad),
             trials: solved.len(),
             failed: rows.len() - solved.len(),
-            first_failure: rows.iter().find(|r| r.methods[0].is_none()).map(|r| r.status.clone()),
+            first_failure: rows
+                .iter()
+                .find(|r| r.methods[0].is_none())
+                .map(|r| r.status.to_string()),
         }
     };
     for budget in budgets.iter_mut() {

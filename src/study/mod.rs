@@ -8,4 +8,3 @@ pub mod overrides;
 pub mod plan;
 pub mod plot;
 pub mod sweep;
-pub mod sweep_report;

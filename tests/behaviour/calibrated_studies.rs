@@ -169,12 +169,12 @@ fn calibration_columns_appear_only_with_calibrate_and_read_back() {
     let svg = basecal::study::sweep::plot_svg(&calibrated);
     assert!(svg.contains("e_tran between the robots' model bases"), "{svg}");
     assert!(!basecal::study::sweep::plot_svg(&plain).contains("model bases"));
-    let written = basecal::study::sweep_report::WrittenFiles {
+    let written = basecal::study::sweep::summary::WrittenFiles {
         csv: None,
         plot: None,
         recording: None,
     };
-    let report = basecal::study::sweep_report::SweepReport::of(&calibrated, "sweep", written);
+    let report = basecal::study::sweep::summary::SweepReport::of(&calibrated, "sweep", written);
     let json: serde_json::Value = serde_json::from_str(&report.to_json().unwrap()).unwrap();
     let case = &json["cases"][0];
     assert_eq!(case["ml_prediction"]["against_model_frames"], serde_json::json!(true));

@@ -96,7 +96,10 @@ fn physics_results_do_not_depend_on_jobs_or_shards() {
     let table = SweepTable::from_csv(&std::fs::read_to_string(&one).unwrap(), Path::new(&one)).unwrap();
     assert_eq!(table.rows.len(), 6);
     assert!(
-        table.rows.iter().all(|r| r.status == "ok" && r.mode == "physics"),
+        table
+            .rows
+            .iter()
+            .all(|r| r.status == basecal::study::sweep::Status::Ok && r.mode == Mode::Physics),
         "{:?}",
         table.rows
     );
