@@ -167,10 +167,6 @@ fn seating_error_comes_from_the_physics() {
     );
 }
 
-fn episode_error(scene: &Scene) -> String {
-    episode_failure(scene).1
-}
-
 /// An episode's failure: its kind (a caller matches on it) and its message.
 fn episode_failure(scene: &Scene) -> (basecal::error::EpisodeFailure, String) {
     match run_episode(scene, scene.seed, &mut NoObserver) {
