@@ -3,7 +3,8 @@
 //! stiffness ×0.5 and ×10 of 2000 N/m, cone half angle 55 and 65°,
 //! teaching error 2.5 mm), each episode as the scene steps it and with
 //! `simulation.convergence_check`, against the same episode at 8 substeps
-//! of 0.25 ms (the converged reference). Per variant and stepping: whether
+//! of 0.25 ms with a 1 ms free-motion step and the stand locked within 1e-7
+//! of its goals (the converged reference). Per variant and stepping: whether
 //! every contact settled, the largest difference of a true joint (µrad, or
 //! µm for a prismatic joint) and of the seating error vector (tip minus
 //! seat, µm) at a reading; the most contact substeps the settle raised
@@ -38,12 +39,15 @@ const VARIANTS: [Option<&str>; 10] = [
     Some("teaching_error_m=0.0025"),
 ];
 
-/// The converged reference: 8 substeps of 0.25 ms near the cups.
-const REFERENCE: [&str; 4] = [
+/// The converged reference: 8 substeps of 0.25 ms near the cups, a 1 ms
+/// free-motion step, the stand locked within 1e-7 of its goals (as the
+/// convergence check locks it).
+const REFERENCE: [&str; 5] = [
     "simulation.solver_iterations=8",
     "simulation.max_solver_iterations=8",
     "simulation.dt_s=0.00025",
     "simulation.free_motion_dt_s=0.001",
+    "simulation.stand_lock_tolerance=1e-7",
 ];
 
 /// How an episode is stepped: as the scene says, with the convergence

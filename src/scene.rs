@@ -75,6 +75,11 @@ pub struct SimulationFile {
     /// Solver substeps of an arm's free-motion step (default 1). Stand moves
     /// take substeps no longer than `dt_s` ([`SimulationFile::stand_move_substeps`]).
     pub free_motion_substeps: usize,
+    /// A stand move locks once every joint is within this of its goal, m or
+    /// rad, and slower than ten times it per second (at most 1e-5) (default
+    /// 1e-5, or 1e-7 with `convergence_check`, so that where the stand locks
+    /// does not depend on the step it moved at).
+    pub stand_lock_tolerance: Option<f64>,
 }
 
 /// Largest 1σ a scene's sensor model or a readings file may state, m or rad
@@ -98,6 +103,16 @@ impl SimulationFile {
     pub fn max_substeps(&self) -> usize {
         self.max_solver_iterations
             .unwrap_or(DEFAULT_MAX_SOLVER_ITERATIONS.max(self.solver_iterations))
+    }
+
+    /// How close to its goal a stand move locks, m or rad
+    /// (`stand_lock_tolerance`, or its default).
+    pub fn stand_lock_tolerance(&self) -> f64 {
+        self.stand_lock_tolerance.unwrap_or(if self.convergence_check {
+            CHECKED_STAND_LOCK_TOLERANCE
+        } else {
+            DEFAULT_STAND_LOCK_TOLERANCE
+        })
     }
 
     /// Solver substeps of a free-motion step while the stand moves: each no
@@ -158,6 +173,14 @@ pub fn episode_substeps_bound(simulation: &SimulationFile, robots: usize, contac
     episode_limit_s(simulation, robots, contacts) * per_s + presses_again
 }
 
+/// The default `simulation.stand_lock_tolerance`, m or rad.
+pub const DEFAULT_STAND_LOCK_TOLERANCE: f64 = 1e-5;
+/// The default `simulation.stand_lock_tolerance` with `convergence_check`:
+/// with 1e-5 the kincal scene's stand locked 0.38 µrad and 0.10 µm apart at
+/// the 4 ms and the 1 ms free-motion steps, and a cup moved that much
+/// turns the SCARA's first two joints by µrad near its straight elbow.
+pub const CHECKED_STAND_LOCK_TOLERANCE: f64 = 1e-7;
+
 /// The default `simulation.max_solver_iterations`.
 pub const DEFAULT_MAX_SOLVER_ITERATIONS: usize = 16;
 
@@ -185,6 +208,7 @@ impl Default for SimulationFile {
             move_time_s: 0.4,
             free_motion_dt_s: None,
             free_motion_substeps: 1,
+            stand_lock_tolerance: None,
         }
     }
 }
@@ -1222,6 +1246,9 @@ fn validate_simulation(at: &Located, sim: &SimulationFile) -> Result<()> {
         1,
         MAX_SOLVER_ITERATIONS,
     )?;
+    if let Some(tolerance) = sim.stand_lock_tolerance {
+        at.within("simulation.stand_lock_tolerance", tolerance, 1e-9, 1e-3, " (m or rad)")?;
+    }
     if let Some(most) = sim.max_solver_iterations {
         if most < sim.solver_iterations {
             return Err(at.err(

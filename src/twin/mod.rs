@@ -489,8 +489,9 @@ fn cup_index(cup: &CupReading) -> usize {
     }
 }
 
-/// A stand move ends once every joint is within its tolerance and moves
-/// slower than this, m/s or rad/s (or the stand sleeps).
+/// A stand move ends once every joint is within `simulation.stand_lock_tolerance`
+/// of its goal and moves slower than this, m/s or rad/s, or ten times the
+/// tolerance per second if less (or the stand sleeps).
 const STAND_REST_SPEED: f64 = 1e-5;
 
 /// A stand move stalled short of its tolerance, slower than this (m/s or
@@ -705,7 +706,11 @@ impl Runner<'_> {
                 ));
             }
         }
-        let tolerance = [1e-5, 1e-5, 1e-5];
+        // `simulation.stand_lock_tolerance`: tighter with the convergence
+        // check, so that where the stand locks does not depend on its step.
+        let lock_tolerance = self.scene.simulation.stand_lock_tolerance();
+        let tolerance = [lock_tolerance; 3];
+        let rest_speed = STAND_REST_SPEED.min(10.0 * lock_tolerance);
         self.world.command_stand(goal, false);
         let deadline_s = self.world.time_s + self.sim().watchdog_s;
         // The integral action's offset of the motors' targets from the goal,
@@ -719,7 +724,7 @@ impl Runner<'_> {
             let close = (0..3).all(|i| (now[i] - goal[i]).abs() < tolerance[i]);
             // A stand that rapier put to sleep keeps its last joint
             // velocity on record, but it is still.
-            if close && (self.world.stand_speed() < STAND_REST_SPEED || self.world.stand_is_sleeping()) {
+            if close && (self.world.stand_speed() < rest_speed || self.world.stand_is_sleeping()) {
                 self.world.command_stand(goal, true);
                 return Ok(());
             }
@@ -761,7 +766,7 @@ impl Runner<'_> {
                 (now[2] - goal[2]).abs(),
                 tolerance[0],
                 self.world.stand_speed(),
-                STAND_REST_SPEED
+                rest_speed
             ),
         ))
     }

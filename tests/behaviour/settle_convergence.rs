@@ -108,7 +108,8 @@ fn the_convergence_check_presses_each_reading_again_until_it_stays() {
 /// converged reference has: the kincal scene's SCARA at `contacts[19]`
 /// (its elbow nearly straight, so a tip moved 0.2 µm turns its first two
 /// joints by µrad) reads within 1 µrad and 1 µm of the same contact at 8
-/// substeps of 0.25 ms with a 1 ms free-motion step.
+/// substeps of 0.25 ms with a 1 ms free-motion step and the stand locked
+/// within 1e-7 of its goal, as the check locks it.
 #[test]
 fn the_convergence_check_reads_what_a_converged_reference_reads() {
     let single = |texts: &[&str]| {
@@ -127,6 +128,7 @@ fn the_convergence_check_reads_what_a_converged_reference_reads() {
         "simulation.max_solver_iterations=8",
         "simulation.dt_s=0.00025",
         "simulation.free_motion_dt_s=0.001",
+        "simulation.stand_lock_tolerance=1e-7",
     ]);
     let checked = single(&["simulation.convergence_check=true"]);
     let unchecked = single(&[]);
@@ -185,4 +187,30 @@ fn a_copied_world_steps_as_the_original() {
     assert_eq!(world.arm_joints(0), copy.arm_joints(0));
     assert_eq!(world.tip_pose(1), copy.tip_pose(1));
     assert_eq!(world.time_s, copy.time_s);
+}
+
+/// `simulation.stand_lock_tolerance` (default 1e-5, 1e-7 with the check)
+/// is where a stand move locks; out of its range it is refused by name.
+#[test]
+fn the_stand_lock_tolerance_follows_the_check_and_is_bounded() {
+    let scene = |texts: &[&str]| {
+        let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
+        load_scene_with(Path::new("scenes/paper-exp1.toml"), &overrides, PlanRanges::Check)
+    };
+    assert_eq!(scene(&[]).unwrap().simulation.stand_lock_tolerance(), 1e-5);
+    let checked = scene(&["simulation.convergence_check=true"]).unwrap();
+    assert_eq!(checked.simulation.stand_lock_tolerance(), 1e-7);
+    let set = scene(&[
+        "simulation.convergence_check=true",
+        "simulation.stand_lock_tolerance=2e-6",
+    ])
+    .unwrap();
+    assert_eq!(set.simulation.stand_lock_tolerance(), 2e-6);
+    let error = scene(&["simulation.stand_lock_tolerance=0.01"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("simulation.stand_lock_tolerance") && error.contains("0.01"),
+        "{error}"
+    );
 }
