@@ -10,9 +10,9 @@
 use std::hint::black_box;
 use std::path::Path;
 
+use basecal::fixtures::synthetic::ur5e_scara_setup;
 use basecal::readings::{Readings, Sigma};
 use basecal::solve::{Method, SolveOptions, solve};
-use basecal::synthetic::ur5e_scara_setup;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 

@@ -10,10 +10,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use rand::SeedableRng as _;
 
+use basecal::fixtures::synthetic::{SCARA_CALIBRATION_ARM, UR5E_CALIBRATION_ARM, calibration_readings};
 use basecal::readings::{Sigma, write_readings};
 use basecal::scene::PlanRanges;
 use basecal::study::overrides::load_scene_with;
-use basecal::synthetic::{SCARA_CALIBRATION_ARM, UR5E_CALIBRATION_ARM, calibration_readings};
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);

@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use basecal::paper::{VARIANTS, experiment, file_name, readings_file, stand_placement};
+use basecal::fixtures::paper::{VARIANTS, experiment, file_name, readings_file, stand_placement};
 use basecal::readings::write_readings;
 
 fn main() -> anyhow::Result<()> {

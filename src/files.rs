@@ -14,10 +14,8 @@
 //! - Outputs written as they are made (a sweep's rows, as its trials
 //!   finish) go to `NAME.partial` ([`PartialFile`]), which is renamed to
 //!   `NAME` once complete: an interrupted process leaves the partial file.
-//! - [`check_outputs`] refuses, before any work, an output that is an input
-//!   (by device and inode as well as by path), a folder or a special file,
-//!   a name ending in `/`, a missing folder, or a folder basecal cannot
-//!   create a file in.
+//! - The check of a command's outputs before its work is
+//!   [`crate::output`].
 
 use std::fs::{File, Metadata};
 use std::io::{Read, Write};
@@ -77,7 +75,7 @@ impl Input {
 }
 
 /// What a file that is not a regular file is, for messages.
-fn special_kind(metadata: &Metadata) -> Option<&'static str> {
+pub(crate) fn special_kind(metadata: &Metadata) -> Option<&'static str> {
     let kind = metadata.file_type();
     if kind.is_file() {
         return None;
@@ -105,7 +103,7 @@ fn special_kind(metadata: &Metadata) -> Option<&'static str> {
 }
 
 /// `"is a named pipe (FIFO), not a regular file"` and the like.
-fn not_regular(kind: &str) -> String {
+pub(crate) fn not_regular(kind: &str) -> String {
     if kind == "not a regular file" {
         "is not a regular file".to_string()
     } else {
@@ -156,133 +154,11 @@ pub fn read_text(path: &Path, kind: Input) -> Result<String> {
     Ok(text)
 }
 
-/// A file's identity: its device and inode.
-type FileId = (u64, u64);
-
-/// Device and inode of an existing file (symbolic links followed).
-#[cfg(unix)]
-fn identity(metadata: &Metadata) -> Option<FileId> {
-    use std::os::unix::fs::MetadataExt;
-    Some((metadata.dev(), metadata.ino()))
-}
-
-/// No file identity on this platform: paths alone are compared.
-#[cfg(not(unix))]
-fn identity(_metadata: &Metadata) -> Option<FileId> {
-    None
-}
-
 /// The folder a path names a file in (`.` for a bare name).
-fn folder_of(path: &Path) -> &Path {
+pub(crate) fn folder_of(path: &Path) -> &Path {
     path.parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."))
-}
-
-/// Where a path points once resolved (symbolic links and `..` followed);
-/// for a file that does not exist yet, its resolved folder and its name.
-fn resolved(path: &Path) -> PathBuf {
-    if let Ok(real) = std::fs::canonicalize(path) {
-        return real;
-    }
-    match (std::fs::canonicalize(folder_of(path)), path.file_name()) {
-        (Ok(folder), Some(name)) => folder.join(name),
-        _ => path.to_path_buf(),
-    }
-}
-
-/// Whether the path as written ends in a separator (`out/`), so it names a folder.
-fn ends_in_separator(path: &Path) -> bool {
-    let text = path.as_os_str().as_encoded_bytes();
-    text.last().is_some_and(|&b| b == b'/' || (cfg!(windows) && b == b'\\'))
-}
-
-/// Refuses, before any work, an output that the command cannot or must not
-/// write, `--force` or not: one of the `inputs` (the same file by device and
-/// inode, a hard link included, or the same path), two outputs that are one
-/// file, a folder or a special file, a name ending in `/`, a missing folder,
-/// or a folder in which a file cannot be created (read-only file system,
-/// permissions, `/proc`; probed by creating and removing a temporary file).
-/// Whether an existing output may be replaced is the caller's check.
-pub fn check_outputs(inputs: &[&Path], outputs: &[&Path]) -> Result<()> {
-    let input_paths: Vec<PathBuf> = inputs.iter().map(|p| resolved(p)).collect();
-    let input_ids: Vec<FileId> = inputs
-        .iter()
-        .filter_map(|p| std::fs::metadata(p).ok())
-        .filter_map(|m| identity(&m))
-        .collect();
-    let mut seen: Vec<(PathBuf, Option<FileId>, &Path)> = Vec::new();
-    for output in outputs {
-        if ends_in_separator(output) || output.file_name().is_none() {
-            return Err(Error::invalid(
-                output,
-                "",
-                "names a folder (it ends in '/' or '..'): give the output's file name",
-            ));
-        }
-        let id = match std::fs::metadata(output) {
-            Ok(metadata) => {
-                if let Some(special) = special_kind(&metadata) {
-                    let why = if metadata.is_dir() {
-                        "is a folder: give a file name for this output (--force does not replace a folder)".to_string()
-                    } else {
-                        format!("{}: basecal writes only regular files", not_regular(special))
-                    };
-                    return Err(Error::invalid(output, "", why));
-                }
-                identity(&metadata)
-            }
-            Err(error) if error.kind() == std::io::ErrorKind::NotFound => None,
-            Err(error) => {
-                return Err(Error::Io {
-                    path: output.to_path_buf(),
-                    error,
-                });
-            }
-        };
-        let real = resolved(output);
-        if input_paths.contains(&real) || id.is_some_and(|id| input_ids.contains(&id)) {
-            return Err(Error::invalid(
-                output,
-                "",
-                "this output is also an input of the command (the same file, by path or by hard link): \
-                 refusing to overwrite it",
-            ));
-        }
-        let folder = folder_of(output);
-        if !folder.is_dir() {
-            return Err(Error::invalid(
-                output,
-                "",
-                format!("the folder {} does not exist", folder.display()),
-            ));
-        }
-        if let Some((_, _, first)) = seen
-            .iter()
-            .find(|(other, other_id, _)| *other == real || (id.is_some() && *other_id == id))
-        {
-            return Err(Error::invalid(
-                output,
-                "",
-                format!(
-                    "given for two outputs (also as {}): each output needs its own file",
-                    first.display()
-                ),
-            ));
-        }
-        // A file that can be created in the folder now can be at the end of
-        // the work (short of a full disk): probe with the writer's own temporary file.
-        drop(AtomicFile::create(output, true).map_err(|error| match error {
-            Error::Io { error, .. } => Error::invalid(
-                output,
-                "",
-                format!("cannot create a file in the folder {}: {error}", folder.display()),
-            ),
-            other => other,
-        })?);
-        seen.push((real, id, output));
-    }
-    Ok(())
 }
 
 /// Temporary files made by this process (part of their names).

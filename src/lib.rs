@@ -3,14 +3,16 @@
 //! Data flow: readings (from a real stand or the twin) → [`readings::Readings`]
 //! (validated, robots loaded from URDF) → [`solve::solve`] (`paper`, `rigid`,
 //! `ml`) → [`solve::Solution`] → [`report`] (text, JSON, URDF, ROS 2).
-//! See ARCHITECTURE.md.
+//! The CLI's commands are [`commands`]. See ARCHITECTURE.md.
 
 pub mod bag;
-pub mod episode;
+pub mod commands;
 pub mod error;
 pub mod files;
+#[doc(hidden)]
+pub mod fixtures;
 pub mod names;
-pub mod paper;
+pub mod output;
 pub mod pose;
 pub mod readings;
 #[cfg(feature = "rerun")]
@@ -26,8 +28,6 @@ pub mod sensors;
 pub mod solve;
 pub mod stand;
 pub mod study;
-pub mod sweep_command;
-pub mod synthetic;
 pub mod twin;
 
 pub use error::{Error, Result};

@@ -6,15 +6,17 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::{Parser, Subcommand, ValueEnum};
 
+use basecal::bag::{ImportOptions, WindowCriteria};
+use basecal::commands::sweep::Outputs;
+use basecal::commands::{self, Format, render};
 use basecal::readings::Readings;
 use basecal::report;
-use basecal::robot::urdf::load_chain;
+use basecal::scene::PlanRanges;
 use basecal::solve::kinematics::Calibration;
-use basecal::solve::{Method, SolveOptions, solve_calibrated};
-use basecal::study::overrides::{Override, Vary};
-use basecal::study::plan::{ContactCounts, PlanOutputs, PlanSpec, plan_command, plan_command_json};
+use basecal::solve::{Method, SolveOptions};
+use basecal::study::overrides::{Override, Vary, load_scene_with};
+use basecal::study::plan::{ContactCounts, PlanOutputs, PlanSpec};
 use basecal::study::sweep::{Mode, Shard, SweepSpec};
-use basecal::sweep_command::{Outputs, merge_command, merge_report, sweep_command, sweep_report};
 
 /// Locate one robot's base in another's from calibration-stand readings.
 #[derive(Debug, Parser)]
@@ -324,6 +326,15 @@ enum ReportFormat {
     Json,
 }
 
+impl From<ReportFormat> for Format {
+    fn from(format: ReportFormat) -> Format {
+        match format {
+            ReportFormat::Text => Format::Text,
+            ReportFormat::Json => Format::Json,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum OutputFormat {
     /// A readable table.
@@ -338,6 +349,7 @@ enum OutputFormat {
     UrCalibration,
 }
 
+/// Runs the command and prints its report.
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Solve {
@@ -350,18 +362,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             calibrate_needs_ml(calibrate, Some(method));
             let readings = Readings::load(&file)?;
-            let solution = solve_calibrated(&readings, method, &SolveOptions { assume_levelled }, calibrate)
+            let options = SolveOptions { assume_levelled };
+            let solved = commands::solve::solve(readings, method, &options, calibrate)
                 .with_context(|| format!("{}", file.display()))?;
-            let text = match (json, format) {
-                (true, _) | (false, OutputFormat::Json) => report::to_json(&solution) + "\n",
-                (false, OutputFormat::Text) => report::to_text(&solution),
-                (false, OutputFormat::Urdf) => report::to_urdf(&solution, &readings),
-                (false, OutputFormat::Ros2) => report::to_ros2(&solution, &readings),
-                (false, OutputFormat::UrCalibration) => report::to_ur_calibration(&solution, &readings)
+            emit(&match (json, format) {
+                (true, _) | (false, OutputFormat::Json) => render(&solved, Format::Json)?,
+                (false, OutputFormat::Text) => render(&solved, Format::Text)?,
+                (false, OutputFormat::Urdf) => solved.urdf(),
+                (false, OutputFormat::Ros2) => solved.ros2(),
+                (false, OutputFormat::UrCalibration) => solved
+                    .ur_calibration()
                     .map_err(anyhow::Error::msg)
                     .with_context(|| format!("{}", file.display()))?,
-            };
-            emit(&text)?;
+            })?;
         }
         Command::Run {
             scene,
@@ -377,22 +390,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             calibrate_needs_ml(calibrate, method);
             let set = parsed(&set, Override::parse);
-            let scene = basecal::study::overrides::load_scene_with(&scene, &set, basecal::scene::PlanRanges::Check)?;
-            let methods: Vec<Method> = method.map_or(Method::ALL.to_vec(), |m| vec![m]);
-            let options = basecal::episode::RunOptions {
+            let scene = load_scene_with(&scene, &set, PlanRanges::Check)?;
+            let options = commands::run::RunOptions {
                 seed,
                 readings_out: readings.as_deref(),
                 rrd_out: rrd.as_deref(),
                 bag_out: bag.as_deref(),
                 overwrite: force,
-                methods: &methods,
+                methods: &methods(method),
                 calibration: calibrate,
             };
-            let run = basecal::episode::run_and_report(&scene, &options)?;
-            emit(&match format {
-                ReportFormat::Text => basecal::episode::run_text(&scene, &run),
-                ReportFormat::Json => basecal::episode::run_json(&scene, &run),
-            })?;
+            emit(&render(
+                &commands::run::run_and_report(&scene, &options)?,
+                format.into(),
+            )?)?;
         }
         Command::Sweep {
             scene,
@@ -409,14 +420,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             outputs,
         } => {
             calibrate_needs_ml(calibrate, method);
-            let set = with_seed(parsed(&set, Override::parse), seed)?;
             let spec = SweepSpec {
                 scene_path: scene,
-                overrides: set,
+                overrides: with_seed(parsed(&set, Override::parse), seed)?,
                 varies: parsed(&vary, Vary::parse),
                 trials,
                 mode: if fast { Mode::Fast } else { Mode::Physics },
-                methods: method.map_or(Method::ALL.to_vec(), |m| vec![m]),
+                methods: methods(method),
                 calibration: calibrate,
                 shard,
                 jobs: jobs.unwrap_or_else(default_jobs),
@@ -426,16 +436,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 resume,
                 ..outputs.as_outputs()
             };
-            emit(&match outputs.format {
-                ReportFormat::Text => sweep_command(&spec, &files)?,
-                ReportFormat::Json => sweep_report(&spec, &files)?.to_json()?,
-            })?;
+            emit(&render(&commands::sweep::sweep(&spec, &files)?, outputs.format.into())?)?;
         }
         Command::Merge { inputs, outputs } => {
-            emit(&match outputs.format {
-                ReportFormat::Text => merge_command(&inputs, &outputs.as_outputs())?,
-                ReportFormat::Json => merge_report(&inputs, &outputs.as_outputs())?.to_json()?,
-            })?;
+            let merged = commands::merge::merge_shards(&inputs, &outputs.as_outputs())?;
+            emit(&render(&merged, outputs.format.into())?)?;
         }
         Command::Budget {
             scene,
@@ -448,24 +453,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let set = with_seed(parsed(&set, Override::parse), seed)?;
             let jobs = jobs.unwrap_or_else(default_jobs);
-            let command = match format {
-                ReportFormat::Text => basecal::study::budget::budget_command,
-                ReportFormat::Json => basecal::study::budget::budget_command_json,
-            };
-            emit(&command(&scene, &set, physics, jobs, calibrate)?)?;
+            let budget = commands::budget::budget(&scene, &set, physics, jobs, calibrate)?;
+            emit(&render(&budget, format.into())?)?;
         }
         Command::Design { scene, set, format } => {
-            let set = parsed(&set, Override::parse);
-            let (text, failed) = match format {
-                ReportFormat::Text => basecal::study::design::design_command(&scene, &set)?,
-                ReportFormat::Json => basecal::study::design::design_command_json(&scene, &set)?,
-            };
-            emit(&text)?;
-            if failed > 0 {
-                return Err(anyhow::Error::new(DesignFailed(format!(
-                    "{}: {failed} design checks failed",
-                    scene.display()
-                ))));
+            let design = commands::design::design(&scene, &parsed(&set, Override::parse))?;
+            emit(&render(&design, format.into())?)?;
+            if design.failed() > 0 {
+                let message = format!("{}: {} design checks failed", scene.display(), design.failed());
+                return Err(anyhow::Error::new(DesignFailed(message)));
             }
         }
         Command::Plan {
@@ -491,10 +487,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 random: random_out.as_deref(),
                 overwrite: force,
             };
-            emit(&match format {
-                ReportFormat::Text => plan_command(&spec, &outputs)?,
-                ReportFormat::Json => plan_command_json(&spec, &outputs)?,
-            })?;
+            emit(&render(&commands::plan::plan(&spec, &outputs)?, format.into())?)?;
         }
         Command::Import {
             bag,
@@ -513,10 +506,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             format,
         } => {
             let scene = basecal::scene::load_scene(&scene)?;
-            let options = basecal::bag::ImportOptions {
+            let options = ImportOptions {
                 bag,
                 topics: topics.into_iter().collect(),
-                criteria: basecal::bag::WindowCriteria {
+                criteria: WindowCriteria {
                     smoothing_s,
                     still_rad_per_s,
                     still_m_per_s,
@@ -529,11 +522,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 scene_truth,
                 sigma_from_data,
             };
-            let report = basecal::bag::import(&scene, &options)?;
-            emit(&match format {
-                ReportFormat::Text => basecal::bag::import_text(&options, &report),
-                ReportFormat::Json => basecal::bag::import_json(&options, &report),
-            })?;
+            emit(&render(&commands::import::import(&scene, options)?, format.into())?)?;
         }
         Command::Fk {
             urdf,
@@ -545,26 +534,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let joints = report::parse_fk_joints(&joints).unwrap_or_else(|message| {
                 clap::Error::raw(clap::error::ErrorKind::InvalidValue, message + "\n").exit()
             });
-            let model = load_chain(&urdf, &tip)?;
-            let model = match &ur_kinematics {
-                Some(file) => basecal::robot::ur::with_kinematics_file(model, file)?,
-                None => model,
-            };
-            basecal::robot::urdf::note_inertia_problems(&model);
-            let pose = model
-                .chain
-                .forward(&joints)
-                .with_context(|| format!("{}", urdf.display()))?;
-            report::check_fk_limits(&model.chain, &joints)
-                .map_err(anyhow::Error::msg)
-                .with_context(|| format!("{}", urdf.display()))?;
-            emit(&match format {
-                ReportFormat::Text => report::fk_text(&model.chain, &joints, &pose),
-                ReportFormat::Json => report::fk_json(&model.chain, &joints, &pose),
-            })?;
+            let posed = commands::fk::fk(&urdf, &tip, ur_kinematics.as_deref(), joints)?;
+            emit(&render(&posed, format.into())?)?;
         }
     }
     Ok(())
+}
+
+/// The methods of `--method` (default: every method).
+fn methods(method: Option<Method>) -> Vec<Method> {
+    method.map_or(Method::ALL.to_vec(), |m| vec![m])
 }
 
 /// `--calibrate` with a method other than `ml` is a usage error (exit 2).

@@ -550,7 +550,7 @@ pub fn fk_text(chain: &Chain, joints: &[f64], base_from_tip: &crate::pose::Pose)
     out
 }
 
-/// The format tag of [`fk_json`].
+/// The format tag of [`FkRecord`].
 pub const FK_FORMAT: &str = "basecal/fk@1";
 
 /// One joint value of an `fk` query.
@@ -579,10 +579,10 @@ pub struct FkRecord {
     pub pose: PoseOutput,
 }
 
-/// The `fk` printout as `basecal/fk@1` JSON: the chain's links, the joints
+/// The `fk` printout as `basecal/fk@1`: the chain's links, the joints
 /// with their values and the tip pose (xyz, RPY, quaternion, matrix).
-pub fn fk_json(chain: &Chain, joints: &[f64], base_from_tip: &crate::pose::Pose) -> String {
-    let record = FkRecord {
+pub fn fk_record(chain: &Chain, joints: &[f64], base_from_tip: &crate::pose::Pose) -> FkRecord {
+    FkRecord {
         format: FK_FORMAT,
         base_link: chain.base_link.clone(),
         tip_link: chain.tip_link.clone(),
@@ -600,7 +600,5 @@ pub fn fk_json(chain: &Chain, joints: &[f64], base_from_tip: &crate::pose::Pose)
             })
             .collect(),
         pose: PoseOutput::from_pose(base_from_tip),
-    };
-    // Serialising plain structs of numbers and strings cannot fail.
-    serde_json::to_string_pretty(&record).unwrap_or_default() + "\n"
+    }
 }

@@ -162,7 +162,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     let mut inputs = scene.input_files();
     inputs.extend(files.files.iter().map(PathBuf::as_path));
     inputs.push(&options.bag);
-    crate::files::check_outputs(&inputs, &[&options.out])?;
+    crate::output::check_paths(&inputs, &[&options.out])?;
     let criteria = &options.criteria;
     check_criteria(&options.out, criteria)?;
     let topic_of = |robot: &str| options.topics.get(robot).cloned().unwrap_or_else(|| robot_topic(robot));

@@ -651,9 +651,6 @@ fn relative_path(from: &Path, target: &Path) -> PathBuf {
     relative
 }
 
-/// The output check every command runs before its work (see [`crate::files::check_outputs`]).
-pub use crate::files::check_outputs;
-
 /// Writes `text` to `path` atomically ([`crate::files::write_atomic`]); an
 /// existing file is an error unless `overwrite`.
 pub fn write_new_file(path: &Path, text: &str, overwrite: bool) -> Result<()> {

@@ -875,23 +875,6 @@ fn calibration_name<S: serde::Serializer>(
 /// The format tag of the budget's JSON.
 pub const BUDGET_FORMAT: &str = "basecal/budget@1";
 
-/// [`budget_command`] as `basecal/budget@1` JSON: `{"format", "budgets":
-/// [one per located robot: scene, reference, robot, seating_sigma_m,
-/// calibration, rows (source, tran_mm, rot_mrad, systematic, physics),
-/// ml_predicted_tran_mm, ml_predicted_rot_mrad,
-/// robot_model_between_model_bases, physics_floor, physics_all]}`.
-pub fn budget_command_json(
-    scene_path: &Path,
-    overrides: &[Override],
-    physics_trials: Option<usize>,
-    jobs: usize,
-    calibration: Option<Calibration>,
-) -> Result<String> {
-    let budgets = budget_tables(scene_path, overrides, physics_trials, jobs, calibration)?;
-    let report = serde_json::json!({ "format": BUDGET_FORMAT, "budgets": budgets });
-    crate::report::json_text(&report, "budget")
-}
-
 /// The budgets of `basecal budget` as data, one per located robot: the
 /// budget of a scene (with `--set` changes), optionally with physics.
 pub fn budget_tables(
@@ -919,16 +902,4 @@ pub fn budget_tables(
         add_physics(&scene, &mut budgets, trials, jobs, true)?;
     }
     Ok(budgets)
-}
-
-/// `basecal budget`: the budget of every located robot as text.
-pub fn budget_command(
-    scene_path: &Path,
-    overrides: &[Override],
-    physics_trials: Option<usize>,
-    jobs: usize,
-    calibration: Option<Calibration>,
-) -> Result<String> {
-    let budgets = budget_tables(scene_path, overrides, physics_trials, jobs, calibration)?;
-    Ok(budgets.iter().map(to_text).collect::<Vec<_>>().join("\n"))
 }

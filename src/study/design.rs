@@ -496,19 +496,6 @@ pub fn stand_tolerances_text(scene: &Scene, sensitivities: &[super::budget::Stan
     out
 }
 
-/// `basecal design`: the report and how many checks failed.
-pub fn design_command(scene_path: &Path, overrides: &[Override]) -> Result<(String, usize)> {
-    let (scene, report) = design_report(scene_path, overrides)?;
-    let mut text = to_text(&scene, &report.checks);
-    if !report.stand_sensitivities.is_empty() {
-        text.push_str(&stand_tolerances_text(&scene, &report.stand_sensitivities));
-    }
-    if let Some(limits) = &report.stand_stiffness {
-        text.push_str(&stiffness_text(limits));
-    }
-    Ok((text, report.failed))
-}
-
 /// How stiff the stand must be, and how hard the press may push, for the
 /// design targets (`basecal design`): each found by bisection on the
 /// linear budget's total (random and systematic, every robot pair), which
@@ -673,10 +660,4 @@ pub fn design_report(scene_path: &Path, overrides: &[Override]) -> Result<(Scene
         stand_stiffness,
     };
     Ok((scene, report))
-}
-
-/// [`design_command`] as `basecal/design@1` JSON: the report and the failed count.
-pub fn design_command_json(scene_path: &Path, overrides: &[Override]) -> Result<(String, usize)> {
-    let (_, report) = design_report(scene_path, overrides)?;
-    Ok((crate::report::json_text(&report, "design")?, report.failed))
 }

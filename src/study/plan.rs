@@ -49,7 +49,7 @@ use super::design::check_contact;
 use super::fast::{FAST_LABEL, FastModel};
 use super::overrides::{Override, load_scene_with};
 use crate::error::{Error, Result};
-use crate::files::{check_outputs, write_atomic};
+use crate::files::write_atomic;
 use crate::readings::{Contact, Measurement, Readings};
 use crate::robot::{Chain, JointKind};
 use crate::scene::{PlanRanges, PlannedContact, Scene};
@@ -1096,10 +1096,7 @@ pub fn plan_run(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<PlanRun> {
     let files: Vec<&Path> = [outputs.plan, outputs.random].into_iter().flatten().collect();
     let mut inputs = scene.input_files();
     inputs.push(spec.scene_path.as_path());
-    check_outputs(&inputs, &files)?;
-    if !overwrite && let Some(existing) = files.iter().find(|f| f.exists()) {
-        return Err(Error::file_exists(existing));
-    }
+    crate::output::check(&inputs, &files, overwrite)?;
     let progress = plan_spinner();
     let planned = plan_with_progress(
         &scene,
@@ -1160,18 +1157,6 @@ pub fn run_text(run: &PlanRun) -> String {
         );
     }
     text
-}
-
-/// `basecal plan`: plans, writes the files ([`plan_run`]) and returns the
-/// report; without a plan file the report is followed by the contacts' TOML.
-pub fn plan_command(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<String> {
-    Ok(run_text(&plan_run(spec, outputs)?))
-}
-
-/// `basecal plan --format json`: plans, writes the files ([`plan_run`]) and
-/// returns the `basecal/plan@1` report (the contacts are in it; no TOML on stdout).
-pub fn plan_command_json(spec: &PlanSpec, outputs: &PlanOutputs) -> Result<String> {
-    PlanReport::of(&plan_run(spec, outputs)?).to_json()
 }
 
 /// The format tag of [`PlanReport`]'s JSON.
@@ -1498,11 +1483,6 @@ impl PlanReport {
                 random: file(&run.random_file),
             },
         }
-    }
-
-    /// The report as pretty JSON, with a final newline.
-    pub fn to_json(&self) -> Result<String> {
-        crate::report::json_text(self, "plan")
     }
 }
 

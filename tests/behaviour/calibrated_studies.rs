@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use basecal::episode::{RunOptions, run_and_solve};
+use basecal::commands::run::{RunOptions, run_and_solve};
 use basecal::readings::Readings;
 use basecal::scene::PlanRanges;
 use basecal::solve::kinematics::Calibration;

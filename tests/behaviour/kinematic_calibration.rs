@@ -10,12 +10,12 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use basecal::fixtures::synthetic::{CalibrationArm, calibration_readings};
 use basecal::readings::{Readings, ReadingsFile, Sigma};
 use basecal::robot::urdf::load_chain;
 use basecal::robot::{Chain, KinematicCorrection};
 use basecal::solve::kinematics::{Calibration, KinematicCalibration, parameters};
 use basecal::solve::{Method, Solution, SolveOptions, gauge, solve_calibrated};
-use basecal::synthetic::{CalibrationArm, calibration_readings};
 use rand_chacha::ChaCha8Rng;
 
 use crate::common::{basecal, parse_ur_yaml, repo, rng, robot_urdf, uniform, ur_macro_tool0};
@@ -23,8 +23,8 @@ use crate::common::{basecal, parse_ur_yaml, repo, rng, robot_urdf, uniform, ur_m
 /// The robots of the synthetic calibrations.
 type Arm = CalibrationArm;
 
-const UR5E: Arm = basecal::synthetic::UR5E_CALIBRATION_ARM;
-const SCARA: Arm = basecal::synthetic::SCARA_CALIBRATION_ARM;
+const UR5E: Arm = basecal::fixtures::synthetic::UR5E_CALIBRATION_ARM;
+const SCARA: Arm = basecal::fixtures::synthetic::SCARA_CALIBRATION_ARM;
 const ARM6: Arm = Arm {
     name: "arm6",
     model: "paper-6r",

@@ -6,11 +6,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use crate::common::*;
+use basecal::fixtures::synthetic::ur5e_scara_setup;
 use basecal::pose::wrap_angle_rad;
 use basecal::readings::Sigma;
 use basecal::solve::{Dof, Method, SolveOptions, pose_parameters, solve};
 use basecal::stand::StandSigma;
-use basecal::synthetic::ur5e_scara_setup;
 
 #[test]
 fn ml_sigma_matches_monte_carlo_scatter() {

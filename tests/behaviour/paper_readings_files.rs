@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use crate::common::*;
-use basecal::paper::{VARIANTS, experiment, file_name, readings_file, stand_placement};
+use basecal::fixtures::paper::{VARIANTS, experiment, file_name, readings_file, stand_placement};
 use basecal::readings::parse_readings;
 
 fn assert_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {

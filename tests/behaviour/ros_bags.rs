@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use basecal::bag::{ImportOptions, WindowCriteria, cdr, import};
-use basecal::episode::{RunOptions, run_and_report};
+use basecal::commands::run::{RunOptions, run_and_report};
 use basecal::readings::{Readings, ReadingsFile};
 use basecal::solve::{Method, SolveOptions, solve_calibrated};
 use basecal::study::overrides::load_scene_with;

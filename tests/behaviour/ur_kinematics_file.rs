@@ -8,10 +8,10 @@
 
 use std::path::Path;
 
+use basecal::fixtures::synthetic::{SCARA_CALIBRATION_ARM, UR5E_CALIBRATION_ARM, calibration_readings};
 use basecal::readings::ReadingsFile;
 use basecal::robot::KinematicCorrection;
 use basecal::robot::urdf::load_chain;
-use basecal::synthetic::{SCARA_CALIBRATION_ARM, UR5E_CALIBRATION_ARM, calibration_readings};
 
 use crate::common::{basecal, parse_ur_yaml, repo, rng, robot_urdf, uniform, ur_macro_tool0};
 

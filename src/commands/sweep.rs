@@ -1,24 +1,22 @@
-//! `basecal sweep` and `basecal merge` as commands (beside `episode`, the
-//! `run` command): run (or merge) the sweep of [`crate::study::sweep`], then
-//! write its output files — the CSV, the SVG box plots and the Rerun
-//! recording ([`crate::record::write_sweep`]) — and return the summary as
-//! text or as the `basecal/sweep@1` report
-//! ([`crate::study::sweep::summary`]), the text rendered from the report. The recording
-//! writer is called from here, so that the studies do not depend on
-//! [`crate::record`] (which reads the sweep's [`SweepTable`]).
+//! `basecal sweep`: runs the sweep of [`crate::study::sweep`], then writes
+//! its output files (the CSV, the SVG box plots and the Rerun recording,
+//! [`crate::record::write_sweep`]) and returns the `basecal/sweep@1` report
+//! ([`crate::study::sweep::summary`]), the text rendered from the report.
+//! The recording writer is called from here, so that the studies do not
+//! depend on [`crate::record`] (which reads the sweep's [`SweepTable`]).
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::names::{path_command_word, path_text};
 use std::sync::Mutex;
 
 use crate::files::{PartialFile, partial_path};
+use crate::output::exists;
 use crate::study::sweep::summary::{ShardRecord, SweepReport, WrittenFiles};
 use crate::study::sweep::{
-    SweepSpec, SweepTable, TrialRow, cases, empty_table, merge, plot_svg, read_resumed, run_cases_resumed,
-    trials_in_shard,
+    SweepSpec, SweepTable, TrialRow, cases, empty_table, plot_svg, read_resumed, run_cases_resumed, trials_in_shard,
 };
 
 /// Output files of a sweep or a merge.
@@ -39,20 +37,15 @@ pub struct Outputs<'a> {
 
 impl Outputs<'_> {
     /// Refuses, before any work, paths that exist (without `overwrite`) and
-    /// what [`crate::files::check_outputs`] refuses (an input, by path or
+    /// what [`crate::output::check_paths`] refuses (an input, by path or
     /// file identity; a folder; a missing or unwritable folder; one file twice).
     pub fn check(&self, inputs: &[&Path]) -> Result<()> {
         let outputs: Vec<&Path> = [self.csv, self.plot, self.rrd].into_iter().flatten().collect();
-        crate::files::check_outputs(inputs, &outputs)?;
+        crate::output::check_paths(inputs, &outputs)?;
         if let Some(path) = self.rrd {
             crate::record::check_available(path)?;
         }
-        for path in [self.csv, self.plot, self.rrd].into_iter().flatten() {
-            if path.exists() && !self.overwrite {
-                return Err(Error::file_exists(path));
-            }
-        }
-        Ok(())
+        crate::output::refuse_existing(&outputs, self.overwrite)
     }
 
     /// The paths written (once [`Outputs::write`] has written them).
@@ -121,11 +114,6 @@ enum CsvStart {
     Complete(Vec<TrialRow>),
 }
 
-/// Whether a path names something (a file, a link, anything).
-fn exists(path: &Path) -> bool {
-    std::fs::symlink_metadata(path).is_ok()
-}
-
 /// The checks before a sweep's work and its CSV's start: an existing CSV or
 /// partial file without `--resume` or `--force` is refused; with `--resume`
 /// the partial file (or a finished CSV) is read back and checked against
@@ -191,6 +179,7 @@ fn start_csv(spec: &SweepSpec, cases: &[crate::study::sweep::Case], outputs: &Ou
     ))
 }
 
+/// Runs the sweep's trials and writes its outputs.
 fn run_and_write(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepRun> {
     // Every case's files are inputs (a `--set` or `--vary` may name another URDF).
     let cases = cases(spec)?;
@@ -201,15 +190,13 @@ fn run_and_write(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepRun> {
         .into_iter()
         .flatten()
         .collect();
-    crate::files::check_outputs(&inputs, &paths)?;
+    crate::output::check_paths(&inputs, &paths)?;
     if let Some(path) = outputs.rrd {
         crate::record::check_available(path)?;
     }
-    for path in [outputs.plot, outputs.rrd].into_iter().flatten() {
-        if exists(path) && !outputs.overwrite {
-            return Err(Error::file_exists(path));
-        }
-    }
+    // The CSV and its partial file are [`start_csv`]'s (`--resume`).
+    let replaced: Vec<&Path> = [outputs.plot, outputs.rrd].into_iter().flatten().collect();
+    crate::output::refuse_existing(&replaced, outputs.overwrite)?;
     let vary_keys: Vec<String> = spec.varies.iter().map(|v| v.key.clone()).collect();
     let mut written = String::new();
     let (table, wall_s, resumed) = match start_csv(spec, &cases, outputs)? {
@@ -272,29 +259,6 @@ fn run_and_write(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepRun> {
     })
 }
 
-fn merge_and_write(inputs: &[PathBuf], outputs: &Outputs) -> Result<(SweepTable, String)> {
-    if let Some(partial) = inputs.iter().find(|p| p.extension().is_some_and(|e| e == "partial")) {
-        return Err(Error::invalid(
-            partial,
-            "",
-            "an unfinished shard (its sweep stopped before its last trial): continue it with \
-             `basecal sweep ... --resume --out FILE` (FILE without .partial, the same flags), then merge FILE",
-        ));
-    }
-    let input_paths: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-    outputs.check(&input_paths)?;
-    let tables = inputs
-        .iter()
-        .map(|path| {
-            let text = crate::files::read_text(path, crate::files::Input::SweepCsv)?;
-            Ok((path.clone(), SweepTable::from_csv(&text, path)?))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let table = merge(&tables)?;
-    let written = outputs.write(&table)?;
-    Ok((table, written))
-}
-
 /// The `basecal/sweep@1` report of a sweep run.
 fn sweep_run_report(spec: &SweepSpec, outputs: &Outputs, run: &SweepRun) -> SweepReport {
     let mut report = SweepReport::of(&run.table, "sweep", outputs.written());
@@ -308,9 +272,39 @@ fn sweep_run_report(spec: &SweepSpec, outputs: &Outputs, run: &SweepRun) -> Swee
     report
 }
 
-/// `basecal sweep`: runs the sweep, writes its outputs, returns the summary
-/// (the text of the report [`sweep_report`] returns).
-pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
+/// What `basecal sweep` did: the `basecal/sweep@1` report (its JSON), and
+/// for the text the run's first line and where the outputs went.
+#[derive(Debug, Clone)]
+pub struct SweepOutcome {
+    /// The report.
+    pub report: SweepReport,
+    /// The text's first line: the scene, the mode, the trials and the speed.
+    pub heading: String,
+    /// Lines saying where the outputs went.
+    pub written: String,
+}
+
+impl serde::Serialize for SweepOutcome {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        self.report.serialize(serializer)
+    }
+}
+
+impl crate::commands::Report for SweepOutcome {
+    const COMMAND: &'static str = "sweep";
+
+    fn text(&self) -> String {
+        let mut out = self.heading.clone();
+        out.push_str(&self.report.summary_text());
+        out.push('\n');
+        out.push_str(&self.written);
+        out
+    }
+}
+
+/// `basecal sweep`: runs the sweep and writes its outputs (the same files
+/// whichever the format).
+pub fn sweep(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepOutcome> {
     let run = run_and_write(spec, outputs)?;
     let report = sweep_run_report(spec, outputs, &run);
     let SweepRun {
@@ -319,7 +313,6 @@ pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
         resumed,
         written,
     } = run;
-    let mut out = String::new();
     let shard = spec
         .shard
         .map(|s| format!(", shard {}/{}", s.index, s.count))
@@ -330,9 +323,8 @@ pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
     } else {
         String::new()
     };
-    let _ = writeln!(
-        out,
-        "sweep of {} [{}]: {} trials{resumed_text}{shard} in {:.2} s wall with {} jobs ({:.1} trials/s)",
+    let heading = format!(
+        "sweep of {} [{}]: {} trials{resumed_text}{shard} in {:.2} s wall with {} jobs ({:.1} trials/s)\n",
         path_text(&spec.scene_path),
         spec.mode.label(),
         table.rows.len(),
@@ -340,41 +332,9 @@ pub fn sweep_command(spec: &SweepSpec, outputs: &Outputs) -> Result<String> {
         spec.jobs,
         ran as f64 / wall_s.max(1e-9)
     );
-    out.push_str(&report.summary_text());
-    out.push('\n');
-    out.push_str(&written);
-    Ok(out)
-}
-
-/// `basecal sweep --format json`: runs the sweep, writes its outputs (the
-/// same files as the text format), returns the `basecal/sweep@1` report.
-pub fn sweep_report(spec: &SweepSpec, outputs: &Outputs) -> Result<SweepReport> {
-    let run = run_and_write(spec, outputs)?;
-    Ok(sweep_run_report(spec, outputs, &run))
-}
-
-/// `basecal merge`: reads shard results files, merges them, writes the
-/// outputs, returns the summary.
-pub fn merge_command(inputs: &[PathBuf], outputs: &Outputs) -> Result<String> {
-    let (table, written) = merge_and_write(inputs, outputs)?;
-    let report = merge_run_report(inputs, outputs, &table);
-    let mut out = format!("merged {} files: {} trials\n", inputs.len(), table.rows.len());
-    out.push_str(&report.summary_text());
-    out.push('\n');
-    out.push_str(&written);
-    Ok(out)
-}
-
-/// `basecal merge --format json`: reads and merges the shards' results
-/// files, writes the outputs, returns the `basecal/sweep@1` report.
-pub fn merge_report(inputs: &[PathBuf], outputs: &Outputs) -> Result<SweepReport> {
-    let (table, _) = merge_and_write(inputs, outputs)?;
-    Ok(merge_run_report(inputs, outputs, &table))
-}
-
-/// The `basecal/sweep@1` report of a merge.
-fn merge_run_report(inputs: &[PathBuf], outputs: &Outputs, table: &SweepTable) -> SweepReport {
-    let mut report = SweepReport::of(table, "merge", outputs.written());
-    report.inputs = inputs.iter().map(|p| p.display().to_string()).collect();
-    report
+    Ok(SweepOutcome {
+        report,
+        heading,
+        written,
+    })
 }

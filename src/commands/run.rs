@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::commands::Report as _;
 use crate::error::Result;
 use crate::readings::{Readings, write_readings_relative};
 use crate::record::Recorder;
@@ -93,11 +94,12 @@ pub struct RunOptions<'a> {
 }
 
 /// What `basecal run` did: the episode, its wall time, every method's
-/// solution (or why it did not solve) and where it wrote.
+/// solution (or why it did not solve) and where it wrote; its JSON is
+/// `basecal/run@1`.
 #[derive(Debug)]
 pub struct RunReport<'a> {
-    /// The scene's name.
-    pub scene: String,
+    /// The scene run.
+    pub scene: &'a Scene,
     /// The episode's seed.
     pub seed: u64,
     /// The episode.
@@ -115,19 +117,15 @@ pub struct RunReport<'a> {
 /// Runs an episode, optionally writes its readings and a recording, and
 /// solves the readings with the chosen methods (`ml` with the calibration,
 /// if any).
-pub fn run_and_report<'a>(scene: &Scene, options: &RunOptions<'a>) -> Result<RunReport<'a>> {
+pub fn run_and_report<'a>(scene: &'a Scene, options: &RunOptions<'a>) -> Result<RunReport<'a>> {
     let seed = options.seed.unwrap_or(scene.seed);
     let outputs: Vec<&Path> = [options.readings_out, options.rrd_out, options.bag_out]
         .into_iter()
         .flatten()
         .collect();
-    crate::files::check_outputs(&scene.input_files(), &outputs)?;
-    if let Some(path) = options.readings_out
-        && path.exists()
-        && !options.overwrite
-    {
-        return Err(crate::error::Error::file_exists(path));
-    }
+    crate::output::check_paths(&scene.input_files(), &outputs)?;
+    // The recording's and the bag's writers refuse an existing file themselves.
+    crate::output::refuse_existing(&options.readings_out.into_iter().collect::<Vec<_>>(), options.overwrite)?;
     let mut recorder = match options.rrd_out {
         Some(path) => Some(Recorder::to_file(scene, seed, path, options.overwrite)?),
         None => None,
@@ -168,7 +166,7 @@ pub fn run_and_report<'a>(scene: &Scene, options: &RunOptions<'a>) -> Result<Run
         .rrd_out
         .map(|path| (path, std::fs::metadata(path).map(|m| m.len()).unwrap_or(0)));
     Ok(RunReport {
-        scene: scene.name.clone(),
+        scene,
         seed,
         episode,
         wall_s,
@@ -180,18 +178,17 @@ pub fn run_and_report<'a>(scene: &Scene, options: &RunOptions<'a>) -> Result<Run
 
 /// [`run_and_report`], as the readable report.
 pub fn run_and_solve(scene: &Scene, options: &RunOptions) -> Result<String> {
-    let run = run_and_report(scene, options)?;
-    Ok(run_text(scene, &run))
+    Ok(run_and_report(scene, options)?.text())
 }
 
-/// The format tag of [`run_json`].
+/// The format tag of [`RunReport`]'s JSON.
 pub const RUN_FORMAT: &str = "basecal/run@1";
 
-/// [`run_and_report`] as `basecal/run@1` JSON: the episode (simulated and
-/// wall time, steps, per contact: robot, cup, seating error, contact force,
-/// settle time, lift-off force) and per method the
-/// `basecal/solution@1` or the error.
-pub fn run_json(scene: &Scene, run: &RunReport) -> String {
+/// `basecal/run@1`: the episode (simulated and wall time, steps, per
+/// contact: robot, cup, seating error, contact force, settle time, lift-off
+/// force) and per method the `basecal/solution@1` or the error.
+fn run_value(run: &RunReport) -> serde_json::Value {
+    let scene = run.scene;
     let episode = &run.episode;
     let contacts: Vec<serde_json::Value> = episode
         .contacts
@@ -221,9 +218,9 @@ pub fn run_json(scene: &Scene, run: &RunReport) -> String {
             Err(error) => serde_json::json!({ "method": method, "error": error }),
         })
         .collect();
-    let value = serde_json::json!({
+    serde_json::json!({
         "format": RUN_FORMAT,
-        "scene": run.scene,
+        "scene": scene.name,
         "seed": run.seed,
         "sim_time_s": episode.sim_time_s,
         "wall_s": run.wall_s,
@@ -232,14 +229,26 @@ pub fn run_json(scene: &Scene, run: &RunReport) -> String {
         "solutions": solutions,
         "readings": run.readings_out.map(|p| p.display().to_string()),
         "recording": run.rrd_out.map(|(p, _)| p.display().to_string()),
-    });
-    serde_json::to_string_pretty(&value)
-        .map(|t| t + "\n")
-        .unwrap_or_default()
+    })
+}
+
+impl serde::Serialize for RunReport<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        run_value(self).serialize(serializer)
+    }
+}
+
+impl crate::commands::Report for RunReport<'_> {
+    const COMMAND: &'static str = "run";
+
+    fn text(&self) -> String {
+        run_text(self)
+    }
 }
 
 /// The readable report of a run.
-pub fn run_text(scene: &Scene, run: &RunReport) -> String {
+fn run_text(run: &RunReport) -> String {
+    let scene = run.scene;
     let episode = &run.episode;
     let seed = run.seed;
     let wall_s = run.wall_s;
