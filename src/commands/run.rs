@@ -125,7 +125,7 @@ pub fn run_and_report<'a>(scene: &'a Scene, options: &RunOptions<'a>) -> Result<
         .collect();
     crate::output::check_paths(&scene.input_files(), &outputs)?;
     // The recording's and the bag's writers refuse an existing file themselves.
-    crate::output::refuse_existing(&options.readings_out.into_iter().collect::<Vec<_>>(), options.overwrite)?;
+    crate::output::refuse_existing(options.readings_out.as_slice(), options.overwrite)?;
     let mut recorder = match options.rrd_out {
         Some(path) => Some(Recorder::to_file(scene, seed, path, options.overwrite)?),
         None => None,
