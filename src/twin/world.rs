@@ -473,44 +473,9 @@ impl TwinWorld {
                 Some(index) => {
                     self.set_mass(body, &mass);
                     mass = MassProperties::default();
-                    let joint = &chain.joints[index];
                     let parent_from_joint = body_from_frame * segment.parent_from_joint;
-                    let axis_frame = frame_with_x_along(&joint.axis);
-                    let home = robot.home_joints[index];
-                    let motion = joint.motion(home);
-                    world_from_body = world_from_body * parent_from_joint * motion;
-                    let child = self
-                        .bodies
-                        .insert(RigidBodyBuilder::dynamic().pose(to_pose(&world_from_body)));
-                    let activation = self.bodies[child].activation_mut();
-                    activation.normalized_linear_threshold = IDLE_ARM_SPEED_M_PER_S;
-                    activation.time_until_sleep = IDLE_ARM_STILL_S;
-                    let (locked, axis) = match joint.kind {
-                        JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
-                        JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
-                    };
-                    let (stiffness, damping) = arm.gains;
-                    let max_force = robot.servo.max_force;
-                    let mut builder = GenericJointBuilder::new(locked)
-                        .local_frame1(to_pose(&(parent_from_joint * axis_frame)))
-                        .local_frame2(to_pose(&axis_frame))
-                        .motor_model(axis, MotorModel::ForceBased)
-                        .motor_position(axis, home, stiffness, damping)
-                        .motor_max_force(axis, max_force)
-                        .contacts_enabled(false);
-                    if joint.lower.is_finite() && joint.upper.is_finite() {
-                        builder = builder.limits(axis, [joint.lower, joint.upper]);
-                    }
-                    let handle = self
-                        .multibody_joints
-                        .insert(body, child, builder.build(), true)
-                        .ok_or_else(|| Error::Urdf {
-                            path: robot.nominal.urdf_path.clone(),
-                            message: format!("joint '{}' would close a kinematic loop", joint.name),
-                        })?;
-                    arm.joints.push(handle);
-                    arm.kinds.push(joint.kind);
-                    arm.joint_frames.push((body, child, axis_frame));
+                    let child =
+                        self.add_arm_joint(robot, &mut arm, body, &mut world_from_body, &parent_from_joint, index)?;
                     arm.bodies.push((child, segment.child_link.clone()));
                     body = child;
                     body_from_frame = NaPose::identity();
@@ -526,11 +491,79 @@ impl TwinWorld {
             }
         }
         self.set_mass(body, &mass);
+        self.finish_arm(robot, &mut arm, body, &body_from_frame, tip_radius_m, friction);
+        Ok(arm)
+    }
+
+    /// The body of a moving joint of `robot`'s chain (chain joint `index`),
+    /// placed at its home value after `body` (`world_from_body` moves on to
+    /// it), and the servo joint between them in the arm's multibody.
+    fn add_arm_joint(
+        &mut self,
+        robot: &SceneRobot,
+        arm: &mut Arm,
+        body: RigidBodyHandle,
+        world_from_body: &mut NaPose,
+        parent_from_joint: &NaPose,
+        index: usize,
+    ) -> Result<RigidBodyHandle> {
+        let joint = &robot.as_built.joints[index];
+        let axis_frame = frame_with_x_along(&joint.axis);
+        let home = robot.home_joints[index];
+        let motion = joint.motion(home);
+        *world_from_body = *world_from_body * parent_from_joint * motion;
+        let child = self
+            .bodies
+            .insert(RigidBodyBuilder::dynamic().pose(to_pose(world_from_body)));
+        let activation = self.bodies[child].activation_mut();
+        activation.normalized_linear_threshold = IDLE_ARM_SPEED_M_PER_S;
+        activation.time_until_sleep = IDLE_ARM_STILL_S;
+        let (locked, axis) = match joint.kind {
+            JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
+            JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
+        };
+        let (stiffness, damping) = arm.gains;
+        let max_force = robot.servo.max_force;
+        let mut builder = GenericJointBuilder::new(locked)
+            .local_frame1(to_pose(&(parent_from_joint * axis_frame)))
+            .local_frame2(to_pose(&axis_frame))
+            .motor_model(axis, MotorModel::ForceBased)
+            .motor_position(axis, home, stiffness, damping)
+            .motor_max_force(axis, max_force)
+            .contacts_enabled(false);
+        if joint.lower.is_finite() && joint.upper.is_finite() {
+            builder = builder.limits(axis, [joint.lower, joint.upper]);
+        }
+        let handle = self
+            .multibody_joints
+            .insert(body, child, builder.build(), true)
+            .ok_or_else(|| Error::Urdf {
+                path: robot.nominal.urdf_path.clone(),
+                message: format!("joint '{}' would close a kinematic loop", joint.name),
+            })?;
+        arm.joints.push(handle);
+        arm.kinds.push(joint.kind);
+        arm.joint_frames.push((body, child, axis_frame));
+        Ok(child)
+    }
+
+    /// The needle tip's ball on the arm's last body, and the arm's multibody
+    /// set up: no self contacts, no damping of its own, the servo's
+    /// armature, and its joints at the home pose.
+    fn finish_arm(
+        &mut self,
+        robot: &SceneRobot,
+        arm: &mut Arm,
+        body: RigidBodyHandle,
+        body_from_frame: &NaPose,
+        tip_radius_m: f64,
+        friction: f64,
+    ) {
         arm.tip_body = body;
-        arm.body_from_tip = body_from_frame;
+        arm.body_from_tip = *body_from_frame;
         arm.tip_collider = self.colliders.insert_with_parent(
             ColliderBuilder::ball(tip_radius_m)
-                .position(to_pose(&body_from_frame))
+                .position(to_pose(body_from_frame))
                 .density(0.0)
                 .friction(friction)
                 .friction_combine_rule(CoefficientCombineRule::Min)
@@ -551,7 +584,6 @@ impl TwinWorld {
                 multibody.update_rigid_bodies(&mut self.bodies, true);
             }
         }
-        Ok(arm)
     }
 
     fn bodies_of_joint(&self, handle: MultibodyJointHandle) -> RigidBodyHandle {

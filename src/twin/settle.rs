@@ -1,0 +1,368 @@
+//! The settle: a needle pressed into its cup, stepped until the means of its
+//! tip, joints and contact force over two windows agree (see
+//! [`Runner::settle`]), with the substep escalation, the compliant stand's
+//! cup moves and the watchdog's message.
+
+use std::collections::VecDeque;
+
+use nalgebra::Vector3;
+
+use super::{
+    CUP_REST_FRACTION, CUP_REST_SHIFT_M, CUP_REST_TURN_RAD, FORCE_BALANCE_TOLERANCE, MAX_CUP_MOVES, Phase, Runner,
+    SETTLE_ESCALATE_AFTER, SETTLE_FORCE_TOLERANCE, SETTLE_JOINT_SPEED, SETTLE_MAX_WATCHDOGS, SETTLE_PROGRESS_CHECKS,
+    SETTLE_PROGRESS_M, SETTLE_TIME_CONSTANT_FLOOR_S, SETTLE_WINDOW_STEPS, Settled, contact_error,
+    press_time_constant_s,
+};
+use crate::error::{EpisodeFailure, Error, Result};
+use crate::scene::{PressMode, SimulationFile};
+
+/// One step's sample: the tip (world, m), the joints (rad, m) and the wrist
+/// sensor's force (world, N).
+type Sample = (Vector3<f64>, Vec<f64>, Vector3<f64>);
+
+/// The means of a run of samples: tip, joints, force.
+fn mean_of(samples: &[Sample]) -> Sample {
+    let n = samples.len() as f64;
+    let tip = samples.iter().map(|s| s.0).sum::<Vector3<f64>>() / n;
+    let dof = samples.first().map_or(0, |s| s.1.len());
+    let joints: Vec<f64> = (0..dof)
+        .map(|j| samples.iter().map(|s| s.1[j]).sum::<f64>() / n)
+        .collect();
+    let force = samples.iter().map(|s| s.2).sum::<Vector3<f64>>() / n;
+    (tip, joints, force)
+}
+
+/// A settle's step counts and limits, fixed for the whole settle.
+struct Limits {
+    /// Still windows in a row that end the settle.
+    needed: usize,
+    /// The watchdog, steps without progress.
+    limit: usize,
+    /// The press's time constant, s.
+    time_constant_s: f64,
+    /// How much slower than the floor the press is (at least 1).
+    slowness: f64,
+    /// The tip's drift limit, m/s.
+    tip_speed_limit: f64,
+    /// The joints' drift limit, rad/s or m/s.
+    joint_speed_limit: f64,
+    /// Whether the press holds a force (else a position).
+    force_mode: bool,
+    /// The window's duration, s.
+    window_s: f64,
+    /// Steps without rest after which the substeps double.
+    escalate_after: usize,
+    /// Steps between progress checks.
+    progress_check: usize,
+    /// The most steps a settle runs, all watchdogs included.
+    most_steps: usize,
+}
+
+/// What the last comparison of two windows found (for the watchdog's message).
+struct LastWindow {
+    /// The tip's drift, m/s.
+    drift: f64,
+    /// The joint that drifted most and its drift (rad/s or m/s).
+    joint_drift_at: (usize, f64),
+    /// The change of the force along the cup axis, N.
+    force_change_n: f64,
+    /// The limit of that change, N.
+    force_limit_n: f64,
+}
+
+/// Two consecutive windows compared.
+struct Comparison {
+    /// The later window's means.
+    now: Sample,
+    /// The later window's force along the cup axis, N.
+    force_now: f64,
+    /// The later window's force across the cup axis, N.
+    lateral_now: f64,
+    /// The drifts and the force change.
+    last: LastWindow,
+}
+
+impl Limits {
+    fn new(runner: &Runner, sim: &SimulationFile, robot: usize) -> Limits {
+        let limit = runner.steps_for(sim.watchdog_s);
+        // At rest, not only slow: the drift limits shrink with a slow press.
+        let time_constant_s = press_time_constant_s(runner.scene, robot);
+        let slowness = (time_constant_s / SETTLE_TIME_CONSTANT_FLOOR_S).max(1.0);
+        Limits {
+            needed: runner.steps_for(sim.settle_time_s),
+            limit,
+            time_constant_s,
+            slowness,
+            tip_speed_limit: sim.settle_speed_m_per_s / slowness,
+            joint_speed_limit: SETTLE_JOINT_SPEED / slowness,
+            force_mode: runner.scene.robots[robot].press.mode == PressMode::Force,
+            window_s: sim.dt_s * SETTLE_WINDOW_STEPS as f64,
+            // A settle that has not come to rest within most of the watchdog
+            // doubles the contact substeps (as an unbalanced force does).
+            escalate_after: ((limit as f64 * SETTLE_ESCALATE_AFTER) as usize).max(1),
+            // The watchdog counts the time without progress: a needle that
+            // still slides into its cup (the tip's window mean moving more than
+            // SETTLE_PROGRESS_M per progress check) keeps settling, up to
+            // SETTLE_MAX_WATCHDOGS watchdogs in all.
+            progress_check: (limit / SETTLE_PROGRESS_CHECKS).max(1),
+            most_steps: limit.saturating_mul(SETTLE_MAX_WATCHDOGS),
+        }
+    }
+}
+
+/// Compares the two windows of `samples` (exactly two windows long).
+fn compare(samples: &[Sample], axis_world: &Vector3<f64>, setpoint_n: f64, window_s: f64) -> Comparison {
+    let window = SETTLE_WINDOW_STEPS;
+    let (tip_before, joints_before, force_vector_before) = mean_of(&samples[..window]);
+    let (tip_now, joints_now, force_vector_now) = mean_of(&samples[window..]);
+    // The sensor's force in the cup frame: along the cup axis (the
+    // press), and across it.
+    let force_before = force_vector_before.dot(axis_world);
+    let force_now = force_vector_now.dot(axis_world);
+    let lateral_now = (force_vector_now - axis_world * force_now).norm();
+    let drift = (tip_now - tip_before).norm() / window_s;
+    let joint_drift_at = joints_now
+        .iter()
+        .zip(&joints_before)
+        .map(|(a, b)| (a - b).abs() / window_s)
+        .enumerate()
+        .fold((0, 0.0), |best, (j, v)| if v > best.1 { (j, v) } else { best });
+    let force_scale_n = force_now.abs().max(setpoint_n);
+    Comparison {
+        now: (tip_now, joints_now, force_vector_now),
+        force_now,
+        lateral_now,
+        last: LastWindow {
+            drift,
+            joint_drift_at,
+            force_change_n: (force_now - force_before).abs(),
+            force_limit_n: SETTLE_FORCE_TOLERANCE * force_scale_n,
+        },
+    }
+}
+
+impl Runner<'_> {
+    /// Runs `control` every step until the needle has settled: the means of
+    /// the tip position, the joints and the contact force over a window of
+    /// [`SETTLE_WINDOW_STEPS`] differ from the previous window's by less
+    /// than `settle_speed_m_per_s`, [`SETTLE_JOINT_SPEED`] (both per unit
+    /// time) and [`SETTLE_FORCE_TOLERANCE`] of `setpoint_n` (the force the press holds), for
+    /// `settle_time_s`. Means, not single steps: a ball in a faceted cone
+    /// chatters from step to step. The arm is kept awake (commands wake it),
+    /// so its contacts are solved to the end. Returns the last window's
+    /// means: what the controller reads (a cell averages its encoders over
+    /// the still window; a single sample carries the contact's chatter).
+    pub(super) fn settle(
+        &mut self,
+        index: usize,
+        robot: usize,
+        axis_world: &Vector3<f64>,
+        setpoint_n: f64,
+        control: &mut dyn FnMut(&mut Runner) -> Result<()>,
+    ) -> Result<Settled> {
+        let sim = self.sim();
+        let limits = Limits::new(self, &sim, robot);
+        let window = SETTLE_WINDOW_STEPS;
+        // (tip, joints, the wrist sensor's force) of the last two windows.
+        let mut history: VecDeque<Sample> = VecDeque::with_capacity(2 * window + 1);
+        let mut still = 0;
+        let mut moves = 0;
+        let mut last = LastWindow {
+            drift: f64::INFINITY,
+            joint_drift_at: (0, f64::INFINITY),
+            force_change_n: f64::INFINITY,
+            force_limit_n: SETTLE_FORCE_TOLERANCE * setpoint_n,
+        };
+        let mut since_escalation = 0;
+        let mut last_progress = 0;
+        let mut progress_mark: Option<Vector3<f64>> = None;
+        for step in 0..limits.most_steps {
+            if step - last_progress >= limits.limit {
+                break;
+            }
+            if step % limits.progress_check == 0 && history.len() >= window {
+                let samples = history.make_contiguous();
+                let tip_now = mean_of(&samples[samples.len() - window..]).0;
+                if progress_mark.is_some_and(|mark| (tip_now - mark).norm() > SETTLE_PROGRESS_M) {
+                    last_progress = step;
+                }
+                progress_mark = Some(tip_now);
+            }
+            since_escalation += 1;
+            if since_escalation > limits.escalate_after && self.double_substeps(&sim, robot) {
+                since_escalation = 0;
+                still = 0;
+                history.clear();
+            }
+            self.settle_step(index, robot, control, &mut history)?;
+            if history.len() < 2 * window {
+                continue;
+            }
+            let compared = compare(history.make_contiguous(), axis_world, setpoint_n, limits.window_s);
+            last = compared.last;
+            let force_steady = last.force_change_n <= last.force_limit_n;
+            if !(last.drift < limits.tip_speed_limit
+                && last.joint_drift_at.1 < limits.joint_speed_limit
+                && force_steady)
+            {
+                still = 0;
+                continue;
+            }
+            still += 1;
+            if still < limits.needed {
+                continue;
+            }
+            let (tip_now, joints_now, force_vector_now) = compared.now;
+            let force_now = compared.force_now;
+            let unbalanced = limits.force_mode && (force_now - setpoint_n).abs() > FORCE_BALANCE_TOLERANCE * setpoint_n;
+            if unbalanced && self.double_substeps(&sim, robot) {
+                // Not converged: twice the substeps, settle again.
+                since_escalation = 0;
+                still = 0;
+                history.clear();
+            } else if self.stand_follows(index, &tip_now, &force_vector_now) {
+                // The compliant stand's cup moves to this load: settle anew.
+                still = 0;
+                history.clear();
+                moves += 1;
+                if moves > MAX_CUP_MOVES {
+                    return Err(self.cup_moves_error(index, robot));
+                }
+            } else {
+                return Ok(Settled {
+                    force_n: force_now,
+                    lateral_force_n: compared.lateral_now,
+                    tip_world_m: tip_now,
+                    joints: joints_now,
+                    landing_world_m: None,
+                    substeps: self.substeps_now,
+                    dt_s: sim.dt_s,
+                    convergence_change: None,
+                });
+            }
+        }
+        Err(self.settle_watchdog_error(index, robot, &sim, &limits, &last, last_progress))
+    }
+
+    /// Doubles the contact substeps of `robot` (up to the scene's most);
+    /// false when they are at the most already.
+    fn double_substeps(&mut self, sim: &SimulationFile, robot: usize) -> bool {
+        if self.substeps_now >= sim.max_substeps() {
+            return false;
+        }
+        self.substeps_now = (2 * self.substeps_now).min(sim.max_substeps());
+        self.contact_substeps[robot] = self.substeps_now;
+        true
+    }
+
+    /// One settle step: the controller, the arm kept awake, the physics, and
+    /// the step's sample kept in `history` (the last two windows).
+    fn settle_step(
+        &mut self,
+        index: usize,
+        robot: usize,
+        control: &mut dyn FnMut(&mut Runner) -> Result<()>,
+        history: &mut VecDeque<Sample>,
+    ) -> Result<()> {
+        self.plan_step(Phase::Settle);
+        control(self)?;
+        self.world.wake_arm(robot);
+        self.step(index, Phase::Settle)?;
+        history.push_back((
+            self.world.tip_pose(robot).translation.vector,
+            self.world.arm_joints(robot),
+            self.world.needle_contact_force_world_n(robot),
+        ));
+        if history.len() > 2 * SETTLE_WINDOW_STEPS {
+            history.pop_front();
+        }
+        Ok(())
+    }
+
+    /// The compliant stand's cup kept moving under the needle.
+    fn cup_moves_error(&self, index: usize, robot: usize) -> Error {
+        contact_error(
+            index,
+            self.scene,
+            EpisodeFailure::Watchdog,
+            format!(
+                "the compliant stand did not come to rest under the needle of '{}' within {MAX_CUP_MOVES} \
+                 moves of its cup (each more than {CUP_REST_SHIFT_M:.0e} m or {CUP_REST_TURN_RAD:.0e} rad \
+                 and {CUP_REST_FRACTION} of its deflection)",
+                self.scene.robots[robot].name
+            ),
+        )
+    }
+
+    /// The watchdog's error: how long the needle had, what the last window
+    /// found against the limits, and whether the tip was still sliding.
+    fn settle_watchdog_error(
+        &self,
+        index: usize,
+        robot: usize,
+        sim: &SimulationFile,
+        limits: &Limits,
+        last: &LastWindow,
+        last_progress: usize,
+    ) -> Error {
+        let Limits {
+            limit,
+            time_constant_s,
+            slowness,
+            tip_speed_limit,
+            joint_speed_limit,
+            progress_check,
+            most_steps,
+            ..
+        } = *limits;
+        let LastWindow {
+            drift,
+            joint_drift_at,
+            force_change_n,
+            force_limit_n,
+        } = *last;
+        contact_error(
+            index,
+            self.scene,
+            EpisodeFailure::Watchdog,
+            format!(
+                "watchdog: the needle of '{}' did not settle within {}{} (last window: tip drift {drift:.2e} m/s, \
+                 limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; force change \
+                 {force_change_n:.3} N, limit {force_limit_n:.3}){}",
+                self.scene.robots[robot].name,
+                if last_progress + limit >= most_steps {
+                    format!(
+                        "{} s ({SETTLE_MAX_WATCHDOGS} × watchdog_s)",
+                        sim.watchdog_s * SETTLE_MAX_WATCHDOGS as f64
+                    )
+                } else {
+                    format!("{} s", sim.watchdog_s)
+                },
+                if last_progress + limit >= most_steps {
+                    format!(
+                        ", its tip still moving more than {SETTLE_PROGRESS_M:.0e} m per {:.2} s",
+                        progress_check as f64 * sim.dt_s
+                    )
+                } else if last_progress > 0 {
+                    format!(
+                        " without progress, after its tip slid for {:.2} s",
+                        last_progress as f64 * sim.dt_s
+                    )
+                } else {
+                    String::new()
+                },
+                joint_drift_at.0 + 1,
+                joint_drift_at.1,
+                if slowness > 1.0 {
+                    format!(
+                        "; the press's time constant {time_constant_s:.3} s needs about {:.1} s to come within the limits: \
+                         raise simulation.watchdog_s",
+                        time_constant_s * 12.0
+                    )
+                } else {
+                    String::new()
+                }
+            ),
+        )
+    }
+}
