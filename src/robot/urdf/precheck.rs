@@ -1,0 +1,997 @@
+//! The bounded pre-check of a URDF text, before urdf-rs reads it: a small
+//! XML reader ([`xml`]), the check of every element and number against the
+//! ranges of the [module documentation](super) ([`Scan`]), the elements to
+//! blank out ([`blank`]), and the one-line messages that name the line, the
+//! owner, the element and the problem.
+
+use std::borrow::Cow;
+use std::collections::HashMap;
+use std::ops::Range;
+
+use nalgebra::Matrix3;
+
+use super::{InertiaProblem, inertia_problem};
+
+/// Longest error message, in characters (a hostile name could make it huge).
+const MAX_MESSAGE_CHARS: usize = 1000;
+
+/// Relative tolerance (of the trace) of the inertia checks: rounding in the file.
+pub(super) const INERTIA_TOLERANCE: f64 = 1e-6;
+
+/// A closed (or, for sizes, left-open) range of a number read from a URDF, and its unit.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Bounds {
+    low: f64,
+    high: f64,
+    /// `(low, high]` instead of `[low, high]`.
+    low_open: bool,
+    unit: &'static str,
+}
+
+impl Bounds {
+    const fn closed(low: f64, high: f64, unit: &'static str) -> Self {
+        Bounds {
+            low,
+            high,
+            low_open: false,
+            unit,
+        }
+    }
+}
+
+/// Positions: origins' `xyz`, prismatic limits.
+pub(super) const POSITION: Bounds = Bounds::closed(-100.0, 100.0, " m");
+/// Angles: origins' `rpy`, revolute and continuous limits.
+pub(super) const ANGLE: Bounds = Bounds::closed(-100.0, 100.0, " rad");
+/// Unitless directions: `<axis xyz>`, `quat_xyzw`.
+pub(super) const DIRECTION: Bounds = Bounds::closed(-1e6, 1e6, "");
+/// Geometry sizes.
+pub(super) const SIZE: Bounds = Bounds {
+    low: 0.0,
+    high: 100.0,
+    low_open: true,
+    unit: " m",
+};
+/// Link masses.
+const MASS: Bounds = Bounds::closed(0.0, 1e6, " kg");
+/// Moments of inertia (the diagonal).
+const MOMENT: Bounds = Bounds::closed(0.0, 1e10, " kg·m²");
+/// Products of inertia (off the diagonal).
+const PRODUCT: Bounds = Bounds::closed(-1e10, 1e10, " kg·m²");
+/// Joint effort limits, N or N·m.
+const EFFORT: Bounds = Bounds::closed(0.0, 1e9, "");
+/// Joint velocity limits, m/s or rad/s.
+const VELOCITY: Bounds = Bounds::closed(0.0, 1e9, "");
+/// Colour components.
+const COLOUR: Bounds = Bounds::closed(0.0, 1.0, "");
+
+/// A number for a message: short, `1e308` rather than 309 digits.
+pub(super) fn num(value: f64) -> String {
+    if value == 0.0 || (1e-4..1e6).contains(&value.abs()) || !value.is_finite() {
+        // Display gives "NaN", "inf", "-inf" and the shortest round-trip decimal.
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
+}
+
+/// A computed number for a message, to 6 significant digits.
+pub(super) fn num6(value: f64) -> String {
+    num(format!("{value:.5e}").parse().unwrap_or(value))
+}
+
+/// Why `value` is out of `bounds`, if it is.
+pub(super) fn out_of(value: f64, bounds: Bounds) -> Option<String> {
+    if !value.is_finite() {
+        return Some(format!("{} is not a finite number", num(value)));
+    }
+    let above_low = if bounds.low_open {
+        value > bounds.low
+    } else {
+        value >= bounds.low
+    };
+    if above_low && value <= bounds.high {
+        return None;
+    }
+    Some(format!(
+        "{} is outside {}{}, {}]{}",
+        num(value),
+        if bounds.low_open { "(" } else { "[" },
+        num(bounds.low),
+        num(bounds.high),
+        bounds.unit
+    ))
+}
+
+/// `path` and `name` joined by a space (`name` alone for an empty path).
+pub(super) fn join(path: &str, name: &str) -> String {
+    if path.is_empty() {
+        name.to_string()
+    } else {
+        format!("{path} {name}")
+    }
+}
+
+/// A problem with an attribute: `line N: owner: field: problem`.
+fn fault(line: usize, owner: &str, field: &str, problem: impl std::fmt::Display) -> String {
+    format!("line {line}: {owner}: {field}: {problem}")
+}
+
+/// A problem with an element: `line N: owner: path problem` (`owner problem` for the owner itself).
+fn fault_element(line: usize, owner: &str, path: &str, problem: impl std::fmt::Display) -> String {
+    if path.is_empty() {
+        format!("line {line}: {owner} {problem}")
+    } else {
+        format!("line {line}: {owner}: {path} {problem}")
+    }
+}
+
+/// One line, at most [`MAX_MESSAGE_CHARS`]: control and bidi characters escaped.
+pub(super) fn one_line(message: &str) -> String {
+    let cut: String = message.chars().take(MAX_MESSAGE_CHARS).collect();
+    let mut out = crate::names::text_escape(&cut);
+    if message.chars().nth(MAX_MESSAGE_CHARS).is_some() {
+        out.push('…');
+    }
+    out
+}
+
+/// A piece of the file quoted in a message, shortened.
+fn quoted(text: &str) -> String {
+    const MAX: usize = 40;
+    if text.chars().count() <= MAX {
+        format!("'{text}'")
+    } else {
+        format!("'{}…'", text.chars().take(MAX).collect::<String>())
+    }
+}
+
+/// A small XML reader: just enough to locate URDF elements, read their
+/// attributes and find the ones to drop before urdf-rs parses the text. It
+/// never recurses, and it refuses nesting deeper than [`xml::MAX_DEPTH`].
+pub(super) mod xml {
+    use std::ops::Range;
+
+    /// Elements nested deeper than this are refused (urdf-rs recurses on the
+    /// nesting and would overflow the stack; URDFs nest about 5 deep).
+    pub(in crate::robot::urdf) const MAX_DEPTH: usize = 64;
+    /// Most attributes one element may carry (URDF elements have a handful;
+    /// the duplicate check is linear in them).
+    pub(in crate::robot::urdf) const MAX_ATTRIBUTES: usize = 64;
+
+    /// An element of the document.
+    #[derive(Debug)]
+    pub(in crate::robot::urdf) struct Element<'t> {
+        /// Its name as written (`link`, `xacro:property`).
+        pub(in crate::robot::urdf) name: &'t str,
+        /// Its attributes in order, values with the XML entities decoded.
+        pub(in crate::robot::urdf) attributes: Vec<(&'t str, String)>,
+        /// The 1-based line of its start tag.
+        pub(in crate::robot::urdf) line: usize,
+        /// Its child elements in order.
+        pub(in crate::robot::urdf) children: Vec<Element<'t>>,
+        /// Its bytes in the text, from `<` to the end of its end tag.
+        pub(in crate::robot::urdf) span: Range<usize>,
+        /// The line of the first text (not white space; CDATA included) directly inside it.
+        pub(in crate::robot::urdf) text_line: Option<usize>,
+    }
+
+    impl<'t> Element<'t> {
+        /// The value of an attribute.
+        pub(in crate::robot::urdf) fn attribute(&self, name: &str) -> Option<&str> {
+            self.attributes
+                .iter()
+                .find(|(key, _)| *key == name)
+                .map(|(_, value)| value.as_str())
+        }
+
+        /// The child elements called `name`.
+        pub(in crate::robot::urdf) fn children_named<'s, 'n>(
+            &'s self,
+            name: &'n str,
+        ) -> impl Iterator<Item = &'s Element<'t>> {
+            self.children.iter().filter(move |child| child.name == name)
+        }
+    }
+
+    /// Byte offsets → 1-based lines.
+    struct Lines(Vec<usize>);
+
+    impl Lines {
+        fn new(text: &str) -> Self {
+            Lines(
+                text.bytes()
+                    .enumerate()
+                    .filter(|(_, byte)| *byte == b'\n')
+                    .map(|(offset, _)| offset)
+                    .collect(),
+            )
+        }
+
+        fn of(&self, offset: usize) -> usize {
+            self.0.partition_point(|&newline| newline < offset) + 1
+        }
+    }
+
+    fn find(bytes: &[u8], from: usize, needle: &[u8]) -> Option<usize> {
+        bytes
+            .get(from..)?
+            .windows(needle.len())
+            .position(|window| window == needle)
+            .map(|offset| offset + from)
+    }
+
+    fn is_delimiter(byte: u8) -> bool {
+        byte.is_ascii_whitespace() || matches!(byte, b'>' | b'/' | b'<' | b'"' | b'\'' | b'=')
+    }
+
+    /// Whether `name` is an XML name (simplified: non-ASCII characters are allowed anywhere).
+    fn is_name(name: &str) -> bool {
+        let mut chars = name.chars();
+        chars
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_' || c == ':' || !c.is_ascii())
+            && chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | ':' | '-' | '.') || !c.is_ascii())
+    }
+
+    fn skip_whitespace(bytes: &[u8], mut at: usize) -> usize {
+        while bytes.get(at).is_some_and(u8::is_ascii_whitespace) {
+            at += 1;
+        }
+        at
+    }
+
+    /// The offset after the `>` that ends a `<!…>` declaration (quotes and `[…]` skipped).
+    fn declaration_end(bytes: &[u8], from: usize) -> Option<usize> {
+        let mut quote = None;
+        let mut depth = 0usize;
+        for (offset, &byte) in bytes.iter().enumerate().skip(from) {
+            match quote {
+                Some(q) if byte == q => quote = None,
+                Some(_) => {}
+                None => match byte {
+                    b'"' | b'\'' => quote = Some(byte),
+                    b'[' => depth += 1,
+                    b']' => depth = depth.saturating_sub(1),
+                    b'>' if depth == 0 => return Some(offset + 1),
+                    _ => {}
+                },
+            }
+        }
+        None
+    }
+
+    /// Decodes the five XML entities and character references; anything else
+    /// is kept as written (urdf-rs's XML parser then says what is wrong).
+    fn decode(raw: &str) -> String {
+        if !raw.contains('&') {
+            return raw.to_string();
+        }
+        let mut out = String::with_capacity(raw.len());
+        let mut rest = raw;
+        while let Some(amp) = rest.find('&') {
+            out.push_str(&rest[..amp]);
+            rest = &rest[amp..];
+            let decoded = rest.get(1..).and_then(|after| {
+                let semi = after.find(';').filter(|&semi| semi <= 10)?;
+                let c = match &after[..semi] {
+                    "lt" => '<',
+                    "gt" => '>',
+                    "amp" => '&',
+                    "quot" => '"',
+                    "apos" => '\'',
+                    reference => {
+                        let number = reference.strip_prefix('#')?;
+                        let code = match number.strip_prefix(['x', 'X']) {
+                            Some(hex) => u32::from_str_radix(hex, 16).ok()?,
+                            None => number.parse().ok()?,
+                        };
+                        char::from_u32(code)?
+                    }
+                };
+                Some((c, semi + 2))
+            });
+            match decoded {
+                Some((c, length)) => {
+                    out.push(c);
+                    rest = &rest[length..];
+                }
+                None => {
+                    out.push('&');
+                    rest = &rest[1..];
+                }
+            }
+        }
+        out.push_str(rest);
+        out
+    }
+
+    /// Reads the start tag at `lt`: the element, whether it closed itself
+    /// (`/>`), and the offset after the tag. The error is a message.
+    fn start_tag(text: &str, lt: usize, line: usize) -> Result<(Element<'_>, bool, usize), String> {
+        let bytes = text.as_bytes();
+        let name_end = (lt + 1..bytes.len())
+            .find(|&at| is_delimiter(bytes[at]))
+            .unwrap_or(bytes.len());
+        let name = &text[lt + 1..name_end];
+        if name.is_empty() {
+            return Err("'<' is not followed by an element name".to_string());
+        }
+        if !is_name(name) {
+            return Err(format!("<{name}: not a valid element name"));
+        }
+        let mut element = Element {
+            name,
+            attributes: Vec::new(),
+            line,
+            children: Vec::new(),
+            span: lt..lt,
+            text_line: None,
+        };
+        let mut at = name_end;
+        loop {
+            at = skip_whitespace(bytes, at);
+            match bytes.get(at) {
+                None => return Err(format!("the start tag <{name}> is not closed (no '>')")),
+                Some(b'>') => {
+                    element.span.end = at + 1;
+                    return Ok((element, false, at + 1));
+                }
+                Some(b'/') if bytes.get(at + 1) == Some(&b'>') => {
+                    element.span.end = at + 2;
+                    return Ok((element, true, at + 2));
+                }
+                Some(_) => {
+                    let start = at;
+                    while bytes.get(at).is_some_and(|&byte| !is_delimiter(byte)) {
+                        at += 1;
+                    }
+                    let attribute = &text[start..at];
+                    if attribute.is_empty() {
+                        let c = text[at..].chars().next().unwrap_or(' ');
+                        return Err(format!("<{name}>: unexpected '{c}' in the start tag"));
+                    }
+                    if !is_name(attribute) {
+                        return Err(format!("<{name}>: {attribute} is not a valid attribute name"));
+                    }
+                    at = skip_whitespace(bytes, at);
+                    if bytes.get(at) != Some(&b'=') {
+                        return Err(format!(
+                            "<{name}>: attribute {attribute} has no value (expected {attribute}=\"…\")"
+                        ));
+                    }
+                    at = skip_whitespace(bytes, at + 1);
+                    let quote = match bytes.get(at) {
+                        Some(&quote @ (b'"' | b'\'')) => quote,
+                        _ => return Err(format!("<{name}>: the value of attribute {attribute} is not in quotes")),
+                    };
+                    let value_end = find(bytes, at + 1, &[quote])
+                        .ok_or_else(|| format!("<{name}>: the value of attribute {attribute} is never closed"))?;
+                    if element.attributes.len() >= MAX_ATTRIBUTES {
+                        return Err(format!(
+                            "<{name}>: more than {MAX_ATTRIBUTES} attributes: not a URDF element"
+                        ));
+                    }
+                    if element.attribute(attribute).is_some() {
+                        return Err(format!("<{name}>: attribute {attribute} appears twice"));
+                    }
+                    element.attributes.push((attribute, decode(&text[at + 1..value_end])));
+                    at = value_end + 1;
+                }
+            }
+        }
+    }
+
+    fn attach<'t>(element: Element<'t>, open: &mut [Element<'t>], root: &mut Option<Element<'t>>) {
+        match open.last_mut() {
+            Some(parent) => parent.children.push(element),
+            None => *root = Some(element),
+        }
+    }
+
+    /// Reads `text` into its root element. The error is a message starting
+    /// `line N: `.
+    pub(in crate::robot::urdf) fn parse(text: &str) -> Result<Element<'_>, String> {
+        let bytes = text.as_bytes();
+        let lines = Lines::new(text);
+        let at = |offset: usize, message: &str| format!("line {}: {message}", lines.of(offset));
+        let mut pos = if text.starts_with('\u{feff}') { 3 } else { 0 };
+        let mut open: Vec<Element<'_>> = Vec::new();
+        let mut root: Option<Element<'_>> = None;
+        while pos < bytes.len() {
+            let lt = find(bytes, pos, b"<").unwrap_or(bytes.len());
+            if let Some(offset) = text[pos..lt].find(|c: char| !c.is_whitespace()) {
+                match open.last_mut() {
+                    None => return Err(at(pos + offset, "text outside the root element")),
+                    Some(parent) => {
+                        parent.text_line.get_or_insert(lines.of(pos + offset));
+                    }
+                }
+            }
+            if lt == bytes.len() {
+                break;
+            }
+            let rest = &bytes[lt..];
+            if rest.starts_with(b"<!--") {
+                pos = find(bytes, lt + 4, b"-->").ok_or_else(|| at(lt, "comment is not closed (no -->)"))? + 3;
+            } else if rest.starts_with(b"<![CDATA[") {
+                match open.last_mut() {
+                    None => return Err(at(lt, "CDATA outside the root element")),
+                    Some(parent) => {
+                        parent.text_line.get_or_insert(lines.of(lt));
+                    }
+                }
+                pos = find(bytes, lt + 9, b"]]>").ok_or_else(|| at(lt, "CDATA section is not closed (no ]]>)"))? + 3;
+            } else if rest.starts_with(b"<?") {
+                pos = find(bytes, lt + 2, b"?>")
+                    .ok_or_else(|| at(lt, "processing instruction is not closed (no ?>)"))?
+                    + 2;
+            } else if rest.starts_with(b"<!") {
+                if !open.is_empty() || root.is_some() {
+                    return Err(at(lt, "a <!…> declaration inside or after the root element"));
+                }
+                pos = declaration_end(bytes, lt + 2)
+                    .ok_or_else(|| at(lt, "a <!…> declaration is not closed (no '>')"))?;
+            } else if rest.starts_with(b"</") {
+                let name_end = (lt + 2..bytes.len())
+                    .find(|&offset| is_delimiter(bytes[offset]))
+                    .unwrap_or(bytes.len());
+                let name = &text[lt + 2..name_end];
+                let gt = skip_whitespace(bytes, name_end);
+                if bytes.get(gt) != Some(&b'>') {
+                    return Err(at(lt, &format!("the end tag </{name} is not closed by '>'")));
+                }
+                let Some(mut element) = open.pop() else {
+                    return Err(at(lt, &format!("end tag </{name}> without a start tag")));
+                };
+                if element.name != name {
+                    return Err(at(
+                        lt,
+                        &format!(
+                            "end tag </{name}> does not close <{}> (opened at line {})",
+                            element.name, element.line
+                        ),
+                    ));
+                }
+                element.span.end = gt + 1;
+                pos = gt + 1;
+                attach(element, &mut open, &mut root);
+            } else {
+                if open.is_empty()
+                    && let Some(first) = &root
+                {
+                    return Err(at(
+                        lt,
+                        &format!("a second root element after <{}> (line {})", first.name, first.line),
+                    ));
+                }
+                if open.len() >= MAX_DEPTH {
+                    return Err(at(lt, &format!("elements are nested more than {MAX_DEPTH} deep")));
+                }
+                let (element, closed, end) = start_tag(text, lt, lines.of(lt)).map_err(|message| at(lt, &message))?;
+                pos = end;
+                if closed {
+                    attach(element, &mut open, &mut root);
+                } else {
+                    open.push(element);
+                }
+            }
+        }
+        if let Some(element) = open.last() {
+            return Err(format!("line {}: <{}> is never closed", element.line, element.name));
+        }
+        root.ok_or_else(|| "no XML element in the file".to_string())
+    }
+}
+
+/// Where the elements of a URDF are, for messages.
+#[derive(Debug, Default)]
+pub(super) struct Locations {
+    /// `(owner, element path)` → 1-based line. The owner is `link 'a'`,
+    /// `joint 'j'` or `material 'm'`; the path e.g. `collision 2 geometry`,
+    /// `origin`, or "" for the owner's own element.
+    lines: HashMap<(String, String), usize>,
+}
+
+impl Locations {
+    fn record(&mut self, owner: &str, path: &str, line: usize) {
+        self.lines.entry((owner.to_string(), path.to_string())).or_insert(line);
+    }
+
+    /// `line N: ` of the element at `path` of `owner` (or of its nearest
+    /// recorded ancestor); "" if not known.
+    pub(super) fn at(&self, owner: &str, path: &str) -> String {
+        let mut path = path;
+        loop {
+            if let Some(line) = self.lines.get(&(owner.to_string(), path.to_string())) {
+                return format!("line {line}: ");
+            }
+            if path.is_empty() {
+                return String::new();
+            }
+            path = path.rfind(' ').map_or("", |space| &path[..space]);
+        }
+    }
+}
+
+/// URDF joint types.
+const JOINT_TYPES: [&str; 7] = [
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
+/// The check of a URDF's elements and numbers, before urdf-rs reads it.
+#[derive(Debug, Default)]
+pub(super) struct Scan {
+    /// The URDF version, (major, minor); 1.0 if not given or malformed, like urdf-rs.
+    version: (u32, u32),
+    pub(super) locations: Locations,
+    /// Link and joint owners (`link 'a'`) → the line that defines them.
+    defined: HashMap<String, usize>,
+    /// Byte ranges of elements to blank out before urdf-rs reads the text.
+    pub(super) drop: Vec<Range<usize>>,
+    /// Link name → why its inertia is not physical (`line N: link 'a': inertial inertia …`).
+    pub(super) inertia_problems: HashMap<String, String>,
+}
+
+impl Scan {
+    /// Checks the document whose root is `root`.
+    pub(super) fn of(root: &xml::Element<'_>) -> std::result::Result<Scan, String> {
+        if root.name != "robot" {
+            return Err(format!(
+                "line {}: the root element is <{}>, not <robot>: not a URDF",
+                root.line, root.name
+            ));
+        }
+        let version = root
+            .attribute("version")
+            .and_then(|v| {
+                let (major, minor) = v.trim().split_once('.')?;
+                Some((major.parse().ok()?, minor.parse().ok()?))
+            })
+            .unwrap_or((1, 0));
+        let mut scan = Scan {
+            version,
+            ..Scan::default()
+        };
+        for child in &root.children {
+            match child.name {
+                "link" => scan.link(child)?,
+                "joint" => scan.joint(child)?,
+                "material" => {
+                    let owner = scan.owner("material", child, false)?;
+                    scan.material(&owner, "", child)?;
+                }
+                _ => {}
+            }
+        }
+        Ok(scan)
+    }
+
+    /// The owner string (`link 'a'`) of a named element; links and joints must be unique.
+    fn owner(&mut self, kind: &str, element: &xml::Element<'_>, unique: bool) -> std::result::Result<String, String> {
+        let name = match element.attribute("name") {
+            None => return Err(format!("line {}: <{kind}> has no name attribute", element.line)),
+            Some("") => return Err(format!("line {}: <{kind}> has an empty name", element.line)),
+            Some(name) => name,
+        };
+        let owner = format!("{kind} '{name}'");
+        if unique {
+            if let Some(first) = self.defined.get(&owner) {
+                return Err(format!(
+                    "line {}: {owner} is defined twice (first at line {first}); names must be unique",
+                    element.line
+                ));
+            }
+            self.defined.insert(owner.clone(), element.line);
+        }
+        self.locations.record(&owner, "", element.line);
+        Ok(owner)
+    }
+
+    /// The one child `name` of `parent` (at `path` of `owner`), if any; two are an error.
+    fn single<'e, 't>(
+        &mut self,
+        owner: &str,
+        path: &str,
+        parent: &'e xml::Element<'t>,
+        name: &str,
+    ) -> std::result::Result<Option<&'e xml::Element<'t>>, String> {
+        let mut found = parent.children_named(name);
+        let Some(first) = found.next() else {
+            return Ok(None);
+        };
+        if let Some(second) = found.next() {
+            return Err(fault_element(
+                second.line,
+                owner,
+                &join(path, name),
+                format!("appears twice (first at line {}); URDF allows one", first.line),
+            ));
+        }
+        self.locations.record(owner, &join(path, name), first.line);
+        Ok(Some(first))
+    }
+
+    /// Like [`Scan::single`], but the child must be there.
+    fn required<'e, 't>(
+        &mut self,
+        owner: &str,
+        path: &str,
+        parent: &'e xml::Element<'t>,
+        name: &str,
+    ) -> std::result::Result<&'e xml::Element<'t>, String> {
+        self.single(owner, path, parent, name)?
+            .ok_or_else(|| fault_element(parent.line, owner, path, format!("has no <{name}>")))
+    }
+
+    /// The `count` numbers of attribute `name` of `element` (at `path` of
+    /// `owner`), each within `bounds` unless `bounds` is `None`; `None` if
+    /// the attribute is absent and not `required`.
+    #[allow(clippy::too_many_arguments)]
+    fn numbers(
+        &self,
+        owner: &str,
+        path: &str,
+        element: &xml::Element<'_>,
+        name: &str,
+        count: usize,
+        required: bool,
+        bounds: Option<Bounds>,
+    ) -> std::result::Result<Option<Vec<f64>>, String> {
+        let field = join(path, name);
+        let expected = if count == 1 {
+            "a number".to_string()
+        } else {
+            format!("{count} numbers")
+        };
+        let Some(text) = element.attribute(name) else {
+            if required {
+                return Err(fault(
+                    element.line,
+                    owner,
+                    &field,
+                    format!("missing (expected {expected})"),
+                ));
+            }
+            return Ok(None);
+        };
+        let mut values = Vec::with_capacity(count);
+        for token in text.split_whitespace() {
+            match token.parse::<f64>() {
+                Ok(value) => values.push(value),
+                Err(_) => {
+                    return Err(fault(
+                        element.line,
+                        owner,
+                        &field,
+                        format!("{} is not a number", quoted(token)),
+                    ));
+                }
+            }
+        }
+        if values.len() != count {
+            return Err(fault(
+                element.line,
+                owner,
+                &field,
+                format!("expected {expected}, found {} in {}", values.len(), quoted(text)),
+            ));
+        }
+        if let Some(bounds) = bounds
+            && let Some(problem) = values.iter().find_map(|&value| out_of(value, bounds))
+        {
+            return Err(fault(element.line, owner, &field, problem));
+        }
+        Ok(Some(values))
+    }
+
+    /// One number within `bounds` (see [`Scan::numbers`]).
+    fn scalar(
+        &self,
+        owner: &str,
+        path: &str,
+        element: &xml::Element<'_>,
+        name: &str,
+        required: bool,
+        bounds: Bounds,
+    ) -> std::result::Result<Option<f64>, String> {
+        Ok(self
+            .numbers(owner, path, element, name, 1, required, Some(bounds))?
+            .and_then(|values| values.first().copied()))
+    }
+
+    /// A string attribute that must be present.
+    fn text(&self, owner: &str, path: &str, element: &xml::Element<'_>, name: &str) -> std::result::Result<(), String> {
+        match element.attribute(name) {
+            Some(_) => Ok(()),
+            None => Err(fault(element.line, owner, &join(path, name), "missing")),
+        }
+    }
+
+    /// The `<origin>` of `parent`, if any.
+    fn origin(&mut self, owner: &str, path: &str, parent: &xml::Element<'_>) -> std::result::Result<(), String> {
+        let Some(origin) = self.single(owner, path, parent, "origin")? else {
+            return Ok(());
+        };
+        let path = join(path, "origin");
+        self.numbers(owner, &path, origin, "xyz", 3, false, Some(POSITION))?;
+        self.numbers(owner, &path, origin, "rpy", 3, false, Some(ANGLE))?;
+        if self.version >= (1, 1) && origin.attribute("quat_xyzw").is_some() {
+            if origin.attribute("rpy").is_some() {
+                return Err(fault_element(
+                    origin.line,
+                    owner,
+                    &path,
+                    "has both rpy and quat_xyzw; give one",
+                ));
+            }
+            self.numbers(owner, &path, origin, "quat_xyzw", 4, false, Some(DIRECTION))?;
+        }
+        Ok(())
+    }
+
+    fn link(&mut self, link: &xml::Element<'_>) -> std::result::Result<(), String> {
+        let owner = self.owner("link", link, true)?;
+        if let Some(inertial) = self.single(&owner, "", link, "inertial")?
+            && let Some(problem) = self.inertial(&owner, inertial)?
+        {
+            let name = link.attribute("name").unwrap_or_default().to_string();
+            self.inertia_problems.insert(name, problem);
+        }
+        for kind in ["visual", "collision"] {
+            for (index, placed) in link.children_named(kind).enumerate() {
+                let path = format!("{kind} {}", index + 1);
+                self.locations.record(&owner, &path, placed.line);
+                self.origin(&owner, &path, placed)?;
+                self.geometry(&owner, &path, placed)?;
+                if kind == "visual"
+                    && let Some(material) = self.single(&owner, &path, placed, "material")?
+                {
+                    self.text(&owner, &join(&path, "material"), material, "name")?;
+                    self.material(&owner, &join(&path, "material"), material)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks an `<inertial>`; `Ok(Some(problem))`: its numbers are in
+    /// range but no rigid body has the tensor.
+    fn inertial(&mut self, owner: &str, inertial: &xml::Element<'_>) -> std::result::Result<Option<String>, String> {
+        let path = "inertial";
+        self.origin(owner, path, inertial)?;
+        let mass = self.required(owner, path, inertial, "mass")?;
+        self.scalar(owner, "inertial mass", mass, "value", true, MASS)?;
+        let inertia = self.required(owner, path, inertial, "inertia")?;
+        let path = "inertial inertia";
+        let mut entries = [0.0; 6];
+        for (entry, name) in entries.iter_mut().zip(["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]) {
+            let bounds = if matches!(name, "ixx" | "iyy" | "izz") {
+                MOMENT
+            } else {
+                PRODUCT
+            };
+            *entry = self.scalar(owner, path, inertia, name, true, bounds)?.unwrap_or(0.0);
+        }
+        let [ixx, ixy, ixz, iyy, iyz, izz] = entries;
+        let tensor = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+        match inertia_problem(&tensor) {
+            None => Ok(None),
+            Some(InertiaProblem::Unphysical(problem)) => Ok(Some(fault_element(inertia.line, owner, path, problem))),
+            Some(InertiaProblem::NoEigen(problem)) => Err(fault_element(inertia.line, owner, path, problem)),
+        }
+    }
+
+    fn geometry(&mut self, owner: &str, path: &str, placed: &xml::Element<'_>) -> std::result::Result<(), String> {
+        let geometry = self.required(owner, path, placed, "geometry")?;
+        let path = join(path, "geometry");
+        const SHAPES: &str = "box, cylinder, capsule, sphere or mesh";
+        if let Some(line) = geometry.text_line {
+            // urdf-rs would take the text for the name of a shape.
+            return Err(fault_element(
+                line,
+                owner,
+                &path,
+                format!("holds text; it holds one shape ({SHAPES})"),
+            ));
+        }
+        let mut shapes = geometry.children.iter();
+        let Some(shape) = shapes.next() else {
+            return Err(fault_element(
+                geometry.line,
+                owner,
+                &path,
+                format!("has no shape ({SHAPES})"),
+            ));
+        };
+        if let Some(extra) = shapes.next() {
+            return Err(fault_element(
+                extra.line,
+                owner,
+                &path,
+                format!("has more than one shape (<{}> and <{}>)", shape.name, extra.name),
+            ));
+        }
+        let shape_path = join(&path, shape.name);
+        self.locations.record(owner, &shape_path, shape.line);
+        match shape.name {
+            "box" => {
+                self.numbers(owner, &shape_path, shape, "size", 3, true, Some(SIZE))?;
+            }
+            "cylinder" | "capsule" => {
+                self.scalar(owner, &shape_path, shape, "radius", true, SIZE)?;
+                self.scalar(owner, &shape_path, shape, "length", true, SIZE)?;
+            }
+            "sphere" => {
+                self.scalar(owner, &shape_path, shape, "radius", true, SIZE)?;
+            }
+            "mesh" => {
+                self.text(owner, &shape_path, shape, "filename")?;
+                self.numbers(owner, &shape_path, shape, "scale", 3, false, None)?;
+            }
+            other => {
+                return Err(fault_element(
+                    shape.line,
+                    owner,
+                    &path,
+                    format!("has a <{other}>, which is not a URDF shape ({SHAPES})"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A `<material>` (top-level or in a visual): its colour, and textures
+    /// without a file to drop.
+    fn material(&mut self, owner: &str, path: &str, material: &xml::Element<'_>) -> std::result::Result<(), String> {
+        if let Some(color) = self.single(owner, path, material, "color")? {
+            self.numbers(owner, &join(path, "color"), color, "rgba", 4, true, Some(COLOUR))?;
+        }
+        let mut kept: Option<&xml::Element<'_>> = None;
+        for texture in material.children_named("texture") {
+            if texture.attribute("filename").is_none() {
+                // urdfdom and pinocchio accept it; urdf-rs refuses the whole file.
+                self.drop.push(texture.span.clone());
+            } else if let Some(first) = kept {
+                return Err(fault_element(
+                    texture.line,
+                    owner,
+                    &join(path, "texture"),
+                    format!("appears twice (first at line {}); URDF allows one", first.line),
+                ));
+            } else {
+                kept = Some(texture);
+            }
+        }
+        Ok(())
+    }
+
+    fn joint(&mut self, joint: &xml::Element<'_>) -> std::result::Result<(), String> {
+        let owner = self.owner("joint", joint, true)?;
+        let kind = joint
+            .attribute("type")
+            .ok_or_else(|| fault(joint.line, &owner, "type", "missing"))?;
+        if !JOINT_TYPES.contains(&kind) {
+            return Err(fault(
+                joint.line,
+                &owner,
+                "type",
+                format!("{} is not a URDF joint type ({})", quoted(kind), JOINT_TYPES.join(", ")),
+            ));
+        }
+        self.origin(&owner, "", joint)?;
+        for end in ["parent", "child"] {
+            let element = self.required(&owner, "", joint, end)?;
+            self.text(&owner, end, element, "link")?;
+        }
+        if let Some(axis) = self.single(&owner, "", joint, "axis")? {
+            self.numbers(&owner, "axis", axis, "xyz", 3, true, Some(DIRECTION))?;
+        }
+        self.limit(&owner, kind, joint)?;
+        if let Some(mimic) = self.single(&owner, "", joint, "mimic")? {
+            self.text(&owner, "mimic", mimic, "joint")?;
+            for name in ["multiplier", "offset"] {
+                self.numbers(&owner, "mimic", mimic, name, 1, false, None)?;
+            }
+        }
+        // Read by urdf-rs, not used by basecal: only well-formed numbers.
+        for (element, names, required) in [
+            ("calibration", &["rising", "falling"][..], ""),
+            ("dynamics", &["damping", "friction"][..], ""),
+            (
+                "safety_controller",
+                &["soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity"][..],
+                "k_velocity",
+            ),
+        ] {
+            if let Some(child) = self.single(&owner, "", joint, element)? {
+                for &name in names {
+                    self.numbers(&owner, element, child, name, 1, name == required, None)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The `<limit>` of a joint of type `kind`.
+    fn limit(&mut self, owner: &str, kind: &str, joint: &xml::Element<'_>) -> std::result::Result<(), String> {
+        let bounded = matches!(kind, "revolute" | "prismatic");
+        let Some(limit) = self.single(owner, "", joint, "limit")? else {
+            if bounded {
+                return Err(fault_element(
+                    joint.line,
+                    owner,
+                    "",
+                    format!(
+                        "is {kind} but has no <limit> (URDF requires one on revolute and prismatic joints; \
+                         use a continuous joint for an unlimited rotation)"
+                    ),
+                ));
+            }
+            return Ok(());
+        };
+        // URDF 1.2 makes velocity optional (omitted limits are infinite).
+        let before_1_2 = self.version < (1, 2);
+        if !(bounded || kind == "continuous") {
+            // Not used by basecal: only well-formed numbers.
+            for name in ["lower", "upper", "effort", "velocity"] {
+                self.numbers(owner, "limit", limit, name, 1, name == "velocity" && before_1_2, None)?;
+            }
+            return Ok(());
+        }
+        let position = if kind == "prismatic" { POSITION } else { ANGLE };
+        let lower = self.scalar(owner, "limit", limit, "lower", false, position)?;
+        let upper = self.scalar(owner, "limit", limit, "upper", false, position)?;
+        self.scalar(owner, "limit", limit, "effort", false, EFFORT)?;
+        self.scalar(owner, "limit", limit, "velocity", before_1_2, VELOCITY)?;
+        if bounded {
+            let (default_lower, default_upper) = if before_1_2 {
+                (0.0, 0.0)
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            };
+            let (lower, upper) = (lower.unwrap_or(default_lower), upper.unwrap_or(default_upper));
+            if lower > upper {
+                return Err(fault(
+                    limit.line,
+                    owner,
+                    "limit",
+                    format!("lower {} > upper {}", num(lower), num(upper)),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `text` with the byte ranges `drop` blanked out: every character but line
+/// breaks becomes a space, so lines and columns of the rest do not move.
+pub(super) fn blank<'t>(text: &'t str, drop: &[Range<usize>]) -> Cow<'t, str> {
+    if drop.is_empty() {
+        return Cow::Borrowed(text);
+    }
+    let mut ranges = drop.to_vec();
+    ranges.sort_by_key(|range| range.start);
+    let mut out = String::with_capacity(text.len());
+    let mut done = 0;
+    for range in ranges {
+        if range.start < done {
+            continue;
+        }
+        out.push_str(&text[done..range.start]);
+        out.extend(
+            text[range.clone()]
+                .chars()
+                .map(|c| if c == '\n' || c == '\r' { c } else { ' ' }),
+        );
+        done = range.end;
+    }
+    out.push_str(&text[done..]);
+    Cow::Owned(out)
+}
