@@ -151,6 +151,28 @@ pub struct ImportReport {
     pub messages: BTreeMap<String, usize>,
 }
 
+/// Readings contacts, each with its free-form metadata.
+type ContactEntries = Vec<(Contact, Option<serde_json::Value>)>;
+
+/// Topic → (robot index, or `None` for the stand; the joint names wanted).
+type JointsOf = BTreeMap<String, (Option<usize>, Vec<String>)>;
+
+/// What an import reads of a bag: each joint-state topic's samples and the
+/// contact markers `(t_s, contact)`, from the bag's first message.
+struct BagSamples {
+    /// Topic → its samples, in time order.
+    samples: BTreeMap<String, Samples>,
+    /// The contact markers.
+    markers: Vec<(f64, u32)>,
+    /// Messages read per wanted topic.
+    messages: BTreeMap<String, usize>,
+}
+
+/// The joint-state topic of robot `robot` under `options`.
+fn topic_of(options: &ImportOptions, robot: &str) -> String {
+    options.topics.get(robot).cloned().unwrap_or_else(|| robot_topic(robot))
+}
+
 /// Reads a bag and writes the readings of `scene`'s contacts.
 pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     let files = read::bag_files(&options.bag)?;
@@ -165,7 +187,44 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     crate::files::check_outputs(&inputs, &[&options.out])?;
     let criteria = &options.criteria;
     check_criteria(&options.out, criteria)?;
-    let topic_of = |robot: &str| options.topics.get(robot).cloned().unwrap_or_else(|| robot_topic(robot));
+    let (wanted, joints_of) = wanted_topics(scene, options)?;
+    let read = read_samples(&files, &wanted, &joints_of, &bag_path)?;
+
+    // Per robot: its candidate windows, matched to its planned contacts.
+    let mut chosen: Vec<Option<Window>> = vec![None; scene.contacts.len()];
+    for r in 0..scene.robots.len() {
+        choose_windows(scene, options, r, &read, &bag_path, &mut chosen)?;
+    }
+
+    let mut sigma = crate::sensors::solver_sigma(scene);
+    let mut file_meta = json!({ "scene": scene.name, "bag": options.bag.display().to_string() });
+    if options.sigma_from_data {
+        let from_data = sigma_from_data(scene, &chosen, &bag_path)?;
+        sigma.joint_rad = from_data.joint_rad.unwrap_or(sigma.joint_rad);
+        sigma.joint_m = from_data.joint_m.unwrap_or(sigma.joint_m);
+        // The scatter holds whatever noise scales with the joint value: no relative term on top.
+        sigma.joint_relative = 0.0;
+        file_meta["sigma_from_data"] = from_data.meta;
+    }
+    let (contacts, report) = window_contacts(scene, criteria, &read.samples[STAND_TOPIC], chosen, &bag_path)?;
+    let mut file = crate::readings::build::scene_document(scene, &sigma)
+        .contacts(contacts)
+        .meta(file_meta)
+        .build();
+    if !options.scene_truth {
+        file.truth = Default::default();
+    }
+    write_readings_relative(&file, &options.out, options.overwrite)?;
+    Ok(ImportReport {
+        windows: report,
+        messages: read.messages,
+    })
+}
+
+/// The topics an import reads (each robot's joint states, the stand's, the
+/// markers) and the joints wanted of each joint-state topic; `--topic` may
+/// name only the scene's robots, and no two of them one topic.
+fn wanted_topics(scene: &Scene, options: &ImportOptions) -> Result<(BTreeMap<String, TopicKind>, JointsOf)> {
     for name in options.topics.keys() {
         if !scene.robots.iter().any(|r| &r.name == name) {
             return Err(Error::invalid(
@@ -179,10 +238,9 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
         }
     }
     let mut wanted = BTreeMap::new();
-    // topic → (robot index or None for the stand, joint names wanted)
-    let mut joints_of: BTreeMap<String, (Option<usize>, Vec<String>)> = BTreeMap::new();
+    let mut joints_of: JointsOf = BTreeMap::new();
     for (r, robot) in scene.robots.iter().enumerate() {
-        let topic = topic_of(&robot.name);
+        let topic = topic_of(options, &robot.name);
         let names = robot.nominal.chain.joints.iter().map(|j| j.name.clone()).collect();
         if topic == STAND_TOPIC || topic == MARKER_TOPIC || joints_of.insert(topic.clone(), (Some(r), names)).is_some()
         {
@@ -203,11 +261,21 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     );
     wanted.insert(STAND_TOPIC.to_string(), TopicKind::JointState);
     wanted.insert(MARKER_TOPIC.to_string(), TopicKind::UInt32);
+    Ok((wanted, joints_of))
+}
 
+/// Streams the bag's wanted topics into samples (the joints of `joints_of`
+/// in its order) and markers; every joint-state topic must have messages.
+fn read_samples(
+    files: &read::BagFiles,
+    wanted: &BTreeMap<String, TopicKind>,
+    joints_of: &JointsOf,
+    bag_path: &Path,
+) -> Result<BagSamples> {
     let mut samples: BTreeMap<String, Samples> = BTreeMap::new();
     let mut markers: Vec<(f64, u32)> = Vec::new();
     let mut first_ns: Option<u64> = None;
-    let messages = stream_bag(&files, &wanted, |file, topic, index, log_ns, decoded| {
+    let messages = stream_bag(files, wanted, |file, topic, index, log_ns, decoded| {
         let t0 = *first_ns.get_or_insert(log_ns);
         let time_s = (log_ns as f64 - t0 as f64) * 1e-9;
         match decoded {
@@ -253,7 +321,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     for topic in joints_of.keys() {
         if samples.get(topic).is_none_or(|s| s.time_s.is_empty()) {
             return Err(Error::invalid(
-                &bag_path,
+                bag_path,
                 format!("topic '{}'", crate::names::text_escape(topic)),
                 format!("has no messages (topics read: {})", topics_read(&messages)),
             ));
@@ -262,117 +330,135 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
     for topic_samples in samples.values_mut() {
         topic_samples.sort_by_time();
     }
-    let stand = &samples[STAND_TOPIC];
+    Ok(BagSamples {
+        samples,
+        markers,
+        messages,
+    })
+}
 
-    // Per robot: its candidate windows, matched to its planned contacts.
-    let mut chosen: Vec<Option<Window>> = vec![None; scene.contacts.len()];
-    for (r, robot) in scene.robots.iter().enumerate() {
-        let planned: Vec<usize> = (0..scene.contacts.len())
-            .filter(|&i| scene.contacts[i].robot == r)
-            .collect();
-        if planned.is_empty() {
-            continue;
-        }
-        let topic = topic_of(&robot.name);
-        let seats: Vec<_> = planned
-            .iter()
-            .map(|&i| scene.seat_in_base(r, &scene.contacts[i].reading).0)
-            .collect();
-        let kinds: Vec<_> = robot.nominal.chain.joints.iter().map(|j| j.kind).collect();
-        let mut windows = still_windows(&samples[&topic], &kinds, criteria);
-        for window in &mut windows {
-            let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
-            window.seat_distance_m = seats.iter().map(|s| (tip - s).norm()).fold(f64::INFINITY, f64::min);
-        }
-        let all_windows = windows.clone();
-        windows.retain(|w| w.seat_distance_m <= criteria.max_seat_distance_m);
-        let robot_markers: Vec<(f64, usize)> = markers
-            .iter()
-            .filter(|(_, i)| (*i as usize) < scene.contacts.len() && scene.contacts[*i as usize].robot == r)
-            .map(|(t, i)| (*t, *i as usize))
-            .collect();
-        if !robot_markers.is_empty() {
-            // By marker: each marked contact takes the first unused window starting after it.
-            let mut used = vec![false; windows.len()];
-            for (t, index) in &robot_markers {
-                let found = (0..windows.len()).find(|&w| !used[w] && windows[w].end_s >= *t);
-                match found {
-                    Some(w) => {
-                        used[w] = true;
-                        chosen[*index] = Some(windows[w].clone());
-                    }
-                    None => {
-                        return Err(Error::invalid(
-                            &bag_path,
-                            format!("topic '{}'", crate::names::text_escape(&topic)),
-                            format!(
-                                "no still window near a cup after the marker of contacts[{index}] at t = {t:.3} s ({})",
-                                list_windows(&all_windows, criteria)
-                            ),
-                        ));
-                    }
+/// Robot `r`'s still windows near its planned seat points, matched to its
+/// planned contacts (by marker if the bag has markers for it, else in
+/// order) into `chosen`; each matched window must lie near its own seat.
+fn choose_windows(
+    scene: &Scene,
+    options: &ImportOptions,
+    r: usize,
+    read: &BagSamples,
+    bag_path: &Path,
+    chosen: &mut [Option<Window>],
+) -> Result<()> {
+    let criteria = &options.criteria;
+    let robot = &scene.robots[r];
+    let planned: Vec<usize> = (0..scene.contacts.len())
+        .filter(|&i| scene.contacts[i].robot == r)
+        .collect();
+    if planned.is_empty() {
+        return Ok(());
+    }
+    let topic = topic_of(options, &robot.name);
+    let seats: Vec<_> = planned
+        .iter()
+        .map(|&i| scene.seat_in_base(r, &scene.contacts[i].reading).0)
+        .collect();
+    let kinds: Vec<_> = robot.nominal.chain.joints.iter().map(|j| j.kind).collect();
+    let mut windows = still_windows(&read.samples[&topic], &kinds, criteria);
+    for window in &mut windows {
+        let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
+        window.seat_distance_m = seats.iter().map(|s| (tip - s).norm()).fold(f64::INFINITY, f64::min);
+    }
+    let all_windows = windows.clone();
+    windows.retain(|w| w.seat_distance_m <= criteria.max_seat_distance_m);
+    let robot_markers: Vec<(f64, usize)> = read
+        .markers
+        .iter()
+        .filter(|(_, i)| (*i as usize) < scene.contacts.len() && scene.contacts[*i as usize].robot == r)
+        .map(|(t, i)| (*t, *i as usize))
+        .collect();
+    let escaped_topic = || format!("topic '{}'", crate::names::text_escape(&topic));
+    if !robot_markers.is_empty() {
+        // By marker: each marked contact takes the first unused window starting after it.
+        let mut used = vec![false; windows.len()];
+        for (t, index) in &robot_markers {
+            let found = (0..windows.len()).find(|&w| !used[w] && windows[w].end_s >= *t);
+            match found {
+                Some(w) => {
+                    used[w] = true;
+                    chosen[*index] = Some(windows[w].clone());
                 }
-            }
-            if let Some(missing) = planned.iter().find(|&&i| chosen[i].is_none()) {
-                return Err(Error::invalid(
-                    &bag_path,
-                    format!("topic '{MARKER_TOPIC}'"),
-                    format!(
-                        "no marker for contacts[{missing}] (robot '{}')",
-                        crate::names::text_escape(&robot.name)
-                    ),
-                ));
-            }
-        } else {
-            if windows.len() != planned.len() {
-                return Err(Error::invalid(
-                    &bag_path,
-                    format!("topic '{}'", crate::names::text_escape(&topic)),
-                    format!(
-                        "{} still windows near a planned cup, the scene plans {} contacts of '{}': {}",
-                        windows.len(),
-                        planned.len(),
-                        crate::names::text_escape(&robot.name),
-                        list_windows(&all_windows, criteria)
-                    ),
-                ));
-            }
-            for (&index, window) in planned.iter().zip(windows) {
-                chosen[index] = Some(window);
-            }
-        }
-        for &index in &planned {
-            if let Some(window) = &chosen[index] {
-                let seat = scene.seat_in_base(r, &scene.contacts[index].reading).0;
-                let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
-                let distance = (tip - seat).norm();
-                if distance > criteria.max_seat_distance_m {
+                None => {
                     return Err(Error::invalid(
-                        &bag_path,
-                        format!("topic '{}'", crate::names::text_escape(&topic)),
+                        bag_path,
+                        escaped_topic(),
                         format!(
-                            "the window at {:.3}-{:.3} s matched to contacts[{index}] is {:.1} mm from its seat point (more than {:.1} mm): windows out of the planned order?",
-                            window.start_s,
-                            window.end_s,
-                            distance * 1e3,
-                            criteria.max_seat_distance_m * 1e3
+                            "no still window near a cup after the marker of contacts[{index}] at t = {t:.3} s ({})",
+                            list_windows(&all_windows, criteria)
                         ),
                     ));
                 }
             }
         }
+        if let Some(missing) = planned.iter().find(|&&i| chosen[i].is_none()) {
+            return Err(Error::invalid(
+                bag_path,
+                format!("topic '{MARKER_TOPIC}'"),
+                format!(
+                    "no marker for contacts[{missing}] (robot '{}')",
+                    crate::names::text_escape(&robot.name)
+                ),
+            ));
+        }
+    } else {
+        if windows.len() != planned.len() {
+            return Err(Error::invalid(
+                bag_path,
+                escaped_topic(),
+                format!(
+                    "{} still windows near a planned cup, the scene plans {} contacts of '{}': {}",
+                    windows.len(),
+                    planned.len(),
+                    crate::names::text_escape(&robot.name),
+                    list_windows(&all_windows, criteria)
+                ),
+            ));
+        }
+        for (&index, window) in planned.iter().zip(windows) {
+            chosen[index] = Some(window);
+        }
     }
+    for &index in &planned {
+        if let Some(window) = &chosen[index] {
+            let seat = scene.seat_in_base(r, &scene.contacts[index].reading).0;
+            let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
+            let distance = (tip - seat).norm();
+            if distance > criteria.max_seat_distance_m {
+                return Err(Error::invalid(
+                    bag_path,
+                    escaped_topic(),
+                    format!(
+                        "the window at {:.3}-{:.3} s matched to contacts[{index}] is {:.1} mm from its seat point (more than {:.1} mm): windows out of the planned order?",
+                        window.start_s,
+                        window.end_s,
+                        distance * 1e3,
+                        criteria.max_seat_distance_m * 1e3
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
 
-    let mut sigma = crate::sensors::solver_sigma(scene);
-    let mut file_meta = json!({ "scene": scene.name, "bag": options.bag.display().to_string() });
-    if options.sigma_from_data {
-        let from_data = sigma_from_data(scene, &chosen, &bag_path)?;
-        sigma.joint_rad = from_data.joint_rad.unwrap_or(sigma.joint_rad);
-        sigma.joint_m = from_data.joint_m.unwrap_or(sigma.joint_m);
-        // The scatter holds whatever noise scales with the joint value: no relative term on top.
-        sigma.joint_relative = 0.0;
-        file_meta["sigma_from_data"] = from_data.meta;
-    }
+/// A readings contact per chosen window, with the stand's mean over the
+/// window (the stand must be still in it) and the window's statistics as
+/// `meta`; and the windows per robot name for the report.
+fn window_contacts(
+    scene: &Scene,
+    criteria: &WindowCriteria,
+    stand: &Samples,
+    mut chosen: Vec<Option<Window>>,
+    bag_path: &Path,
+) -> Result<(ContactEntries, Vec<(String, Window)>)> {
     let mut contacts = Vec::with_capacity(scene.contacts.len());
     let mut report = Vec::with_capacity(scene.contacts.len());
     for (index, planned) in scene.contacts.iter().enumerate() {
@@ -382,7 +468,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
         let (stand_mean, stand_std, stand_n, stand_range) = stand_over(stand, window.start_s, window.end_s);
         if stand_n == 0 {
             return Err(Error::invalid(
-                &bag_path,
+                bag_path,
                 format!("topic '{STAND_TOPIC}'"),
                 format!(
                     "no message in the window of contacts[{index}] ({:.3}-{:.3} s)",
@@ -392,7 +478,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
         }
         if let Some(at) = stand_range.iter().position(|r| *r > criteria.stand_still_tolerance) {
             return Err(Error::invalid(
-                &bag_path,
+                bag_path,
                 format!("topic '{STAND_TOPIC}'"),
                 format!(
                     "the stand's '{}' moved by {:.3e} (more than {:.1e}) in the window of contacts[{index}] ({:.3}-{:.3} s)",
@@ -422,18 +508,7 @@ pub fn import(scene: &Scene, options: &ImportOptions) -> Result<ImportReport> {
         ));
         report.push((robot.name.clone(), window));
     }
-    let mut file = crate::readings::build::scene_document(scene, &sigma)
-        .contacts(contacts)
-        .meta(file_meta)
-        .build();
-    if !options.scene_truth {
-        file.truth = Default::default();
-    }
-    write_readings_relative(&file, &options.out, options.overwrite)?;
-    Ok(ImportReport {
-        windows: report,
-        messages,
-    })
+    Ok((contacts, report))
 }
 
 /// The largest lag-1 autocorrelation [`sigma_from_data`] corrects for: the
