@@ -658,6 +658,10 @@ pub fn plan_spinner() -> ProgressBar {
     bar
 }
 
+/// A robot's information rows (one per candidate) and the candidates
+/// excluded from its selection (they failed in plan order).
+type Pool = (Vec<DMatrix<f64>>, Vec<bool>);
+
 /// [`plan`], saying on `progress` which step it is at.
 pub fn plan_with_progress(
     scene: &Scene,
@@ -666,6 +670,43 @@ pub fn plan_with_progress(
     seed: u64,
     progress: &ProgressBar,
 ) -> Result<Plan> {
+    let path = &scene.path;
+    let counts = contact_counts(scene, counts)?;
+    let mut selections = Vec::with_capacity(scene.robots.len());
+    let mut all_rows = Vec::with_capacity(scene.robots.len());
+    for (robot, &n) in counts.iter().enumerate() {
+        let (selection, pool) = select_robot(scene, robot, n, calibration, progress)?;
+        selections.push(selection);
+        all_rows.push(pool);
+    }
+    let (planned_scene, other_branch) = repair_in_order(scene, &counts, &mut selections, &mut all_rows, progress)?;
+    let chosen: Vec<&Candidate> = selections
+        .iter()
+        .flat_map(|s| s.chosen.iter().map(|&i| &s.candidates[i]))
+        .collect();
+    let accuracy = predict(&candidate_readings(scene, &chosen)?, calibration).map_err(|e| located(path, e))?;
+    // The scene's own contacts, posed as `--fast` poses them (each from the previous contact).
+    let current = FastModel::new(scene)
+        .and_then(|model| predict(&model.exact_readings(scene), calibration))
+        .map_err(|e| e.to_string());
+    progress.set_message(format!("predicting the plan and {RANDOM_PLANS} random plans"));
+    let (random, first_random) = random_plans(scene, &counts, &mut selections, &all_rows, &accuracy, calibration, seed);
+    Ok(Plan {
+        scene: planned_scene,
+        selections,
+        accuracy,
+        current,
+        random,
+        first_random,
+        seed,
+        calibration,
+        other_branch,
+    })
+}
+
+/// The contacts per robot `--contacts` asks for: one count for every robot,
+/// or one per robot in scene order, each in [1, [`MAX_CONTACTS`]].
+fn contact_counts(scene: &Scene, counts: &[usize]) -> Result<Vec<usize>> {
     let path = &scene.path;
     let counts: Vec<usize> = match counts {
         [one] => vec![*one; scene.robots.len()],
@@ -689,61 +730,81 @@ pub fn plan_with_progress(
             format!("{n} is outside [1, {MAX_CONTACTS}]"),
         ));
     }
-    let mut selections = Vec::with_capacity(scene.robots.len());
-    let mut all_rows = Vec::with_capacity(scene.robots.len());
-    for (robot, &n) in counts.iter().enumerate() {
-        let name = &scene.robots[robot].name;
-        progress.set_message(format!("checking the candidate contacts of {name} (design checks, IK)"));
-        let (candidates, in_reach, slide_step_m) = candidate_pool(scene, robot)?;
-        progress.set_message(format!(
-            "choosing {n} of {name}'s {} candidates (greedy, Fedorov exchange)",
-            candidates.len()
-        ));
-        if candidates.is_empty() {
-            return Err(Error::invalid(
-                path,
-                format!("robots.{name}"),
-                format!(
-                    "no candidate contact passes the design checks ({in_reach} stand poses within the robot's reach)"
-                ),
-            ));
-        }
-        if candidates.len() < n {
-            return Err(Error::invalid(
-                path,
-                "--contacts",
-                format!(
-                    "robot '{name}' has {} candidate contacts passing the design checks, fewer than the {n} asked for",
-                    candidates.len()
-                ),
-            ));
-        }
-        let (rows, held) = information_rows(scene, robot, &candidates, calibration).map_err(|e| {
-            Error::invalid(
-                path,
-                format!("robots.{name}"),
-                format!("the candidates' information: {e}"),
-            )
-        })?;
-        let excluded = vec![false; candidates.len()];
-        let (chosen, log_det, exchanges, passes) = select(&rows, n, &excluded);
-        selections.push(RobotSelection {
-            robot: name.clone(),
-            in_reach,
-            slide_step_m,
-            columns: rows.first().map_or(0, |r| r.ncols()),
-            held,
-            chosen,
-            log_det,
-            random_log_det: f64::NAN,
-            exchanges,
-            passes,
-            candidates,
-        });
-        all_rows.push((rows, excluded));
-    }
+    Ok(counts)
+}
 
-    // The plan in file order must pass `design` as `design` poses it.
+/// One robot's pool (the candidates passing the design checks) and the `n`
+/// of them chosen (greedy, then Fedorov exchange), with its information rows.
+fn select_robot(
+    scene: &Scene,
+    robot: usize,
+    n: usize,
+    calibration: Option<Calibration>,
+    progress: &ProgressBar,
+) -> Result<(RobotSelection, Pool)> {
+    let path = &scene.path;
+    let name = &scene.robots[robot].name;
+    progress.set_message(format!("checking the candidate contacts of {name} (design checks, IK)"));
+    let (candidates, in_reach, slide_step_m) = candidate_pool(scene, robot)?;
+    progress.set_message(format!(
+        "choosing {n} of {name}'s {} candidates (greedy, Fedorov exchange)",
+        candidates.len()
+    ));
+    if candidates.is_empty() {
+        return Err(Error::invalid(
+            path,
+            format!("robots.{name}"),
+            format!("no candidate contact passes the design checks ({in_reach} stand poses within the robot's reach)"),
+        ));
+    }
+    if candidates.len() < n {
+        return Err(Error::invalid(
+            path,
+            "--contacts",
+            format!(
+                "robot '{name}' has {} candidate contacts passing the design checks, fewer than the {n} asked for",
+                candidates.len()
+            ),
+        ));
+    }
+    let (rows, held) = information_rows(scene, robot, &candidates, calibration).map_err(|e| {
+        Error::invalid(
+            path,
+            format!("robots.{name}"),
+            format!("the candidates' information: {e}"),
+        )
+    })?;
+    let excluded = vec![false; candidates.len()];
+    let (chosen, log_det, exchanges, passes) = select(&rows, n, &excluded);
+    let selection = RobotSelection {
+        robot: name.clone(),
+        in_reach,
+        slide_step_m,
+        columns: rows.first().map_or(0, |r| r.ncols()),
+        held,
+        chosen,
+        log_det,
+        random_log_det: f64::NAN,
+        exchanges,
+        passes,
+        candidates,
+    };
+    Ok((selection, (rows, excluded)))
+}
+
+/// The plan in file order must pass `design` as `design` poses it: orders
+/// the chosen contacts for the stand moves, checks them in plan order, and
+/// replaces the failing ones (excluded, selected again), at most
+/// [`MAX_REPAIRS`] times. Returns the scene with the plan as its contacts
+/// and how many land on another IK branch than the pool's.
+fn repair_in_order(
+    scene: &Scene,
+    counts: &[usize],
+    selections: &mut [RobotSelection],
+    all_rows: &mut [Pool],
+    progress: &ProgressBar,
+) -> Result<(Scene, usize)> {
+    let path = &scene.path;
     let mut planned_scene = scene.clone();
     let mut other_branch = 0;
     for round in 0..=MAX_REPAIRS {
@@ -816,17 +877,21 @@ pub fn plan_with_progress(
             selection.passes += passes;
         }
     }
-    let chosen: Vec<&Candidate> = selections
-        .iter()
-        .flat_map(|s| s.chosen.iter().map(|&i| &s.candidates[i]))
-        .collect();
-    let accuracy = predict(&candidate_readings(scene, &chosen)?, calibration).map_err(|e| located(path, e))?;
-    // The scene's own contacts, posed as `--fast` poses them (each from the previous contact).
-    let current = FastModel::new(scene)
-        .and_then(|model| predict(&model.exact_readings(scene), calibration))
-        .map_err(|e| e.to_string());
+    Ok((planned_scene, other_branch))
+}
 
-    // Random plans of the same size from the same pools.
+/// [`RANDOM_PLANS`] random plans of the same size from the same pools
+/// (seeded by `seed`): their mean predicted accuracy (each selection's
+/// `random_log_det` set) and the first one's contacts in file order.
+fn random_plans(
+    scene: &Scene,
+    counts: &[usize],
+    selections: &mut [RobotSelection],
+    all_rows: &[Pool],
+    accuracy: &Accuracy,
+    calibration: Option<Calibration>,
+    seed: u64,
+) -> (RandomAccuracy, Vec<PlannedContact>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut random_log_det = vec![0.0; selections.len()];
     let mut sums: Vec<(String, f64, f64)> = accuracy.located.iter().map(|(n, _, _)| (n.clone(), 0.0, 0.0)).collect();
@@ -837,7 +902,6 @@ pub fn plan_with_progress(
         .collect();
     let (mut solved, mut failed, mut first_failure) = (0, 0, None);
     let mut first_random = Vec::new();
-    progress.set_message(format!("predicting the plan and {RANDOM_PLANS} random plans"));
     for _ in 0..RANDOM_PLANS {
         let mut contacts: Vec<&Candidate> = Vec::new();
         for (robot, selection) in selections.iter().enumerate() {
@@ -883,17 +947,7 @@ pub fn plan_with_progress(
         failed,
         first_failure,
     };
-    Ok(Plan {
-        scene: planned_scene,
-        selections,
-        accuracy,
-        current,
-        random,
-        first_random,
-        seed,
-        calibration,
-        other_branch,
-    })
+    (random, first_random)
 }
 
 /// A number as TOML writes it: rounded to 1e-6, shortest form that reads back the same.
