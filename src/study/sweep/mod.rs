@@ -409,6 +409,71 @@ pub fn empty_table(spec: &SweepSpec) -> SweepTable {
     }
 }
 
+/// `--trials` and `--jobs` within their bounds, and the sweep's trials in all.
+fn check_sweep_limits(spec: &SweepSpec, cases: usize) -> Result<()> {
+    if !(1..=MAX_TRIALS).contains(&spec.trials) {
+        return Err(Error::invalid(
+            &spec.scene_path,
+            "--trials",
+            format!("{} is outside [1, {MAX_TRIALS}]", spec.trials),
+        ));
+    }
+    check_total_trials(&spec.scene_path, cases, spec.trials, "--trials")?;
+    if !(1..=MAX_JOBS).contains(&spec.jobs) {
+        return Err(Error::invalid(
+            &spec.scene_path,
+            "--jobs",
+            format!("{} is outside [1, {MAX_JOBS}]", spec.jobs),
+        ));
+    }
+    Ok(())
+}
+
+/// The fast model of every case for `--fast` (as built with `--calibrate`,
+/// nominal without); none for physics.
+fn fast_models(spec: &SweepSpec, cases: &[Case]) -> Result<Vec<FastModel>> {
+    Ok(match spec.mode {
+        Mode::Fast => cases
+            .iter()
+            .map(|case| {
+                let robots = if spec.calibration.is_some() {
+                    Robots::AsBuilt
+                } else {
+                    Robots::Nominal
+                };
+                FastModel::with_robots(&case.scene, robots)
+            })
+            .collect::<Result<Vec<_>>>()?,
+        Mode::Physics => Vec::new(),
+    })
+}
+
+/// The (case, trial) pairs this run makes: those of its shard, less `done`.
+fn work_left(spec: &SweepSpec, cases: usize, done: &[TrialRow]) -> Vec<(usize, usize)> {
+    let present: std::collections::HashSet<(usize, usize)> = done.iter().map(|r| (r.case, r.trial)).collect();
+    (0..cases)
+        .flat_map(|case| (0..spec.trials).map(move |trial| (case, trial)))
+        .enumerate()
+        .filter(|(job, _)| spec.shard.is_none_or(|s| job % s.count == s.index - 1))
+        .map(|(_, pair)| pair)
+        .filter(|pair| !present.contains(pair))
+        .collect()
+}
+
+/// The trials' progress bar (hidden without `--progress`).
+fn trial_bar(spec: &SweepSpec, trials: usize) -> ProgressBar {
+    let bar = if spec.progress {
+        ProgressBar::new(trials as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} trials  {per_sec}  eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
 /// Runs given cases as [`run_cases`] does, but not the trials of `done`
 /// (rows of this sweep read back from a partial results file, checked by
 /// [`read_resumed`]), and hands each new row to `on_row` as its trial
@@ -423,52 +488,10 @@ pub fn run_cases_resumed(
     done: Vec<TrialRow>,
     on_row: &(dyn Fn(&TrialRow) -> Result<()> + Sync),
 ) -> Result<(SweepTable, f64)> {
-    if !(1..=MAX_TRIALS).contains(&spec.trials) {
-        return Err(Error::invalid(
-            &spec.scene_path,
-            "--trials",
-            format!("{} is outside [1, {MAX_TRIALS}]", spec.trials),
-        ));
-    }
-    check_total_trials(&spec.scene_path, cases.len(), spec.trials, "--trials")?;
-    if !(1..=MAX_JOBS).contains(&spec.jobs) {
-        return Err(Error::invalid(
-            &spec.scene_path,
-            "--jobs",
-            format!("{} is outside [1, {MAX_JOBS}]", spec.jobs),
-        ));
-    }
-    let fast_models = match spec.mode {
-        Mode::Fast => cases
-            .iter()
-            .map(|case| {
-                let robots = if spec.calibration.is_some() {
-                    Robots::AsBuilt
-                } else {
-                    Robots::Nominal
-                };
-                FastModel::with_robots(&case.scene, robots)
-            })
-            .collect::<Result<Vec<_>>>()?,
-        Mode::Physics => Vec::new(),
-    };
-    let present: std::collections::HashSet<(usize, usize)> = done.iter().map(|r| (r.case, r.trial)).collect();
-    let work: Vec<(usize, usize)> = (0..cases.len())
-        .flat_map(|case| (0..spec.trials).map(move |trial| (case, trial)))
-        .enumerate()
-        .filter(|(job, _)| spec.shard.is_none_or(|s| job % s.count == s.index - 1))
-        .map(|(_, pair)| pair)
-        .filter(|pair| !present.contains(pair))
-        .collect();
-    let bar = if spec.progress {
-        ProgressBar::new(work.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} trials  {per_sec}  eta {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    check_sweep_limits(spec, cases.len())?;
+    let fast_models = fast_models(spec, cases)?;
+    let work = work_left(spec, cases.len(), &done);
+    let bar = trial_bar(spec, work.len());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(spec.jobs)
         .build()
