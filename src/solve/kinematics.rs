@@ -605,6 +605,56 @@ pub fn identification_jacobian(
     })
 }
 
+/// Every parameter's estimate: its value, its σ from `covariance` (whose
+/// first `n_pose` rows are the pose's) if identified, else why it is held.
+fn estimates(
+    all: &[Parameter],
+    names: &[String],
+    identified: &[usize],
+    reasons: &[Option<String>],
+    correction: &KinematicCorrection,
+    covariance: &DMatrix<f64>,
+    n_pose: usize,
+) -> Vec<ParameterEstimate> {
+    let mut parameters = Vec::with_capacity(all.len());
+    for (k, (parameter, name)) in all.iter().zip(names).enumerate() {
+        let position = identified.iter().position(|i| *i == k);
+        parameters.push(ParameterEstimate {
+            name: name.clone(),
+            value: parameter.value_in(correction),
+            std: position.map(|i| covariance[(n_pose + i, n_pose + i)].max(0.0).sqrt()),
+            identified: position.is_some(),
+            reason: reasons[k].clone(),
+        });
+    }
+    parameters
+}
+
+/// The largest errors of the identified parameters against the true correction.
+fn kinematic_error(
+    chain: &Chain,
+    all: &[Parameter],
+    identified: &[usize],
+    correction: &KinematicCorrection,
+    truth: &KinematicCorrection,
+) -> KinematicError {
+    let mut error = KinematicError {
+        zero_rad_max: None,
+        origin_m_max: None,
+    };
+    for &k in identified {
+        let parameter = &all[k];
+        let e = (parameter.value_in(correction) - parameter.value_in(truth)).abs();
+        let slot = if parameter.is_angle(chain) {
+            &mut error.zero_rad_max
+        } else {
+            &mut error.origin_m_max
+        };
+        *slot = Some(slot.map_or(e, |m: f64| m.max(e)));
+    }
+    error
+}
+
 /// Fits one robot's `robot_from_stand` and kinematic parameters; returns
 /// the fit (its covariance over the pose parameters), the calibration and
 /// the observations at the corrected model.
@@ -665,34 +715,11 @@ pub fn fit_robot(
     let n_pose = dof.count();
     let pose_covariance = covariance.view((0, 0), (n_pose, n_pose)).into_owned();
 
-    let mut parameters = Vec::with_capacity(all.len());
-    for (k, (parameter, name)) in all.iter().zip(&names).enumerate() {
-        let position = identified.iter().position(|i| *i == k);
-        parameters.push(ParameterEstimate {
-            name: name.clone(),
-            value: parameter.value_in(&correction),
-            std: position.map(|i| covariance[(n_pose + i, n_pose + i)].max(0.0).sqrt()),
-            identified: position.is_some(),
-            reason: reasons[k].clone(),
-        });
-    }
-    let error = readings.kinematics_truth.get(robot).map(|truth| {
-        let mut error = KinematicError {
-            zero_rad_max: None,
-            origin_m_max: None,
-        };
-        for &k in &identified {
-            let parameter = &all[k];
-            let e = (parameter.value_in(&correction) - parameter.value_in(truth)).abs();
-            let slot = if parameter.is_angle(chain) {
-                &mut error.zero_rad_max
-            } else {
-                &mut error.origin_m_max
-            };
-            *slot = Some(slot.map_or(e, |m: f64| m.max(e)));
-        }
-        error
-    });
+    let parameters = estimates(&all, &names, &identified, &reasons, &correction, &covariance, n_pose);
+    let error = readings
+        .kinematics_truth
+        .get(robot)
+        .map(|truth| kinematic_error(chain, &all, &identified, &correction, truth));
 
     let observations: Vec<Observation> = evaluated.into_iter().map(|e| e.observation).collect();
     let (contact_residuals, residuals_m) =
