@@ -1326,11 +1326,9 @@ fn kind() -> impl Strategy<Value = Kind> {
     )
 }
 
-
 // ---------------------------------------------------------------------------
 // The properties
 // ---------------------------------------------------------------------------
-
 
 /// Every seed unmutated, and generated extremes (huge arrays, deep nesting, long chains).
 #[test]
