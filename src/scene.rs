@@ -178,7 +178,7 @@ pub struct Scene {
 
 impl Scene {
     /// Every file the scene was read from: the scene and each robot's URDF
-    /// (what a command's outputs must not be, [`crate::files::check_outputs`]).
+    /// (what a command's outputs must not be, [`crate::output::check_paths`]).
     pub fn input_files(&self) -> Vec<&Path> {
         let mut files = vec![self.path.as_path()];
         files.extend(self.robots.iter().map(|r| r.nominal.urdf_path.as_path()));
