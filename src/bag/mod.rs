@@ -819,36 +819,8 @@ pub fn import_text(options: &ImportOptions, report: &ImportReport) -> String {
     text
 }
 
-/// The format tag of [`import_json`].
+/// The format tag of `basecal import --json` (`commands::import`).
 pub const IMPORT_FORMAT: &str = "basecal/import@1";
-
-/// The import's summary as `basecal/import@1` JSON: the readings file
-/// written, per contact its robot and window, and the messages read per topic.
-pub fn import_json(options: &ImportOptions, report: &ImportReport) -> String {
-    let contacts: Vec<serde_json::Value> = report
-        .windows
-        .iter()
-        .enumerate()
-        .map(|(index, (robot, w))| {
-            json!({
-                "index": index,
-                "robot": robot,
-                "window_start_s": w.start_s,
-                "window_end_s": w.end_s,
-                "samples": w.samples,
-                "joint_std": w.std,
-                "seat_distance_m": w.seat_distance_m,
-            })
-        })
-        .collect();
-    let value = json!({
-        "format": IMPORT_FORMAT,
-        "out": options.out.display().to_string(),
-        "contacts": contacts,
-        "messages": report.messages,
-    });
-    serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
-}
 
 /// Streams every file of `bag` in order and calls `each(file, topic,
 /// message_index, log_time_ns, decoded)` for every message on a topic of
