@@ -4,48 +4,18 @@
 
 use std::path::{Path, PathBuf};
 
-use super::sweep::Outputs;
+use super::sweep::{Outputs, SweepOutcome};
 use crate::error::{Error, Result};
 use crate::study::sweep::summary::SweepReport;
 use crate::study::sweep::{SweepTable, merge};
 
-/// What `basecal merge` did: the `basecal/sweep@1` report of the merged
-/// trials (its JSON), and for the text how many files and where the outputs went.
-#[derive(Debug, Clone)]
-pub struct MergeOutcome {
-    /// The report.
-    pub report: SweepReport,
-    /// The text's first line: the files and trials merged.
-    pub heading: String,
-    /// Lines saying where the outputs went.
-    pub written: String,
-}
-
-impl serde::Serialize for MergeOutcome {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
-        self.report.serialize(serializer)
-    }
-}
-
-impl crate::commands::Report for MergeOutcome {
-    const COMMAND: &'static str = "merge";
-
-    fn text(&self) -> String {
-        let mut out = self.heading.clone();
-        out.push_str(&self.report.summary_text());
-        out.push('\n');
-        out.push_str(&self.written);
-        out
-    }
-}
-
 /// `basecal merge`: reads the shards' results files, merges them and writes
 /// the outputs (the same files whichever the format).
-pub fn merge_shards(inputs: &[PathBuf], outputs: &Outputs) -> Result<MergeOutcome> {
+pub fn merge_shards(inputs: &[PathBuf], outputs: &Outputs) -> Result<SweepOutcome> {
     let (table, written) = merge_and_write(inputs, outputs)?;
     let mut report = SweepReport::of(&table, "merge", outputs.written());
     report.inputs = inputs.iter().map(|p| p.display().to_string()).collect();
-    Ok(MergeOutcome {
+    Ok(SweepOutcome {
         report,
         heading: format!("merged {} files: {} trials\n", inputs.len(), table.rows.len()),
         written,

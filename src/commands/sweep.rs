@@ -272,13 +272,15 @@ fn sweep_run_report(spec: &SweepSpec, outputs: &Outputs, run: &SweepRun) -> Swee
     report
 }
 
-/// What `basecal sweep` did: the `basecal/sweep@1` report (its JSON), and
-/// for the text the run's first line and where the outputs went.
+/// What `basecal sweep` (or `basecal merge`) did: the `basecal/sweep@1`
+/// report (its JSON), and for the text the first line and where the
+/// outputs went.
 #[derive(Debug, Clone)]
 pub struct SweepOutcome {
     /// The report.
     pub report: SweepReport,
-    /// The text's first line: the scene, the mode, the trials and the speed.
+    /// The text's first line: the scene, the mode, the trials and the speed
+    /// (a merge: the files and trials merged).
     pub heading: String,
     /// Lines saying where the outputs went.
     pub written: String,
@@ -291,6 +293,7 @@ impl serde::Serialize for SweepOutcome {
 }
 
 impl crate::commands::Report for SweepOutcome {
+    /// `merge` reports the same `basecal/sweep@1` document.
     const COMMAND: &'static str = "sweep";
 
     fn text(&self) -> String {

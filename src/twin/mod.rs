@@ -127,7 +127,7 @@ pub struct ContactOutcome {
     /// Stand readings (through the sensor models).
     pub stand_read: [f64; 3],
     /// Solver substeps of the contact steps at the reading (the settle's
-    /// convergence checks may raise `simulation.solver_iterations`).
+    /// force-balance check may raise `simulation.solver_iterations`).
     pub solver_substeps: usize,
     /// The contact time step the reading was settled at, s (`dt_s`, or
     /// finer where the convergence check halved it).

@@ -276,16 +276,8 @@ fn row_of(
         scene_sha256: case.scene_sha256.clone(),
         seed,
         values: case.values.clone(),
-        methods: vec![None; spec.methods.len()],
-        model_frames: vec![None; spec.methods.len()],
-        ml_pred_tran_mm: None,
-        ml_pred_rot_mrad: None,
-        ml_chi2_per_dof: None,
-        kinematics: None,
-        seating_mean_mm: None,
-        seating_max_mm: None,
-        status: Status::Ok,
         wall_s,
+        ..TrialRow::blank(spec.methods.len(), 0)
     };
     let outcome = match outcome {
         Ok(outcome) => outcome,

@@ -377,6 +377,39 @@ const OLD_LEADING: [&str; 6] = ["mode", "scene", "case", "trial", "trials_per_ca
 
 /// A row being read back, cell by cell ([`Column::read`]), before the
 /// checks across its cells.
+impl TrialRow {
+    /// A row with `methods` method slots and `values` case values, every
+    /// result empty and its status `ok`: what a trial's row or a CSV row's
+    /// reading starts from.
+    pub(crate) fn blank(methods: usize, values: usize) -> TrialRow {
+        TrialRow {
+            mode: Mode::Physics,
+            scene: String::new(),
+            case: 0,
+            trial: 0,
+            trials_per_case: 0,
+            cases: 0,
+            shard: Shard { index: 1, count: 1 },
+            sweep_seed: 0,
+            set: String::new(),
+            vary: String::new(),
+            scene_sha256: String::new(),
+            seed: 0,
+            values: vec![String::new(); values],
+            methods: vec![None; methods],
+            model_frames: vec![None; methods],
+            ml_pred_tran_mm: None,
+            ml_pred_rot_mrad: None,
+            ml_chi2_per_dof: None,
+            kinematics: None,
+            seating_mean_mm: None,
+            seating_max_mm: None,
+            status: Status::Ok,
+            wall_s: 0.0,
+        }
+    }
+}
+
 struct RowDraft {
     /// The row, its fields filled as their cells are read.
     row: TrialRow,
@@ -394,31 +427,7 @@ impl RowDraft {
     /// An empty row of a table with `methods` methods and `values` `--vary` keys.
     fn new(methods: usize, values: usize) -> RowDraft {
         RowDraft {
-            row: TrialRow {
-                mode: Mode::Physics,
-                scene: String::new(),
-                case: 0,
-                trial: 0,
-                trials_per_case: 0,
-                cases: 0,
-                shard: Shard { index: 1, count: 1 },
-                sweep_seed: 0,
-                set: String::new(),
-                vary: String::new(),
-                scene_sha256: String::new(),
-                seed: 0,
-                values: vec![String::new(); values],
-                methods: vec![None; methods],
-                model_frames: vec![None; methods],
-                ml_pred_tran_mm: None,
-                ml_pred_rot_mrad: None,
-                ml_chi2_per_dof: None,
-                kinematics: None,
-                seating_mean_mm: None,
-                seating_max_mm: None,
-                status: Status::Ok,
-                wall_s: 0.0,
-            },
+            row: TrialRow::blank(methods, values),
             errors: vec![[None, None]; 2 * methods],
             calibrate: None,
             kinematic: [None; 3],
