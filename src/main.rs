@@ -10,6 +10,7 @@ use basecal::bag::{ImportOptions, WindowCriteria};
 use basecal::commands::merge::merge_shards;
 use basecal::commands::sweep::Outputs;
 use basecal::commands::{self, Format, render};
+use basecal::error::Problem;
 use basecal::readings::Readings;
 use basecal::report;
 use basecal::scene::PlanRanges;
@@ -542,8 +543,9 @@ impl ImportArgs {
 
 impl FkArgs {
     fn run(self) -> anyhow::Result<String> {
-        let joints = report::parse_fk_joints(&self.joints)
-            .unwrap_or_else(|message| clap::Error::raw(clap::error::ErrorKind::InvalidValue, message + "\n").exit());
+        let joints = report::parse_fk_joints(&self.joints).unwrap_or_else(|problem| {
+            clap::Error::raw(clap::error::ErrorKind::InvalidValue, problem.message + "\n").exit()
+        });
         let posed = commands::fk::fk(&self.urdf, &self.tip, self.ur_kinematics.as_deref(), joints)?;
         Ok(render(&posed, self.format.into())?)
     }
@@ -573,7 +575,7 @@ fn calibrate_needs_ml(calibrate: Option<Calibration>, method: Option<Method>) {
 /// `--seed S` as the override `seed=S` after the others (so it wins).
 fn with_seed(mut set: Vec<Override>, seed: Option<u64>) -> anyhow::Result<Vec<Override>> {
     if let Some(seed) = seed {
-        set.push(Override::parse(&format!("seed={seed}")).map_err(anyhow::Error::msg)?);
+        set.push(Override::parse(&format!("seed={seed}"))?);
     }
     Ok(set)
 }
@@ -581,12 +583,13 @@ fn with_seed(mut set: Vec<Override>, seed: Option<u64>) -> anyhow::Result<Vec<Ov
 /// Parses each `--set`/`--vary` argument (taken as text: clap's own message
 /// would repeat a bad value raw, line breaks and all); a bad one is a usage
 /// error (exit 2) with the parser's one-line message, the value escaped.
-fn parsed<T>(texts: &[String], parse: fn(&str) -> Result<T, String>) -> Vec<T> {
+fn parsed<T>(texts: &[String], parse: fn(&str) -> Result<T, Problem>) -> Vec<T> {
     texts
         .iter()
         .map(|text| {
-            parse(text)
-                .unwrap_or_else(|message| clap::Error::raw(clap::error::ErrorKind::InvalidValue, message + "\n").exit())
+            parse(text).unwrap_or_else(|problem| {
+                clap::Error::raw(clap::error::ErrorKind::InvalidValue, problem.message + "\n").exit()
+            })
         })
         .collect()
 }

@@ -6,6 +6,7 @@
 //! writers still escape whatever they write (defence in depth): one helper
 //! per output syntax.
 
+use crate::error::{Problem, problem};
 use std::fmt::Write as _;
 
 /// The longest robot name accepted, in characters.
@@ -17,13 +18,13 @@ const NAME_RULE: &str = "use letters, digits and '_' and start with a letter or 
 /// Checks that `name` is a valid robot (frame) name: non-empty, at most
 /// [`MAX_FRAME_NAME_LEN`] characters, ASCII `[A-Za-z_][A-Za-z0-9_]*`.
 /// The error says the problem in words, with the name escaped to one line.
-pub fn check_frame_name(name: &str) -> Result<(), String> {
+pub fn check_frame_name(name: &str) -> Result<(), Problem> {
     if name.is_empty() {
-        return Err(format!("the robot name is empty: {NAME_RULE}"));
+        return Err(problem!("the robot name is empty: {NAME_RULE}"));
     }
     let count = name.chars().count();
     if count > MAX_FRAME_NAME_LEN {
-        return Err(format!(
+        return Err(problem!(
             "'{}' is not a valid robot name: it has {count} characters, at most {MAX_FRAME_NAME_LEN}",
             shown(name)
         ));
@@ -31,7 +32,7 @@ pub fn check_frame_name(name: &str) -> Result<(), String> {
     let mut chars = name.chars();
     let first_ok = chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_');
     if !first_ok || !chars.all(|c| c.is_ascii_alphanumeric() || c == '_') {
-        return Err(format!("'{}' is not a valid robot name: {NAME_RULE}", shown(name)));
+        return Err(problem!("'{}' is not a valid robot name: {NAME_RULE}", shown(name)));
     }
     Ok(())
 }
@@ -223,14 +224,14 @@ mod tests {
         );
         for bad in ["1arm", "arm-6", "arm.6", "ärm", "a/b", "a\nb", " a", "a "] {
             let error = check_frame_name(bad).expect_err(bad);
-            assert!(error.contains("is not a valid robot name"), "{error}");
-            assert!(!error.contains('\n'), "{error}");
+            assert!(error.message.contains("is not a valid robot name"), "{error}");
+            assert!(!error.message.contains('\n'), "{error}");
         }
-        assert!(check_frame_name("").expect_err("empty").contains("empty"));
+        assert!(check_frame_name("").expect_err("empty").message.contains("empty"));
         let long = check_frame_name(&"a".repeat(65)).expect_err("long");
-        assert!(long.contains("65 characters, at most 64"), "{long}");
+        assert!(long.message.contains("65 characters, at most 64"), "{long}");
         let huge = check_frame_name(&"b".repeat(10_000)).expect_err("huge");
-        assert!(huge.len() < 200, "{huge}");
+        assert!(huge.message.len() < 200, "{huge}");
     }
 
     #[test]

@@ -721,7 +721,7 @@ impl Recorder {
     /// Logs the true and recovered frames, the summary and the layout,
     /// then flushes and moves the file into place; a write failure (full
     /// disk) is an error here, naming the file.
-    pub fn finish(self, scene: &Scene, solutions: &[(String, std::result::Result<Solution, String>)]) -> Result<()> {
+    pub fn finish(self, scene: &Scene, solutions: &[(String, std::result::Result<Solution, Error>)]) -> Result<()> {
         let result = self
             .log_results(scene, solutions)
             .and_then(|()| self.log_setpoints(scene, self.last_frame_s))
@@ -740,7 +740,7 @@ impl Recorder {
     fn log_results(
         &self,
         scene: &Scene,
-        solutions: &[(String, std::result::Result<Solution, String>)],
+        solutions: &[(String, std::result::Result<Solution, Error>)],
     ) -> rerun::RecordingStreamResult<()> {
         let rec = &self.rec;
         let reference = &scene.robots[scene.reference];
@@ -810,7 +810,7 @@ impl Recorder {
                 Err(message) => {
                     summary.push_str(&format!(
                         "| {method} | not solved: {} | | | | |\n",
-                        crate::names::markdown_escape(message)
+                        crate::names::markdown_escape(&message.to_string())
                     ));
                     rec.log(
                         "log",

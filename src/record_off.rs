@@ -35,7 +35,11 @@ impl Recorder {
     }
 
     /// Unreachable: no `Recorder` exists in this build.
-    pub fn finish(self, _scene: &Scene, _solutions: &[(String, std::result::Result<Solution, String>)]) -> Result<()> {
+    pub fn finish(
+        self,
+        _scene: &Scene,
+        _solutions: &[(String, std::result::Result<Solution, crate::Error>)],
+    ) -> Result<()> {
         match self._never {}
     }
 }

@@ -5,6 +5,7 @@
 //! Every name and text from the inputs is escaped for the syntax it goes
 //! into ([`crate::names`]), even though names are validated at load.
 
+use crate::error::{Problem, problem};
 use std::fmt::Write as _;
 
 use serde::Serialize;
@@ -135,10 +136,12 @@ pub fn json_text(value: &impl serde::Serialize, command: &str) -> crate::error::
         })
 }
 
-/// The solution as pretty JSON.
-pub fn to_json(solution: &Solution) -> String {
-    // Serialising plain structs of numbers and strings cannot fail.
-    serde_json::to_string_pretty(&solution_file(solution)).unwrap_or_default()
+/// The solution as pretty JSON (`basecal/solution@1`, no final newline).
+pub fn to_json(solution: &Solution) -> crate::error::Result<String> {
+    serde_json::to_string_pretty(&solution_file(solution)).map_err(|e| crate::error::Error::NotApplicable {
+        method: "solve".into(),
+        message: format!("JSON: {e}"),
+    })
 }
 
 /// The solution as a readable table.
@@ -385,9 +388,11 @@ fn calibrated_joints_urdf(
 /// ([`crate::robot::ur`]): what ur_macro.xacro builds from it is the
 /// calibrated model. The `hash:` is basecal's. An error when no calibrated
 /// robot is a UR arm ur_description can build, or when several are.
-pub fn to_ur_calibration(solution: &Solution, readings: &Readings) -> Result<String, String> {
+pub fn to_ur_calibration(solution: &Solution, readings: &Readings) -> Result<String, Problem> {
     if solution.kinematics.is_empty() {
-        return Err("--format ur-calibration needs --calibrate (offsets or offsets,lengths)".to_string());
+        return Err(Problem::new(
+            "--format ur-calibration needs --calibrate (offsets or offsets,lengths)",
+        ));
     }
     let mut arms = Vec::new();
     let mut others = Vec::new();
@@ -403,13 +408,13 @@ pub fn to_ur_calibration(solution: &Solution, readings: &Readings) -> Result<Str
     let (calibration, model, kinematics) = match arms.as_slice() {
         [one] => one,
         [] => {
-            return Err(format!(
+            return Err(problem!(
                 "--format ur-calibration needs a calibrated Universal Robots arm, but {}",
                 others.join("; ")
             ));
         }
         several => {
-            return Err(format!(
+            return Err(problem!(
                 "--format ur-calibration writes one arm's file, but {} are calibrated UR arms: solve readings of one at a time",
                 several
                     .iter()
@@ -463,22 +468,22 @@ pub fn to_ros2(solution: &Solution, readings: &Readings) -> String {
 /// a `--` separator among them skipped. Each must be a finite number; the
 /// error names the first that is not by its index and text, e.g.
 /// `joints[1] = 'nan' is not a finite number: joint values are in rad or m`.
-pub fn parse_fk_joints(texts: &[String]) -> Result<Vec<f64>, String> {
+pub fn parse_fk_joints(texts: &[String]) -> Result<Vec<f64>, Problem> {
     texts
         .iter()
         .filter(|text| *text != "--")
         .enumerate()
         .map(|(i, text)| match text.parse::<f64>() {
             Ok(value) if value.is_finite() => Ok(value),
-            Ok(_) => Err(format!(
+            Ok(_) => Err(problem!(
                 "joints[{i}] = '{}' is not a finite number: joint values are in rad or m",
                 text_escape(text)
             )),
-            Err(_) if looks_like_option(text) => Err(format!(
+            Err(_) if looks_like_option(text) => Err(problem!(
                 "joints[{i}] = '{}' is not a number: put options such as --tip before the joint values",
                 text_escape(text)
             )),
-            Err(_) => Err(format!("joints[{i}] = '{}' is not a number", text_escape(text))),
+            Err(_) => Err(problem!("joints[{i}] = '{}' is not a number", text_escape(text))),
         })
         .collect()
 }
@@ -492,7 +497,7 @@ fn looks_like_option(text: &str) -> bool {
 /// Checks joint values against their URDF limits by the rule `solve` applies
 /// to readings ([`Chain::first_out_of_limits`]); the error names the first
 /// joint outside, its value and its limits.
-pub fn check_fk_limits(chain: &Chain, joints: &[f64]) -> Result<(), String> {
+pub fn check_fk_limits(chain: &Chain, joints: &[f64]) -> Result<(), Problem> {
     let Some((i, value)) = chain.first_out_of_limits(joints) else {
         return Ok(());
     };
@@ -507,7 +512,7 @@ pub fn check_fk_limits(chain: &Chain, joints: &[f64]) -> Result<(), String> {
         JointKind::Prismatic if value.abs() > 10.0 => ("m", ": is it in millimetres? values are in metres"),
         JointKind::Prismatic => ("m", ""),
     };
-    Err(format!(
+    Err(problem!(
         "joints[{i}] = {value} {unit} is outside the limits [{}, {}] of joint '{}'{hint}",
         joint.lower,
         joint.upper,

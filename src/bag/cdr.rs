@@ -7,6 +7,8 @@
 //! sequences a `uint32` count. Every length is checked against the bytes
 //! left before anything is allocated.
 
+use crate::error::Problem;
+
 /// The ROS type name of a joint-state topic.
 pub const JOINT_STATE_TYPE: &str = "sensor_msgs/msg/JointState";
 /// The ROS type name of the contact marker topic.
@@ -158,8 +160,8 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Decodes a CDR `sensor_msgs/msg/JointState`; the message is the problem's one-line text.
-pub fn decode_joint_state(bytes: &[u8]) -> Result<JointState, String> {
+/// Decodes a CDR `sensor_msgs/msg/JointState`; the problem is one line.
+pub fn decode_joint_state(bytes: &[u8]) -> Result<JointState, Problem> {
     let mut r = Reader::new(bytes)?;
     let sec = r.i32()?;
     let nanosec = r.u32()?;
@@ -173,11 +175,11 @@ pub fn decode_joint_state(bytes: &[u8]) -> Result<JointState, String> {
     let velocity = r.f64s("velocity")?;
     let effort = r.f64s("effort")?;
     if position.len() != name.len() {
-        return Err(format!("{} names but {} positions", name.len(), position.len()));
+        return Err(format!("{} names but {} positions", name.len(), position.len()).into());
     }
     for (what, values) in [("velocity", &velocity), ("effort", &effort)] {
         if !values.is_empty() && values.len() != name.len() {
-            return Err(format!("{} names but {} {what} values", name.len(), values.len()));
+            return Err(format!("{} names but {} {what} values", name.len(), values.len()).into());
         }
     }
     Ok(JointState {
@@ -189,8 +191,8 @@ pub fn decode_joint_state(bytes: &[u8]) -> Result<JointState, String> {
 }
 
 /// Decodes a CDR `std_msgs/msg/UInt32`.
-pub fn decode_uint32(bytes: &[u8]) -> Result<u32, String> {
-    Reader::new(bytes)?.u32()
+pub fn decode_uint32(bytes: &[u8]) -> Result<u32, Problem> {
+    Ok(Reader::new(bytes)?.u32()?)
 }
 
 /// A little-endian CDR writer.
@@ -276,6 +278,6 @@ mod tests {
         // name's count sits after the header: stamp (8) + frame_id (4 + 1) → at 16 after padding.
         bytes[4 + 16..4 + 20].copy_from_slice(&u32::MAX.to_le_bytes());
         let error = decode_joint_state(&bytes).unwrap_err();
-        assert!(error.contains("name"), "{error}");
+        assert!(error.message.contains("name"), "{error}");
     }
 }

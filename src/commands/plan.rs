@@ -7,7 +7,7 @@ use crate::study::plan::{PlanOutputs, PlanReport, PlanRun, PlanSpec, plan_run, r
 /// What `basecal plan` did: the plan and the files written; its JSON is
 /// `basecal/plan@1` (the contacts are in it), its text the report followed,
 /// without a plan file, by the contacts' TOML.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PlanOutcome {
     /// The plan and its files.
     pub run: PlanRun,

@@ -107,7 +107,7 @@ pub struct RunReport<'a> {
     /// Its wall time, s.
     pub wall_s: f64,
     /// Per method: its name and the solution or the error message.
-    pub solutions: Vec<(String, std::result::Result<crate::solve::Solution, String>)>,
+    pub solutions: Vec<(String, std::result::Result<crate::solve::Solution, crate::Error>)>,
     /// The readings file written, if any.
     pub readings_out: Option<&'a Path>,
     /// The recording written, if any, with its size in bytes.
@@ -155,8 +155,7 @@ pub fn run_and_report<'a>(scene: &'a Scene, options: &RunOptions<'a>) -> Result<
     let mut solutions = Vec::with_capacity(options.methods.len());
     for method in options.methods {
         let calibration = options.calibration.filter(|_| *method == Method::Ml);
-        let solved =
-            solve_calibrated(&readings, *method, &SolveOptions::default(), calibration).map_err(|e| e.to_string());
+        let solved = solve_calibrated(&readings, *method, &SolveOptions::default(), calibration);
         solutions.push((method.name().to_string(), solved));
     }
     if let Some(recorder) = recorder {
@@ -187,7 +186,7 @@ pub const RUN_FORMAT: &str = "basecal/run@1";
 /// `basecal/run@1`: the episode (simulated and wall time, steps, per
 /// contact: robot, cup, seating error, contact force, settle time, lift-off
 /// force) and per method the `basecal/solution@1` or the error.
-fn run_value(run: &RunReport) -> serde_json::Value {
+fn run_value(run: &RunReport) -> serde_json::Result<serde_json::Value> {
     let scene = run.scene;
     let episode = &run.episode;
     let contacts: Vec<serde_json::Value> = episode
@@ -206,19 +205,20 @@ fn run_value(run: &RunReport) -> serde_json::Value {
             })
         })
         .collect();
-    let solutions: Vec<serde_json::Value> = run
+    let solutions = run
         .solutions
         .iter()
-        .map(|(method, solved)| match solved {
-            Ok(solution) => serde_json::json!({
-                "method": method,
-                "solution": serde_json::from_str::<serde_json::Value>(&report::to_json(solution))
-                    .unwrap_or(serde_json::Value::Null),
-            }),
-            Err(error) => serde_json::json!({ "method": method, "error": error }),
+        .map(|(method, solved)| {
+            Ok(match solved {
+                Ok(solution) => serde_json::json!({
+                    "method": method,
+                    "solution": serde_json::to_value(report::solution_file(solution))?,
+                }),
+                Err(error) => serde_json::json!({ "method": method, "error": error.to_string() }),
+            })
         })
-        .collect();
-    serde_json::json!({
+        .collect::<serde_json::Result<Vec<serde_json::Value>>>()?;
+    Ok(serde_json::json!({
         "format": RUN_FORMAT,
         "scene": scene.name,
         "seed": run.seed,
@@ -229,12 +229,14 @@ fn run_value(run: &RunReport) -> serde_json::Value {
         "solutions": solutions,
         "readings": run.readings_out.map(|p| p.display().to_string()),
         "recording": run.rrd_out.map(|(p, _)| p.display().to_string()),
-    })
+    }))
 }
 
 impl serde::Serialize for RunReport<'_> {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
-        run_value(self).serialize(serializer)
+        run_value(self)
+            .map_err(serde::ser::Error::custom)?
+            .serialize(serializer)
     }
 }
 

@@ -1,6 +1,7 @@
 //! `basecal solve`: a readings file solved for the base transforms, printed
 //! as text, `basecal/solution@1` JSON, URDF, ROS 2 commands or UR kinematics.
 
+use crate::error::Problem;
 use crate::error::Result;
 use crate::readings::Readings;
 use crate::report;
@@ -45,7 +46,7 @@ impl SolveOutcome {
 
     /// With `--calibrate`: the UR arm's corrected kinematics
     /// ([`report::to_ur_calibration`]); the error says why not.
-    pub fn ur_calibration(&self) -> std::result::Result<String, String> {
+    pub fn ur_calibration(&self) -> std::result::Result<String, Problem> {
         report::to_ur_calibration(&self.solution, &self.readings)
     }
 }

@@ -30,6 +30,7 @@
 //! controller's base frame, also ur_description's `base`), unless the chain
 //! passes a link called `base_link_inertia`, which is then used.
 
+use crate::error::{Problem, problem};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -139,10 +140,10 @@ impl UrFrames {
     /// order, each revolute about its +z, with a `tool0` link after the last
     /// one that is a shift along and a turn about its axis. The error says
     /// which condition fails.
-    pub fn of(chain: &Chain) -> std::result::Result<UrFrames, String> {
+    pub fn of(chain: &Chain) -> std::result::Result<UrFrames, Problem> {
         let names: Vec<&str> = chain.joints.iter().map(|j| j.name.as_str()).collect();
         if names != UR_JOINTS.map(|(joint, _)| joint) {
-            return Err(format!(
+            return Err(problem!(
                 "is not a Universal Robots arm: its moving joints are {}, not {}",
                 text_escape(&names.join(", ")),
                 UR_JOINTS.map(|(joint, _)| joint).join(", ")
@@ -150,7 +151,7 @@ impl UrFrames {
         }
         for joint in &chain.joints {
             if joint.kind != JointKind::Revolute || (joint.axis.into_inner() - Vector3::z()).norm() > FRAME_TOLERANCE {
-                return Err(format!(
+                return Err(problem!(
                     "joint '{}' does not turn about its +z axis, as ur_macro.xacro's joints do",
                     text_escape(&joint.name)
                 ));
@@ -171,9 +172,13 @@ impl UrFrames {
             .iter()
             .position(|s| s.child_link == "tool0")
             .map(|index| index + joint_segment[5])
-            .ok_or_else(|| "has no link 'tool0' after wrist_3_joint: ur_description's arm ends at tool0".to_string())?;
+            .ok_or_else(|| {
+                Problem::new("has no link 'tool0' after wrist_3_joint: ur_description's arm ends at tool0")
+            })?;
         if tool0_segment == joint_segment[5] {
-            return Err("wrist_3_joint's child is tool0: ur_description has a wrist_3_link before it".to_string());
+            return Err(Problem::new(
+                "wrist_3_joint's child is tool0: ur_description has a wrist_3_link before it",
+            ));
         }
         // The joint frames (before each joint's motion) at zero joints, in the base frame.
         let mut base_from_joint = [Pose::identity(); 6];
@@ -188,7 +193,7 @@ impl UrFrames {
         let tail = wrist_3_from_tool0.translation.vector;
         let tail_axis = wrist_3_from_tool0.rotation * Vector3::z();
         if tail.xy().norm() > FRAME_TOLERANCE || (tail_axis - Vector3::z()).norm() > FRAME_TOLERANCE {
-            return Err(format!(
+            return Err(problem!(
                 "wrist_3_link → tool0 is not a shift along and a turn about wrist_3_joint's axis (translation {:?} m): \
                  ur_description's flange and tool0 joints are rotations only",
                 [tail.x, tail.y, tail.z]
@@ -277,7 +282,7 @@ impl UrFrames {
 pub fn ur_kinematics(
     model: &RobotModel,
     correction: &KinematicCorrection,
-) -> std::result::Result<UrKinematics, String> {
+) -> std::result::Result<UrKinematics, Problem> {
     let frames = match &model.ur_kinematics {
         Some(source) => source.frames.clone(),
         None => UrFrames::of(&model.chain)?,
@@ -348,7 +353,7 @@ impl UrKinematics {
 
     /// Reads a kinematics file's text. The error names the key and the
     /// problem, e.g. `kinematics.wrist_2.roll: 'x' is not a number`.
-    pub fn from_yaml(text: &str) -> std::result::Result<UrKinematics, String> {
+    pub fn from_yaml(text: &str) -> std::result::Result<UrKinematics, Problem> {
         let openers = text
             .lines()
             .map(|line| line.split(" #").next().unwrap_or(""))
@@ -357,7 +362,7 @@ impl UrKinematics {
             .filter(|c| *c == '[' || *c == '{')
             .count();
         if openers > MAX_FLOW_OPENERS {
-            return Err(format!(
+            return Err(problem!(
                 "more than {MAX_FLOW_OPENERS} '[' or '{{': not a UR kinematics file"
             ));
         }
@@ -372,8 +377,8 @@ impl UrKinematics {
         })?;
         let document = match documents.as_slice() {
             [one] => one,
-            [] => return Err("is empty: a UR kinematics file has a 'kinematics:' mapping".to_string()),
-            _ => return Err("holds several YAML documents; a UR kinematics file has one".to_string()),
+            [] => return Err("is empty: a UR kinematics file has a 'kinematics:' mapping".into()),
+            _ => return Err("holds several YAML documents; a UR kinematics file has one".into()),
         };
         let top = mapping(document, "the top level")?;
         let kinematics = top
@@ -383,7 +388,7 @@ impl UrKinematics {
         for key in kinematics.keys() {
             let name = key_name(key, "kinematics")?;
             if name != "hash" && !UR_JOINTS.iter().any(|(_, entry)| *entry == name) {
-                return Err(format!(
+                return Err(problem!(
                     "kinematics.{}: unknown entry (expected {}, hash)",
                     text_escape(&name),
                     UR_JOINTS.map(|(_, entry)| entry).join(", ")
@@ -400,7 +405,7 @@ impl UrKinematics {
             for key in values.keys() {
                 let name = key_name(key, &field)?;
                 if !ENTRY_KEYS.contains(&name.as_str()) {
-                    return Err(format!(
+                    return Err(problem!(
                         "{field}.{}: unknown key (expected {})",
                         text_escape(&name),
                         ENTRY_KEYS.join(", ")
@@ -425,7 +430,7 @@ impl UrKinematics {
                     (MAX_ANGLE_RAD, "rad")
                 };
                 if !number.is_finite() || number.abs() > limit {
-                    return Err(format!(
+                    return Err(problem!(
                         "{field}: {} is outside [-{limit}, {limit}] {unit}",
                         crate::error::show_number(number)
                     ));
@@ -441,7 +446,7 @@ impl UrKinematics {
             None => None,
             Some(Yaml::String(text)) => Some(text.clone()),
             Some(Yaml::Integer(i)) => Some(i.to_string()),
-            Some(other) => return Err(format!("kinematics.hash: {} is not a text", shown(other))),
+            Some(other) => return Err(problem!("kinematics.hash: {} is not a text", shown(other))),
         };
         Ok(UrKinematics { origins, hash })
     }
@@ -450,7 +455,7 @@ impl UrKinematics {
     /// [`crate::files::Input::UrKinematics`]).
     pub fn from_file(path: &Path) -> Result<UrKinematics> {
         let text = crate::files::read_text(path, crate::files::Input::UrKinematics)?;
-        UrKinematics::from_yaml(&text).map_err(|message| Error::invalid(path, "", message))
+        UrKinematics::from_yaml(&text).map_err(|problem| problem.at(path, ""))
     }
 }
 
@@ -573,7 +578,7 @@ mod tests {
         ];
         for (text, want) in cases {
             let got = UrKinematics::from_yaml(&text).unwrap_err();
-            assert!(got.contains(want), "{got} <> {want}");
+            assert!(got.message.contains(want), "{got} <> {want}");
         }
     }
 }

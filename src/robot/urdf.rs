@@ -57,6 +57,7 @@
 //! urdf-rs's own messages still point into the file as written. A `<mimic>`
 //! on a `fixed` joint is ignored.
 
+use crate::error::Problem;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
@@ -416,7 +417,7 @@ fn model_from_text(urdf_path: &Path, text: &str, tip_link: &str) -> Result<Robot
         message: one_line(&message),
     };
     let root = xml::parse(text).map_err(|message| fail(format!("not a readable URDF: {message}")))?;
-    let scan = Scan::of(&root).map_err(&fail)?;
+    let scan = Scan::of(&root).map_err(|problem| fail(problem.message))?;
     let text = blank(text, &scan.drop);
     let robot = urdf_rs::read_from_string(&text)
         .map_err(|e| fail(format!("not a readable URDF: {}", first_line(&e.to_string()))))?;
@@ -443,10 +444,10 @@ fn first_line(text: &str) -> &str {
 /// in order). [`load_chain`] checks more (every number of every link and
 /// joint, `<limit>` present on revolute and prismatic joints: urdf-rs reads
 /// a missing one as 0, 0) and says on which line.
-pub fn chain_from_urdf(robot: &urdf_rs::Robot, tip_link: &str) -> std::result::Result<Chain, String> {
+pub fn chain_from_urdf(robot: &urdf_rs::Robot, tip_link: &str) -> std::result::Result<Chain, Problem> {
     let locations = Locations::default();
     check_references(robot, &locations)?;
-    chain_at(robot, tip_link, &locations)
+    Ok(chain_at(robot, tip_link, &locations)?)
 }
 
 /// Unique link and joint names, and joints between links.
@@ -705,7 +706,7 @@ mod tests {
             ),
         ] {
             assert_eq!(
-                xml::parse(text).unwrap_err().split(" (").next(),
+                xml::parse(text).unwrap_err().message.split(" (").next(),
                 expected.split(" (").next(),
                 "{text}"
             );
@@ -904,7 +905,7 @@ mod tests {
             )
         };
         let chain = |origin: &str, limit: &str| {
-            chain_from_urdf(&urdf_rs::read_from_string(&text(origin, limit)).unwrap(), "tip")
+            chain_from_urdf(&urdf_rs::read_from_string(&text(origin, limit)).unwrap(), "tip").map_err(String::from)
         };
         assert!(chain(r#"xyz="0 0 1""#, r#"lower="-1" upper="1""#).is_ok());
         assert_eq!(

@@ -48,13 +48,13 @@ impl Calibration {
     }
 
     /// Parses `--calibrate`: `offsets` or `offsets,lengths` (either order).
-    pub fn parse(text: &str) -> std::result::Result<Calibration, String> {
+    pub fn parse(text: &str) -> std::result::Result<Calibration, crate::error::Problem> {
         let mut parts: Vec<&str> = text.split(',').map(str::trim).collect();
         parts.sort_unstable();
         match parts.as_slice() {
             ["offsets"] => Ok(Calibration::Offsets),
             ["lengths", "offsets"] => Ok(Calibration::OffsetsAndLengths),
-            _ => Err(format!(
+            _ => Err(crate::error::problem!(
                 "'{}': give 'offsets' (joint zero offsets) or 'offsets,lengths' (and joint origins)",
                 crate::names::text_escape(text)
             )),
@@ -762,7 +762,7 @@ mod tests {
             Ok(Calibration::OffsetsAndLengths)
         );
         let message = Calibration::parse("lengths").unwrap_err();
-        assert!(message.contains("give 'offsets'"), "{message}");
+        assert!(message.message.contains("give 'offsets'"), "{message}");
     }
 
     #[test]

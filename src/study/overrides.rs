@@ -10,6 +10,7 @@
 //! A value is read as TOML (`0.5`, `1e-5`, `true`, `"gaussian"`, `[1, 2]`);
 //! anything that is not TOML is taken as a string (`model=gaussian`).
 
+use crate::error::{Problem, problem};
 use std::fmt;
 use std::path::Path;
 
@@ -77,7 +78,7 @@ fn split_key_value<'a>(flag: &str, text: &'a str) -> std::result::Result<(&'a st
 
 impl Override {
     /// Parses `KEY=VALUE`; the error says what is wrong with the flag.
-    pub fn parse(text: &str) -> std::result::Result<Override, String> {
+    pub fn parse(text: &str) -> std::result::Result<Override, Problem> {
         let (key, raw) = split_key_value("--set", text)?;
         Ok(Override {
             key: key.to_string(),
@@ -89,16 +90,16 @@ impl Override {
 
 impl Vary {
     /// Parses `KEY=V1,V2,...` (commas inside `[...]` do not split).
-    pub fn parse(text: &str) -> std::result::Result<Vary, String> {
+    pub fn parse(text: &str) -> std::result::Result<Vary, Problem> {
         let (key, list) = split_key_value("--vary", text)?;
         let mut values = Vec::new();
         let mut depth = 0i32;
         let mut start = 0;
         let bytes: Vec<char> = list.chars().collect();
-        let mut push = |piece: &str| -> std::result::Result<(), String> {
+        let mut push = |piece: &str| -> std::result::Result<(), Problem> {
             let piece = piece.trim();
             if piece.is_empty() {
-                return Err(format!(
+                return Err(problem!(
                     "--vary {}: an empty value in the list",
                     crate::names::text_escape(text)
                 ));
@@ -326,9 +327,9 @@ mod tests {
             Override::parse("a=gaussian").unwrap().value,
             toml::Value::String("gaussian".into())
         );
-        assert!(Override::parse("a").unwrap_err().contains("expected KEY=VALUE"));
-        assert!(Override::parse("a..b=1").unwrap_err().contains("dotted path"));
-        assert!(Override::parse("a=").unwrap_err().contains("no value"));
+        assert!(Override::parse("a").unwrap_err().message.contains("expected KEY=VALUE"));
+        assert!(Override::parse("a..b=1").unwrap_err().message.contains("dotted path"));
+        assert!(Override::parse("a=").unwrap_err().message.contains("no value"));
     }
 
     #[test]
@@ -338,7 +339,7 @@ mod tests {
         assert_eq!(vary.values[1].raw, "[3, 4]");
         let vary = Vary::parse("k=0.1,0.5").unwrap();
         assert_eq!(vary.values[0].value, toml::Value::Float(0.1));
-        assert!(Vary::parse("k=0.1,,0.5").unwrap_err().contains("empty value"));
+        assert!(Vary::parse("k=0.1,,0.5").unwrap_err().message.contains("empty value"));
     }
 
     #[test]

@@ -35,6 +35,7 @@
 //! `e_rot` of every `reference_from_robot`, next to the mean over
 //! [`RANDOM_PLANS`] seeded random plans of the same size from the same pool.
 
+use crate::error::{Problem, problem};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -111,7 +112,7 @@ pub struct ContactCounts(pub Vec<usize>);
 
 impl ContactCounts {
     /// Parses `N` or `N1,N2,...`, each in `[1, MAX_CONTACTS]`.
-    pub fn parse(text: &str) -> std::result::Result<ContactCounts, String> {
+    pub fn parse(text: &str) -> std::result::Result<ContactCounts, Problem> {
         let counts = text
             .split(',')
             .map(|part| {
@@ -122,10 +123,10 @@ impl ContactCounts {
                 if (1..=MAX_CONTACTS).contains(&n) {
                     Ok(n)
                 } else {
-                    Err(format!("{n} is outside [1, {MAX_CONTACTS}]"))
+                    Err(problem!("{n} is outside [1, {MAX_CONTACTS}]"))
                 }
             })
-            .collect::<std::result::Result<Vec<usize>, String>>()?;
+            .collect::<std::result::Result<Vec<usize>, Problem>>()?;
         Ok(ContactCounts(counts))
     }
 }
@@ -218,7 +219,7 @@ pub struct RandomAccuracy {
 }
 
 /// A plan: the selections, the planned contacts and their predicted accuracy.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Plan {
     /// The scene with the plan as its contacts.
     pub scene: Scene,
@@ -228,7 +229,7 @@ pub struct Plan {
     pub accuracy: Accuracy,
     /// The prediction of the scene's own contacts (posed as `--fast` poses
     /// them), or why there is none.
-    pub current: std::result::Result<Accuracy, String>,
+    pub current: std::result::Result<Accuracy, crate::Error>,
     /// The random plans' mean prediction.
     pub random: RandomAccuracy,
     /// The first random plan's contacts, in file order.
@@ -686,9 +687,7 @@ pub fn plan_with_progress(
         .collect();
     let accuracy = predict(&candidate_readings(scene, &chosen)?, calibration).map_err(|e| located(path, e))?;
     // The scene's own contacts, posed as `--fast` poses them (each from the previous contact).
-    let current = FastModel::new(scene)
-        .and_then(|model| predict(&model.exact_readings(scene), calibration))
-        .map_err(|e| e.to_string());
+    let current = FastModel::new(scene).and_then(|model| predict(&model.exact_readings(scene), calibration));
     progress.set_message(format!("predicting the plan and {RANDOM_PLANS} random plans"));
     let (random, first_random) = random_plans(scene, &counts, &mut selections, &all_rows, &accuracy, calibration, seed);
     Ok(Plan {
@@ -1131,7 +1130,7 @@ pub fn to_text(plan: &Plan) -> String {
 }
 
 /// What `basecal plan` did: the plan and the files it wrote.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PlanRun {
     /// The plan.
     pub plan: Plan,
@@ -1522,7 +1521,7 @@ impl PlanReport {
             contacts: scene.contacts.iter().map(|c| ContactRecord::of(scene, c)).collect(),
             selections,
             accuracy,
-            scene_contacts_error: plan.current.as_ref().err().cloned(),
+            scene_contacts_error: plan.current.as_ref().err().map(ToString::to_string),
             calibration_figures,
             random_plans: RandomPlansRecord {
                 plans: RANDOM_PLANS,

@@ -441,7 +441,7 @@ fn solve_checked(readings: &Readings, method: Method, options: &SolveOptions, ex
             for value in [solution.residual_rms_m, solution.chi2_per_dof].into_iter().flatten() {
                 assert!(value.is_finite(), "{what}: non-finite residual statistic {value}");
             }
-            for text in [report::to_json(&solution), report::to_text(&solution)] {
+            for text in [report::to_json(&solution).expect("JSON"), report::to_text(&solution)] {
                 let bad = bad_numbers(&text);
                 assert!(bad.is_empty(), "{what}: {bad:?} in\n{text}");
             }

@@ -443,7 +443,7 @@ fn without_calibrate_the_solution_has_no_kinematics_and_truth_kinematics_round_t
     let readings = Readings::from_file(&file, Path::new("x.json"), Path::new("/")).unwrap();
     let solution = solve_calibrated(&readings, Method::Ml, &SolveOptions::default(), None).unwrap();
     assert!(solution.kinematics.is_empty());
-    assert!(!basecal::report::to_json(&solution).contains("kinematics"));
+    assert!(!basecal::report::to_json(&solution).unwrap().contains("kinematics"));
 }
 
 /// The file `--format ur-calibration` writes, built as ur_description's
@@ -597,7 +597,7 @@ fn base_moves_go_into_the_transform_and_fold_out_exactly() {
                 );
                 assert_eq!(model.folded, folded_expected);
             }
-            let json = basecal::report::to_json(&solution);
+            let json = basecal::report::to_json(&solution).unwrap();
             assert!(
                 json.contains("\"error_model_frames\"") && json.contains("\"folded\""),
                 "{json}"
@@ -627,5 +627,9 @@ fn no_base_moves_no_model_frames_error() {
     });
     let solution = calibrate(&readings([&UR5E, &SCARA], &errors, 24, 23, None), Calibration::Offsets);
     assert!(solution.transforms.iter().all(|t| t.error_model_frames.is_none()));
-    assert!(!basecal::report::to_json(&solution).contains("error_model_frames"));
+    assert!(
+        !basecal::report::to_json(&solution)
+            .unwrap()
+            .contains("error_model_frames")
+    );
 }

@@ -189,7 +189,7 @@ fn text_and_json_keep_names_on_one_line() {
     assert!(text.contains("ref'; rm -rf / #_from_f\\ng  (6 DOF)"), "{text}");
     assert!(!text.lines().any(|line| line.starts_with("note: forged")), "{text}");
     assert!(text.contains("note: robot 'f\\ng' levelled\\nnote: forged"), "{text}");
-    let json: serde_json::Value = serde_json::from_str(&report::to_json(&solution)).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&report::to_json(&solution).unwrap()).unwrap();
     let robots: Vec<&str> = json["transforms"]
         .as_array()
         .unwrap()
@@ -204,7 +204,7 @@ fn text_and_json_keep_names_on_one_line() {
 fn hostile_names_are_refused_by_the_name_rule() {
     for name in HOSTILE.iter().chain([&REFERENCE, &"", &"9lives", &"arm-6"]) {
         let error = check_frame_name(name).unwrap_err();
-        assert!(!error.contains('\n'), "{error}");
+        assert!(!error.message.contains('\n'), "{error}");
     }
     assert!(check_frame_name("arm6").is_ok() && check_frame_name("_scara_650").is_ok());
 }

@@ -75,12 +75,7 @@ pub(crate) fn paper_exp1_in_memory() -> (Scene, f64, Vec<LogMsg>) {
     let readings = Readings::from_file(&episode.readings, &scene.path, Path::new(".")).unwrap();
     let solutions: Vec<_> = Method::ALL
         .iter()
-        .map(|m| {
-            (
-                m.name().to_string(),
-                solve(&readings, *m, &SolveOptions::default()).map_err(|e| e.to_string()),
-            )
-        })
+        .map(|m| (m.name().to_string(), solve(&readings, *m, &SolveOptions::default())))
         .collect();
     recorder.finish(&scene, &solutions).unwrap();
     (scene, episode.sim_time_s, storage.take())

@@ -328,7 +328,10 @@ fn nan_and_huge_joint_origins_are_refused_at_load() {
     let robot =
         urdf_rs::read_from_string(&full_with(r#"<origin xyz="0 0 0.2"/>"#, r#"<origin xyz="0 nan 0"/>"#)).unwrap();
     let message = chain_from_urdf(&robot, "tip").unwrap_err();
-    assert_contains(&message, &["joint 'j2': origin xyz: NaN is not a finite number"]);
+    assert_contains(
+        &message.message,
+        &["joint 'j2': origin xyz: NaN is not a finite number"],
+    );
 }
 
 /// Case 3: a `<texture/>` without `filename` (urdfdom and pinocchio accept

@@ -4,6 +4,7 @@
 //! blank out ([`blank`]), and the one-line messages that name the line, the
 //! owner, the element and the problem.
 
+use crate::error::{Problem, problem};
 use std::borrow::Cow;
 use std::collections::HashMap;
 use std::ops::Range;
@@ -150,6 +151,7 @@ fn quoted(text: &str) -> String {
 /// attributes and find the ones to drop before urdf-rs parses the text. It
 /// never recurses, and it refuses nesting deeper than [`xml::MAX_DEPTH`].
 pub(super) mod xml {
+    use crate::error::{Problem, problem};
     use std::ops::Range;
 
     /// Elements nested deeper than this are refused (urdf-rs recurses on the
@@ -391,10 +393,10 @@ pub(super) mod xml {
 
     /// Reads `text` into its root element. The error is a message starting
     /// `line N: `.
-    pub(in crate::robot::urdf) fn parse(text: &str) -> Result<Element<'_>, String> {
+    pub(in crate::robot::urdf) fn parse(text: &str) -> Result<Element<'_>, Problem> {
         let bytes = text.as_bytes();
         let lines = Lines::new(text);
-        let at = |offset: usize, message: &str| format!("line {}: {message}", lines.of(offset));
+        let at = |offset: usize, message: &str| problem!("line {}: {message}", lines.of(offset));
         let mut pos = if text.starts_with('\u{feff}') { 3 } else { 0 };
         let mut open: Vec<Element<'_>> = Vec::new();
         let mut root: Option<Element<'_>> = None;
@@ -478,9 +480,9 @@ pub(super) mod xml {
             }
         }
         if let Some(element) = open.last() {
-            return Err(format!("line {}: <{}> is never closed", element.line, element.name));
+            return Err(problem!("line {}: <{}> is never closed", element.line, element.name));
         }
-        root.ok_or_else(|| "no XML element in the file".to_string())
+        root.ok_or_else(|| Problem::new("no XML element in the file"))
     }
 }
 
@@ -541,11 +543,12 @@ pub(super) struct Scan {
 
 impl Scan {
     /// Checks the document whose root is `root`.
-    pub(super) fn of(root: &xml::Element<'_>) -> std::result::Result<Scan, String> {
+    pub(super) fn of(root: &xml::Element<'_>) -> std::result::Result<Scan, Problem> {
         if root.name != "robot" {
-            return Err(format!(
+            return Err(problem!(
                 "line {}: the root element is <{}>, not <robot>: not a URDF",
-                root.line, root.name
+                root.line,
+                root.name
             ));
         }
         let version = root

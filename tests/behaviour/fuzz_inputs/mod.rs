@@ -474,7 +474,7 @@ fn check_solution(
         return Err(format!("{what}: suspect contact with residual {}σ", s.residual_sigma));
     }
 
-    let json = report::to_json(solution);
+    let json = report::to_json(solution).expect("the solution as JSON");
     let parsed: Value =
         serde_json::from_str(&json).map_err(|e| format!("{what}: to_json is not JSON ({e}):\n{json}"))?;
     if let Some(path) = find_null(&parsed, "") {
