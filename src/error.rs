@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use crate::problem::Problem;
+
 /// Result alias for the library.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -124,64 +126,12 @@ pub enum Error {
     },
 }
 
-/// What is wrong with a value on its own, before the caller knows where it
-/// came from: a flag's argument, a name, a bag message, a YAML document, a
-/// URDF tree handed over in memory. [`Problem::at`] places it in a file and
-/// a field ([`Error::Invalid`]); a command-line parser shows it after the
-/// flag. Its message is one line.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{message}")]
-pub struct Problem {
-    /// What is wrong, e.g. "expected KEY=VALUE".
-    pub message: String,
-}
-
 impl Problem {
-    /// A problem with this message.
-    pub fn new(message: impl Into<String>) -> Self {
-        Problem {
-            message: message.into(),
-        }
-    }
-
     /// The problem placed in `path` at `field` (an empty field is left out).
     pub fn at(self, path: impl Into<PathBuf>, field: impl Into<String>) -> Error {
         Error::invalid(path, field, self.message)
     }
-
-    /// The message with `context` before it, as `"context: message"`.
-    pub fn context(self, context: impl std::fmt::Display) -> Self {
-        Problem {
-            message: format!("{context}: {}", self.message),
-        }
-    }
 }
-
-impl From<String> for Problem {
-    fn from(message: String) -> Self {
-        Problem { message }
-    }
-}
-
-impl From<Problem> for String {
-    fn from(problem: Problem) -> Self {
-        problem.message
-    }
-}
-
-impl From<&str> for Problem {
-    fn from(message: &str) -> Self {
-        Problem::new(message)
-    }
-}
-
-/// A [`Problem`] from a `format!` text.
-macro_rules! problem {
-    ($($arg:tt)*) => {
-        $crate::error::Problem::new(format!($($arg)*))
-    };
-}
-pub(crate) use problem;
 
 /// The kinds of [`Error::Episode`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

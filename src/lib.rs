@@ -14,6 +14,7 @@ pub mod fixtures;
 pub mod names;
 pub mod output;
 pub mod pose;
+pub mod problem;
 pub mod readings;
 #[cfg(feature = "rerun")]
 pub mod record;

@@ -10,7 +10,7 @@ use basecal::bag::{ImportOptions, WindowCriteria};
 use basecal::commands::merge::merge_shards;
 use basecal::commands::sweep::Outputs;
 use basecal::commands::{self, Format, render};
-use basecal::error::Problem;
+use basecal::problem::Problem;
 use basecal::readings::Readings;
 use basecal::report;
 use basecal::scene::PlanRanges;

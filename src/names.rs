@@ -6,7 +6,7 @@
 //! writers still escape whatever they write (defence in depth): one helper
 //! per output syntax.
 
-use crate::error::{Problem, problem};
+use crate::problem::{Problem, problem};
 use std::fmt::Write as _;
 
 /// The longest robot name accepted, in characters.

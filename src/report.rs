@@ -5,7 +5,7 @@
 //! Every name and text from the inputs is escaped for the syntax it goes
 //! into ([`crate::names`]), even though names are validated at load.
 
-use crate::error::{Problem, problem};
+use crate::problem::{Problem, problem};
 use std::fmt::Write as _;
 
 use serde::Serialize;

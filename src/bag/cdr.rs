@@ -7,7 +7,7 @@
 //! sequences a `uint32` count. Every length is checked against the bytes
 //! left before anything is allocated.
 
-use crate::error::Problem;
+use crate::problem::Problem;
 
 /// The ROS type name of a joint-state topic.
 pub const JOINT_STATE_TYPE: &str = "sensor_msgs/msg/JointState";

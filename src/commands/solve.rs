@@ -1,8 +1,8 @@
 //! `basecal solve`: a readings file solved for the base transforms, printed
 //! as text, `basecal/solution@1` JSON, URDF, ROS 2 commands or UR kinematics.
 
-use crate::error::Problem;
 use crate::error::Result;
+use crate::problem::Problem;
 use crate::readings::Readings;
 use crate::report;
 use crate::solve::kinematics::Calibration;

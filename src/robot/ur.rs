@@ -30,7 +30,7 @@
 //! controller's base frame, also ur_description's `base`), unless the chain
 //! passes a link called `base_link_inertia`, which is then used.
 
-use crate::error::{Problem, problem};
+use crate::problem::{Problem, problem};
 use std::fmt::Write as _;
 use std::path::Path;
 

@@ -57,7 +57,7 @@
 //! urdf-rs's own messages still point into the file as written. A `<mimic>`
 //! on a `fixed` joint is ignored.
 
-use crate::error::Problem;
+use crate::problem::Problem;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 

@@ -48,13 +48,13 @@ impl Calibration {
     }
 
     /// Parses `--calibrate`: `offsets` or `offsets,lengths` (either order).
-    pub fn parse(text: &str) -> std::result::Result<Calibration, crate::error::Problem> {
+    pub fn parse(text: &str) -> std::result::Result<Calibration, crate::problem::Problem> {
         let mut parts: Vec<&str> = text.split(',').map(str::trim).collect();
         parts.sort_unstable();
         match parts.as_slice() {
             ["offsets"] => Ok(Calibration::Offsets),
             ["lengths", "offsets"] => Ok(Calibration::OffsetsAndLengths),
-            _ => Err(crate::error::problem!(
+            _ => Err(crate::problem::problem!(
                 "'{}': give 'offsets' (joint zero offsets) or 'offsets,lengths' (and joint origins)",
                 crate::names::text_escape(text)
             )),

@@ -10,7 +10,7 @@
 //! A value is read as TOML (`0.5`, `1e-5`, `true`, `"gaussian"`, `[1, 2]`);
 //! anything that is not TOML is taken as a string (`model=gaussian`).
 
-use crate::error::{Problem, problem};
+use crate::problem::{Problem, problem};
 use std::fmt;
 use std::path::Path;
 

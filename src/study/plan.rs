@@ -35,7 +35,7 @@
 //! `e_rot` of every `reference_from_robot`, next to the mean over
 //! [`RANDOM_PLANS`] seeded random plans of the same size from the same pool.
 
-use crate::error::{Problem, problem};
+use crate::problem::{Problem, problem};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -4,7 +4,7 @@
 //! blank out ([`blank`]), and the one-line messages that name the line, the
 //! owner, the element and the problem.
 
-use crate::error::{Problem, problem};
+use crate::problem::{Problem, problem};
 use std::borrow::Cow;
 use std::collections::HashMap;
 use std::ops::Range;
@@ -151,7 +151,7 @@ fn quoted(text: &str) -> String {
 /// attributes and find the ones to drop before urdf-rs parses the text. It
 /// never recurses, and it refuses nesting deeper than [`xml::MAX_DEPTH`].
 pub(super) mod xml {
-    use crate::error::{Problem, problem};
+    use crate::problem::{Problem, problem};
     use std::ops::Range;
 
     /// Elements nested deeper than this are refused (urdf-rs recurses on the
