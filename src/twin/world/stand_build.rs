@@ -17,6 +17,40 @@ use super::{
     TwinWorld, Visual, frame_with_x_along, groups, set_coordinates, to_pose,
 };
 
+/// The stand's joint coordinates `[slide, angle, length]` at a contact's
+/// reading: a slide-cup contact with the pivot at 0 and the rod at its
+/// shortest.
+fn first_stand_coordinates(scene: &Scene, first: &CupReading) -> [f64; 3] {
+    match *first {
+        CupReading::Slide { slide_m } => [slide_m, 0.0, scene.rod_length_range_m[0]],
+        CupReading::Rod {
+            slide_m,
+            rod_angle_rad,
+            rod_length_m,
+        } => [slide_m, rod_angle_rad, rod_length_m],
+    }
+}
+
+/// A stand joint (`locked` axes, `axis` free) between `frames` (on the
+/// parent, on the child), its acceleration-based motor holding `target`
+/// within `range`.
+fn stand_motor(
+    locked: JointAxesMask,
+    axis: JointAxis,
+    frames: [Pose; 2],
+    target: f64,
+    range: [f64; 2],
+) -> GenericJoint {
+    GenericJointBuilder::new(locked)
+        .local_frame1(frames[0])
+        .local_frame2(frames[1])
+        .motor_model(axis, MotorModel::AccelerationBased)
+        .motor_position(axis, target, STAND_STIFFNESS, STAND_DAMPING)
+        .limits(axis, range)
+        .contacts_enabled(false)
+        .build()
+}
+
 impl TwinWorld {
     /// The cone of a cup in its seat frame (origin at the seat point, z up the
     /// cup axis): apex `r / sin(α)` below the seat, rim ring above it.
@@ -115,21 +149,29 @@ impl TwinWorld {
     /// The stand's bodies and joints at the first contact's pose.
     fn add_stand_multibody(&mut self, scene: &Scene, first: &CupReading) -> Result<StandMultibody> {
         // The physics builds the stand as built.
-        let (slide, angle, length) = match *first {
-            CupReading::Slide { slide_m } => (slide_m, 0.0, scene.rod_length_range_m[0]),
-            CupReading::Rod {
-                slide_m,
-                rod_angle_rad,
-                rod_length_m,
-            } => (slide_m, rod_angle_rad, rod_length_m),
-        };
+        let coordinates = first_stand_coordinates(scene, first);
+        let bodies = self.add_stand_bodies(scene, coordinates);
+        let ranges = [scene.rail_travel_m, scene.rod_angle_range_rad, scene.rod_length_range_m];
+        let joints = self.add_stand_joints(scene, bodies, coordinates, ranges)?;
+        if let Some(link) = self.multibody_joints.rigid_body_link(bodies[1])
+            && let Some(multibody) = self.multibody_joints.get_multibody_mut(link.multibody)
+        {
+            multibody.set_self_contacts_enabled(false);
+            multibody.damping_mut().fill(0.0);
+            set_coordinates(multibody, &self.bodies, &coordinates);
+            multibody.update_rigid_bodies(&mut self.bodies, true);
+        }
+        Ok(StandMultibody { bodies, joints, ranges })
+    }
+
+    /// The stand's rail (fixed) and its table, pivot arm and rod (dynamic,
+    /// with their masses) posed by the stand chain at `[slide, angle,
+    /// length]`: on a bowed rail the table is offset and turned as the rail
+    /// guides it.
+    fn add_stand_bodies(&mut self, scene: &Scene, [slide, angle, length]: [f64; 3]) -> [RigidBodyHandle; 4] {
         let world_from_stand = to_pose(&scene.world_from_stand);
         let rail = self.bodies.insert(RigidBodyBuilder::fixed().pose(world_from_stand));
-        // Every body's pose from the one stand chain; on a bowed rail the
-        // table is offset and turned as the rail guides it.
         let chain = scene.stand_chain();
-        let (table_offset, table_turn) = chain.rail_guide(slide);
-        let (table_offset, table_turn) = (to_pose(&table_offset), to_pose(&table_turn));
         let world_from_table = world_from_stand * to_pose(&chain.stand_from_table(slide));
         let world_from_pivot = world_from_table * to_pose(&chain.table_from_pivot(angle));
         let world_from_rod = world_from_pivot * to_pose(&StandChain::pivot_from_rod(length));
@@ -143,82 +185,70 @@ impl TwinWorld {
         let table = stand_body(world_from_table, Vector::new(0.0, 0.0, -0.05), 8.0, 0.05);
         let pivot = stand_body(world_from_pivot, Vector::new(0.3, 0.0, 0.0), 2.0, 0.05);
         let rod = stand_body(world_from_rod, Vector::new(-0.2, 0.0, 0.0), 1.0, 0.02);
-        let ranges = [scene.rail_travel_m, scene.rod_angle_range_rad, scene.rod_length_range_m];
-        let motor = |locked: JointAxesMask, axis: JointAxis, frame1: Pose, target: f64, range: [f64; 2]| {
-            GenericJointBuilder::new(locked)
-                .local_frame1(frame1)
-                .local_frame2(Pose::IDENTITY)
-                .motor_model(axis, MotorModel::AccelerationBased)
-                .motor_position(axis, target, STAND_STIFFNESS, STAND_DAMPING)
-                .limits(axis, range)
-                .contacts_enabled(false)
-                .build()
-        };
-        let insert_error = || Error::UnsupportedGeometry {
-            message: "stand joints form a loop".into(),
-        };
-        let table_joint = self
-            .multibody_joints
-            .insert(
-                rail,
-                table,
-                {
-                    let mut joint = motor(
-                        JointAxesMask::LOCKED_PRISMATIC_AXES,
-                        JointAxis::LinX,
-                        table_offset,
-                        slide,
-                        ranges[0],
-                    );
-                    joint.set_local_frame2(table_turn.inverse());
-                    joint
-                },
-                true,
-            )
-            .ok_or_else(insert_error)?;
+        [rail, table, pivot, rod]
+    }
+
+    /// The stand's motor-driven joints, at `[slide, angle, length]` within
+    /// `ranges`: the table slides along the rail (its frames as the rail
+    /// guides it), the pivot turns about the (tilted) stand z, the rod slides
+    /// out of the pivot arm.
+    fn add_stand_joints(
+        &mut self,
+        scene: &Scene,
+        [rail, table, pivot, rod]: [RigidBodyHandle; 4],
+        [slide, angle, length]: [f64; 3],
+        ranges: [[f64; 2]; 3],
+    ) -> Result<[MultibodyJointHandle; 3]> {
+        let chain = scene.stand_chain();
+        let (table_offset, table_turn) = chain.rail_guide(slide);
+        let (table_offset, table_turn) = (to_pose(&table_offset), to_pose(&table_turn));
         // Revolute about the (tilted) stand z: a frame whose x is z.
         let z_frame = to_pose(&frame_with_x_along(&na::Vector3::z_axis()));
-        let pivot_joint = {
-            let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                .local_frame1(to_pose(&chain.table_from_pivot_axis()) * z_frame)
-                .local_frame2(z_frame)
-                .motor_model(JointAxis::AngX, MotorModel::AccelerationBased)
-                .motor_position(JointAxis::AngX, angle, STAND_STIFFNESS, STAND_DAMPING)
-                .limits(JointAxis::AngX, ranges[1])
-                .contacts_enabled(false)
-                .build();
-            self.multibody_joints
-                .insert(table, pivot, joint, true)
-                .ok_or_else(insert_error)?
-        };
-        let rod_joint = self
-            .multibody_joints
-            .insert(
-                pivot,
-                rod,
-                motor(
+        let joints = [
+            (
+                rail,
+                table,
+                stand_motor(
                     JointAxesMask::LOCKED_PRISMATIC_AXES,
                     JointAxis::LinX,
-                    Pose::IDENTITY,
+                    [table_offset, table_turn.inverse()],
+                    slide,
+                    ranges[0],
+                ),
+            ),
+            (
+                table,
+                pivot,
+                stand_motor(
+                    JointAxesMask::LOCKED_REVOLUTE_AXES,
+                    JointAxis::AngX,
+                    [to_pose(&chain.table_from_pivot_axis()) * z_frame, z_frame],
+                    angle,
+                    ranges[1],
+                ),
+            ),
+            (
+                pivot,
+                rod,
+                stand_motor(
+                    JointAxesMask::LOCKED_PRISMATIC_AXES,
+                    JointAxis::LinX,
+                    [Pose::IDENTITY, Pose::IDENTITY],
                     length,
                     ranges[2],
                 ),
-                true,
-            )
-            .ok_or_else(insert_error)?;
-        if let Some(link) = self.multibody_joints.rigid_body_link(table)
-            && let Some(multibody) = self.multibody_joints.get_multibody_mut(link.multibody)
-        {
-            multibody.set_self_contacts_enabled(false);
-            multibody.damping_mut().fill(0.0);
-            set_coordinates(multibody, &self.bodies, &[slide, angle, length]);
-            multibody.update_rigid_bodies(&mut self.bodies, true);
+            ),
+        ];
+        let mut handles = [MultibodyJointHandle::invalid(); 3];
+        for (handle, (parent, child, joint)) in handles.iter_mut().zip(joints) {
+            *handle = self
+                .multibody_joints
+                .insert(parent, child, joint, true)
+                .ok_or_else(|| Error::UnsupportedGeometry {
+                    message: "stand joints form a loop".into(),
+                })?;
         }
-        Ok(StandMultibody {
-            bodies: [rail, table, pivot, rod],
-            joints: [table_joint, pivot_joint, rod_joint],
-            ranges,
-        })
+        Ok(handles)
     }
 
     /// The two cone cups: the slide cup on the table, the rod cup on the
