@@ -81,50 +81,69 @@ pub(super) fn validate_contact(
             }
             CupReading::Slide { slide_m }
         }
-        crate::stand::CupName::Rod => {
-            let rod_angle_rad = match (contact.rod_angle_rad, contact.rod_angle_deg) {
-                (Some(rad), None) => rad,
-                (None, Some(deg)) => deg.to_radians(),
-                _ => {
-                    return Err(at.err(
-                        key("rod_angle_rad"),
-                        "the rod cup needs exactly one of rod_angle_rad, rod_angle_deg",
-                    ));
-                }
-            };
-            let rod_length_m = contact
-                .rod_length_m
-                .ok_or_else(|| at.err(key("rod_length_m"), "required for the rod cup"))?;
-            at.within(
-                &key("rod_angle_rad"),
-                rod_angle_rad,
-                -MAX_ROD_ANGLE_RAD,
-                MAX_ROD_ANGLE_RAD,
-                " rad",
-            )?;
-            at.within(&key("rod_length_m"), rod_length_m, 0.0, 100.0, " m")?;
-            if strict && !in_range(rod_angle_rad, stand.rod_angle_range_rad) {
-                return Err(at.err(
-                    key("rod_angle_rad"),
-                    format!("{rod_angle_rad} rad is outside the rod angle range"),
-                ));
-            }
-            if strict && !in_range(rod_length_m, stand.rod_length_range_m) {
-                return Err(at.err(
-                    key("rod_length_m"),
-                    format!(
-                        "{rod_length_m} m is outside the rod length range [{}, {}]",
-                        stand.rod_length_range_m[0], stand.rod_length_range_m[1]
-                    ),
-                ));
-            }
-            CupReading::Rod {
-                slide_m,
-                rod_angle_rad,
-                rod_length_m,
-            }
+        crate::stand::CupName::Rod => rod_reading(at, i, contact, stand, strict)?,
+    };
+    check_needle_tilt(at, i, contact, robots[robot].nominal.chain.dof())?;
+    Ok(PlannedContact {
+        robot,
+        reading,
+        needle_tilt_rad: contact.needle_tilt_deg.map(f64::to_radians),
+    })
+}
+
+/// A rod-cup contact's reading: exactly one of its rod angles, its rod
+/// length, each in its bounds and, `strict`, in the stand's ranges.
+fn rod_reading(at: &Located, i: usize, contact: &ContactFile, stand: &ValidStand, strict: bool) -> Result<CupReading> {
+    let key = |k: &str| format!("contacts[{i}].{k}");
+    let in_range = |value: f64, range: [f64; 2]| value >= range[0] && value <= range[1];
+    let slide_m = contact.slide_m;
+    let rod_angle_rad = match (contact.rod_angle_rad, contact.rod_angle_deg) {
+        (Some(rad), None) => rad,
+        (None, Some(deg)) => deg.to_radians(),
+        _ => {
+            return Err(at.err(
+                key("rod_angle_rad"),
+                "the rod cup needs exactly one of rod_angle_rad, rod_angle_deg",
+            ));
         }
     };
+    let rod_length_m = contact
+        .rod_length_m
+        .ok_or_else(|| at.err(key("rod_length_m"), "required for the rod cup"))?;
+    at.within(
+        &key("rod_angle_rad"),
+        rod_angle_rad,
+        -MAX_ROD_ANGLE_RAD,
+        MAX_ROD_ANGLE_RAD,
+        " rad",
+    )?;
+    at.within(&key("rod_length_m"), rod_length_m, 0.0, 100.0, " m")?;
+    if strict && !in_range(rod_angle_rad, stand.rod_angle_range_rad) {
+        return Err(at.err(
+            key("rod_angle_rad"),
+            format!("{rod_angle_rad} rad is outside the rod angle range"),
+        ));
+    }
+    if strict && !in_range(rod_length_m, stand.rod_length_range_m) {
+        return Err(at.err(
+            key("rod_length_m"),
+            format!(
+                "{rod_length_m} m is outside the rod length range [{}, {}]",
+                stand.rod_length_range_m[0], stand.rod_length_range_m[1]
+            ),
+        ));
+    }
+    Ok(CupReading::Rod {
+        slide_m,
+        rod_angle_rad,
+        rod_length_m,
+    })
+}
+
+/// `contacts[i].needle_tilt_deg`: each tilt in its bound, and a tilt only
+/// for a robot of 6 or more axes (`axes`).
+fn check_needle_tilt(at: &Located, i: usize, contact: &ContactFile, axes: usize) -> Result<()> {
+    let key = |k: &str| format!("contacts[{i}].{k}");
     for (axis, tilt_deg) in ["x", "y"].iter().zip(contact.needle_tilt_deg) {
         at.within(
             &format!("{} (about {axis})", key("needle_tilt_deg")),
@@ -134,19 +153,14 @@ pub(super) fn validate_contact(
             "°",
         )?;
     }
-    let axes = robots[robot].nominal.chain.dof();
     if contact.needle_tilt_deg != [0.0, 0.0] && axes < 6 {
         return Err(at.err(
             key("needle_tilt_deg"),
             format!(
                 "robot '{}' has {axes} axes and holds its needle vertical: a needle tilt needs 6 or more",
-                crate::names::text_escape(name)
+                crate::names::text_escape(&contact.robot)
             ),
         ));
     }
-    Ok(PlannedContact {
-        robot,
-        reading,
-        needle_tilt_rad: contact.needle_tilt_deg.map(f64::to_radians),
-    })
+    Ok(())
 }

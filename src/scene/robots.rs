@@ -183,6 +183,35 @@ pub(super) fn as_built_correction(chain: &Chain, as_built: &AsBuiltFile) -> Kine
 pub(super) fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> Result<SceneRobot> {
     let key = |k: &str| format!("robots[{i}].{k}");
     crate::names::check_frame_name(&robot.name).map_err(|e| at.err(key("name"), e))?;
+    let nominal = load_nominal(at, i, robot, folder)?;
+    let home_joints = if robot.home_joints.is_empty() {
+        vec![0.0; nominal.chain.dof()]
+    } else {
+        robot.home_joints.clone()
+    };
+    check_joint_values(at, i, robot, &nominal.chain, &home_joints)?;
+    check_servo(at, i, &robot.servo)?;
+    check_press(at, i, &robot.press)?;
+    let as_built_correction = as_built_correction(&nominal.chain, &robot.as_built);
+    let as_built = nominal.chain.corrected(&as_built_correction);
+    Ok(SceneRobot {
+        name: robot.name.clone(),
+        world_from_base: at.pose(&key("world_from_base"), &robot.world_from_base)?,
+        nominal,
+        as_built,
+        as_built_correction,
+        home_joints,
+        servo: robot.servo,
+        press: robot.press,
+        urdf_in_scene: robot.urdf.clone(),
+    })
+}
+
+/// `robots[i]`'s nominal model: its URDF chain, with the UR calibration
+/// file's kinematics when it names one, and its inertias balanced
+/// (`balance_inertia`) or their problems noted.
+fn load_nominal(at: &Located, i: usize, robot: &RobotFile, folder: &Path) -> Result<RobotModel> {
+    let key = |k: &str| format!("robots[{i}].{k}");
     let nominal =
         load_chain(&folder.join(&robot.urdf), &robot.tip_link).map_err(|e| at.err(key("urdf"), e.to_string()))?;
     let mut nominal = match &robot.ur_kinematics {
@@ -195,16 +224,21 @@ pub(super) fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: 
     } else {
         note_inertia_problems(&nominal);
     }
-    let dof = nominal.chain.dof();
-    let home_joints = if robot.home_joints.is_empty() {
-        vec![0.0; dof]
-    } else {
-        robot.home_joints.clone()
-    };
+    Ok(nominal)
+}
+
+/// `robots[i]`'s per-joint values: one per joint of `chain` (or none), the
+/// home joints within the chain's limits, the as-built errors in bounds.
+fn check_joint_values(at: &Located, i: usize, robot: &RobotFile, chain: &Chain, home_joints: &[f64]) -> Result<()> {
+    let key = |k: &str| format!("robots[{i}].{k}");
+    let dof = chain.dof();
     for (name, values) in [
-        ("home_joints", &home_joints),
-        ("as_built.joint_zero_error", &robot.as_built.joint_zero_error),
-        ("as_built.link_length_error_m", &robot.as_built.link_length_error_m),
+        ("home_joints", home_joints),
+        ("as_built.joint_zero_error", robot.as_built.joint_zero_error.as_slice()),
+        (
+            "as_built.link_length_error_m",
+            robot.as_built.link_length_error_m.as_slice(),
+        ),
     ] {
         if !(values.is_empty() || values.len() == dof) {
             return Err(at.err(
@@ -213,7 +247,7 @@ pub(super) fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: 
             ));
         }
     }
-    at.all_within(&key("home_joints"), &home_joints, MAX_DISTANCE_M, "")?;
+    at.all_within(&key("home_joints"), home_joints, MAX_DISTANCE_M, "")?;
     at.all_within(
         &key("as_built.joint_zero_error"),
         &robot.as_built.joint_zero_error,
@@ -226,8 +260,8 @@ pub(super) fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: 
         MAX_AS_BUILT_ERROR,
         " m",
     )?;
-    if let Some((j, value)) = nominal.chain.first_out_of_limits(&home_joints) {
-        let joint = &nominal.chain.joints[j];
+    if let Some((j, value)) = chain.first_out_of_limits(home_joints) {
+        let joint = &chain.joints[j];
         return Err(at.err(
             format!("robots[{i}].home_joints[{j}]"),
             format!(
@@ -236,7 +270,12 @@ pub(super) fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: 
             ),
         ));
     }
-    let servo = &robot.servo;
+    Ok(())
+}
+
+/// `robots[i].servo`: gains, force and armature in their ranges.
+fn check_servo(at: &Located, i: usize, servo: &ServoFile) -> Result<()> {
+    let key = |k: &str| format!("robots[{i}].{k}");
     at.positive_up_to(&key("servo.stiffness"), servo.stiffness, 1e9, " N·m/rad or N/m")?;
     at.within(&key("servo.damping"), servo.damping, 0.0, 1e9, " N·m·s/rad or N·s/m")?;
     at.positive_up_to(&key("servo.max_force"), servo.max_force, 1e7, " N·m or N")?;
@@ -244,7 +283,13 @@ pub(super) fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: 
     if let Some(soft) = servo.soft_stiffness {
         at.positive_up_to(&key("servo.soft_stiffness"), soft, 1e9, " N·m/rad or N/m")?;
     }
-    let press = &robot.press;
+    Ok(())
+}
+
+/// `robots[i].press`: the impedance's gains in their ranges, and a reading
+/// force only for the force-mode press.
+fn check_press(at: &Located, i: usize, press: &PressFile) -> Result<()> {
+    let key = |k: &str| format!("robots[{i}].{k}");
     at.positive_up_to(
         &key("press.lateral_stiffness_n_per_m"),
         press.lateral_stiffness_n_per_m,
@@ -283,17 +328,5 @@ pub(super) fn validate_robot(at: &Located, i: usize, robot: &RobotFile, folder: 
         }
         at.within(&key("press.read_force_n"), force, 0.5, 1e3, " N")?;
     }
-    let as_built_correction = as_built_correction(&nominal.chain, &robot.as_built);
-    let as_built = nominal.chain.corrected(&as_built_correction);
-    Ok(SceneRobot {
-        name: robot.name.clone(),
-        world_from_base: at.pose(&key("world_from_base"), &robot.world_from_base)?,
-        nominal,
-        as_built,
-        as_built_correction,
-        home_joints,
-        servo: robot.servo,
-        press: robot.press,
-        urdf_in_scene: robot.urdf.clone(),
-    })
+    Ok(())
 }

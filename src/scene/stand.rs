@@ -278,6 +278,25 @@ pub(super) fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidSta
     if stand.rod_length_range_m[0] <= 0.0 {
         return Err(at.err("stand.rod_length_range_m", "the shortest rod must be longer than 0"));
     }
+    let rod_angle_range_rad = rod_angle_range(at, stand)?;
+    let cup = stand.cup;
+    check_cup(at, &cup)?;
+    let as_built = validate_as_built(at, stand)?;
+    let compliance = validate_compliance(at, &stand.as_built)?;
+    Ok(ValidStand {
+        geometry,
+        as_built,
+        compliance,
+        world_from_stand,
+        rod_angle_range_rad,
+        rail_travel_m: stand.rail_travel_m,
+        rod_length_range_m: stand.rod_length_range_m,
+        cup,
+    })
+}
+
+/// `stand.rod_angle_range_rad` (or `_deg`), rad: the whole turn when neither is given.
+fn rod_angle_range(at: &Located, stand: &StandFile) -> Result<[f64; 2]> {
     let rod_angle_range_rad = match (stand.rod_angle_range_rad, stand.rod_angle_range_deg) {
         (Some(_), Some(_)) => return Err(at.err("stand.rod_angle_range_rad", "give _rad or _deg, not both")),
         (Some(rad), None) => rad,
@@ -290,7 +309,11 @@ pub(super) fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidSta
         MAX_ROD_ANGLE_RAD,
         " rad",
     )?;
-    let cup = stand.cup;
+    Ok(rod_angle_range_rad)
+}
+
+/// `[stand.cup]`: its half angle, rim, friction and facets in their ranges.
+fn check_cup(at: &Located, cup: &CupFile) -> Result<()> {
     if !(cup.half_angle_deg > 5.0 && cup.half_angle_deg < 85.0) {
         return Err(at.err(
             "stand.cup.half_angle_deg",
@@ -300,6 +323,12 @@ pub(super) fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidSta
     at.positive_up_to("stand.cup.rim_radius_m", cup.rim_radius_m, 0.1, " m")?;
     at.within("stand.cup.friction", cup.friction, 0.0, 2.0, "")?;
     at.count("stand.cup.segments", cup.segments, 8, MAX_CUP_SEGMENTS)?;
+    Ok(())
+}
+
+/// `[stand.as_built]`'s geometry (each offset the nominal one where not
+/// given) and its other errors in their bounds.
+fn validate_as_built(at: &Located, stand: &StandFile) -> Result<StandGeometry> {
     let built = &stand.as_built;
     let as_built = StandGeometry {
         slide_cup_m: built.slide_cup_m.unwrap_or(stand.slide_cup_m),
@@ -339,43 +368,26 @@ pub(super) fn validate_stand(at: &Located, stand: &StandFile) -> Result<ValidSta
             " m",
         )?;
     }
-    let compliance = StandCompliance {
-        rod: validate_rod_compliance(at, built)?,
-        pivot_tilt_n_m_per_rad: built
-            .pivot_tilt_stiffness_n_m_per_rad
-            .map(|k| {
-                at.within(
-                    "stand.as_built.pivot_tilt_stiffness_n_m_per_rad",
-                    k,
-                    10.0,
-                    1e9,
-                    " N·m/rad",
-                )
-                .map(|()| k)
-            })
-            .transpose()?,
-        table_tilt_n_m_per_rad: built
-            .table_tilt_stiffness_n_m_per_rad
-            .map(|k| {
-                at.within(
-                    "stand.as_built.table_tilt_stiffness_n_m_per_rad",
-                    k,
-                    10.0,
-                    1e9,
-                    " N·m/rad",
-                )
-                .map(|()| k)
-            })
-            .transpose()?,
+    Ok(as_built)
+}
+
+/// The stand's compliance from `[stand.as_built]`: the rod's sections and
+/// the pivot's and table's tilt stiffness, each in its range when given.
+fn validate_compliance(at: &Located, built: &StandAsBuiltFile) -> Result<StandCompliance> {
+    let tilt_stiffness = |key: &str, stiffness: Option<f64>| {
+        stiffness
+            .map(|k| at.within(key, k, 10.0, 1e9, " N·m/rad").map(|()| k))
+            .transpose()
     };
-    Ok(ValidStand {
-        geometry,
-        as_built,
-        compliance,
-        world_from_stand,
-        rod_angle_range_rad,
-        rail_travel_m: stand.rail_travel_m,
-        rod_length_range_m: stand.rod_length_range_m,
-        cup,
+    Ok(StandCompliance {
+        rod: validate_rod_compliance(at, built)?,
+        pivot_tilt_n_m_per_rad: tilt_stiffness(
+            "stand.as_built.pivot_tilt_stiffness_n_m_per_rad",
+            built.pivot_tilt_stiffness_n_m_per_rad,
+        )?,
+        table_tilt_n_m_per_rad: tilt_stiffness(
+            "stand.as_built.table_tilt_stiffness_n_m_per_rad",
+            built.table_tilt_stiffness_n_m_per_rad,
+        )?,
     })
 }
