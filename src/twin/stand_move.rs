@@ -8,9 +8,7 @@ use crate::error::{EpisodeFailure, Result};
 use crate::stand::CupReading;
 use crate::stand::compliance::CupLoad;
 
-use super::{
-    CUP_REST_FRACTION, CUP_REST_SHIFT_M, CUP_REST_TURN_RAD, Phase, Runner, contact_error, cup_index,
-};
+use super::{CUP_REST_FRACTION, CUP_REST_SHIFT_M, CUP_REST_TURN_RAD, Phase, Runner, contact_error, cup_index};
 
 /// A stand move ends once every joint is within `simulation.stand_lock_tolerance`
 /// of its goal and moves slower than this, m/s or rad/s, or ten times the
