@@ -331,29 +331,8 @@ impl Recorder {
             "# {}\n\n| method | robot | DOF | e_tran mm | e_rot rad | geodesic rad |\n|---|---|---|---|---|---|\n",
             crate::names::markdown_escape(&scene.name)
         );
-        // Each frame: its axes (shorter for each method) and a dot in the
-        // method's colour; only the true frame is labelled.
-        let frame = |entity: String, pose: &Pose, method: &str, label: Option<String>| {
-            rec.log(entity.as_str(), &transform(pose))?;
-            rec.log(
-                entity.as_str(),
-                &rerun::TransformAxes3D::new(frame_axis_length_m(method)),
-            )?;
-            let color = if method == "true" {
-                palette::TRUE_FRAME
-            } else {
-                palette::method(method)
-            };
-            let dot = rerun::Points3D::new([[0.0f32; 3]])
-                .with_radii([rerun::components::Radius::new_ui_points(5.0)])
-                .with_colors([rgb(color)]);
-            match label {
-                Some(label) => rec.log(entity.as_str(), &dot.with_labels([label])),
-                None => rec.log(entity.as_str(), &dot),
-            }
-        };
         for robot in &scene.robots {
-            frame(
+            self.log_base_frame(
                 format!("world/frames/{}/true", robot.name),
                 &robot.world_from_base,
                 "true",
@@ -365,7 +344,7 @@ impl Recorder {
                 Ok(solution) => {
                     for t in &solution.transforms {
                         let pose = world_from_reference * t.reference_from_robot;
-                        frame(format!("world/frames/{}/{method}", t.robot), &pose, method, None)?;
+                        self.log_base_frame(format!("world/frames/{}/{method}", t.robot), &pose, method, None)?;
                         if let Some(e) = &t.error {
                             summary.push_str(&format!(
                                 "| {method} | {} | {} | {:.4} | {:.3e} | {:.3e} |\n",
@@ -402,7 +381,42 @@ impl Recorder {
                 }
             }
         }
-        summary.push_str(
+        summary.push_str(&self.summary_legend_and_contacts());
+        rec.log_static("summary", &rerun::TextDocument::from_markdown(summary))
+    }
+
+    /// A base frame at `pose`: its axes (shorter for each method) and a dot
+    /// in the method's colour; only the true frame is labelled.
+    fn log_base_frame(
+        &self,
+        entity: String,
+        pose: &Pose,
+        method: &str,
+        label: Option<String>,
+    ) -> rerun::RecordingStreamResult<()> {
+        let rec = &self.rec;
+        rec.log(entity.as_str(), &transform(pose))?;
+        rec.log(
+            entity.as_str(),
+            &rerun::TransformAxes3D::new(frame_axis_length_m(method)),
+        )?;
+        let color = if method == "true" {
+            palette::TRUE_FRAME
+        } else {
+            palette::method(method)
+        };
+        let dot = rerun::Points3D::new([[0.0f32; 3]])
+            .with_radii([rerun::components::Radius::new_ui_points(5.0)])
+            .with_colors([rgb(color)]);
+        match label {
+            Some(label) => rec.log(entity.as_str(), &dot.with_labels([label])),
+            None => rec.log(entity.as_str(), &dot),
+        }
+    }
+
+    /// The summary's end: the frames' legend and the contacts' table.
+    fn summary_legend_and_contacts(&self) -> String {
+        let mut summary = String::from(
             "\nBase frames in the 3-D view (`world/frames/<robot>/<method>`): the true frame has the \
              longest axes (0.3 m) and a white dot labelled `<robot> base`; paper 0.25 m, orange dot; \
              rigid 0.2 m, cyan dot; ml 0.15 m, magenta dot. A method that did not solve has no frame.\n",
@@ -419,6 +433,6 @@ impl Recorder {
                 c.lateral_n
             ));
         }
-        rec.log_static("summary", &rerun::TextDocument::from_markdown(summary))
+        summary
     }
 }

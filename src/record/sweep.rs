@@ -93,6 +93,103 @@ impl SweepView {
 /// every trial. The recording is named `sweep <file stem>`. An existing file
 /// is an error unless `overwrite`.
 pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwrite: bool) -> Result<()> {
+    let views = SweepViews::of(table);
+    let series = sweep_series(table, &views);
+    let layout = sweep_layout(table, &views, &series);
+    let name = path
+        .file_stem()
+        .map_or_else(|| "sweep".to_string(), |s| s.to_string_lossy().into_owned());
+    let builder = rerun::RecordingStreamBuilder::new(SWEEP_APPLICATION_ID)
+        .recording_name(format!("sweep {name}"))
+        .send_properties(true)
+        .batcher_config(batching());
+    let (rec, file) = RrdFile::open(builder, path, overwrite)?;
+    rec.set_log_time_enabled(false);
+    let log = |e: rerun::RecordingStreamError| rerun_error(path, e);
+    layout.send(&rec, SWEEP_APPLICATION_ID).map_err(log)?;
+    for (_, s) in &series {
+        rec.log_static(
+            s.entity.clone(),
+            &rerun::SeriesPoints::new()
+                .with_names([s.name.as_str()])
+                .with_colors([s.color])
+                .with_markers([s.marker])
+                .with_marker_sizes([3.0]),
+        )
+        .map_err(log)?;
+    }
+    for (_, s) in &series {
+        for &(trial, value) in &s.points {
+            rec.set_time_sequence("trial", trial);
+            rec.log(s.entity.clone(), &rerun::Scalars::single(value)).map_err(log)?;
+        }
+    }
+    rec.log_static(
+        "summary",
+        &rerun::TextDocument::from_markdown(format!("```text\n{}\n```", table.summary())),
+    )
+    .map_err(log)?;
+    file.finish(rec)
+}
+
+/// The views of a sweep recording: the errors per method, side by side
+/// (between the model bases too if the table has them), and per case the
+/// `ml` predictions and the seating, in tabs.
+struct SweepViews {
+    errors: Vec<SweepView>,
+    tabbed: [SweepView; 3],
+}
+
+impl SweepViews {
+    /// The views of `table`'s recording.
+    fn of(table: &crate::study::sweep::SweepTable) -> SweepViews {
+        let errors = |model_frames: bool| {
+            (
+                Column::ETran {
+                    method: 0,
+                    model_frames,
+                },
+                Column::ERot {
+                    method: 0,
+                    model_frames,
+                },
+            )
+        };
+        let mut views = vec![
+            SweepView::per_method("e_tran mm", errors(false).0),
+            SweepView::per_method("e_rot mrad", errors(false).1),
+        ];
+        if table.has_model_frames() {
+            views.push(SweepView::per_method(
+                "e_tran between the model bases mm",
+                errors(true).0,
+            ));
+            views.push(SweepView::per_method(
+                "e_rot between the model bases mrad",
+                errors(true).1,
+            ));
+        }
+        let tabbed = [
+            SweepView::per_case("ml pred e_tran mm", Column::MlPredTranMm),
+            SweepView::per_case("ml pred e_rot mrad", Column::MlPredRotMrad),
+            SweepView {
+                quantity: "seating_mean_um",
+                scale: 1e3,
+                ..SweepView::per_case("seating µm", Column::SeatingMeanMm)
+            },
+        ];
+        SweepViews { errors: views, tabbed }
+    }
+
+    /// Every view, the errors first.
+    fn all(&self) -> impl Iterator<Item = &SweepView> {
+        self.errors.iter().chain(&self.tabbed)
+    }
+}
+
+/// Every series of `views` with its points (a series without points left
+/// out), in view order, each with its view's quantity.
+fn sweep_series(table: &crate::study::sweep::SweepTable, views: &SweepViews) -> Vec<(&'static str, SweepSeries)> {
     use rerun::{EntityPath, EntityPathPart};
     let entity = |case: &str, parts: &[&str]| {
         let mut all = vec![EntityPathPart::new("sweep"), EntityPathPart::new(case)];
@@ -113,44 +210,8 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
             -0.4 + 0.8 * rank as f64 / (case_count - 1) as f64
         }
     };
-    let errors = |model_frames: bool| {
-        (
-            Column::ETran {
-                method: 0,
-                model_frames,
-            },
-            Column::ERot {
-                method: 0,
-                model_frames,
-            },
-        )
-    };
-    let mut views = vec![
-        SweepView::per_method("e_tran mm", errors(false).0),
-        SweepView::per_method("e_rot mrad", errors(false).1),
-    ];
-    if table.has_model_frames() {
-        views.push(SweepView::per_method(
-            "e_tran between the model bases mm",
-            errors(true).0,
-        ));
-        views.push(SweepView::per_method(
-            "e_rot between the model bases mrad",
-            errors(true).1,
-        ));
-    }
-    let tabbed = [
-        SweepView::per_case("ml pred e_tran mm", Column::MlPredTranMm),
-        SweepView::per_case("ml pred e_rot mrad", Column::MlPredRotMrad),
-        SweepView {
-            quantity: "seating_mean_um",
-            scale: 1e3,
-            ..SweepView::per_case("seating µm", Column::SeatingMeanMm)
-        },
-    ];
-    // Every series, with its points, in view order.
     let mut series: Vec<(&'static str, SweepSeries)> = Vec::new();
-    for view in views.iter().chain(&tabbed) {
+    for view in views.all() {
         for &case in &cases {
             let label = &labels[case];
             let points_of = |method: Option<usize>| -> Vec<(i64, f64)> {
@@ -189,6 +250,16 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
         }
     }
     series.retain(|(_, s)| !s.points.is_empty());
+    series
+}
+
+/// The sweep recording's layout: the error views side by side with the
+/// tabbed ones, over the summary; every view over every trial.
+fn sweep_layout(
+    table: &crate::study::sweep::SweepTable,
+    views: &SweepViews,
+    series: &[(&'static str, SweepSeries)],
+) -> blueprint::Layout {
     let trials: Vec<i64> = table.rows.iter().map(|r| r.trial as i64).collect();
     let trial_range = [
         trials.iter().copied().min().unwrap_or(0) - 1,
@@ -212,10 +283,11 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
             .with_time_range(trial_range)
             .with_legend(Some(blueprint::Corner2D::RightTop))
     };
-    let errors: Vec<blueprint::Part> = views.iter().map(|v| layout_view(v).into()).collect();
-    let mut top = errors;
-    top.push(blueprint::tabs(tabbed.iter().map(|v| layout_view(v).into()).collect()));
-    let layout = blueprint::Layout {
+    let mut top: Vec<blueprint::Part> = views.errors.iter().map(|v| layout_view(v).into()).collect();
+    top.push(blueprint::tabs(
+        views.tabbed.iter().map(|v| layout_view(v).into()).collect(),
+    ));
+    blueprint::Layout {
         root: blueprint::vertical(
             vec![
                 blueprint::horizontal(top, Vec::new()),
@@ -224,39 +296,5 @@ pub fn write_sweep(table: &crate::study::sweep::SweepTable, path: &Path, overwri
             vec![2.0, 1.0],
         ),
         timeline: "trial",
-    };
-    let name = path
-        .file_stem()
-        .map_or_else(|| "sweep".to_string(), |s| s.to_string_lossy().into_owned());
-    let builder = rerun::RecordingStreamBuilder::new(SWEEP_APPLICATION_ID)
-        .recording_name(format!("sweep {name}"))
-        .send_properties(true)
-        .batcher_config(batching());
-    let (rec, file) = RrdFile::open(builder, path, overwrite)?;
-    rec.set_log_time_enabled(false);
-    let log = |e: rerun::RecordingStreamError| rerun_error(path, e);
-    layout.send(&rec, SWEEP_APPLICATION_ID).map_err(log)?;
-    for (_, s) in &series {
-        rec.log_static(
-            s.entity.clone(),
-            &rerun::SeriesPoints::new()
-                .with_names([s.name.as_str()])
-                .with_colors([s.color])
-                .with_markers([s.marker])
-                .with_marker_sizes([3.0]),
-        )
-        .map_err(log)?;
     }
-    for (_, s) in &series {
-        for &(trial, value) in &s.points {
-            rec.set_time_sequence("trial", trial);
-            rec.log(s.entity.clone(), &rerun::Scalars::single(value)).map_err(log)?;
-        }
-    }
-    rec.log_static(
-        "summary",
-        &rerun::TextDocument::from_markdown(format!("```text\n{}\n```", table.summary())),
-    )
-    .map_err(log)?;
-    file.finish(rec)
 }
