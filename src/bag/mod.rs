@@ -375,11 +375,53 @@ fn choose_windows(
         .filter(|(_, i)| (*i as usize) < scene.contacts.len() && scene.contacts[*i as usize].robot == r)
         .map(|(t, i)| (*t, *i as usize))
         .collect();
-    let escaped_topic = || format!("topic '{}'", crate::names::text_escape(&topic));
-    if !robot_markers.is_empty() {
-        // By marker: each marked contact takes the first unused window starting after it.
+    let matching = WindowMatching {
+        scene,
+        r,
+        criteria,
+        bag_path,
+        topic,
+        planned,
+        windows,
+        all_windows,
+    };
+    if robot_markers.is_empty() {
+        matching.in_order(chosen)?;
+    } else {
+        matching.by_marker(&robot_markers, chosen)?;
+    }
+    matching.check_seats(chosen)
+}
+
+/// One robot's still windows while they are matched to its planned contacts.
+struct WindowMatching<'a> {
+    scene: &'a Scene,
+    /// The robot's index in the scene.
+    r: usize,
+    criteria: &'a WindowCriteria,
+    bag_path: &'a Path,
+    /// The robot's joint-state topic.
+    topic: String,
+    /// The robot's planned contacts (indices into the scene's).
+    planned: Vec<usize>,
+    /// The still windows near a planned seat point, in time order.
+    windows: Vec<Window>,
+    /// Every still window, for the errors' lists.
+    all_windows: Vec<Window>,
+}
+
+impl WindowMatching<'_> {
+    /// The field an error names: the robot's topic.
+    fn escaped_topic(&self) -> String {
+        format!("topic '{}'", crate::names::text_escape(&self.topic))
+    }
+
+    /// By marker: each marked contact takes the first unused window
+    /// starting after it; every planned contact must have a marker.
+    fn by_marker(&self, robot_markers: &[(f64, usize)], chosen: &mut [Option<Window>]) -> Result<()> {
+        let windows = &self.windows;
         let mut used = vec![false; windows.len()];
-        for (t, index) in &robot_markers {
+        for (t, index) in robot_markers {
             let found = (0..windows.len()).find(|&w| !used[w] && windows[w].end_s >= *t);
             match found {
                 Some(w) => {
@@ -388,65 +430,76 @@ fn choose_windows(
                 }
                 None => {
                     return Err(Error::invalid(
-                        bag_path,
-                        escaped_topic(),
+                        self.bag_path,
+                        self.escaped_topic(),
                         format!(
                             "no still window near a cup after the marker of contacts[{index}] at t = {t:.3} s ({})",
-                            list_windows(&all_windows, criteria)
+                            list_windows(&self.all_windows, self.criteria)
                         ),
                     ));
                 }
             }
         }
-        if let Some(missing) = planned.iter().find(|&&i| chosen[i].is_none()) {
+        if let Some(missing) = self.planned.iter().find(|&&i| chosen[i].is_none()) {
             return Err(Error::invalid(
-                bag_path,
+                self.bag_path,
                 format!("topic '{MARKER_TOPIC}'"),
                 format!(
                     "no marker for contacts[{missing}] (robot '{}')",
-                    crate::names::text_escape(&robot.name)
+                    crate::names::text_escape(&self.scene.robots[self.r].name)
                 ),
             ));
         }
-    } else {
-        if windows.len() != planned.len() {
+        Ok(())
+    }
+
+    /// In order: one window per planned contact, the n-th to the n-th.
+    fn in_order(&self, chosen: &mut [Option<Window>]) -> Result<()> {
+        if self.windows.len() != self.planned.len() {
             return Err(Error::invalid(
-                bag_path,
-                escaped_topic(),
+                self.bag_path,
+                self.escaped_topic(),
                 format!(
                     "{} still windows near a planned cup, the scene plans {} contacts of '{}': {}",
-                    windows.len(),
-                    planned.len(),
-                    crate::names::text_escape(&robot.name),
-                    list_windows(&all_windows, criteria)
+                    self.windows.len(),
+                    self.planned.len(),
+                    crate::names::text_escape(&self.scene.robots[self.r].name),
+                    list_windows(&self.all_windows, self.criteria)
                 ),
             ));
         }
-        for (&index, window) in planned.iter().zip(windows) {
-            chosen[index] = Some(window);
+        for (&index, window) in self.planned.iter().zip(&self.windows) {
+            chosen[index] = Some(window.clone());
         }
+        Ok(())
     }
-    for &index in &planned {
-        if let Some(window) = &chosen[index] {
-            let seat = scene.seat_in_base(r, &scene.contacts[index].reading).0;
-            let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
-            let distance = (tip - seat).norm();
-            if distance > criteria.max_seat_distance_m {
-                return Err(Error::invalid(
-                    bag_path,
-                    escaped_topic(),
-                    format!(
-                        "the window at {:.3}-{:.3} s matched to contacts[{index}] is {:.1} mm from its seat point (more than {:.1} mm): windows out of the planned order?",
-                        window.start_s,
-                        window.end_s,
-                        distance * 1e3,
-                        criteria.max_seat_distance_m * 1e3
-                    ),
-                ));
+
+    /// Each matched window lies near its own contact's seat point.
+    fn check_seats(&self, chosen: &[Option<Window>]) -> Result<()> {
+        let (scene, r) = (self.scene, self.r);
+        let robot = &scene.robots[r];
+        for &index in &self.planned {
+            if let Some(window) = &chosen[index] {
+                let seat = scene.seat_in_base(r, &scene.contacts[index].reading).0;
+                let tip = robot.nominal.chain.forward(&window.mean)?.translation.vector;
+                let distance = (tip - seat).norm();
+                if distance > self.criteria.max_seat_distance_m {
+                    return Err(Error::invalid(
+                        self.bag_path,
+                        self.escaped_topic(),
+                        format!(
+                            "the window at {:.3}-{:.3} s matched to contacts[{index}] is {:.1} mm from its seat point (more than {:.1} mm): windows out of the planned order?",
+                            window.start_s,
+                            window.end_s,
+                            distance * 1e3,
+                            self.criteria.max_seat_distance_m * 1e3
+                        ),
+                    ));
+                }
             }
         }
+        Ok(())
     }
-    Ok(())
 }
 
 /// A readings contact per chosen window, with the stand's mean over the

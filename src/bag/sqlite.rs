@@ -133,35 +133,7 @@ pub fn stream_messages(
             ));
         }
     }
-    // topic id → (topic, kind) for wanted topics.
-    let mut topics: BTreeMap<i64, (String, TopicKind)> = BTreeMap::new();
-    {
-        let mut statement = connection
-            .prepare("SELECT id, name, type, serialization_format FROM topics ORDER BY id")
-            .map_err(|e| sqlite_error(path, &e))?;
-        let mut rows = statement.query([]).map_err(|e| sqlite_error(path, &e))?;
-        let mut listed = 0_usize;
-        // Bounded: at most MAX_TOPICS rows are read.
-        while let Some(row) = rows.next().map_err(|e| sqlite_error(path, &e))? {
-            listed += 1;
-            if listed > MAX_TOPICS {
-                return Err(Error::invalid(
-                    path,
-                    "topics",
-                    format!("lists more than {MAX_TOPICS} topics"),
-                ));
-            }
-            let id: i64 = row.get(0).map_err(|e| sqlite_error(path, &e))?;
-            let name = text_column(path, row, 1, "name", id)?;
-            let Some(kind) = wanted.get(&name) else {
-                continue;
-            };
-            let type_name = text_column(path, row, 2, "type", id)?;
-            let encoding = text_column(path, row, 3, "serialization_format", id)?;
-            check_topic(path, &name, *kind, &type_name, &encoding)?;
-            topics.insert(id, (name, *kind));
-        }
-    }
+    let topics = wanted_topics(path, &connection, wanted)?;
     if topics.is_empty() {
         return check_not_empty(path, &connection);
     }
@@ -194,19 +166,7 @@ pub fn stream_messages(
         let index = *count;
         *count += 1;
         let field = || format!("topic '{}' message {index}", crate::names::text_escape(topic));
-        let timestamp_ns = match row.get_ref(1).map_err(|e| sqlite_error(path, &e))? {
-            ValueRef::Integer(t) if t >= 0 => t as u64,
-            ValueRef::Integer(t) => {
-                return Err(Error::invalid(path, field(), format!("timestamp {t} ns is negative")));
-            }
-            other => {
-                return Err(Error::invalid(
-                    path,
-                    field(),
-                    format!("timestamp is {:?}, not an integer (ns)", other.data_type()),
-                ));
-            }
-        };
+        let timestamp_ns = timestamp_ns(path, row, &field)?;
         let decoded = match row.get_ref(2).map_err(|e| sqlite_error(path, &e))? {
             ValueRef::Blob(data) => decode(path, topic, index, *kind, data)?,
             other => {
@@ -223,6 +183,56 @@ pub fn stream_messages(
         return check_not_empty(path, &connection);
     }
     Ok(())
+}
+
+/// Topic id → (topic, kind) of the `topics` table's rows on a topic of
+/// `wanted`, each checked against its kind; at most [`MAX_TOPICS`] rows.
+fn wanted_topics(
+    path: &Path,
+    connection: &Connection,
+    wanted: &BTreeMap<String, TopicKind>,
+) -> Result<BTreeMap<i64, (String, TopicKind)>> {
+    let mut topics: BTreeMap<i64, (String, TopicKind)> = BTreeMap::new();
+    let mut statement = connection
+        .prepare("SELECT id, name, type, serialization_format FROM topics ORDER BY id")
+        .map_err(|e| sqlite_error(path, &e))?;
+    let mut rows = statement.query([]).map_err(|e| sqlite_error(path, &e))?;
+    let mut listed = 0_usize;
+    // Bounded: at most MAX_TOPICS rows are read.
+    while let Some(row) = rows.next().map_err(|e| sqlite_error(path, &e))? {
+        listed += 1;
+        if listed > MAX_TOPICS {
+            return Err(Error::invalid(
+                path,
+                "topics",
+                format!("lists more than {MAX_TOPICS} topics"),
+            ));
+        }
+        let id: i64 = row.get(0).map_err(|e| sqlite_error(path, &e))?;
+        let name = text_column(path, row, 1, "name", id)?;
+        let Some(kind) = wanted.get(&name) else {
+            continue;
+        };
+        let type_name = text_column(path, row, 2, "type", id)?;
+        let encoding = text_column(path, row, 3, "serialization_format", id)?;
+        check_topic(path, &name, *kind, &type_name, &encoding)?;
+        topics.insert(id, (name, *kind));
+    }
+    Ok(topics)
+}
+
+/// A `messages` row's `timestamp`, ns: a non-negative integer (`field`
+/// names the message in an error).
+fn timestamp_ns(path: &Path, row: &rusqlite::Row<'_>, field: &dyn Fn() -> String) -> Result<u64> {
+    match row.get_ref(1).map_err(|e| sqlite_error(path, &e))? {
+        ValueRef::Integer(t) if t >= 0 => Ok(t as u64),
+        ValueRef::Integer(t) => Err(Error::invalid(path, field(), format!("timestamp {t} ns is negative"))),
+        other => Err(Error::invalid(
+            path,
+            field(),
+            format!("timestamp is {:?}, not an integer (ns)", other.data_type()),
+        )),
+    }
 }
 
 /// An error if the `messages` table has no row at all (an empty recording);
