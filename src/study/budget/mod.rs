@@ -19,21 +19,23 @@
 //! on (every other sensor exact, no teaching error, robots as nominal),
 //! solved with the same weights, next to a floor with every source off.
 
-use std::fmt::Write as _;
+mod linear;
+mod text;
+
 use std::path::Path;
 
-use nalgebra::{Vector3, Vector6};
+use nalgebra::Vector3;
 
-use super::fast::{FastModel, PreparedContact, fast_sigma};
+use self::linear::{difference, estimate, stand_readings};
+pub use self::linear::{linear_budget, linear_budget_calibrated};
+pub use self::text::to_text;
+use super::fast::{FastModel, fast_sigma};
 use super::overrides::{Override, load_scene_with};
 use super::sweep::{Case, Mode, SweepSpec, run_cases};
 use crate::error::{Error, Result};
-use crate::pose::{rpy_from_rotation, wrap_angle_rad};
-use crate::readings::{Measurement, Readings};
-use crate::robot::needle_joints;
 use crate::scene::{PlanRanges, Scene, SensorFile};
 use crate::solve::kinematics::Calibration;
-use crate::solve::{Method, SolveOptions, TransformEstimate, solve_calibrated};
+use crate::solve::{Method, TransformEstimate};
 use crate::stand::CupReading;
 
 /// An error source of the budget.
@@ -157,21 +159,6 @@ impl Budget {
     }
 }
 
-/// `[x, y, z, roll, pitch, yaw]` of `ml`'s `reference_from_robot`, and its predicted RMS (mm, mrad).
-fn estimate(readings: &Readings, robot: &str, calibration: Option<Calibration>) -> Result<(Vector6<f64>, f64, f64)> {
-    let solution = solve_calibrated(readings, Method::Ml, &SolveOptions::default(), calibration)?;
-    let transform = solution
-        .transforms
-        .iter()
-        .find(|t| t.robot == robot)
-        .ok_or_else(|| Error::invalid(&readings.path, "robots", format!("'{robot}' was not located")))?;
-    let pose = transform.reference_from_robot;
-    let t = pose.translation.vector;
-    let rpy = rpy_from_rotation(&pose.rotation);
-    let (tran, rot) = predicted_rms(transform);
-    Ok((Vector6::new(t.x, t.y, t.z, rpy[0], rpy[1], rpy[2]), tran, rot))
-}
-
 /// `ml`'s own predicted RMS `e_tran` (mm) and `e_rot` (mrad) of a
 /// transform ([`crate::solve::PoseStd::predicted_rms`]; 0 for a method without σ).
 pub fn predicted_rms(transform: &TransformEstimate) -> (f64, f64) {
@@ -181,204 +168,7 @@ pub fn predicted_rms(transform: &TransformEstimate) -> (f64, f64) {
     })
 }
 
-/// `a − b` with the angles wrapped.
-fn difference(a: &Vector6<f64>, b: &Vector6<f64>) -> Vector6<f64> {
-    let mut d = a - b;
-    for i in 3..6 {
-        d[i] = wrap_angle_rad(d[i]);
-    }
-    d
-}
-
-/// `∂p/∂u` of one reading element by central differences.
-fn response(
-    base: &Readings,
-    robot: &str,
-    step: f64,
-    calibration: Option<Calibration>,
-    perturb: &dyn Fn(&mut Readings, f64) -> Result<()>,
-) -> Result<Vector6<f64>> {
-    let mut plus = base.clone();
-    perturb(&mut plus, step)?;
-    let mut minus = base.clone();
-    perturb(&mut minus, -step)?;
-    let (p_plus, _, _) = estimate(&plus, robot, calibration)?;
-    let (p_minus, _, _) = estimate(&minus, robot, calibration)?;
-    Ok(difference(&p_plus, &p_minus) / (2.0 * step))
-}
-
-fn joints_of(readings: &mut Readings, contact: usize) -> Option<&mut Vec<f64>> {
-    match &mut readings.contacts[contact].measurement {
-        Measurement::Joints(q) => Some(q),
-        Measurement::Tip(_) => None,
-    }
-}
-
-/// The covariance part of the budget, for every located robot.
-pub fn linear_budget(scene: &Scene) -> Result<Vec<Budget>> {
-    linear_budget_calibrated(scene, None)
-}
-
-/// [`linear_budget`] of `ml` with `calibration` (each robot's kinematic
-/// parameters fitted with its base).
-pub fn linear_budget_calibrated(scene: &Scene, calibration: Option<Calibration>) -> Result<Vec<Budget>> {
-    let model = FastModel::new(scene)?;
-    let base = model.exact_readings(scene);
-    let sigma = base.sigma;
-    let mut budgets = Vec::new();
-    for (robot_index, located) in scene.robots.iter().enumerate() {
-        if robot_index == scene.reference {
-            continue;
-        }
-        let robot = located.name.as_str();
-        let (truth_p, predicted_tran, predicted_rot) = estimate(&base, robot, calibration)?;
-        // Σ σᵢ²·|∂p/∂uᵢ|² split into translation and rotation, per source.
-        let mut sums = [[0.0f64; 2]; Source::ALL.len()];
-        let mut add = |source: Source, sigma_i: f64, r: &Vector6<f64>| {
-            let slot = &mut sums[source as usize];
-            slot[0] += (sigma_i * r.fixed_rows::<3>(0).norm()).powi(2);
-            slot[1] += (sigma_i * r.fixed_rows::<3>(3).norm()).powi(2);
-        };
-        for (i, contact) in model.contacts().iter().enumerate() {
-            let chain = &scene.robots[contact.robot].nominal.chain;
-            for (j, (joint, value)) in chain.joints.iter().zip(&contact.nominal_joints).enumerate() {
-                let perturb = |r: &mut Readings, h: f64| {
-                    if let Some(q) = joints_of(r, i) {
-                        q[j] += h;
-                    }
-                    Ok(())
-                };
-                let r = response(&base, robot, 1e-6, calibration, &perturb)?;
-                add(Source::Encoders, sigma.joint_at(joint.kind, *value), &r);
-            }
-            let stand_elements: &[(Source, f64, usize)] = match contact.reading {
-                CupReading::Slide { .. } => &[(Source::Laser, sigma.stand.slide_m, 0)],
-                CupReading::Rod { .. } => &[
-                    (Source::Laser, sigma.stand.slide_m, 0),
-                    (Source::AngleSensor, sigma.stand.rod_angle_rad, 1),
-                    (Source::DisplacementSensor, sigma.stand.rod_length_m, 2),
-                ],
-            };
-            for &(source, sigma_i, element) in stand_elements {
-                let perturb = |r: &mut Readings, h: f64| {
-                    r.contacts[i].reading = match r.contacts[i].reading {
-                        CupReading::Slide { slide_m } => CupReading::Slide { slide_m: slide_m + h },
-                        CupReading::Rod {
-                            slide_m,
-                            rod_angle_rad,
-                            rod_length_m,
-                        } => {
-                            let mut v = [slide_m, rod_angle_rad, rod_length_m];
-                            v[element] += h;
-                            CupReading::Rod {
-                                slide_m: v[0],
-                                rod_angle_rad: v[1],
-                                rod_length_m: v[2],
-                            }
-                        }
-                    };
-                    Ok(())
-                };
-                let r = response(&base, robot, 1e-6, calibration, &perturb)?;
-                add(source, sigma_i, &r);
-            }
-            for axis in 0..3 {
-                let perturb = |r: &mut Readings, h: f64| {
-                    let mut target = contact.seat_base_m;
-                    target[axis] += h;
-                    let q = needle_joints(chain, &target, &contact.needle_base, &contact.nominal_joints)?;
-                    if let Some(joints) = joints_of(r, i) {
-                        *joints = q;
-                    }
-                    Ok(())
-                };
-                let r = response(&base, robot, 1e-5, calibration, &perturb)?;
-                add(Source::Seating, sigma.seat_m, &r);
-            }
-        }
-        // The robot model error: the answer from the as-built robots' exact readings.
-        let as_built = touched_readings(scene, &model, &base, |contact| {
-            let robot = &scene.robots[contact.robot];
-            (&robot.as_built, contact.seat_base_m, "the as-built robot")
-        })?;
-        let (as_built_p, _, _) = estimate(&as_built, robot, calibration)?;
-        let bias = difference(&as_built_p, &truth_p);
-        sums[Source::RobotModel as usize] = [
-            bias.fixed_rows::<3>(0).norm_squared(),
-            bias.fixed_rows::<3>(3).norm_squared(),
-        ];
-        // The same against the truth between the model bases: the answer of
-        // the nominal robots moved by the robots' base moves.
-        let moves = [scene.reference, robot_index].map(|r| {
-            let robot = &scene.robots[r];
-            crate::solve::gauge::base_move(&robot.nominal.chain, &robot.as_built_correction)
-        });
-        let robot_model_between_model_bases = moves.iter().any(Option::is_some).then(|| {
-            let pose_of = |p: &Vector6<f64>| crate::pose::pose_from_xyz_rpy([p[0], p[1], p[2]], [p[3], p[4], p[5]]);
-            let model_truth =
-                crate::solve::gauge::model_frames_truth(&pose_of(&truth_p), moves[0].as_ref(), moves[1].as_ref());
-            let error = crate::pose::PoseError::between(&pose_of(&as_built_p), &model_truth);
-            [error.tran_m * 1e3, error.rot_rad * 1e3]
-        });
-        // The stand geometry error: the robots (exact) touch the cups where
-        // the built stand has them, at the physical coordinates that make
-        // the sensors read the plan; the readings carry the nominal geometry.
-        let stand_built = stand_readings(scene, &model, &base)?;
-        let (stand_p, _, _) = estimate(&stand_built, robot, calibration)?;
-        let bias = difference(&stand_p, &truth_p);
-        sums[Source::StandGeometry as usize] = [
-            bias.fixed_rows::<3>(0).norm_squared(),
-            bias.fixed_rows::<3>(3).norm_squared(),
-        ];
-        // The stand's compliance: the robots (exact) touch the cups where
-        // the press and the rod's weight move them (`stand_deflection_stand`);
-        // the readings see no bending.
-        let bent = touched_readings(scene, &model, &base, |contact| {
-            let robot = &scene.robots[contact.robot];
-            let shift = stand_deflection_stand(scene, &contact.reading);
-            let seat = contact.seat_base_m + scene.base_from_stand(contact.robot).rotation * shift;
-            (&robot.nominal.chain, seat, "on the bent rod, robot")
-        })?;
-        let (bent_p, _, _) = estimate(&bent, robot, calibration)?;
-        let bias = difference(&bent_p, &truth_p);
-        sums[Source::StandCompliance as usize] = [
-            bias.fixed_rows::<3>(0).norm_squared(),
-            bias.fixed_rows::<3>(3).norm_squared(),
-        ];
-        let rows = budget_sources(scene)
-            .into_iter()
-            .map(|source| Contribution {
-                source,
-                tran_mm: sums[source as usize][0].sqrt() * 1e3,
-                rot_mrad: sums[source as usize][1].sqrt() * 1e3,
-                systematic: matches!(
-                    source,
-                    Source::RobotModel | Source::StandGeometry | Source::StandCompliance
-                ),
-                physics: None,
-            })
-            .collect();
-        budgets.push(Budget {
-            scene: crate::names::text_escape(&scene.name),
-            reference: scene.robots[scene.reference].name.clone(),
-            robot: robot.to_string(),
-            seating_sigma_m: sigma.seat_m,
-            calibration,
-            rows,
-            ml_predicted_tran_mm: predicted_tran,
-            ml_predicted_rot_mrad: predicted_rot,
-            robot_model_between_model_bases,
-            physics_floor: None,
-            physics_all: None,
-        });
-    }
-    for budget in &mut budgets {
-        sort_rows(budget);
-    }
-    Ok(budgets)
-}
-
-fn sort_rows(budget: &mut Budget) {
+pub(super) fn sort_rows(budget: &mut Budget) {
     let key = |c: &Contribution| c.physics.as_ref().map_or(c.tran_mm, |p| p.tran_rms_mm);
     budget.rows.sort_by(|a, b| key(b).total_cmp(&key(a)));
 }
@@ -396,47 +186,6 @@ pub fn all_sources_off(scene: &Scene) -> Scene {
     }
     quiet.build_stand_as_drawn();
     quiet
-}
-
-/// `base` with every contact's joints replaced by the IK solution that puts
-/// the needle on a seat point: `target` gives, per contact, the chain that
-/// touches, the seat point in its base frame and what to call that chain in
-/// an error.
-fn touched_readings<'a>(
-    scene: &'a Scene,
-    model: &FastModel,
-    base: &Readings,
-    target: impl Fn(&PreparedContact) -> (&'a crate::robot::Chain, nalgebra::Vector3<f64>, &'static str),
-) -> Result<Readings> {
-    let mut touched = base.clone();
-    for (i, contact) in model.contacts().iter().enumerate() {
-        let (chain, seat_base_m, what) = target(contact);
-        let q = needle_joints(chain, &seat_base_m, &contact.needle_base, &contact.nominal_joints).map_err(|e| {
-            Error::invalid(
-                &scene.path,
-                format!("contacts[{i}]"),
-                format!(
-                    "{what} '{}' cannot reach the seat point: {e}",
-                    scene.robots[contact.robot].name
-                ),
-            )
-        })?;
-        if let Some(joints) = joints_of(&mut touched, i) {
-            *joints = q;
-        }
-    }
-    Ok(touched)
-}
-
-/// Exact readings of the scene's plan taken on its as-built stand (robots
-/// exact, sensors reading the plan), carrying the nominal stand geometry.
-fn stand_readings(scene: &Scene, model: &FastModel, base: &Readings) -> Result<Readings> {
-    touched_readings(scene, model, base, |contact| {
-        let robot = &scene.robots[contact.robot];
-        let physical = physical_reading(scene, &contact.reading);
-        let seat = scene.physical_seat_point_in(&scene.base_from_stand(contact.robot), &physical);
-        (&robot.nominal.chain, seat, "on the as-built stand, robot")
-    })
 }
 
 /// How a stand dimension's error moves the answer.
@@ -665,7 +414,7 @@ fn physics_cases(scene: &Scene) -> usize {
 
 /// The sources a scene's budget has: every source, the rod's compliance
 /// only when the scene's rod is compliant.
-fn budget_sources(scene: &Scene) -> Vec<Source> {
+pub(super) fn budget_sources(scene: &Scene) -> Vec<Source> {
     Source::ALL
         .into_iter()
         .filter(|source| *source != Source::StandCompliance || !scene.stand_compliance.is_rigid())
@@ -739,114 +488,6 @@ pub fn add_physics(scene: &Scene, budgets: &mut [Budget], trials: usize, jobs: u
         sort_rows(budget);
     }
     Ok(())
-}
-
-/// The budget as a Markdown table with the dominant source named.
-pub fn to_text(budget: &Budget) -> String {
-    let mut out = String::new();
-    let physics = budget.physics_floor.is_some();
-    let method = match budget.calibration {
-        Some(calibration) => format!("ml --calibrate {}", calibration.name()),
-        None => "ml".to_string(),
-    };
-    let _ = writeln!(
-        out,
-        "error budget of {}: {} in {}'s frame, {method} linearised at the planned contacts \
-         (weights: the scene's sensor models, seating σ {:.4} mm per axis)\n",
-        budget.scene,
-        budget.robot,
-        budget.reference,
-        budget.seating_sigma_m * 1e3
-    );
-    if physics {
-        let n = budget.physics_all.as_ref().map_or(0, |p| p.trials + p.failed);
-        let _ = writeln!(
-            out,
-            "| source | e_tran mm (covariance) | e_rot mrad (covariance) | e_tran mm RMS (physics, {n} episodes, only this source) | e_rot mrad RMS (physics) |"
-        );
-        let _ = writeln!(out, "|---|---:|---:|---:|---:|");
-    } else {
-        let _ = writeln!(out, "| source | e_tran mm | e_rot mrad |");
-        let _ = writeln!(out, "|---|---:|---:|");
-    }
-    let physics_cells = |p: Option<&PhysicsContribution>| match p {
-        Some(p) if p.trials == 0 => format!(" – | – ({} failed) |", p.failed),
-        Some(p) if p.failed > 0 => format!(" {:.4} | {:.5} ({} failed) |", p.tran_rms_mm, p.rot_rms_mrad, p.failed),
-        Some(p) => format!(" {:.4} | {:.5} |", p.tran_rms_mm, p.rot_rms_mrad),
-        None => String::new(),
-    };
-    for row in &budget.rows {
-        let kind = if row.systematic { " (systematic)" } else { "" };
-        let _ = writeln!(
-            out,
-            "| {}{kind} | {:.4} | {:.5} |{}",
-            row.source.name(),
-            row.tran_mm,
-            row.rot_mrad,
-            physics_cells(row.physics.as_ref())
-        );
-    }
-    let (tran, rot) = budget.total();
-    let _ = writeln!(
-        out,
-        "| total (root sum of squares) | {tran:.4} | {rot:.5} |{}",
-        physics_cells(budget.physics_all.as_ref()).replace(" |", " (the scene as is) |")
-    );
-    if physics {
-        let _ = writeln!(
-            out,
-            "| physics floor (every source off) | | |{}",
-            physics_cells(budget.physics_floor.as_ref())
-        );
-    }
-    let _ = writeln!(
-        out,
-        "\nml's own prediction at these readings: RMS e_tran {:.4} mm, RMS e_rot {:.5} mrad (the random rows' root sum of squares).",
-        budget.ml_predicted_tran_mm, budget.ml_predicted_rot_mrad
-    );
-    if let Some([tran_mm, rot_mrad]) = budget.robot_model_between_model_bases {
-        let _ = writeln!(
-            out,
-            "robot model error between the robots' model bases (the as-built errors no contact tells from a base move folded into the truth): {tran_mm:.4} mm, {rot_mrad:.5} mrad."
-        );
-    }
-    let failures = budget
-        .rows
-        .iter()
-        .filter_map(|r| r.physics.as_ref().map(|p| (r.source.name(), p)))
-        .chain(budget.physics_all.as_ref().map(|p| ("the scene as is", p)))
-        .chain(budget.physics_floor.as_ref().map(|p| ("every source off", p)));
-    for (name, p) in failures {
-        if let Some(message) = &p.first_failure {
-            let _ = writeln!(
-                out,
-                "{name}: {} of {} episodes failed, e.g. {message}",
-                p.failed,
-                p.trials + p.failed
-            );
-        }
-    }
-    if let Some(top) = budget.rows.first() {
-        let share = if physics {
-            let p = top.physics.as_ref().map_or(0.0, |p| p.tran_rms_mm.powi(2));
-            let all: f64 = budget
-                .rows
-                .iter()
-                .filter_map(|r| r.physics.as_ref().map(|p| p.tran_rms_mm.powi(2)))
-                .sum();
-            p / all.max(1e-300)
-        } else {
-            top.tran_mm.powi(2) / tran.powi(2).max(1e-300)
-        };
-        let _ = writeln!(
-            out,
-            "dominant source of e_tran: {} ({:.0}% of the sum of squares{})",
-            top.source.name(),
-            share * 100.0,
-            if physics { ", physics" } else { ", covariance" }
-        );
-    }
-    out
 }
 
 /// An error of the prediction, located in the scene file it came from.
