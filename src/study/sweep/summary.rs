@@ -396,22 +396,23 @@ impl SweepReport {
             case.trials,
             case.failed
         );
+        self.methods_text(out, case);
+        if let Some(check) = &case.ml_prediction {
+            ml_check_text(out, check);
+        }
+        if let (Some(calibration), Some(check)) = (self.calibration, &case.kinematics) {
+            kinematics_text(out, calibration, check);
+        }
+        statuses_text(out, case);
+    }
+
+    /// A case's table of the methods' errors (and between the model bases, when the rows have them).
+    fn methods_text(&self, out: &mut String, case: &CaseSummary) {
         let _ = writeln!(
             out,
             "  {:<7} {:>5}  {:>9} {:>9} {:>9} {:>9}   {:>9} {:>9} {:>9} {:>9}",
             "method", "n", "e_tran mm", "median", "p95", "max", "e_rot mrad", "median", "p95", "max"
         );
-        let method_row = |out: &mut String, name: &str, n: usize, tran: Option<Stats>, rot: Option<Stats>| {
-            let (Some(t), Some(r)) = (tran, rot) else {
-                let _ = writeln!(out, "  {name:<7} {:>5}  (no solution)", 0);
-                return;
-            };
-            let _ = writeln!(
-                out,
-                "  {name:<7} {n:>5}  {:>9.4} {:>9.4} {:>9.4} {:>9.4}   {:>9.5} {:>9.5} {:>9.5} {:>9.5}",
-                t.mean, t.median, t.p95, t.max, r.mean, r.median, r.p95, r.max
-            );
-        };
         for m in &case.methods {
             method_row(out, m.method.name(), m.solved, m.e_tran_mm, m.e_rot_mrad);
         }
@@ -430,66 +431,88 @@ impl SweepReport {
                 );
             }
         }
-        if let Some(check) = &case.ml_prediction {
-            let _ = writeln!(
-                out,
-                "  ml predicted vs Monte Carlo{}: RMS e_tran {:.4} mm predicted, {:.4} mm observed (ratio {:.3}); \
-                 RMS e_rot {:.5} mrad predicted, {:.5} mrad observed (ratio {:.3})",
-                if check.against_model_frames {
-                    " (between the model bases)"
-                } else {
-                    ""
-                },
-                check.predicted_tran_mm,
-                check.observed_tran_mm,
-                check.observed_tran_mm / check.predicted_tran_mm,
-                check.predicted_rot_mrad,
-                check.observed_rot_mrad,
-                check.observed_rot_mrad / check.predicted_rot_mrad
-            );
-        }
-        if let (Some(calibration), Some(check)) = (self.calibration, &case.kinematics) {
-            let stat = |stats: Option<Stats>, scale: f64, unit: &str| match stats {
-                Some(s) => format!("mean {:.4} {unit}, max {:.4} {unit}", s.mean * scale, s.max * scale),
-                None => "none identified".to_string(),
-            };
-            let _ = writeln!(
-                out,
-                "  ml --calibrate {calibration}: largest identified zero offset error {}; largest origin error {}",
-                stat(check.zero_error_rad, 1e3, "mrad"),
-                stat(check.origin_error_m, 1e3, "mm"),
-            );
-            if let Some(z) = check.z_rms {
-                let _ = writeln!(
-                    out,
-                    "  ml --calibrate {calibration}: RMS(error/σ) of the identified parameters {z:.3} over {} parameter \
-                     estimates in {} trials (1 when the stated σ is right)",
-                    check.estimates, check.trials
-                );
-            }
-        }
-        if let Some(s) = case.seating_mean_mm {
-            let _ = writeln!(
-                out,
-                "  seating error: mean {:.4} µm over contacts and trials",
-                s.mean * 1e3
-            );
-        }
-        for status in case.statuses.iter().take(5) {
-            let _ = writeln!(
-                out,
-                "  {} × {}",
-                status.count,
-                crate::names::text_escape(&status.status)
-            );
-        }
-        if case.statuses.len() > 5 {
-            let _ = writeln!(
-                out,
-                "  … and {} other messages (see the status column)",
-                case.statuses.len() - 5
-            );
-        }
+    }
+}
+
+/// One method's row of a case's table: its solved count and the statistics
+/// of `e_tran` and `e_rot` (or that it has no solution).
+fn method_row(out: &mut String, name: &str, n: usize, tran: Option<Stats>, rot: Option<Stats>) {
+    let (Some(t), Some(r)) = (tran, rot) else {
+        let _ = writeln!(out, "  {name:<7} {:>5}  (no solution)", 0);
+        return;
+    };
+    let _ = writeln!(
+        out,
+        "  {name:<7} {n:>5}  {:>9.4} {:>9.4} {:>9.4} {:>9.4}   {:>9.5} {:>9.5} {:>9.5} {:>9.5}",
+        t.mean, t.median, t.p95, t.max, r.mean, r.median, r.p95, r.max
+    );
+}
+
+/// `ml`'s predicted RMS errors against the Monte Carlo's.
+fn ml_check_text(out: &mut String, check: &MlPrediction) {
+    let _ = writeln!(
+        out,
+        "  ml predicted vs Monte Carlo{}: RMS e_tran {:.4} mm predicted, {:.4} mm observed (ratio {:.3}); \
+         RMS e_rot {:.5} mrad predicted, {:.5} mrad observed (ratio {:.3})",
+        if check.against_model_frames {
+            " (between the model bases)"
+        } else {
+            ""
+        },
+        check.predicted_tran_mm,
+        check.observed_tran_mm,
+        check.observed_tran_mm / check.predicted_tran_mm,
+        check.predicted_rot_mrad,
+        check.observed_rot_mrad,
+        check.observed_rot_mrad / check.predicted_rot_mrad
+    );
+}
+
+/// With `--calibrate`: the identified parameters' largest errors and their RMS(error/σ).
+fn kinematics_text(out: &mut String, calibration: &str, check: &KinematicSummary) {
+    let stat = |stats: Option<Stats>, scale: f64, unit: &str| match stats {
+        Some(s) => format!("mean {:.4} {unit}, max {:.4} {unit}", s.mean * scale, s.max * scale),
+        None => "none identified".to_string(),
+    };
+    let _ = writeln!(
+        out,
+        "  ml --calibrate {calibration}: largest identified zero offset error {}; largest origin error {}",
+        stat(check.zero_error_rad, 1e3, "mrad"),
+        stat(check.origin_error_m, 1e3, "mm"),
+    );
+    if let Some(z) = check.z_rms {
+        let _ = writeln!(
+            out,
+            "  ml --calibrate {calibration}: RMS(error/σ) of the identified parameters {z:.3} over {} parameter \
+             estimates in {} trials (1 when the stated σ is right)",
+            check.estimates, check.trials
+        );
+    }
+}
+
+/// A case's seating error and its trials' statuses (the first five).
+fn statuses_text(out: &mut String, case: &CaseSummary) {
+    if let Some(s) = case.seating_mean_mm {
+        let _ = writeln!(
+            out,
+            "  seating error: mean {:.4} µm over contacts and trials",
+            s.mean * 1e3
+        );
+    }
+    for status in case.statuses.iter().take(5) {
+        let _ = writeln!(
+            out,
+            "  {} × {}",
+            status.count,
+            crate::names::text_escape(&status.status)
+        );
+    }
+    if case.statuses.len() > 5 {
+        let _ = writeln!(
+            out,
+            "  … and {} other messages (see the status column)",
+            case.statuses.len() - 5
+        );
     }
 }
 
