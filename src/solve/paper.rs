@@ -110,86 +110,18 @@ fn planar(first: [Vector2<f64>; 2], second: [Vector2<f64>; 2], length_3d: f64) -
     (angle, first[1] - rotated)
 }
 
-/// The projection parameters of `robot` against the reference.
+/// The projection parameters of `robot` against the reference, in the
+/// paper's order (the module doc's steps 1-4).
 pub fn project(readings: &Readings, robot: &str) -> Result<ProjectionParameters> {
     if !readings.stand.is_idealised() {
         return Err(not_applicable(
             "the projection method assumes the idealised stand (all stand offsets 0); use rigid or ml",
         ));
     }
-    let reference_obs = observations(readings, &readings.reference)?;
-    let reference_contacts: Vec<_> = readings.contacts_of(&readings.reference).map(|(_, c)| c).collect();
-    let (mut p1, mut p2, mut s0) = (None, None, 0.0);
-    for (contact, obs) in reference_contacts.iter().zip(&reference_obs) {
-        match contact.reading {
-            CupReading::Rod {
-                rod_angle_rad, slide_m, ..
-            } if rod_angle_rad.abs() <= P1_ANGLE_TOLERANCE_RAD => {
-                p1 = Some(obs.tip_base_m);
-                s0 = slide_m;
-            }
-            CupReading::Slide { .. } => p2 = Some(obs.tip_base_m),
-            CupReading::Rod { .. } => {}
-        }
-    }
-    let (Some(p1), Some(p2), 2) = (p1, p2, reference_contacts.len()) else {
-        return Err(not_applicable(format!(
-            "the reference robot '{}' must touch exactly the rod cup at rod angle 0 (P1) and the slide cup (P2)",
-            readings.reference
-        )));
-    };
-    if let Some(slide) = reference_contacts
-        .iter()
-        .map(|c| c.reading.slide_m())
-        .find(|s| (s - s0).abs() > SAME_TABLE_POSITION_M)
-    {
-        return Err(not_applicable(format!(
-            "P1 and P2 must be touched at one table position (slide_m {s0} and {slide})"
-        )));
-    }
-
-    let robot_obs = observations(readings, robot)?;
-    let robot_contacts: Vec<_> = readings.contacts_of(robot).map(|(_, c)| c).collect();
-    let rods: Vec<(f64, f64, f64)> = robot_contacts
-        .iter()
-        .filter_map(|c| match c.reading {
-            CupReading::Rod {
-                slide_m,
-                rod_angle_rad,
-                rod_length_m,
-            } => Some((slide_m, rod_angle_rad, rod_length_m)),
-            CupReading::Slide { .. } => None,
-        })
-        .collect();
-    if rods.len() != 2 || robot_contacts.len() != 2 {
-        return Err(not_applicable(format!(
-            "robot '{robot}' must touch the rod cup exactly twice (R1, R2)"
-        )));
-    }
-
+    let (p1, p2, s0) = reference_touches(readings)?;
+    let (rods, tips) = robot_touches(readings, robot)?;
     // Stage 1 (Eqs. 5-10): the rod cup positions in the reference frame.
-    let rail_vector = p1 - p2;
-    let rail_length = rail_vector.norm();
-    let Some(rail) = nalgebra::Unit::try_new(rail_vector, 1e-9) else {
-        return Err(not_applicable("P1 and P2 coincide: the rail direction is unknown"));
-    };
-    let rail_tilt_psi_rad = rail_vector.z.atan2(rail_vector.xy().norm());
-    let Some(across) = nalgebra::Unit::try_new(Vector3::z().cross(&rail), 1e-9) else {
-        return Err(not_applicable(
-            "P1P2 is vertical: the stand cannot be levelled against it",
-        ));
-    };
-    if rail_length < 1e-3 {
-        return Err(not_applicable("P1 and P2 are less than 1 mm apart"));
-    }
-    let rod_cups: Vec<Vector3<f64>> = rods
-        .iter()
-        .map(|(slide_m, angle, length)| {
-            let moved = slide_m - s0;
-            p2 + (moved + length * angle.cos()) * rail.into_inner() + length * angle.sin() * across.into_inner()
-        })
-        .collect();
-    let tips: Vec<Vector3<f64>> = robot_obs.iter().map(|o| o.tip_base_m).collect();
+    let (rod_cups, rail_tilt_psi_rad) = rod_cups_in_reference(p1, p2, s0, &rods)?;
     let length_3d = (tips[1] - tips[0]).norm();
 
     // Stage 2: X-Y plane.
@@ -225,6 +157,104 @@ pub fn project(readings: &Readings, robot: &str) -> Result<ProjectionParameters>
         pz2_m: offset_yz.y,
         rail_tilt_psi_rad,
     })
+}
+
+/// The paper's procedure, the reference robot's part: its tips at P1 (the
+/// rod cup at rod angle 0) and P2 (the slide cup), touched at one table
+/// position `s0`; returns (P1, P2, `s0`).
+fn reference_touches(readings: &Readings) -> Result<(Vector3<f64>, Vector3<f64>, f64)> {
+    let reference_obs = observations(readings, &readings.reference)?;
+    let reference_contacts: Vec<_> = readings.contacts_of(&readings.reference).map(|(_, c)| c).collect();
+    let (mut p1, mut p2, mut s0) = (None, None, 0.0);
+    for (contact, obs) in reference_contacts.iter().zip(&reference_obs) {
+        match contact.reading {
+            CupReading::Rod {
+                rod_angle_rad, slide_m, ..
+            } if rod_angle_rad.abs() <= P1_ANGLE_TOLERANCE_RAD => {
+                p1 = Some(obs.tip_base_m);
+                s0 = slide_m;
+            }
+            CupReading::Slide { .. } => p2 = Some(obs.tip_base_m),
+            CupReading::Rod { .. } => {}
+        }
+    }
+    let (Some(p1), Some(p2), 2) = (p1, p2, reference_contacts.len()) else {
+        return Err(not_applicable(format!(
+            "the reference robot '{}' must touch exactly the rod cup at rod angle 0 (P1) and the slide cup (P2)",
+            readings.reference
+        )));
+    };
+    if let Some(slide) = reference_contacts
+        .iter()
+        .map(|c| c.reading.slide_m())
+        .find(|s| (s - s0).abs() > SAME_TABLE_POSITION_M)
+    {
+        return Err(not_applicable(format!(
+            "P1 and P2 must be touched at one table position (slide_m {s0} and {slide})"
+        )));
+    }
+    Ok((p1, p2, s0))
+}
+
+/// A rod cup reading: (slide m, rod angle rad, rod length m).
+type RodReading = (f64, f64, f64);
+
+/// The paper's procedure, the other robot's part: its two rod cup touches
+/// R1, R2 (slide, rod angle, rod length) and its tips there.
+fn robot_touches(readings: &Readings, robot: &str) -> Result<(Vec<RodReading>, Vec<Vector3<f64>>)> {
+    let robot_obs = observations(readings, robot)?;
+    let robot_contacts: Vec<_> = readings.contacts_of(robot).map(|(_, c)| c).collect();
+    let rods: Vec<RodReading> = robot_contacts
+        .iter()
+        .filter_map(|c| match c.reading {
+            CupReading::Rod {
+                slide_m,
+                rod_angle_rad,
+                rod_length_m,
+            } => Some((slide_m, rod_angle_rad, rod_length_m)),
+            CupReading::Slide { .. } => None,
+        })
+        .collect();
+    if rods.len() != 2 || robot_contacts.len() != 2 {
+        return Err(not_applicable(format!(
+            "robot '{robot}' must touch the rod cup exactly twice (R1, R2)"
+        )));
+    }
+    let tips: Vec<Vector3<f64>> = robot_obs.iter().map(|o| o.tip_base_m).collect();
+    Ok((rods, tips))
+}
+
+/// Stage 1 (Eqs. 5-10): R1, R2 in the reference frame from P1, P2 and the
+/// rod readings (`R = P2 + (E + L·cos θ)·rail + L·sin θ·h`, `E = s − s0`),
+/// and the rail's tilt ψ (Eq. 7).
+fn rod_cups_in_reference(
+    p1: Vector3<f64>,
+    p2: Vector3<f64>,
+    s0: f64,
+    rods: &[RodReading],
+) -> Result<(Vec<Vector3<f64>>, f64)> {
+    let rail_vector = p1 - p2;
+    let rail_length = rail_vector.norm();
+    let Some(rail) = nalgebra::Unit::try_new(rail_vector, 1e-9) else {
+        return Err(not_applicable("P1 and P2 coincide: the rail direction is unknown"));
+    };
+    let rail_tilt_psi_rad = rail_vector.z.atan2(rail_vector.xy().norm());
+    let Some(across) = nalgebra::Unit::try_new(Vector3::z().cross(&rail), 1e-9) else {
+        return Err(not_applicable(
+            "P1P2 is vertical: the stand cannot be levelled against it",
+        ));
+    };
+    if rail_length < 1e-3 {
+        return Err(not_applicable("P1 and P2 are less than 1 mm apart"));
+    }
+    let rod_cups: Vec<Vector3<f64>> = rods
+        .iter()
+        .map(|(slide_m, angle, length)| {
+            let moved = slide_m - s0;
+            p2 + (moved + length * angle.cos()) * rail.into_inner() + length * angle.sin() * across.into_inner()
+        })
+        .collect();
+    Ok((rod_cups, rail_tilt_psi_rad))
 }
 
 /// `paper` on a readings file.
