@@ -281,6 +281,7 @@ impl TrialRow {
 }
 
 impl SweepTable {
+    /// Whether some row has errors between the robots' model bases (then the
     /// results file has their columns).
     pub fn has_model_frames(&self) -> bool {
         self.rows.iter().any(|r| r.model_frames.iter().any(Option::is_some))
