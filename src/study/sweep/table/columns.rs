@@ -10,7 +10,7 @@ use super::{SweepTable, TrialRow};
 /// spec.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Column {
-    /// `mode`: [`Mode::label`].
+    /// `mode`: [`Mode::label`](super::Mode::label).
     Mode,
     /// `scene`: the scene's name.
     Scene,
@@ -71,7 +71,7 @@ pub enum Column {
     SeatingMeanMm,
     /// `seating_max_mm`.
     SeatingMaxMm,
-    /// `status`: [`Status`]'s text.
+    /// `status`: [`Status`](super::Status)'s text.
     Status,
     /// `wall_s`: the trial's wall time (the one column that differs between runs).
     WallS,

@@ -199,7 +199,7 @@ pub struct TrialRow {
     /// The shard the trial ran in (`1/1` unsharded, and after a merge).
     pub shard: Shard,
     /// The seed of the case's scene (after `--set`/`--seed`/`--vary`): the
-    /// trial's seed is [`trial_seed`]`(sweep_seed, trial)`.
+    /// trial's seed is [`trial_seed`](super::trial_seed)`(sweep_seed, trial)`.
     pub sweep_seed: u64,
     /// The sweep's `--set` changes (with `--seed` as `seed=S`), as shell words.
     pub set: String,
