@@ -1,6 +1,6 @@
 //! The shipped readings files of the paper's experiments are exactly what
 //! `cargo run --example paper_readings -- --force` writes (re-mint them with
-//! that command after changing src/paper.rs or the paper robots).
+//! that command after changing src/fixtures/paper.rs or the paper robots).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
