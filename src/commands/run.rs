@@ -106,7 +106,7 @@ pub struct RunReport<'a> {
     pub episode: Episode,
     /// Its wall time, s.
     pub wall_s: f64,
-    /// Per method: its name and the solution or the error message.
+    /// Per method: its name and the solution or the error.
     pub solutions: Vec<(String, std::result::Result<crate::solve::Solution, crate::Error>)>,
     /// The readings file written, if any.
     pub readings_out: Option<&'a Path>,
