@@ -201,3 +201,22 @@ pub fn show_number(value: f64) -> String {
         format!("{value}")
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_problem_placed_names_the_file_and_the_field_on_one_line() {
+        let error = Problem::new("'x\ny' is not a number").at("cell.toml", "stand.rod_length_m");
+        assert!(matches!(error, Error::Invalid { .. }));
+        assert_eq!(
+            error.to_string(),
+            "cell.toml: stand.rod_length_m: 'x\\ny' is not a number"
+        );
+        assert_eq!(
+            Problem::new("is empty").at("a.yaml", "").to_string(),
+            "a.yaml: is empty"
+        );
+    }
+}
