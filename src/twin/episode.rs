@@ -10,6 +10,34 @@ use super::{
     readings_file, stand_goal,
 };
 
+impl<'a> Runner<'a> {
+    /// A runner at the episode's start: the servos on the home joints, the
+    /// scene's substeps, unrefined, observed; `overlaps` `Some` for a
+    /// rehearsal ([`rehearse_stand_moves`]).
+    fn new(
+        scene: &'a Scene,
+        world: &'a mut TwinWorld,
+        observer: &'a mut dyn Observer,
+        overlaps: Option<Vec<StandMoveOverlap>>,
+    ) -> Runner<'a> {
+        Runner {
+            scene,
+            world,
+            observer,
+            targets: scene.robots.iter().map(|r| r.home_joints.clone()).collect(),
+            episode_limit_s: episode_limit_s(scene),
+            profile: Profile::default(),
+            step_planned: false,
+            contact_substeps: vec![scene.simulation.solver_iterations; scene.robots.len()],
+            substeps_now: scene.simulation.solver_iterations,
+            refinement: 0,
+            observing: true,
+            press_deadline_s: None,
+            overlaps,
+        }
+    }
+}
+
 /// Rehearses a scene's stand moves in physics as an episode makes them
 /// (every arm sent home first, then the stand driven to the contact's pose
 /// and locked), without touching: every contact whose stand move makes an arm
@@ -28,21 +56,7 @@ pub fn rehearse_stand_moves(scene: &Scene) -> Result<Vec<StandMoveOverlap>> {
     };
     let mut world = TwinWorld::build(scene)?;
     let mut observer = NoObserver;
-    let mut runner = Runner {
-        scene,
-        world: &mut world,
-        observer: &mut observer,
-        targets: scene.robots.iter().map(|r| r.home_joints.clone()).collect(),
-        episode_limit_s: episode_limit_s(scene),
-        profile: Profile::default(),
-        step_planned: false,
-        contact_substeps: vec![scene.simulation.solver_iterations; scene.robots.len()],
-        substeps_now: scene.simulation.solver_iterations,
-        refinement: 0,
-        observing: true,
-        press_deadline_s: None,
-        overlaps: Some(Vec::new()),
-    };
+    let mut runner = Runner::new(scene, &mut world, &mut observer, Some(Vec::new()));
     let mut stand_pose: Option<StandGoal> = None;
     for index in 0..scene.contacts.len() {
         stand_pose = Some(runner.stand_for(index, stand_pose)?);
@@ -59,23 +73,8 @@ pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Res
 pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Result<(Episode, Profile)> {
     let mut world = TwinWorld::build(scene)?;
     let mut streams = Streams::new(seed, scene.robots.len());
-    let mut runner = Runner {
-        scene,
-        world: &mut world,
-        observer,
-        targets: Vec::new(),
-        episode_limit_s: episode_limit_s(scene),
-        profile: Profile::default(),
-        step_planned: false,
-        contact_substeps: vec![scene.simulation.solver_iterations; scene.robots.len()],
-        substeps_now: scene.simulation.solver_iterations,
-        refinement: 0,
-        observing: true,
-        press_deadline_s: None,
-        overlaps: None,
-    };
+    let mut runner = Runner::new(scene, &mut world, observer, None);
     runner.profile.start();
-    runner.targets = scene.robots.iter().map(|r| r.home_joints.clone()).collect();
     let mut outcomes = Vec::with_capacity(scene.contacts.len());
     let mut stand_pose: Option<StandGoal> = None;
     for (index, planned) in scene.contacts.iter().enumerate() {

@@ -119,17 +119,7 @@ impl TwinWorld {
         for segment in &chain.segments {
             let child_link = link(&segment.child_link)?;
             match segment.moving {
-                None => {
-                    body_from_frame *= segment.parent_from_joint;
-                    self.attach_link(
-                        &mut arm,
-                        body,
-                        child_link,
-                        &segment.child_link,
-                        &body_from_frame,
-                        &mut mass,
-                    )?;
-                }
+                None => body_from_frame *= segment.parent_from_joint,
                 Some(index) => {
                     self.set_mass(body, &mass);
                     mass = MassProperties::default();
@@ -139,16 +129,17 @@ impl TwinWorld {
                     arm.bodies.push((child, segment.child_link.clone()));
                     body = child;
                     body_from_frame = NaPose::identity();
-                    self.attach_link(
-                        &mut arm,
-                        body,
-                        child_link,
-                        &segment.child_link,
-                        &body_from_frame,
-                        &mut mass,
-                    )?;
                 }
             }
+            // The segment's child link, on the body it now belongs to.
+            self.attach_link(
+                &mut arm,
+                body,
+                child_link,
+                &segment.child_link,
+                &body_from_frame,
+                &mut mass,
+            )?;
         }
         self.set_mass(body, &mass);
         self.finish_arm(robot, &mut arm, body, &body_from_frame, tip_radius_m, friction);
