@@ -25,14 +25,15 @@ fn json_number() -> impl Strategy<Value = JsonNumber> {
     prop_oneof![4 => edge_f64().prop_map(JsonNumber::Value), 1 => select(JSON_RAW_NUMBERS).prop_map(JsonNumber::Raw)]
 }
 
-/// A structural mutation of a JSON document; `at` picks the node among those it applies to.
+/// A structural mutation of a document (a readings JSON, a scene TOML) whose
+/// numbers are `N`; `at` picks the node among those it applies to.
 #[derive(Debug, Clone)]
-pub(super) enum JsonOp {
-    Number { at: Index, to: JsonNumber },
+pub(super) enum DocOp<N> {
+    Number { at: Index, to: N },
     Scale { at: Index, factor: f64 },
     Text { at: Index, to: String },
     DeleteKey { at: Index },
-    AddKey { at: Index, key: String, value: JsonNumber },
+    AddKey { at: Index, key: String, value: N },
     DuplicateKey { at: Index, key: Index },
     DuplicateElement { at: Index, which: Index, copies: usize },
     RemoveElement { at: Index, which: Index },
@@ -40,6 +41,9 @@ pub(super) enum JsonOp {
     RenameRobot { at: Index, to: String },
     Nest { at: Index, depth: usize },
 }
+
+/// A mutation of a readings JSON document.
+pub(super) type JsonOp = DocOp<JsonNumber>;
 
 #[rustfmt::skip]
 const FIELD_NAMES: &[&str] = &[
@@ -60,20 +64,32 @@ pub(super) fn nest_depth() -> impl Strategy<Value = usize> {
     prop_oneof![3 => 1usize..4, 1 => 100usize..140, 1 => 500usize..600]
 }
 
-pub(super) fn json_op() -> impl Strategy<Value = JsonOp> {
+/// A [`DocOp`]: its numbers drawn from `number()`, the keys it adds from `key`.
+pub(super) fn doc_op<S>(
+    number: fn() -> S,
+    key: impl Strategy<Value = String> + 'static,
+) -> impl Strategy<Value = DocOp<S::Value>>
+where
+    S: Strategy + 'static,
+    S::Value: Clone + std::fmt::Debug,
+{
     prop_oneof![
-        5 => (any::<Index>(), json_number()).prop_map(|(at, to)| JsonOp::Number { at, to }),
-        4 => (any::<Index>(), scale_factor()).prop_map(|(at, factor)| JsonOp::Scale { at, factor }),
-        2 => (any::<Index>(), hostile_string()).prop_map(|(at, to)| JsonOp::Text { at, to }),
-        2 => any::<Index>().prop_map(|at| JsonOp::DeleteKey { at }),
-        1 => (any::<Index>(), field_name(), json_number()).prop_map(|(at, key, value)| JsonOp::AddKey { at, key, value }),
-        1 => (any::<Index>(), any::<Index>()).prop_map(|(at, key)| JsonOp::DuplicateKey { at, key }),
-        2 => (any::<Index>(), any::<Index>(), 1usize..4).prop_map(|(at, which, copies)| JsonOp::DuplicateElement { at, which, copies }),
-        2 => (any::<Index>(), any::<Index>()).prop_map(|(at, which)| JsonOp::RemoveElement { at, which }),
-        2 => (any::<Index>(), kind()).prop_map(|(at, to)| JsonOp::ChangeType { at, to }),
-        2 => (any::<Index>(), hostile_string()).prop_map(|(at, to)| JsonOp::RenameRobot { at, to }),
-        1 => (any::<Index>(), nest_depth()).prop_map(|(at, depth)| JsonOp::Nest { at, depth }),
+        5 => (any::<Index>(), number()).prop_map(|(at, to)| DocOp::Number { at, to }),
+        4 => (any::<Index>(), scale_factor()).prop_map(|(at, factor)| DocOp::Scale { at, factor }),
+        2 => (any::<Index>(), hostile_string()).prop_map(|(at, to)| DocOp::Text { at, to }),
+        2 => any::<Index>().prop_map(|at| DocOp::DeleteKey { at }),
+        1 => (any::<Index>(), key, number()).prop_map(|(at, key, value)| DocOp::AddKey { at, key, value }),
+        1 => (any::<Index>(), any::<Index>()).prop_map(|(at, key)| DocOp::DuplicateKey { at, key }),
+        2 => (any::<Index>(), any::<Index>(), 1usize..4).prop_map(|(at, which, copies)| DocOp::DuplicateElement { at, which, copies }),
+        2 => (any::<Index>(), any::<Index>()).prop_map(|(at, which)| DocOp::RemoveElement { at, which }),
+        2 => (any::<Index>(), kind()).prop_map(|(at, to)| DocOp::ChangeType { at, to }),
+        2 => (any::<Index>(), hostile_string()).prop_map(|(at, to)| DocOp::RenameRobot { at, to }),
+        1 => (any::<Index>(), nest_depth()).prop_map(|(at, depth)| DocOp::Nest { at, depth }),
     ]
+}
+
+pub(super) fn json_op() -> impl Strategy<Value = JsonOp> {
+    doc_op(json_number, field_name())
 }
 
 #[derive(Debug, Clone)]

@@ -30,20 +30,8 @@ fn toml_number() -> impl Strategy<Value = TomlNumber> {
     ]
 }
 
-#[derive(Debug, Clone)]
-pub(super) enum TomlOp {
-    Number { at: Index, to: TomlNumber },
-    Scale { at: Index, factor: f64 },
-    Text { at: Index, to: String },
-    DeleteKey { at: Index },
-    AddKey { at: Index, key: String, value: TomlNumber },
-    DuplicateKey { at: Index, key: Index },
-    DuplicateElement { at: Index, which: Index, copies: usize },
-    RemoveElement { at: Index, which: Index },
-    ChangeType { at: Index, to: Kind },
-    RenameRobot { at: Index, to: String },
-    Nest { at: Index, depth: usize },
-}
+/// A mutation of a scene TOML document.
+pub(super) type TomlOp = DocOp<TomlNumber>;
 
 #[rustfmt::skip]
 const SCENE_KEYS: &[&str] = &[
@@ -56,19 +44,7 @@ const SCENE_KEYS: &[&str] = &[
 
 pub(super) fn toml_op() -> impl Strategy<Value = TomlOp> {
     let key = prop_oneof![3 => select(SCENE_KEYS).prop_map(String::from), 1 => hostile_string()];
-    prop_oneof![
-        5 => (any::<Index>(), toml_number()).prop_map(|(at, to)| TomlOp::Number { at, to }),
-        4 => (any::<Index>(), scale_factor()).prop_map(|(at, factor)| TomlOp::Scale { at, factor }),
-        2 => (any::<Index>(), hostile_string()).prop_map(|(at, to)| TomlOp::Text { at, to }),
-        2 => any::<Index>().prop_map(|at| TomlOp::DeleteKey { at }),
-        1 => (any::<Index>(), key, toml_number()).prop_map(|(at, key, value)| TomlOp::AddKey { at, key, value }),
-        1 => (any::<Index>(), any::<Index>()).prop_map(|(at, key)| TomlOp::DuplicateKey { at, key }),
-        2 => (any::<Index>(), any::<Index>(), 1usize..4).prop_map(|(at, which, copies)| TomlOp::DuplicateElement { at, which, copies }),
-        2 => (any::<Index>(), any::<Index>()).prop_map(|(at, which)| TomlOp::RemoveElement { at, which }),
-        2 => (any::<Index>(), kind()).prop_map(|(at, to)| TomlOp::ChangeType { at, to }),
-        2 => (any::<Index>(), hostile_string()).prop_map(|(at, to)| TomlOp::RenameRobot { at, to }),
-        1 => (any::<Index>(), nest_depth()).prop_map(|(at, depth)| TomlOp::Nest { at, depth }),
-    ]
+    doc_op(toml_number, key)
 }
 
 fn toml_paths(value: &toml::Value, path: &mut Vec<Seg>, out: &mut Vec<Vec<Seg>>) {
