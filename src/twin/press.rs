@@ -4,7 +4,7 @@
 
 use std::cell::Cell;
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{DVector, Matrix6xX, UnitQuaternion, Vector3, Vector6};
 
 use super::{CONTACT_FRACTION, FORCE_MODE_JOINT_DAMPING_FRACTION, Phase, Runner, Settled, contact_error};
 use crate::error::{EpisodeFailure, Result};
@@ -70,16 +70,8 @@ impl ImpedanceLaw<'_> {
         let mut torques: Vec<f64> = (0..q.len()).map(|j| gravity[j] + task[j]).collect();
         if descending {
             let axial_velocity = axis * axis.dot(&linear_velocity);
-            let twist = nalgebra::DVector::from_column_slice(&[
-                axial_velocity.x,
-                axial_velocity.y,
-                axial_velocity.z,
-                0.0,
-                0.0,
-                0.0,
-            ]);
-            if let Ok(pseudo_inverse) = jacobian.clone().pseudo_inverse(1e-9) {
-                let axial_q_dot = pseudo_inverse * twist;
+            let twist = nalgebra::Vector6::new(axial_velocity.x, axial_velocity.y, axial_velocity.z, 0.0, 0.0, 0.0);
+            if let Some(axial_q_dot) = joint_rates_for(&jacobian, &twist) {
                 for (torque, rate) in torques.iter_mut().zip(axial_q_dot.iter()) {
                     *torque += self.kept_joint_damping * rate;
                 }
@@ -89,6 +81,31 @@ impl ImpedanceLaw<'_> {
         runner.world.set_arm_joint_torques(robot, Some(&torques));
         Ok(tip)
     }
+}
+
+/// The joint rates `J⁺·twist` (the Moore-Penrose pseudo-inverse of the
+/// tip Jacobian): from the normal equations by Cholesky (`JᵀJ` for at most
+/// six joints, `JJᵀ` for more), a few hundred flops where an SVD takes
+/// microseconds every descent step; through the SVD (singular values
+/// under 1e-9 dropped) where the normal matrix is singular. `None` if the
+/// SVD fails too.
+fn joint_rates_for(jacobian: &Matrix6xX<f64>, twist: &Vector6<f64>) -> Option<DVector<f64>> {
+    // A factor whose diagonal spans more than 1e6 (the Jacobian's condition
+    // number over about 1e6) is left to the SVD.
+    let well_conditioned = |smallest: f64, largest: f64| smallest > 1e-6 * largest;
+    if jacobian.ncols() <= 6 {
+        if let Some(cholesky) = (jacobian.transpose() * jacobian).cholesky()
+            && well_conditioned(cholesky.l_dirty().diagonal().min(), cholesky.l_dirty().diagonal().max())
+        {
+            return Some(cholesky.solve(&(jacobian.transpose() * twist)));
+        }
+    } else if let Some(cholesky) = (jacobian * jacobian.transpose()).cholesky()
+        && well_conditioned(cholesky.l_dirty().diagonal().min(), cholesky.l_dirty().diagonal().max())
+    {
+        return Some(jacobian.transpose() * cholesky.solve(twist));
+    }
+    let pseudo_inverse = jacobian.clone().pseudo_inverse(1e-9).ok()?;
+    Some(pseudo_inverse * twist)
 }
 
 impl Runner<'_> {
@@ -214,5 +231,36 @@ impl Runner<'_> {
                 robot_scene.name, sim.watchdog_s, scene.teaching_error_m, scene.cup.rim_radius_m
             ),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The normal equations give the SVD pseudo-inverse's joint rates for
+    /// arms of 4, 6 and 7 joints, and a rank-deficient Jacobian falls back
+    /// to the SVD.
+    #[test]
+    fn joint_rates_match_the_pseudo_inverse() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(21);
+        for joints in [4, 6, 7] {
+            for _ in 0..50 {
+                let jacobian = Matrix6xX::from_fn(joints, |_, _| rng.random_range(-1.0..1.0));
+                let twist = Vector6::from_fn(|_, _| rng.random_range(-0.1..0.1));
+                let expected = jacobian.clone().pseudo_inverse(1e-9).unwrap() * twist;
+                let rates = joint_rates_for(&jacobian, &twist).unwrap();
+                assert!(
+                    (rates - &expected).norm() <= 1e-9 * (1.0 + expected.norm()),
+                    "{joints} joints"
+                );
+            }
+        }
+        let mut singular = Matrix6xX::from_fn(4, |r, c| (r + c) as f64);
+        singular.set_column(3, &singular.column(2).clone_owned());
+        let twist = Vector6::new(0.1, 0.0, -0.2, 0.0, 0.0, 0.0);
+        let expected = singular.clone().pseudo_inverse(1e-9).unwrap() * twist;
+        assert!((joint_rates_for(&singular, &twist).unwrap() - expected).norm() < 1e-9);
     }
 }

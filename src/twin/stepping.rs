@@ -124,7 +124,7 @@ impl Runner<'_> {
                 .map(|arm| self.world.tip_speed(arm))
                 .fold(0.0, f64::max);
             let margin = FINE_STEP_CLEARANCE_M + 2.0 * fastest * free_dt;
-            if self.world.needle_cup_clearance_m() < margin {
+            if self.world.needle_near_cup(margin) {
                 fine
             } else if matches!(phase, Phase::StandMove) {
                 (free_dt, sim.stand_move_substeps())

@@ -13,7 +13,7 @@ use crate::scene::{Scene, SceneRobot};
 
 use super::{
     ARM_LINK, Arm, BodyVisuals, CUP, IDLE_ARM_SPEED_M_PER_S, IDLE_ARM_STILL_S, NEEDLE, STAND_PART, TwinWorld, Visual,
-    frame_with_x_along, groups, set_coordinates, to_pose,
+    frame_with_x_along, groups, servo::JointServo, set_coordinates, to_pose,
 };
 
 fn collider_of(shape: &Shape, link: &str, robot: &str) -> Result<ColliderBuilder> {
@@ -101,6 +101,8 @@ impl TwinWorld {
             link_colliders: Vec::new(),
             tip_link: chain.tip_link.clone(),
             gains: robot.servo.gains(false),
+            max_force: robot.servo.max_force,
+            servos: Vec::new(),
             joint_frames: Vec::new(),
         };
         let mut body = base;
@@ -173,18 +175,23 @@ impl TwinWorld {
             JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
             JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
         };
-        let (stiffness, damping) = arm.gains;
-        let max_force = robot.servo.max_force;
+        // The servo (an implicit joint spring, see `servo`) is set once the
+        // arm's multibody is complete (`finish_arm`).
         let mut builder = GenericJointBuilder::new(locked)
             .local_frame1(to_pose(&(parent_from_joint * axis_frame)))
             .local_frame2(to_pose(&axis_frame))
             .motor_model(axis, MotorModel::ForceBased)
-            .motor_position(axis, home, stiffness, damping)
-            .motor_max_force(axis, max_force)
             .contacts_enabled(false);
-        if joint.lower.is_finite() && joint.upper.is_finite() {
-            builder = builder.limits(axis, [joint.lower, joint.upper]);
+        let limits = (joint.lower.is_finite() && joint.upper.is_finite()).then_some([joint.lower, joint.upper]);
+        if let Some(limits) = limits {
+            builder = builder.limits(axis, limits);
         }
+        arm.servos.push(JointServo {
+            target: home,
+            saturated: false,
+            limits,
+            limit_active: limits.is_some(),
+        });
         let handle = self
             .multibody_joints
             .insert(body, child, builder.build(), true)
@@ -234,6 +241,15 @@ impl TwinWorld {
                 set_coordinates(multibody, &self.bodies, &robot.home_joints);
                 multibody.update_rigid_bodies(&mut self.bodies, true);
             }
+        }
+    }
+
+    /// Every servo of the arm just pushed (the last in `arms`) on its spring
+    /// at its home target.
+    pub(super) fn start_servos(&mut self) {
+        let arm = self.arms.len() - 1;
+        for joint in 0..self.arms[arm].servos.len() {
+            self.configure_joint_servo(arm, joint);
         }
     }
 

@@ -35,20 +35,11 @@ impl TwinWorld {
             .collect()
     }
 
-    /// Sets an arm's servo targets (rad, m).
+    /// Sets an arm's servo targets (rad, m), with its gains now.
     pub fn set_arm_targets(&mut self, arm: usize, targets: &[f64]) {
-        let (stiffness, damping) = self.arms[arm].gains;
-        for ((handle, kind), target) in self.arms[arm].joints.iter().zip(&self.arms[arm].kinds).zip(targets) {
-            let axis = if *kind == JointKind::Revolute {
-                JointAxis::AngX
-            } else {
-                JointAxis::LinX
-            };
-            if let Some((multibody, id)) = self.multibody_joints.get_mut(*handle)
-                && let Some(link) = multibody.link_mut(id)
-            {
-                link.joint.data.set_motor_position(axis, *target, stiffness, damping);
-            }
+        for (joint, target) in targets.iter().enumerate().take(self.arms[arm].servos.len()) {
+            self.arms[arm].servos[joint].target = *target;
+            self.configure_joint_servo(arm, joint);
         }
         // An idle arm may sleep (rapier skips it); a command wakes it.
         self.wake_arm(arm);

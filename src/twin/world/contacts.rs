@@ -84,32 +84,35 @@ impl TwinWorld {
         (manifolds, points)
     }
 
-    /// The smallest gap between any needle ball and any cup, m (0 when
-    /// touching): the twin steps finely near the cups and coarsely elsewhere.
-    pub fn needle_cup_clearance_m(&self) -> f64 {
-        let mut clearance = f64::INFINITY;
+    /// Whether any needle ball is closer than `margin_m` to any cup (the
+    /// twin steps finely near the cups and coarsely elsewhere). A
+    /// bounding-sphere test first: the exact distance query runs only for a
+    /// ball that may be within the margin.
+    pub fn needle_near_cup(&self, margin_m: f64) -> bool {
         for arm in &self.arms {
             let Some(ball) = self.colliders.get(arm.tip_collider) else {
                 continue;
             };
+            let ball_reach = ball.shape().compute_local_bounding_sphere().radius();
             for cup in self.stand.cups {
                 let Some(cup) = self.colliders.get(cup) else { continue };
-                // A bounding-sphere test first: the exact query only near a cup.
                 let centre_gap = (ball.position().translation - cup.position().translation).length();
-                let reach = ball.shape().compute_local_bounding_sphere().radius()
-                    + cup.shape().compute_local_bounding_sphere().radius()
-                    + cup.shape().compute_local_bounding_sphere().center().length();
-                if centre_gap - reach > clearance {
+                let sphere = cup.shape().compute_local_bounding_sphere();
+                // Every point of the cup lies within this of its collider's origin.
+                let reach = ball_reach + sphere.radius() + sphere.center().length();
+                if centre_gap - reach >= margin_m {
                     continue;
                 }
                 let gap =
                     rapier3d_f64::parry::query::distance(ball.position(), ball.shape(), cup.position(), cup.shape())
                         .map(|d| d.distance)
                         .unwrap_or(0.0);
-                clearance = clearance.min(gap);
+                if gap < margin_m {
+                    return true;
+                }
             }
         }
-        clearance
+        false
     }
 
     /// The first arm link overlapping a cup or a stand part: (arm, link, part).

@@ -11,6 +11,7 @@ mod arm_build;
 mod arm_drive;
 mod cone;
 mod contacts;
+mod servo;
 mod stand_build;
 mod stand_drive;
 
@@ -111,6 +112,10 @@ pub struct Arm {
     pub tip_link: String,
     /// Servo stiffness and damping now.
     pub gains: (f64, f64),
+    /// The servos' force limit, N·m or N.
+    pub max_force: f64,
+    /// Each moving joint's servo, in chain order.
+    pub servos: Vec<servo::JointServo>,
     /// Per moving joint: (parent body, child body, `child_body_from_joint`
     /// with x along the joint axis), for joint torques.
     pub joint_frames: Vec<(RigidBodyHandle, RigidBodyHandle, NaPose)>,
@@ -341,6 +346,7 @@ impl TwinWorld {
             physical_inertias(scene, index)?;
             let arm = world.add_arm(robot, scene.needle.tip_radius_m, scene.cup.friction)?;
             world.arms.push(arm);
+            world.start_servos();
         }
         let first = scene
             .contacts
@@ -354,6 +360,7 @@ impl TwinWorld {
     /// Advances the simulation by one step.
     pub fn step(&mut self) {
         self.flex_stand();
+        self.update_arm_servos();
         self.pipeline.step(
             self.gravity,
             &self.params,
