@@ -7,6 +7,7 @@
 
 mod common;
 
+mod arm_servos;
 mod bad_readings;
 mod bag_sigma_from_data;
 mod ball_in_cone;
