@@ -11,10 +11,13 @@ use super::to_na;
 /// hook replaces each by the ball's contact with the same facet turned about
 /// the cup axis, all facets by one angle, so that the ball lies on a facet's
 /// centre line, where a facet is tangent to the true cone. The facet under
-/// the ball thus carries the exact cone contact (normal, point and gap); the
-/// others are the cone's tangent planes at the facet spacing either side of
-/// the ball, in pairs, so a ball near the axis is held all round as by the
-/// facets and no neighbour pushes it sideways. The true cone is the one the
+/// the ball thus carries the exact cone contact (normal, point and gap); of
+/// the others, every `stride`-th from the ball ([`plane_stride`]: about
+/// [`CONE_CONTACT_PLANES`] planes in all) carries the cone's tangent plane
+/// at its azimuth, in pairs either side of the ball, so a ball near the axis
+/// is held all round as by the facets and no neighbour pushes it sideways;
+/// the rest are left out of the solver (each plane is three solver rows on
+/// the arm's multibody: 24 of them were a third of a settle step's cost). The true cone is the one the
 /// facets are tangent to along their centre lines (`cup_mesh`): its apex is
 /// the facet's apex vertex and its half angle the one of the facet's normal,
 /// so the hook needs no state. Facets farther from the ball than they ever
@@ -56,6 +59,14 @@ impl PhysicsHooks for ConeCupContacts {
         let Some(contact) = cone_tangent_contact(&corners, &centre, facet_gap_m) else {
             return;
         };
+        if contact
+            .spacings_from_ball
+            .rem_euclid(plane_stride(cup.1.num_triangles()))
+            != 0
+        {
+            rigid.solver_contacts.clear();
+            return;
+        }
         let normal_in = cup_pose.rotation * contact.normal_in;
         let on_cup = cup_pose * contact.foot;
         let on_ball = na::Point3::from(centre_world) - normal_in * ball.1.radius;
@@ -75,6 +86,21 @@ impl PhysicsHooks for ConeCupContacts {
     }
 }
 
+/// About how many of the cone's tangent planes hold a ball (see
+/// [`ConeCupContacts`]): 12, 30° apart. A ball off the axis touches only the
+/// plane under it, as it touches the true cone along one line; the planes
+/// either side engage only within a few contact depths of the axis, where
+/// the ball is held all round. paper-exp1's readings with 12 planes are
+/// within 0.11 µrad and 0.003 µm of those with all 24 of its facets'.
+pub const CONE_CONTACT_PLANES: usize = 12;
+
+/// Every how many facets from the ball the cone contact keeps a tangent
+/// plane, for a cup of `facets` facets: [`CONE_CONTACT_PLANES`] planes, or
+/// every facet of a cup with fewer.
+pub fn plane_stride(facets: usize) -> i64 {
+    (facets as f64 / CONE_CONTACT_PLANES as f64).round().max(1.0) as i64
+}
+
 /// A ball's contact with the true cone through one cup facet (see
 /// [`ConeCupContacts`]), in the cup frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,6 +112,9 @@ struct ConeContact {
     foot: na::Point3<f64>,
     /// The ball centre's distance from the tangent plane (positive inside), m.
     centre_gap_m: f64,
+    /// How many facet spacings the facet lies from the ball (0: the facet
+    /// under the ball), signed.
+    spacings_from_ball: i64,
 }
 
 /// The plane tangent to the true cone of a cup facet `[apex, ring, ring]`
@@ -135,7 +164,8 @@ fn cone_tangent_contact(
     // a spacing either way (the same turn for every facet).
     let ball = across(centre);
     let from_centre = centre_line.perp(&ball).atan2(centre_line.dot(&ball));
-    let turn = from_centre - (from_centre / spacing).round() * spacing;
+    let spacings_from_ball = (from_centre / spacing).round();
+    let turn = from_centre - spacings_from_ball * spacing;
     let (sin_turn, cos_turn) = turn.sin_cos();
     let towards = na::Vector2::new(
         centre_line.x * cos_turn - centre_line.y * sin_turn,
@@ -153,6 +183,7 @@ fn cone_tangent_contact(
         normal_in,
         foot,
         centre_gap_m,
+        spacings_from_ball: spacings_from_ball as i64,
     })
 }
 
@@ -192,6 +223,16 @@ mod tests {
                     .unwrap();
                 assert!((nearest.centre_gap_m - radius).abs() < 1e-15, "{alpha_deg} {azimuth}");
                 if offset > 0.0 {
+                    // The facet under the ball is 0 spacings from it, and each
+                    // facet lies a distinct number of spacings from it.
+                    assert_eq!(nearest.spacings_from_ball, 0, "{alpha_deg} {azimuth}");
+                    let mut spacings: Vec<i64> = contacts
+                        .iter()
+                        .map(|c| c.spacings_from_ball.rem_euclid(n as i64))
+                        .collect();
+                    spacings.sort_unstable();
+                    spacings.dedup();
+                    assert_eq!(spacings.len(), n, "{alpha_deg} {azimuth}");
                     let normal_azimuth = (-nearest.normal_in.y).atan2(-nearest.normal_in.x);
                     assert!((normal_azimuth - azimuth).abs() < 1e-12, "{alpha_deg} {azimuth}");
                 }
@@ -203,6 +244,10 @@ mod tests {
                 }
             }
         }
+        assert_eq!(
+            (plane_stride(24), plane_stride(96), plane_stride(8), plane_stride(18)),
+            (2, 8, 1, 2)
+        );
         // A facet whose own gap exceeds its largest distance from the cone is left alone.
         let centre = na::Point3::new(0.0, 0.0, 0.01);
         assert!(cone_tangent_contact(&facet(0, n, 0.8), &centre, 1e-3).is_none());

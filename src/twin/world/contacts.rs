@@ -28,7 +28,7 @@ impl TwinWorld {
                 let normal: na::Vector3<f64> = manifold.data.normal.into();
                 let push = -normal;
                 let [tangent1, tangent2] = friction_basis(&push);
-                for point in &manifold.points {
+                for point in solved_points(manifold) {
                     let data = &point.data;
                     let friction = tangent1 * data.tangent_impulse.x + tangent2 * data.tangent_impulse.y;
                     impulse += sign * (push * data.impulse + friction);
@@ -48,7 +48,7 @@ impl TwinWorld {
         for pair in self.narrow_phase.contact_pairs_with(collider) {
             for manifold in pair.solver_manifolds() {
                 let normal: na::Vector3<f64> = manifold.data.normal.into();
-                impulse += normal * manifold.points.iter().map(|p| p.data.impulse).sum::<f64>();
+                impulse += normal * solved_points(manifold).map(|p| p.data.impulse).sum::<f64>();
             }
         }
         impulse.norm() / self.params.dt
@@ -141,6 +141,17 @@ impl TwinWorld {
         }
         None
     }
+}
+
+/// The points of a manifold the last step solved (those its solver
+/// contacts stand for): a point the contact hook left out of the solver
+/// keeps the impulse of the last step that solved it.
+fn solved_points(manifold: &ContactManifold) -> impl Iterator<Item = &TrackedContact<ContactData>> {
+    manifold
+        .data
+        .solver_contacts
+        .iter()
+        .filter_map(|contact| manifold.points.get(contact.contact_indices()[0] as usize))
 }
 
 /// The friction directions rapier 0.36 gives a contact whose impulse on
