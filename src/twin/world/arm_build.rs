@@ -175,12 +175,13 @@ impl TwinWorld {
             JointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
             JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
         };
-        // The servo (an implicit joint spring, see `servo`) is set once the
-        // arm's multibody is complete (`finish_arm`).
+        let (stiffness, damping) = arm.gains;
         let mut builder = GenericJointBuilder::new(locked)
             .local_frame1(to_pose(&(parent_from_joint * axis_frame)))
             .local_frame2(to_pose(&axis_frame))
             .motor_model(axis, MotorModel::ForceBased)
+            .motor_position(axis, home, stiffness, damping)
+            .motor_max_force(axis, robot.servo.max_force)
             .contacts_enabled(false);
         let limits = (joint.lower.is_finite() && joint.upper.is_finite()).then_some([joint.lower, joint.upper]);
         if let Some(limits) = limits {
@@ -188,7 +189,6 @@ impl TwinWorld {
         }
         arm.servos.push(JointServo {
             target: home,
-            saturated: false,
             limits,
             limit_active: limits.is_some(),
         });
@@ -241,15 +241,6 @@ impl TwinWorld {
                 set_coordinates(multibody, &self.bodies, &robot.home_joints);
                 multibody.update_rigid_bodies(&mut self.bodies, true);
             }
-        }
-    }
-
-    /// Every servo of the arm just pushed (the last in `arms`) on its spring
-    /// at its home target.
-    pub(super) fn start_servos(&mut self) {
-        let arm = self.arms.len() - 1;
-        for joint in 0..self.arms[arm].servos.len() {
-            self.configure_joint_servo(arm, joint);
         }
     }
 

@@ -346,7 +346,6 @@ impl TwinWorld {
             physical_inertias(scene, index)?;
             let arm = world.add_arm(robot, scene.needle.tip_radius_m, scene.cup.friction)?;
             world.arms.push(arm);
-            world.start_servos();
         }
         let first = scene
             .contacts

@@ -1,28 +1,23 @@
-//! The arms' joint servos: rapier's implicit joint spring and damping
-//! while a servo's force stays well within its limit, its clamped motor
-//! when the force nears the limit, and each joint's limit constraint only
-//! while the joint can reach a limit within the step.
+//! The arms' joint servos: rapier's force-based motor per joint (`τ = k·(q*
+//! − q) − d·q̇`, clamped to `max_force`), and each joint's limit constraint
+//! only while the joint can reach a limit within the step: a limit row of a
+//! joint inside its range carries no impulse, so leaving it out while the
+//! joint cannot reach the limit changes nothing but the cost (a solver row,
+//! with a solve against the multibody's mass matrix, per joint and
+//! substep).
 //!
-//! A servo `τ = k·(q* − q) − d·q̇` on the multibody's own implicit spring
-//! (`k·dt²` and `d·dt` on the mass matrix's diagonal, as MuJoCo integrates
-//! a position actuator) adds no constraint row to the solver, where
-//! rapier's motor adds one per joint and substep (its effective mass, a
-//! solve with the multibody's mass matrix, and its iterations). The motor
-//! stays for a servo near its `max_force`, which the spring cannot clamp.
-//! A limit row of a joint inside its range carries no impulse, so leaving
-//! it out while the joint cannot reach the limit within the step changes
-//! nothing but the cost.
+//! Tried and not kept: the servo as rapier's implicit multibody joint
+//! spring and damping (no solver row; the motor only near `max_force`). It
+//! read the shipped scenes within 0.3 µrad, but a ball held off the axis by
+//! friction (paper-exp1's arm6, 45°, μ 0.3, 20 000 N/m, 20 N, 2 mm) crept
+//! on for 37 s on 192 facets and 109 s on the cone where the motor's rests
+//! in 3.2 s, 0.3 to 0.6 mm from it.
 
 use rapier3d_f64::prelude::*;
 
 use super::TwinWorld;
 use crate::robot::JointKind;
 
-/// A servo whose force `|k·(q* − q) − d·q̇|` exceeds this share of its
-/// `max_force` drives through rapier's clamped motor.
-const SATURATION_ENGAGE: f64 = 0.5;
-/// ... and back on the implicit spring below this share.
-const SATURATION_RELEASE: f64 = 0.25;
 /// A joint closer to a limit than this (rad or m) plus twice the distance it
 /// covers in a step at its speed keeps its limit constraint.
 const LIMIT_MARGIN: f64 = 0.01;
@@ -32,8 +27,6 @@ const LIMIT_MARGIN: f64 = 0.01;
 pub struct JointServo {
     /// The target, rad or m.
     pub target: f64,
-    /// Driving through rapier's clamped motor (its force near `max_force`).
-    pub saturated: bool,
     /// The joint's travel limits, rad or m (`None`: unlimited).
     pub limits: Option<[f64; 2]>,
     /// Whether the limit constraint is in the solver this step.
@@ -49,9 +42,8 @@ fn joint_axis(kind: JointKind) -> JointAxis {
 }
 
 impl TwinWorld {
-    /// Puts joint `joint` of `arm` on the implicit spring or the motor as
-    /// its servo state says, with the arm's gains, and its limit
-    /// constraint in or out.
+    /// Sets joint `joint` of `arm`'s motor to its servo target with the
+    /// arm's gains and force limit, and its limit constraint in or out.
     pub(super) fn configure_joint_servo(&mut self, arm: usize, joint: usize) {
         let arm = &self.arms[arm];
         let (stiffness, damping) = arm.gains;
@@ -61,24 +53,10 @@ impl TwinWorld {
         let Some((multibody, id)) = self.multibody_joints.get_mut(arm.joints[joint]) else {
             return;
         };
-        let Some(dof) = multibody.link(id).map(|link| link.assembly_id()) else {
-            return;
-        };
-        let (spring, joint_damping) = if servo.saturated {
-            (0.0, 0.0)
-        } else {
-            (stiffness, damping)
-        };
         if let Some(link) = multibody.link_mut(id) {
-            link.joint.set_spring(axis as usize, spring, servo.target);
             let data = &mut link.joint.data;
-            if servo.saturated {
-                data.set_motor_model(axis, MotorModel::ForceBased)
-                    .set_motor_position(axis, servo.target, stiffness, damping)
-                    .set_motor_max_force(axis, max_force);
-            } else {
-                data.motor_axes.remove(axis.into());
-            }
+            data.set_motor_position(axis, servo.target, stiffness, damping)
+                .set_motor_max_force(axis, max_force);
             match servo.limits {
                 Some(limits) if servo.limit_active => {
                     data.set_limits(axis, limits);
@@ -86,14 +64,10 @@ impl TwinWorld {
                 _ => data.limit_axes.remove(axis.into()),
             }
         }
-        if let Some(slot) = multibody.damping_mut().get_mut(dof) {
-            *slot = joint_damping;
-        }
     }
 
-    /// Before a step: every awake arm's servos onto the motor where their
-    /// force nears `max_force` (off it well below), and each joint's limit
-    /// constraint in where the joint may reach a limit within `dt`.
+    /// Before a step: each awake arm joint's limit constraint in where the
+    /// joint may reach a limit within `dt`, out elsewhere.
     pub(super) fn update_arm_servos(&mut self) {
         let dt = self.params.dt;
         for arm in 0..self.arms.len() {
@@ -102,24 +76,14 @@ impl TwinWorld {
             }
             let q = self.arm_joints(arm);
             let q_dot = self.arm_joint_velocities(arm);
-            let (stiffness, damping) = self.arms[arm].gains;
-            let max_force = self.arms[arm].max_force;
             for joint in 0..q.len() {
                 let servo = self.arms[arm].servos[joint];
-                let force = (stiffness * (servo.target - q[joint]) - damping * q_dot[joint]).abs();
-                let saturated = if servo.saturated {
-                    force > SATURATION_RELEASE * max_force
-                } else {
-                    force > SATURATION_ENGAGE * max_force
-                };
                 let limit_active = servo.limits.is_some_and(|[lower, upper]| {
                     let margin = LIMIT_MARGIN + 2.0 * q_dot[joint].abs() * dt;
                     q[joint] < lower + margin || q[joint] > upper - margin
                 });
-                if saturated != servo.saturated || limit_active != servo.limit_active {
-                    let servo = &mut self.arms[arm].servos[joint];
-                    servo.saturated = saturated;
-                    servo.limit_active = limit_active;
+                if limit_active != servo.limit_active {
+                    self.arms[arm].servos[joint].limit_active = limit_active;
                     self.configure_joint_servo(arm, joint);
                 }
             }
