@@ -9,10 +9,11 @@ use super::*;
 pub struct SimulationFile {
     /// Physics time step, s (default 0.001).
     pub dt_s: f64,
-    /// Solver substeps per contact step to start from (default 2): the
-    /// settle doubles them while the wrist sensor's axial force at rest is
-    /// off the press setpoint (the twin's convergence check), up to
-    /// `max_solver_iterations`.
+    /// Solver substeps per contact step to start from (default 1): the
+    /// settle doubles them, for the rest of that robot's contacts, while
+    /// the wrist sensor's axial force at rest is off the press setpoint or
+    /// when the needle has not come to rest in most of the watchdog (the
+    /// twin's convergence check), up to `max_solver_iterations`.
     pub solver_iterations: usize,
     /// The most solver substeps per contact step the convergence check may
     /// raise `solver_iterations` to (default 16, or `solver_iterations` if
@@ -165,7 +166,7 @@ impl Default for SimulationFile {
     fn default() -> Self {
         SimulationFile {
             dt_s: 1e-3,
-            solver_iterations: 2,
+            solver_iterations: 1,
             max_solver_iterations: None,
             convergence_check: false,
             contact_frequency_hz: 2000.0,

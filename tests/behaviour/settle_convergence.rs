@@ -156,7 +156,7 @@ fn a_substep_cap_below_the_start_is_refused() {
     .unwrap_err()
     .to_string();
     assert!(
-        error.contains("simulation.max_solver_iterations") && error.contains("below simulation.solver_iterations 3"),
+        error.contains("simulation.max_solver_iterations") && error.contains("below simulation.solver_iterations 1"),
         "{error}"
     );
 }
