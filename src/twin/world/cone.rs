@@ -17,8 +17,10 @@ use super::to_na;
 /// at its azimuth, in pairs either side of the ball, so a ball near the axis
 /// is held all round as by the facets and no neighbour pushes it sideways;
 /// the rest are left out of the solver (each plane is three solver rows on
-/// the arm's multibody: 24 of them were a third of a settle step's cost). The true cone is the one the
-/// facets are tangent to along their centre lines (`cup_mesh`): its apex is
+/// the arm's multibody: 12 instead of 24, with the joints' limit rows out
+/// of the solver, took paper-exp1's settle step from 62.6 to 49.6 µs). The
+/// true cone is the one the facets are tangent
+/// to along their centre lines (`cup_mesh`): its apex is
 /// the facet's apex vertex and its half angle the one of the facet's normal,
 /// so the hook needs no state. Facets farther from the ball than they ever
 /// lie from the cone, contacts with anything but a ball (arm links) and

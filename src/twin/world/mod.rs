@@ -359,7 +359,7 @@ impl TwinWorld {
     /// Advances the simulation by one step.
     pub fn step(&mut self) {
         self.flex_stand();
-        self.update_arm_servos();
+        self.update_arm_limits();
         self.pipeline.step(
             self.gravity,
             &self.params,

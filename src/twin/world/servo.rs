@@ -68,7 +68,7 @@ impl TwinWorld {
 
     /// Before a step: each awake arm joint's limit constraint in where the
     /// joint may reach a limit within `dt`, out elsewhere.
-    pub(super) fn update_arm_servos(&mut self) {
+    pub(super) fn update_arm_limits(&mut self) {
         let dt = self.params.dt;
         for arm in 0..self.arms.len() {
             if self.arm_is_sleeping(arm) {
