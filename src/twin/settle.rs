@@ -175,9 +175,11 @@ impl Runner<'_> {
         };
         let mut since_escalation = 0;
         let mut last_progress = 0;
+        // The watchdog counts from the last progress or substep doubling.
+        let mut watch_from = 0;
         let mut progress_mark: Option<Vector3<f64>> = None;
         for step in 0..limits.most_steps {
-            if step - last_progress >= limits.limit {
+            if step - watch_from >= limits.limit {
                 break;
             }
             if step % limits.progress_check == 0 && history.len() >= window {
@@ -185,13 +187,17 @@ impl Runner<'_> {
                 let tip_now = mean_of(&samples[samples.len() - window..]).0;
                 if progress_mark.is_some_and(|mark| (tip_now - mark).norm() > SETTLE_PROGRESS_M) {
                     last_progress = step;
+                    watch_from = step;
                 }
                 progress_mark = Some(tip_now);
             }
             since_escalation += 1;
             if since_escalation > limits.escalate_after && self.double_substeps(&sim, robot) {
+                // Twice the substeps is a new start: the watchdog counts
+                // from here (the settle still ends within `most_steps`).
                 since_escalation = 0;
                 still = 0;
+                watch_from = step;
                 history.clear();
             }
             self.settle_step(index, robot, control, &mut history)?;
@@ -241,7 +247,7 @@ impl Runner<'_> {
                 });
             }
         }
-        Err(self.settle_watchdog_error(index, robot, &sim, &limits, &last, last_progress))
+        Err(self.settle_watchdog_error(index, robot, &sim, &limits, &last, (last_progress, watch_from)))
     }
 
     /// Doubles the contact substeps of `robot` (up to the scene's most);
@@ -303,7 +309,7 @@ impl Runner<'_> {
         sim: &SimulationFile,
         limits: &Limits,
         last: &LastWindow,
-        last_progress: usize,
+        (last_progress, watch_from): (usize, usize),
     ) -> Error {
         let Limits {
             limit,
@@ -330,7 +336,7 @@ impl Runner<'_> {
                  limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; force change \
                  {force_change_n:.3} N, limit {force_limit_n:.3}){}",
                 self.scene.robots[robot].name,
-                if last_progress + limit >= most_steps {
+                if watch_from + limit >= most_steps {
                     format!(
                         "{} s ({SETTLE_MAX_WATCHDOGS} × watchdog_s)",
                         sim.watchdog_s * SETTLE_MAX_WATCHDOGS as f64
@@ -338,7 +344,7 @@ impl Runner<'_> {
                 } else {
                     format!("{} s", sim.watchdog_s)
                 },
-                if last_progress + limit >= most_steps {
+                if watch_from + limit >= most_steps {
                     format!(
                         ", its tip still moving more than {SETTLE_PROGRESS_M:.0e} m per {:.2} s",
                         progress_check as f64 * sim.dt_s
