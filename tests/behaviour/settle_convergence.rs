@@ -3,7 +3,8 @@
 //! reads the same within 1 µrad and 1 µm on a soft, overdamped press); a
 //! settle that does not come to rest doubles the contact substeps and
 //! goes on (a 65° cone on `ur5e-scara-6m`, which ended in the watchdog at
-//! the scene's one substep); `simulation.convergence_check` presses each
+//! the scene's one substep), and the doubling restarts its watchdog (the
+//! kincal scene's SCARA in a 55° cup); `simulation.convergence_check` presses each
 //! reading again at half the time steps until it stays, and then reads
 //! what a converged reference reads.
 
@@ -73,6 +74,34 @@ fn a_settle_that_does_not_come_to_rest_doubles_its_substeps() {
     // At the shipped settings nothing doubles.
     let shipped = episode("scenes/ur5e-scara-6m.toml", &[]);
     assert!(shipped.contacts.iter().all(|c| c.solver_substeps == 1));
+}
+
+/// A doubling of the substeps restarts the settle's watchdog: the kincal
+/// scene's SCARA at `contacts[17]` in a 55° cup does not come to rest at
+/// one substep, doubles after 60 % of the watchdog, and needs more than
+/// the 40 % left (it ended in the watchdog before the restart).
+#[test]
+fn a_doubling_restarts_the_settle_watchdog() {
+    let overrides = [Override::parse("stand.cup.half_angle_deg=55").unwrap()];
+    let mut scene = load_scene_with(
+        Path::new("scenes/ur5e-scara-6m-kincal.toml"),
+        &overrides,
+        PlanRanges::Check,
+    )
+    .unwrap();
+    scene.contacts = vec![scene.contacts[17]];
+    let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+    let contact = &episode.contacts[0];
+    println!(
+        "55° cup, kincal contacts[17] alone: {} substeps, settled in {:.2} s",
+        contact.solver_substeps, contact.settle_time_s
+    );
+    assert!(contact.solver_substeps >= 2);
+    assert!(
+        contact.settle_time_s > scene.simulation.watchdog_s,
+        "{}",
+        contact.settle_time_s
+    );
 }
 
 #[test]
