@@ -13,7 +13,7 @@ use crate::scene::{Scene, SceneRobot};
 
 use super::{
     ARM_LINK, Arm, BodyVisuals, CUP, IDLE_ARM_SPEED_M_PER_S, IDLE_ARM_STILL_S, NEEDLE, STAND_PART, TwinWorld, Visual,
-    frame_with_x_along, groups, servo::JointServo, set_coordinates, to_pose,
+    frame_with_x_along, groups, joint_limits::JointLimit, set_coordinates, to_pose,
 };
 
 fn collider_of(shape: &Shape, link: &str, robot: &str) -> Result<ColliderBuilder> {
@@ -101,8 +101,7 @@ impl TwinWorld {
             link_colliders: Vec::new(),
             tip_link: chain.tip_link.clone(),
             gains: robot.servo.gains(false),
-            max_force: robot.servo.max_force,
-            servos: Vec::new(),
+            limits: Vec::new(),
             joint_frames: Vec::new(),
         };
         let mut body = base;
@@ -176,22 +175,20 @@ impl TwinWorld {
             JointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
         };
         let (stiffness, damping) = arm.gains;
+        let max_force = robot.servo.max_force;
         let mut builder = GenericJointBuilder::new(locked)
             .local_frame1(to_pose(&(parent_from_joint * axis_frame)))
             .local_frame2(to_pose(&axis_frame))
             .motor_model(axis, MotorModel::ForceBased)
             .motor_position(axis, home, stiffness, damping)
-            .motor_max_force(axis, robot.servo.max_force)
+            .motor_max_force(axis, max_force)
             .contacts_enabled(false);
-        let limits = (joint.lower.is_finite() && joint.upper.is_finite()).then_some([joint.lower, joint.upper]);
-        if let Some(limits) = limits {
-            builder = builder.limits(axis, limits);
+        let range = (joint.lower.is_finite() && joint.upper.is_finite()).then_some([joint.lower, joint.upper]);
+        if let Some(range) = range {
+            builder = builder.limits(axis, range);
         }
-        arm.servos.push(JointServo {
-            target: home,
-            limits,
-            limit_active: limits.is_some(),
-        });
+        // In the solver until the first step finds the joint far from it.
+        arm.limits.push(range.map(|range| JointLimit { range, active: true }));
         let handle = self
             .multibody_joints
             .insert(body, child, builder.build(), true)

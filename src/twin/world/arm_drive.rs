@@ -7,7 +7,7 @@ use rapier3d_f64::prelude::*;
 use crate::pose::Pose as NaPose;
 use crate::robot::JointKind;
 
-use super::{TwinWorld, set_coordinates, to_na};
+use super::{TwinWorld, joint_limits::joint_axis, set_coordinates, to_na};
 
 impl TwinWorld {
     /// The joint coordinates of an arm (rad, m), in chain order.
@@ -37,9 +37,15 @@ impl TwinWorld {
 
     /// Sets an arm's servo targets (rad, m), with its gains now.
     pub fn set_arm_targets(&mut self, arm: usize, targets: &[f64]) {
-        for (joint, target) in targets.iter().enumerate().take(self.arms[arm].servos.len()) {
-            self.arms[arm].servos[joint].target = *target;
-            self.configure_joint_servo(arm, joint);
+        let (stiffness, damping) = self.arms[arm].gains;
+        for ((handle, kind), target) in self.arms[arm].joints.iter().zip(&self.arms[arm].kinds).zip(targets) {
+            if let Some((multibody, id)) = self.multibody_joints.get_mut(*handle)
+                && let Some(link) = multibody.link_mut(id)
+            {
+                link.joint
+                    .data
+                    .set_motor_position(joint_axis(*kind), *target, stiffness, damping);
+            }
         }
         // An idle arm may sleep (rapier skips it); a command wakes it.
         self.wake_arm(arm);

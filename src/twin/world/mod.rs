@@ -11,7 +11,7 @@ mod arm_build;
 mod arm_drive;
 mod cone;
 mod contacts;
-mod servo;
+mod joint_limits;
 mod stand_build;
 mod stand_drive;
 
@@ -112,10 +112,8 @@ pub struct Arm {
     pub tip_link: String,
     /// Servo stiffness and damping now.
     pub gains: (f64, f64),
-    /// The servos' force limit, N·m or N.
-    pub max_force: f64,
-    /// Each moving joint's servo, in chain order.
-    pub servos: Vec<servo::JointServo>,
+    /// Each moving joint's travel limits (`None`: unlimited), in chain order.
+    pub limits: Vec<Option<joint_limits::JointLimit>>,
     /// Per moving joint: (parent body, child body, `child_body_from_joint`
     /// with x along the joint axis), for joint torques.
     pub joint_frames: Vec<(RigidBodyHandle, RigidBodyHandle, NaPose)>,
