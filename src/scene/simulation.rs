@@ -52,9 +52,9 @@ pub struct SimulationFile {
     /// take substeps no longer than `dt_s` ([`SimulationFile::stand_move_substeps`]).
     pub free_motion_substeps: usize,
     /// A stand move locks once every joint is within this of its goal, m or
-    /// rad, and slower than ten times it per second (at most 1e-5) (default
-    /// 1e-5, or 1e-7 with `convergence_check`, so that where the stand locks
-    /// does not depend on the step it moved at).
+    /// rad, and moved slower than ten times it per second (at most 1e-5) over
+    /// its last step (default [`DEFAULT_STAND_LOCK_TOLERANCE`], so that where
+    /// the stand locks does not depend on the step it moved at).
     pub stand_lock_tolerance: Option<f64>,
 }
 
@@ -80,11 +80,7 @@ impl SimulationFile {
     /// How close to its goal a stand move locks, m or rad
     /// (`stand_lock_tolerance`, or its default).
     pub fn stand_lock_tolerance(&self) -> f64 {
-        self.stand_lock_tolerance.unwrap_or(if self.convergence_check {
-            CHECKED_STAND_LOCK_TOLERANCE
-        } else {
-            DEFAULT_STAND_LOCK_TOLERANCE
-        })
+        self.stand_lock_tolerance.unwrap_or(DEFAULT_STAND_LOCK_TOLERANCE)
     }
 
     /// Solver substeps of a free-motion step while the stand moves: each no
@@ -145,13 +141,12 @@ pub fn episode_substeps_bound(simulation: &SimulationFile, robots: usize, contac
     episode_limit_s(simulation, robots, contacts) * per_s + presses_again
 }
 
-/// The default `simulation.stand_lock_tolerance`, m or rad.
-pub const DEFAULT_STAND_LOCK_TOLERANCE: f64 = 1e-5;
-/// The default `simulation.stand_lock_tolerance` with `convergence_check`:
-/// with 1e-5 the kincal scene's stand locked 0.38 µrad and 0.10 µm apart at
-/// the 4 ms and the 1 ms free-motion steps, and a cup moved that much
-/// turns the SCARA's first two joints by µrad near its straight elbow.
-pub const CHECKED_STAND_LOCK_TOLERANCE: f64 = 1e-7;
+/// The default `simulation.stand_lock_tolerance`, m or rad: with 1e-5 the
+/// stand locked up to 2.8 µm and µrad from where a converged reference locks
+/// it (its readings record where), and near the kincal scene's straight
+/// SCARA elbow a cup moved that much turns the first two joints by up to
+/// 31 µrad; with 1e-7, 1.3 µrad.
+pub const DEFAULT_STAND_LOCK_TOLERANCE: f64 = 1e-7;
 
 /// The default `simulation.max_solver_iterations`.
 pub const DEFAULT_MAX_SOLVER_ITERATIONS: usize = 16;

@@ -22,10 +22,10 @@ const STAND_REST_SPEED: f64 = 1e-5;
 /// on its way is faster than this until it is within its tolerance.
 const STAND_INTEGRAL_SPEED: f64 = 1e-3;
 /// The stand's integral action's time constant, s.
-const STAND_INTEGRAL_TIME_S: f64 = 0.05;
+const STAND_INTEGRAL_TIME_S: f64 = 0.02;
 /// A stand move stalls once slower than [`STAND_INTEGRAL_SPEED`] short of
 /// its tolerance for this long, s; then the integral action starts.
-const STAND_STALL_S: f64 = 1.0;
+const STAND_STALL_S: f64 = 0.05;
 
 /// Where the stand is sent for a contact, in what its sensors read.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -112,8 +112,8 @@ impl Runner<'_> {
                 ));
             }
         }
-        // `simulation.stand_lock_tolerance`: tighter with the convergence
-        // check, so that where the stand locks does not depend on its step.
+        // `simulation.stand_lock_tolerance`: tight, so that where the stand
+        // locks does not depend on its step.
         let lock_tolerance = self.scene.simulation.stand_lock_tolerance();
         let tolerance = [lock_tolerance; 3];
         let rest_speed = STAND_REST_SPEED.min(10.0 * lock_tolerance);
@@ -123,14 +123,18 @@ impl Runner<'_> {
         // and since when the stand has been slow short of its goal, s.
         let mut offset = [0.0; 3];
         let mut stalled_since_s: Option<f64> = None;
+        let mut before = self.world.stand_coordinates();
         while self.world.time_s < deadline_s {
             self.world.guide_table();
             self.step(contact, Phase::StandMove)?;
             let now = self.world.stand_coordinates();
             let close = (0..3).all(|i| (now[i] - goal[i]).abs() < tolerance[i]);
-            // A stand that rapier put to sleep keeps its last joint
-            // velocity on record, but it is still.
-            if close && (self.world.stand_speed() < rest_speed || self.world.stand_is_sleeping()) {
+            // How fast the stand moved over the step: a stand that rapier
+            // put to sleep (or whose multibody is about to sleep) keeps its
+            // last joint velocity on record, but it is still.
+            let moved_speed = (0..3).map(|i| (now[i] - before[i]).abs()).fold(0.0, f64::max) / self.world.dt_s();
+            before = now;
+            if close && (moved_speed < rest_speed || self.world.stand_is_sleeping()) {
                 self.world.command_stand(goal, true);
                 return Ok(());
             }

@@ -194,7 +194,7 @@ fn an_episode_recording_frames_the_stand_the_robots_and_the_plots() {
     );
 
     // Every plot: a legend setting and the time axis over the whole episode.
-    let end_ns = (sim_time_s * 1e9) as i64;
+    let end_ns = (sim_time_s * 1e9).round() as i64;
     let plots: Vec<&ViewSeen> = views.iter().filter(|v| v.class == "TimeSeries").collect();
     assert!(plots.len() >= 9, "{} plots", plots.len());
     for plot in &plots {

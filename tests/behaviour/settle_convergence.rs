@@ -2,9 +2,8 @@
 //! shrink with the press's time constant, so a 3× or 5× longer settle
 //! reads the same within 1 µrad and 1 µm on a soft, overdamped press); a
 //! settle that does not come to rest doubles the contact substeps and
-//! goes on (a 65° cone on `ur5e-scara-6m`, which ended in the watchdog at
-//! the scene's one substep), and the doubling restarts its watchdog (the
-//! kincal scene's SCARA in a 55° cup); `simulation.convergence_check` presses each
+//! goes on, and the doubling restarts its watchdog (the kincal scene's
+//! SCARA near its straight elbow in a 55° cup); `simulation.convergence_check` presses each
 //! reading again at half the time steps until it stays, and then reads
 //! what a converged reference reads.
 
@@ -62,26 +61,13 @@ fn a_soft_overdamped_press_reads_the_same_after_a_longer_settle() {
     }
 }
 
+/// A settle that does not come to rest doubles its substeps, and each
+/// doubling restarts its watchdog: the kincal scene's SCARA at
+/// `contacts[17]` (its elbow nearly straight) in a 55° cup does not come to
+/// rest at one substep, doubles after 60 % of the watchdog, and needs more
+/// than the 40 % left (it ended in the watchdog before the restart).
 #[test]
 fn a_settle_that_does_not_come_to_rest_doubles_its_substeps() {
-    let steep = episode("scenes/ur5e-scara-6m.toml", &["stand.cup.half_angle_deg=65"]);
-    let substeps: Vec<usize> = steep.contacts.iter().map(|c| c.solver_substeps).collect();
-    println!("65° cone: substeps per contact {substeps:?}");
-    assert!(substeps.iter().any(|&n| n >= 2), "{substeps:?}");
-    for contact in &steep.contacts {
-        assert!(contact.seating_error_m() < 1e-5, "{}", contact.seating_error_m());
-    }
-    // At the shipped settings nothing doubles.
-    let shipped = episode("scenes/ur5e-scara-6m.toml", &[]);
-    assert!(shipped.contacts.iter().all(|c| c.solver_substeps == 1));
-}
-
-/// A doubling of the substeps restarts the settle's watchdog: the kincal
-/// scene's SCARA at `contacts[17]` in a 55° cup does not come to rest at
-/// one substep, doubles after 60 % of the watchdog, and needs more than
-/// the 40 % left (it ended in the watchdog before the restart).
-#[test]
-fn a_doubling_restarts_the_settle_watchdog() {
     let overrides = [Override::parse("stand.cup.half_angle_deg=55").unwrap()];
     let mut scene = load_scene_with(
         Path::new("scenes/ur5e-scara-6m-kincal.toml"),
@@ -90,18 +76,24 @@ fn a_doubling_restarts_the_settle_watchdog() {
     )
     .unwrap();
     scene.contacts = vec![scene.contacts[17]];
-    let episode = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
-    let contact = &episode.contacts[0];
+    let episode_55 = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+    let contact = &episode_55.contacts[0];
     println!(
-        "55° cup, kincal contacts[17] alone: {} substeps, settled in {:.2} s",
-        contact.solver_substeps, contact.settle_time_s
+        "55° cup, kincal contacts[17] alone: {} substeps, settled in {:.2} s, seating error {:.3} µm",
+        contact.solver_substeps,
+        contact.settle_time_s,
+        contact.seating_error_m() * 1e6
     );
-    assert!(contact.solver_substeps >= 2);
+    assert!(contact.solver_substeps >= 2, "{}", contact.solver_substeps);
     assert!(
         contact.settle_time_s > scene.simulation.watchdog_s,
         "{}",
         contact.settle_time_s
     );
+    assert!(contact.seating_error_m() < 1e-5, "{}", contact.seating_error_m());
+    // At `ur5e-scara-6m`'s shipped settings nothing doubles.
+    let shipped = episode("scenes/ur5e-scara-6m.toml", &[]);
+    assert!(shipped.contacts.iter().all(|c| c.solver_substeps == 1));
 }
 
 #[test]
@@ -218,15 +210,15 @@ fn a_copied_world_steps_as_the_original() {
     assert_eq!(world.time_s, copy.time_s);
 }
 
-/// `simulation.stand_lock_tolerance` (default 1e-5, 1e-7 with the check)
-/// is where a stand move locks; out of its range it is refused by name.
+/// `simulation.stand_lock_tolerance` (default 1e-7) is where a stand move
+/// locks; out of its range it is refused by name.
 #[test]
-fn the_stand_lock_tolerance_follows_the_check_and_is_bounded() {
+fn the_stand_lock_tolerance_has_a_default_and_is_bounded() {
     let scene = |texts: &[&str]| {
         let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
         load_scene_with(Path::new("scenes/paper-exp1.toml"), &overrides, PlanRanges::Check)
     };
-    assert_eq!(scene(&[]).unwrap().simulation.stand_lock_tolerance(), 1e-5);
+    assert_eq!(scene(&[]).unwrap().simulation.stand_lock_tolerance(), 1e-7);
     let checked = scene(&["simulation.convergence_check=true"]).unwrap();
     assert_eq!(checked.simulation.stand_lock_tolerance(), 1e-7);
     let set = scene(&[
