@@ -1,95 +1,341 @@
 //! The cups' contact with a needle ball on the true cone rather than on its
-//! facets: a rapier physics hook ([`ConeCupContacts`]).
+//! facets: rapier's narrow phase for a ball against a cup
+//! ([`ConeCupDispatcher`]).
 
 use nalgebra as na;
+use rapier3d_f64::geometry::{ContactData, ContactManifoldData};
+use rapier3d_f64::parry::query::details::NormalConstraints;
+use rapier3d_f64::parry::query::{
+    ClosestPoints, Contact, ContactManifold, ContactManifoldsWorkspace, DefaultQueryDispatcher, NonlinearRigidMotion,
+    PersistentQueryDispatcher, QueryDispatcher, QueryDispatcherChain, ShapeCastHit, ShapeCastOptions, ShapeDistance,
+    ShapeIntersection, TrackedContact, TypedWorkspaceData, Unsupported, WorkspaceData,
+};
+use rapier3d_f64::parry::shape::{PackedFeatureId, Shape, TriMesh};
 use rapier3d_f64::prelude::*;
 
 use super::to_na;
 
-/// The cups' contact with a needle ball on the true cone: rapier finds the
-/// ball's contacts with the cup's facets (one manifold per facet), and this
-/// hook replaces each by the ball's contact with the same facet turned about
-/// the cup axis, all facets by one angle, so that the ball lies on a facet's
-/// centre line, where a facet is tangent to the true cone. The facet under
-/// the ball thus carries the exact cone contact (normal, point and gap); of
-/// the others, every `stride`-th from the ball ([`plane_stride`]: about
-/// [`CONE_CONTACT_PLANES`] planes in all) carries the cone's tangent plane
-/// at its azimuth, in pairs either side of the ball, so a ball near the axis
-/// is held all round as by the facets and no neighbour pushes it sideways;
-/// the rest are left out of the solver (each plane is three solver rows on
-/// the arm's multibody: 12 instead of 24, with the joints' limit rows out
-/// of the solver, took paper-exp1's settle step from 62.6 to 49.6 µs). The
-/// true cone is the one the facets are tangent
-/// to along their centre lines (`cup_mesh`): its apex is
-/// the facet's apex vertex and its half angle the one of the facet's normal,
-/// so the hook needs no state. Facets farther from the ball than they ever
-/// lie from the cone, contacts with anything but a ball (arm links) and
-/// contact points above the rim are left as rapier made them.
-pub(super) struct ConeCupContacts;
+/// Rapier's narrow phase for a ball (a needle's, or an arm link's) against
+/// a cone cup's mesh, on the true cone: instead of the ball's contact with
+/// each facet, its contact with the facet under it turned about the cup
+/// axis so that the ball lies on the facet's centre line, where the facet
+/// is tangent to the true cone (the exact cone contact: normal, point and
+/// gap), and, every `stride`-th facet from the ball ([`plane_stride`]:
+/// about [`CONE_CONTACT_PLANES`] planes in all), the cone's tangent plane
+/// at that facet's azimuth turned the same, in pairs either side of the
+/// ball, so that a ball near the axis is held all round as by the facets and
+/// no neighbour pushes it sideways; each plane within the prediction
+/// distance is one manifold of one point, kept from step to step by its
+/// facet (its warm start with it). A ball off the axis touches only the
+/// plane under it, as it touches the true cone along one line. The true
+/// cone is the one the facets are tangent to along their centre lines
+/// (`cup_mesh`): its apex is the facet's apex vertex and its half angle the
+/// one of the facet's normal. A ball whose contact with the cone would lie
+/// above the rim, and every pair but a ball and a mesh, is left to parry
+/// (the chained `DefaultQueryDispatcher`). The solver meets the plane
+/// under the ball first, then the others by their distance from it (with
+/// the plane under the ball last, `ur5e-scara-6m`'s last contact chattered
+/// for 3 s). With 12 planes instead of 24 and the joints' limit rows out of
+/// the solver, paper-exp1's settle step went from 62.6 to 49.6 µs (each
+/// plane is three solver rows on the arm's multibody); computing the planes
+/// here instead of correcting parry's facet contacts in a physics hook took
+/// its episode from 694 to 613 M instructions, and a ball the cone's
+/// friction holds off the axis no longer creeps to it (see
+/// docs/known-issues.md).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct ConeCupDispatcher;
 
-impl PhysicsHooks for ConeCupContacts {
-    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
-        let colliders = context.colliders;
-        let (Some(first), Some(second)) = (colliders.get(context.collider1), colliders.get(context.collider2)) else {
-            return;
-        };
-        let Some(rigid) = context.rigid_mut() else {
-            return;
-        };
-        // The cup and the ball, and whether the cup is the pair's first collider.
-        let (cup, ball, cup_first) = match (first.shape().as_trimesh(), second.shape().as_ball()) {
-            (Some(mesh), Some(ball)) => ((first, mesh), (second, ball), true),
-            _ => match (second.shape().as_trimesh(), first.shape().as_ball()) {
-                (Some(mesh), Some(ball)) => ((second, mesh), (first, ball), false),
-                _ => return,
-            },
-        };
-        let facet = if cup_first {
-            rigid.manifold.subshape1
-        } else {
-            rigid.manifold.subshape2
-        };
-        if facet as usize >= cup.1.num_triangles() || rigid.solver_contacts.is_empty() {
-            return;
-        }
-        let triangle = cup.1.triangle(facet);
-        let corners = [triangle.a, triangle.b, triangle.c].map(|v| na::Point3::new(v.x, v.y, v.z));
-        let cup_pose = to_na(cup.0.position());
-        let centre_world: na::Vector3<f64> = ball.0.position().translation.into();
-        let centre = cup_pose.inverse_transform_point(&na::Point3::from(centre_world));
-        let facet_gap_m = rigid.solver_contacts[0].dist;
-        let Some(contact) = cone_tangent_contact(&corners, &centre, facet_gap_m) else {
-            return;
-        };
-        if contact
-            .spacings_from_ball
-            .rem_euclid(plane_stride(cup.1.num_triangles()))
-            != 0
-        {
-            rigid.solver_contacts.clear();
-            return;
-        }
-        let normal_in = cup_pose.rotation * contact.normal_in;
-        let on_cup = cup_pose * contact.foot;
-        let on_ball = na::Point3::from(centre_world) - normal_in * ball.1.radius;
-        let dist = contact.centre_gap_m - ball.1.radius - cup.0.contact_skin() - ball.0.contact_skin();
-        let (normal, anchor1, anchor2) = if cup_first {
-            (normal_in, on_cup, on_ball)
-        } else {
-            (-normal_in, on_ball, on_cup)
-        };
-        rigid.solver_contacts.truncate(1);
-        if let Some(solver_contact) = rigid.solver_contacts.first_mut() {
-            solver_contact.anchor1 = anchor1.coords.into();
-            solver_contact.anchor2 = anchor2.coords.into();
-            solver_contact.dist = dist;
-            *rigid.normal = normal.into();
-        }
+/// The workspace of a ball-cup pair whose manifolds [`ConeCupDispatcher`]
+/// made (rapier rebuilds a composite pair's solver graph entry each step
+/// when the pair has a workspace, as for parry's mesh manifolds).
+#[derive(Debug, Clone, Copy)]
+struct ConeWorkspace;
+
+impl ConeCupDispatcher {
+    /// The narrow phase of a world with cone cups: this, then parry's.
+    pub(super) fn with_parry() -> QueryDispatcherChain<ConeCupDispatcher, DefaultQueryDispatcher> {
+        QueryDispatcher::chain(ConeCupDispatcher, DefaultQueryDispatcher)
     }
 }
 
+impl WorkspaceData for ConeWorkspace {
+    fn as_typed_workspace_data(&self) -> TypedWorkspaceData<'_> {
+        TypedWorkspaceData::Custom
+    }
+
+    fn clone_dyn(&self) -> Box<dyn WorkspaceData> {
+        Box::new(*self)
+    }
+}
+
+impl QueryDispatcher for ConeCupDispatcher {
+    fn intersection_test(&self, _: &Pose, _: &dyn Shape, _: &dyn Shape) -> Result<ShapeIntersection, Unsupported> {
+        Err(Unsupported)
+    }
+
+    fn distance(&self, _: &Pose, _: &dyn Shape, _: &dyn Shape) -> Result<ShapeDistance, Unsupported> {
+        Err(Unsupported)
+    }
+
+    fn contact(&self, _: &Pose, _: &dyn Shape, _: &dyn Shape, _: Real) -> Result<Option<Contact>, Unsupported> {
+        Err(Unsupported)
+    }
+
+    fn closest_points(&self, _: &Pose, _: &dyn Shape, _: &dyn Shape, _: Real) -> Result<ClosestPoints, Unsupported> {
+        Err(Unsupported)
+    }
+
+    fn cast_shapes(
+        &self,
+        _: &Pose,
+        _: Vector,
+        _: &dyn Shape,
+        _: &dyn Shape,
+        _: ShapeCastOptions,
+    ) -> Result<Option<ShapeCastHit>, Unsupported> {
+        Err(Unsupported)
+    }
+
+    fn cast_shapes_nonlinear(
+        &self,
+        _: &NonlinearRigidMotion,
+        _: &dyn Shape,
+        _: &NonlinearRigidMotion,
+        _: &dyn Shape,
+        _: Real,
+        _: Real,
+        _: bool,
+    ) -> Result<Option<ShapeCastHit>, Unsupported> {
+        Err(Unsupported)
+    }
+}
+
+impl PersistentQueryDispatcher<ContactManifoldData, ContactData> for ConeCupDispatcher {
+    fn contact_manifolds(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        prediction: Real,
+        manifolds: &mut Vec<ContactManifold<ContactManifoldData, ContactData>>,
+        workspace: &mut Option<ContactManifoldsWorkspace>,
+    ) -> Result<(), Unsupported> {
+        let ours = workspace
+            .as_ref()
+            .is_some_and(|w| matches!(w.0.as_typed_workspace_data(), TypedWorkspaceData::Custom));
+        let planes = match (g1.as_trimesh(), g2.as_ball(), g2.as_trimesh(), g1.as_ball()) {
+            (Some(mesh), Some(ball), ..) => cone_planes(mesh, ball.radius, &to_na(pos12), prediction),
+            (_, _, Some(mesh), Some(ball)) => cone_planes(mesh, ball.radius, &to_na(&pos12.inverse()), prediction),
+            _ => None,
+        };
+        let Some(planes) = planes else {
+            // Parry's facet contacts, on a workspace of its own.
+            if ours {
+                *workspace = None;
+                manifolds.clear();
+            }
+            return Err(Unsupported);
+        };
+        if !ours {
+            *workspace = Some(ContactManifoldsWorkspace(Box::new(ConeWorkspace)));
+            manifolds.clear();
+        }
+        let cup_first = g1.as_trimesh().is_some();
+        let facet_of = |m: &ContactManifold<ContactManifoldData, ContactData>| {
+            if cup_first { m.subshape1 } else { m.subshape2 }
+        };
+        // A facet's manifold (its warm start with it) stays while its plane
+        // is within reach, and while the plane is not kept (the ball's
+        // facet changed parity) it waits out of the solver, as parry's
+        // manifold of that facet waited with its contacts cleared; a kept
+        // plane out of reach loses it, as parry's does.
+        manifolds.retain_mut(|m| {
+            let facet = facet_of(m);
+            if planes.reached.iter().any(|p| p.facet == facet) {
+                return true;
+            }
+            if planes.out_of_reach.contains(&facet) {
+                return false;
+            }
+            for point in &mut m.points {
+                point.dist = PARKED_GAP_M;
+            }
+            true
+        });
+        for plane in &planes.reached {
+            let (n1, n2, p1, p2, f1, f2) = if cup_first {
+                (
+                    plane.normal_in,
+                    -plane.normal_in_ball,
+                    plane.foot,
+                    plane.on_ball,
+                    PackedFeatureId::face(plane.facet),
+                    PackedFeatureId::face(0),
+                )
+            } else {
+                (
+                    -plane.normal_in_ball,
+                    -plane.normal_in,
+                    plane.on_ball,
+                    plane.foot,
+                    PackedFeatureId::face(0),
+                    PackedFeatureId::face(plane.facet),
+                )
+            };
+            let point = TrackedContact::new(
+                Vector::new(p1.x, p1.y, p1.z),
+                Vector::new(p2.x, p2.y, p2.z),
+                f1,
+                f2,
+                plane.gap_m,
+            );
+            let index = match manifolds.iter().position(|m| facet_of(m) == plane.facet) {
+                Some(index) => index,
+                None => {
+                    let (s1, s2) = if cup_first { (plane.facet, 0) } else { (0, plane.facet) };
+                    manifolds.push(ContactManifold::with_data(s1, s2, ContactManifoldData::default()));
+                    manifolds.len() - 1
+                }
+            };
+            let manifold = &mut manifolds[index];
+            manifold.local_n1 = Vector::new(n1.x, n1.y, n1.z);
+            manifold.local_n2 = Vector::new(n2.x, n2.y, n2.z);
+            match manifold.points.as_mut_slice() {
+                [only] => only.copy_geometry_from(point),
+                _ => {
+                    manifold.points.clear();
+                    manifold.points.push(point);
+                }
+            }
+        }
+        // The plane under the ball first, then the others by their distance
+        // from it: the solver meets the planes in this order.
+        let facets = planes.facet_count as i64;
+        let under = planes.under as i64;
+        manifolds.sort_by_key(|m| {
+            let from_under = (facet_of(m) as i64 - under).rem_euclid(facets);
+            from_under.min(facets - from_under) * 2 + i64::from(from_under > facets / 2)
+        });
+        Ok(())
+    }
+
+    fn contact_manifold_convex_convex(
+        &self,
+        _: &Pose,
+        _: &dyn Shape,
+        _: &dyn Shape,
+        _: Option<&dyn NormalConstraints>,
+        _: Option<&dyn NormalConstraints>,
+        _: Real,
+        _: &mut ContactManifold<ContactManifoldData, ContactData>,
+    ) -> Result<(), Unsupported> {
+        Err(Unsupported)
+    }
+}
+
+/// The gap of a facet's contact point while the facet's plane waits out
+/// of the solver (far beyond any prediction distance), m.
+const PARKED_GAP_M: f64 = 1.0;
+
+/// A ball's contact planes with a cup's true cone (see [`ConeCupDispatcher`]).
+#[derive(Debug, Clone, PartialEq)]
+struct ConePlanes {
+    /// The planes within the prediction distance.
+    reached: Vec<ConePlane>,
+    /// The facets of the other planes.
+    out_of_reach: Vec<u32>,
+    /// The facet under the ball.
+    under: u32,
+    /// The cup's facets.
+    facet_count: u32,
+}
+
+/// One of a ball's contact planes with a cup's true cone (see
+/// [`ConeCupDispatcher`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ConePlane {
+    /// The facet whose tangent plane this is.
+    facet: u32,
+    /// The plane's unit normal into the cup, in the cup frame.
+    normal_in: na::Vector3<f64>,
+    /// The same normal in the ball's frame.
+    normal_in_ball: na::Vector3<f64>,
+    /// The ball centre's foot on the plane, in the cup frame.
+    foot: na::Point3<f64>,
+    /// The ball's point nearest the plane, in the ball's frame.
+    on_ball: na::Point3<f64>,
+    /// The ball's gap to the plane (negative: into it), m.
+    gap_m: f64,
+}
+
+/// A ball's contact planes with the true cone of the cup `mesh` (see
+/// [`ConeCupDispatcher`]), `cup_from_ball` the ball's pose in the cup frame:
+/// those within `prediction_m`; `None` where parry's facet contacts stand
+/// (a mesh not laid out as a cup, or the ball's contact with the cone above
+/// the rim).
+fn cone_planes(
+    mesh: &TriMesh,
+    radius_m: f64,
+    cup_from_ball: &crate::pose::Pose,
+    prediction_m: f64,
+) -> Option<ConePlanes> {
+    let facets = mesh.num_triangles();
+    let corners_of = |facet: usize| {
+        let triangle = mesh.triangle(facet as u32);
+        [triangle.a, triangle.b, triangle.c].map(|v| na::Point3::new(v.x, v.y, v.z))
+    };
+    let centre = na::Point3::from(cup_from_ball.translation.vector);
+    // The facet under the ball, from facet 0's spacings from it (the ball
+    // lies that many spacings counter-clockwise from facet 0).
+    let first = cone_tangent_contact(&corners_of(0), &centre)?;
+    let under = first.spacings_from_ball.rem_euclid(facets as i64);
+    let stride = plane_stride(facets);
+    let ball_from_cup = cup_from_ball.rotation.inverse();
+    let half = facets as i64 / 2;
+    let mut planes = ConePlanes {
+        reached: Vec::with_capacity(CONE_CONTACT_PLANES + 1),
+        out_of_reach: Vec::new(),
+        under: under as u32,
+        facet_count: facets as u32,
+    };
+    for spacings in (-half + 1..=half).filter(|s| s.rem_euclid(stride) == 0) {
+        let facet = (under + spacings).rem_euclid(facets as i64) as usize;
+        let contact = if spacings == 0 && facet == 0 {
+            Some(first)
+        } else {
+            cone_tangent_contact(&corners_of(facet), &centre)
+        };
+        // The facets are laid out in order round the cup, counter-clockwise
+        // from above, as `cup_mesh` makes them: the ball lies `spacings`
+        // clockwise from this one.
+        let contact = contact.filter(|c| (c.spacings_from_ball + spacings).rem_euclid(facets as i64) == 0)?;
+        if contact.above_rim {
+            if spacings == 0 {
+                return None;
+            }
+            planes.out_of_reach.push(facet as u32);
+            continue;
+        }
+        let gap_m = contact.centre_gap_m - radius_m;
+        if gap_m >= prediction_m {
+            planes.out_of_reach.push(facet as u32);
+            continue;
+        }
+        let normal_in_ball = ball_from_cup * contact.normal_in;
+        planes.reached.push(ConePlane {
+            facet: facet as u32,
+            normal_in: contact.normal_in,
+            normal_in_ball,
+            foot: contact.foot,
+            on_ball: na::Point3::from(-normal_in_ball * radius_m),
+            gap_m,
+        });
+    }
+    Some(planes)
+}
+
 /// About how many of the cone's tangent planes hold a ball (see
-/// [`ConeCupContacts`]): 12, 30° apart. A ball off the axis touches only the
+/// [`ConeCupDispatcher`]): 12, 30° apart. A ball off the axis touches only the
 /// plane under it, as it touches the true cone along one line; the planes
 /// either side engage only within a few contact depths of the axis, where
 /// the ball is held all round. paper-exp1's readings with 12 planes are
@@ -104,7 +350,7 @@ pub fn plane_stride(facets: usize) -> i64 {
 }
 
 /// A ball's contact with the true cone through one cup facet (see
-/// [`ConeCupContacts`]), in the cup frame.
+/// [`ConeCupDispatcher`]), in the cup frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ConeContact {
     /// The tangent plane's unit normal, into the cup.
@@ -117,19 +363,16 @@ struct ConeContact {
     /// How many facet spacings the facet lies from the ball (0: the facet
     /// under the ball), signed.
     spacings_from_ball: i64,
+    /// Whether the foot lies above the ring, where the ball would touch a
+    /// cup wall that is not there.
+    above_rim: bool,
 }
 
 /// The plane tangent to the true cone of a cup facet `[apex, ring, ring]`
 /// (tangent to the cone along its centre line) with the facets turned
 /// about the axis so that `centre` lies on a centre line, and `centre`'s gap
-/// to it (see [`ConeCupContacts`]). `None` (the facet's own contact stands)
-/// for a degenerate facet, a facet farther from the ball (`facet_gap_m`)
-/// than it ever lies from the cone, or a contact point above the ring.
-fn cone_tangent_contact(
-    corners: &[na::Point3<f64>; 3],
-    centre: &na::Point3<f64>,
-    facet_gap_m: f64,
-) -> Option<ConeContact> {
+/// to it (see [`ConeCupDispatcher`]). `None` for a degenerate facet.
+fn cone_tangent_contact(corners: &[na::Point3<f64>; 3], centre: &na::Point3<f64>) -> Option<ConeContact> {
     let radial2 = |p: &na::Point3<f64>| p.x * p.x + p.y * p.y;
     // The apex is the corner on the axis.
     let apex_index = (0..3).min_by(|&a, &b| radial2(&corners[a]).total_cmp(&radial2(&corners[b])))?;
@@ -137,10 +380,6 @@ fn cone_tangent_contact(
     let ring = [corners[(apex_index + 1) % 3], corners[(apex_index + 2) % 3]];
     let across = |p: &na::Point3<f64>| na::Vector2::new(p.x - apex.x, p.y - apex.y);
     let corner_radius = across(&ring[0]).norm();
-    // The facet lies at most chord² / (4·corner radius) off the cone.
-    if facet_gap_m > (ring[0] - ring[1]).norm_squared() / (4.0 * corner_radius) {
-        return None;
-    }
     let mut facet_normal = (ring[0] - apex).cross(&(ring[1] - apex));
     if facet_normal.z < 0.0 {
         facet_normal = -facet_normal;
@@ -176,16 +415,12 @@ fn cone_tangent_contact(
     let normal_in = na::Vector3::new(-cos_half_angle * towards.x, -cos_half_angle * towards.y, sin_half_angle);
     let centre_gap_m = (centre - apex).dot(&normal_in);
     let foot = centre - normal_in * centre_gap_m;
-    // The foot is where the ball touches the plane: above the ring it
-    // would touch a cup wall that is not there.
-    if foot.z > ring[0].z.min(ring[1].z) {
-        return None;
-    }
     Some(ConeContact {
         normal_in,
         foot,
         centre_gap_m,
         spacings_from_ball: spacings_from_ball as i64,
+        above_rim: foot.z > ring[0].z.min(ring[1].z),
     })
 }
 
@@ -215,7 +450,7 @@ mod tests {
                 let height = (radius + offset * alpha.cos()) / alpha.sin();
                 let centre = na::Point3::new(offset * azimuth.cos(), offset * azimuth.sin(), height);
                 let contacts: Vec<ConeContact> = (0..n)
-                    .filter_map(|i| cone_tangent_contact(&facet(i, n, alpha), &centre, 0.0))
+                    .filter_map(|i| cone_tangent_contact(&facet(i, n, alpha), &centre))
                     .collect();
                 assert_eq!(contacts.len(), n);
                 // The true cone's contact is among them, and no plane is nearer.
@@ -250,9 +485,66 @@ mod tests {
             (plane_stride(24), plane_stride(96), plane_stride(8), plane_stride(18)),
             (2, 8, 1, 2)
         );
-        // A facet whose own gap exceeds its largest distance from the cone is left alone.
-        let centre = na::Point3::new(0.0, 0.0, 0.01);
-        assert!(cone_tangent_contact(&facet(0, n, 0.8), &centre, 1e-3).is_none());
-        assert!(cone_tangent_contact(&facet(0, n, 0.8), &centre, 1e-5).is_some());
+        // A foot above the ring is marked.
+        let high = na::Point3::new(0.009, 0.0, 0.012);
+        assert!(cone_tangent_contact(&facet(23, n, 0.8), &high).unwrap().above_rim);
+        let low = na::Point3::new(0.0, 0.0, 0.003);
+        assert!(!cone_tangent_contact(&facet(0, n, 0.8), &low).unwrap().above_rim);
+    }
+
+    /// A cup mesh of `n` facets as `cup_mesh` lays it out (apex first, the
+    /// ring counter-clockwise from above), half angle `alpha`, rim 8 mm.
+    fn cup(n: usize, alpha: f64) -> TriMesh {
+        let mut vertices = vec![Vector::new(0.0, 0.0, 0.0)];
+        vertices.extend((0..n).map(|i| {
+            let [_, corner, _] = facet(i, n, alpha);
+            Vector::new(corner.x, corner.y, corner.z)
+        }));
+        let triangles: Vec<[u32; 3]> = (0..n as u32).map(|i| [0, 1 + i, 1 + (i + 1) % n as u32]).collect();
+        TriMesh::new(vertices, triangles).unwrap()
+    }
+
+    #[test]
+    fn a_ball_in_a_cup_meets_every_second_tangent_plane_of_its_cone() {
+        let (n, radius, alpha) = (24, 0.0015, 50.0_f64.to_radians());
+        let mesh = cup(n, alpha);
+        // A ball 1 mm off the axis, 1 µm into the cone, its frame turned.
+        let (azimuth, offset) = (0.7_f64, 0.001);
+        let height = (radius - 1e-6 + offset * alpha.cos()) / alpha.sin();
+        let cup_from_ball = crate::pose::Pose::from_parts(
+            na::Translation3::new(offset * azimuth.cos(), offset * azimuth.sin(), height),
+            na::UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1),
+        );
+        let planes = cone_planes(&mesh, radius, &cup_from_ball, 0.002).unwrap().reached;
+        assert_eq!(planes.len(), 12);
+        let mut facets: Vec<u32> = planes.iter().map(|p| p.facet).collect();
+        facets.sort_unstable();
+        facets.dedup();
+        assert_eq!(facets.len(), 12);
+        // The plane under the ball is the cone's: 1 µm deep, its normal at the ball's azimuth.
+        let under = planes.iter().min_by(|a, b| a.gap_m.total_cmp(&b.gap_m)).unwrap();
+        assert!((under.gap_m + 1e-6).abs() < 1e-15, "{}", under.gap_m);
+        assert!(((-under.normal_in.y).atan2(-under.normal_in.x) - azimuth).abs() < 1e-12);
+        // Its points: the foot on the cone, the ball's point nearest it.
+        let centre = na::Point3::from(cup_from_ball.translation.vector);
+        assert!((under.foot - (centre - under.normal_in * (radius - 1e-6))).norm() < 1e-15);
+        let on_ball = cup_from_ball * under.on_ball;
+        assert!((on_ball - (centre - under.normal_in * radius)).norm() < 1e-15);
+        // Each is the per-facet tangent plane turned to the ball.
+        for plane in &planes {
+            let contact = cone_tangent_contact(&facet(plane.facet as usize, n, alpha), &centre).unwrap();
+            assert!((contact.normal_in - plane.normal_in).norm() < 1e-15);
+            assert_eq!(contact.spacings_from_ball.rem_euclid(2), 0);
+        }
+        // A short prediction keeps only the planes it reaches.
+        let near = cone_planes(&mesh, radius, &cup_from_ball, 1e-5).unwrap();
+        assert!(!near.reached.is_empty() && near.reached.iter().all(|p| p.gap_m < 1e-5));
+        assert_eq!(near.reached.len() + near.out_of_reach.len(), 12);
+        // A ball above the rim is left to parry.
+        let above = crate::pose::Pose::from_parts(
+            na::Translation3::new(0.0095, 0.0, 0.0085),
+            na::UnitQuaternion::identity(),
+        );
+        assert!(cone_planes(&mesh, radius, &above, 0.002).is_none());
     }
 }

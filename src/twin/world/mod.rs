@@ -22,11 +22,11 @@ use crate::error::Result;
 use crate::pose::Pose as NaPose;
 use crate::robot::JointKind;
 use crate::robot::urdf::Shape;
-use crate::scene::Scene;
+use crate::scene::{CupContact, Scene};
 use crate::stand::compliance::{CupMotion, StandCompliance, StandPoints};
 use crate::stand::{CupReading, RailBow, StandChain};
 use arm_build::physical_inertias;
-use cone::ConeCupContacts;
+use cone::ConeCupDispatcher;
 
 /// Collision group of the needle balls.
 const NEEDLE: Group = Group::GROUP_1;
@@ -314,7 +314,11 @@ impl TwinWorld {
             pipeline: new_pipeline(),
             islands: IslandManager::new(),
             broad_phase: DefaultBroadPhase::default(),
-            narrow_phase: NarrowPhase::new(),
+            // A needle ball meets the true cone through `ConeCupDispatcher`, or the facets.
+            narrow_phase: match scene.cup.contact {
+                CupContact::Cone => NarrowPhase::with_query_dispatcher(ConeCupDispatcher::with_parry()),
+                CupContact::Facets => NarrowPhase::new(),
+            },
             ccd: CCDSolver::new(),
             soft_bodies: SoftBodySet::new(),
             params,
@@ -370,7 +374,7 @@ impl TwinWorld {
             &mut self.multibody_joints,
             &mut self.soft_bodies,
             &mut self.ccd,
-            &ConeCupContacts,
+            &(),
             &(),
         );
         self.time_s += self.params.dt;

@@ -8,7 +8,7 @@ use rapier3d_f64::prelude::*;
 use crate::error::{Error, Result};
 use crate::pose::Pose as NaPose;
 use crate::robot::urdf::Shape;
-use crate::scene::{CupContact, Scene};
+use crate::scene::Scene;
 use crate::stand::compliance::CupMotion;
 use crate::stand::{CupReading, StandChain};
 
@@ -88,18 +88,12 @@ impl TwinWorld {
             .map_err(|e| Error::UnsupportedGeometry {
                 message: format!("cup mesh: {e}"),
             })?;
-        // A needle ball meets the true cone through `ConeCupContacts`, or the facets.
-        let hooks = match scene.cup.contact {
-            CupContact::Cone => ActiveHooks::MODIFY_SOLVER_CONTACTS,
-            CupContact::Facets => ActiveHooks::empty(),
-        };
         // No mass: the stand bodies carry their stated masses whichever
         // body holds the cups (see `TwinWorld::command_stand`).
         Ok(builder
             .density(0.0)
             .friction(scene.cup.friction)
             .friction_combine_rule(CoefficientCombineRule::Min)
-            .active_hooks(hooks)
             .collision_groups(groups(CUP, NEEDLE | ARM_LINK)))
     }
 
