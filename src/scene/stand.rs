@@ -26,12 +26,12 @@ pub struct CupFile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CupContact {
-    /// The true cone: the facets only find the ball's contacts, which a
-    /// contact hook moves onto the smooth cone (the facets turned about the
-    /// cup axis so that the ball sits on a facet's centre line, where the
-    /// facet touches the cone; the others the cone's tangent planes at the
-    /// facet spacing), so the ball rests where it would in a smooth cone
-    /// for any facet count.
+    /// The true cone: the ball's contacts are the cone's tangent planes
+    /// at the facets' azimuths turned about the cup axis so that the ball
+    /// sits on a facet's centre line, where the facet touches the cone (the
+    /// exact cone contact under the ball; every second facet's plane beside
+    /// it), made in the narrow phase, so the ball rests where it would in a
+    /// smooth cone for any facet count.
     #[default]
     Cone,
     /// The facets themselves, a polygonal cup (the reference of

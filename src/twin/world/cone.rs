@@ -268,30 +268,113 @@ struct ConePlane {
     gap_m: f64,
 }
 
+/// The true cone of a cup mesh laid out as `cup_mesh` makes it (apex
+/// first, the facets in order counter-clockwise from above, each tangent
+/// to the cone along its centre line), in the cup frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CupCone {
+    /// The apex.
+    apex: na::Point3<f64>,
+    /// cos and sin of the half angle.
+    cos_half_angle: f64,
+    sin_half_angle: f64,
+    /// The height of the facets' ring.
+    ring_z: f64,
+    /// The facets' spacing, rad.
+    spacing: f64,
+    /// Facet 0's centre line's azimuth, rad.
+    first_azimuth: f64,
+    /// The facets.
+    facets: usize,
+    /// How far a facet lies at most outside the cone (at its ring corners), m.
+    facet_deviation_m: f64,
+}
+
+impl CupCone {
+    /// The cone of `mesh`, from its facet 0; `None` for a degenerate facet.
+    fn of(mesh: &TriMesh) -> Option<CupCone> {
+        let triangle = mesh.triangle(0);
+        let corners = [triangle.a, triangle.b, triangle.c].map(|v| na::Point3::new(v.x, v.y, v.z));
+        let radial2 = |p: &na::Point3<f64>| p.x * p.x + p.y * p.y;
+        let apex_index = (0..3).min_by(|&a, &b| radial2(&corners[a]).total_cmp(&radial2(&corners[b])))?;
+        let apex = corners[apex_index];
+        let ring = [corners[(apex_index + 1) % 3], corners[(apex_index + 2) % 3]];
+        let across = |p: &na::Point3<f64>| na::Vector2::new(p.x - apex.x, p.y - apex.y);
+        let corner_radius = across(&ring[0]).norm();
+        let mut facet_normal = (ring[0] - apex).cross(&(ring[1] - apex));
+        if facet_normal.z < 0.0 {
+            facet_normal = -facet_normal;
+        }
+        let facet_normal = facet_normal.try_normalize(1e-18)?;
+        let cos_half_angle = facet_normal.x.hypot(facet_normal.y);
+        if cos_half_angle <= 0.0 || corner_radius <= 0.0 {
+            return None;
+        }
+        let centre_line = na::Vector2::new(-facet_normal.x, -facet_normal.y) / cos_half_angle;
+        Some(CupCone {
+            apex,
+            cos_half_angle,
+            sin_half_angle: facet_normal.z,
+            ring_z: ring[0].z.min(ring[1].z),
+            spacing: std::f64::consts::TAU / mesh.num_triangles() as f64,
+            first_azimuth: centre_line.y.atan2(centre_line.x),
+            facets: mesh.num_triangles(),
+            facet_deviation_m: (ring[0] - ring[1]).norm_squared() / (4.0 * corner_radius),
+        })
+    }
+
+    /// The ball centre's azimuth about the axis and the facet under it.
+    fn azimuth_and_facet(&self, centre: &na::Point3<f64>) -> (f64, usize) {
+        let azimuth = (centre.y - self.apex.y).atan2(centre.x - self.apex.x);
+        let from_first = (azimuth - self.first_azimuth) / self.spacing;
+        (
+            azimuth,
+            (from_first.round() as i64).rem_euclid(self.facets as i64) as usize,
+        )
+    }
+
+    /// The tangent plane at `azimuth`: its unit normal into the cup, the
+    /// centre's distance from it (positive inside) and the centre's foot on it.
+    fn plane(&self, azimuth: f64, centre: &na::Point3<f64>) -> (na::Vector3<f64>, f64, na::Point3<f64>) {
+        let (sin, cos) = azimuth.sin_cos();
+        let normal_in = na::Vector3::new(
+            -self.cos_half_angle * cos,
+            -self.cos_half_angle * sin,
+            self.sin_half_angle,
+        );
+        let centre_gap_m = (centre - self.apex).dot(&normal_in);
+        (normal_in, centre_gap_m, centre - normal_in * centre_gap_m)
+    }
+}
+
+/// A ball's distance from the true cone of the cup `mesh` (negative: into
+/// it) and how much farther the cup's facets can lie, m, for a ball centre
+/// `centre` (cup frame) inside the cone whose nearest point on the cone is
+/// below the ring; `None` otherwise.
+pub(super) fn cone_gap_m(mesh: &TriMesh, radius_m: f64, centre: &na::Point3<f64>) -> Option<(f64, f64)> {
+    let cone = CupCone::of(mesh)?;
+    let (azimuth, _) = cone.azimuth_and_facet(centre);
+    let (_, centre_gap_m, foot) = cone.plane(azimuth, centre);
+    (centre_gap_m >= 0.0 && foot.z <= cone.ring_z).then_some((centre_gap_m - radius_m, cone.facet_deviation_m))
+}
+
 /// A ball's contact planes with the true cone of the cup `mesh` (see
 /// [`ConeCupDispatcher`]), `cup_from_ball` the ball's pose in the cup frame:
 /// those within `prediction_m`; `None` where parry's facet contacts stand
-/// (a mesh not laid out as a cup, or the ball's contact with the cone above
-/// the rim).
+/// (a degenerate mesh, or the ball's contact with the cone above the rim).
 fn cone_planes(
     mesh: &TriMesh,
     radius_m: f64,
     cup_from_ball: &crate::pose::Pose,
     prediction_m: f64,
 ) -> Option<ConePlanes> {
-    let facets = mesh.num_triangles();
-    let corners_of = |facet: usize| {
-        let triangle = mesh.triangle(facet as u32);
-        [triangle.a, triangle.b, triangle.c].map(|v| na::Point3::new(v.x, v.y, v.z))
-    };
+    let cone = CupCone::of(mesh)?;
     let centre = na::Point3::from(cup_from_ball.translation.vector);
-    // The facet under the ball, from facet 0's spacings from it (the ball
-    // lies that many spacings counter-clockwise from facet 0).
-    let first = cone_tangent_contact(&corners_of(0), &centre)?;
-    let under = first.spacings_from_ball.rem_euclid(facets as i64);
-    let stride = plane_stride(facets);
+    let (azimuth, under) = cone.azimuth_and_facet(&centre);
+    let facets = cone.facets as i64;
+    let stride = plane_stride(cone.facets);
     let ball_from_cup = cup_from_ball.rotation.inverse();
-    let half = facets as i64 / 2;
+    let half = facets / 2;
     let mut planes = ConePlanes {
         reached: Vec::with_capacity(CONE_CONTACT_PLANES + 1),
         out_of_reach: Vec::new(),
@@ -299,34 +382,27 @@ fn cone_planes(
         facet_count: facets as u32,
     };
     for spacings in (-half + 1..=half).filter(|s| s.rem_euclid(stride) == 0) {
-        let facet = (under + spacings).rem_euclid(facets as i64) as usize;
-        let contact = if spacings == 0 && facet == 0 {
-            Some(first)
-        } else {
-            cone_tangent_contact(&corners_of(facet), &centre)
-        };
-        // The facets are laid out in order round the cup, counter-clockwise
-        // from above, as `cup_mesh` makes them: the ball lies `spacings`
-        // clockwise from this one.
-        let contact = contact.filter(|c| (c.spacings_from_ball + spacings).rem_euclid(facets as i64) == 0)?;
-        if contact.above_rim {
+        let facet = (under as i64 + spacings).rem_euclid(facets) as u32;
+        let (normal_in, centre_gap_m, foot) = cone.plane(azimuth + spacings as f64 * cone.spacing, &centre);
+        // Above the ring the ball would touch a cup wall that is not there.
+        if foot.z > cone.ring_z {
             if spacings == 0 {
                 return None;
             }
-            planes.out_of_reach.push(facet as u32);
+            planes.out_of_reach.push(facet);
             continue;
         }
-        let gap_m = contact.centre_gap_m - radius_m;
+        let gap_m = centre_gap_m - radius_m;
         if gap_m >= prediction_m {
-            planes.out_of_reach.push(facet as u32);
+            planes.out_of_reach.push(facet);
             continue;
         }
-        let normal_in_ball = ball_from_cup * contact.normal_in;
+        let normal_in_ball = ball_from_cup * normal_in;
         planes.reached.push(ConePlane {
-            facet: facet as u32,
-            normal_in: contact.normal_in,
+            facet,
+            normal_in,
             normal_in_ball,
-            foot: contact.foot,
+            foot,
             on_ball: na::Point3::from(-normal_in_ball * radius_m),
             gap_m,
         });
@@ -350,7 +426,9 @@ pub fn plane_stride(facets: usize) -> i64 {
 }
 
 /// A ball's contact with the true cone through one cup facet (see
-/// [`ConeCupDispatcher`]), in the cup frame.
+/// [`ConeCupDispatcher`]), in the cup frame: the tests' reference, facet by
+/// facet, for [`cone_planes`].
+#[cfg(test)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ConeContact {
     /// The tangent plane's unit normal, into the cup.
@@ -372,6 +450,7 @@ struct ConeContact {
 /// (tangent to the cone along its centre line) with the facets turned
 /// about the axis so that `centre` lies on a centre line, and `centre`'s gap
 /// to it (see [`ConeCupDispatcher`]). `None` for a degenerate facet.
+#[cfg(test)]
 fn cone_tangent_contact(corners: &[na::Point3<f64>; 3], centre: &na::Point3<f64>) -> Option<ConeContact> {
     let radial2 = |p: &na::Point3<f64>| p.x * p.x + p.y * p.y;
     // The apex is the corner on the axis.
@@ -533,13 +612,43 @@ mod tests {
         // Each is the per-facet tangent plane turned to the ball.
         for plane in &planes {
             let contact = cone_tangent_contact(&facet(plane.facet as usize, n, alpha), &centre).unwrap();
-            assert!((contact.normal_in - plane.normal_in).norm() < 1e-15);
+            assert!(
+                (contact.normal_in - plane.normal_in).norm() < 1e-13,
+                "facet {} {:?} {:?}",
+                plane.facet,
+                contact.normal_in,
+                plane.normal_in
+            );
             assert_eq!(contact.spacings_from_ball.rem_euclid(2), 0);
         }
         // A short prediction keeps only the planes it reaches.
         let near = cone_planes(&mesh, radius, &cup_from_ball, 1e-5).unwrap();
         assert!(!near.reached.is_empty() && near.reached.iter().all(|p| p.gap_m < 1e-5));
         assert_eq!(near.reached.len() + near.out_of_reach.len(), 12);
+        // The cone gap bounds the facets' distance from below, within the
+        // facets' deviation from the cone.
+        let (gap, deviation) = cone_gap_m(&mesh, radius, &centre).unwrap();
+        assert!((gap + 1e-6).abs() < 1e-15, "{gap}");
+        for (offset, height) in [(0.001, 0.004), (0.003, 0.006), (0.0, 0.003), (0.005, 0.0066)] {
+            let centre = na::Point3::new(offset * 0.4_f64.cos(), offset * 0.4_f64.sin(), height);
+            let (gap, deviation) = cone_gap_m(&mesh, radius, &centre).unwrap();
+            let ball = Ball::new(radius);
+            let facets = rapier3d_f64::parry::query::distance(
+                &Pose::IDENTITY,
+                &mesh,
+                &Pose::from_translation(Vector::new(centre.x, centre.y, centre.z)),
+                &ball,
+            )
+            .unwrap()
+            .distance;
+            assert!(
+                facets >= gap.max(0.0) - 1e-12 && facets <= gap.max(0.0) + deviation + 1e-12,
+                "{facets} {gap}"
+            );
+        }
+        assert!(deviation > 0.0 && deviation < 2e-4, "{deviation}");
+        // A centre outside the cone is left to the exact query.
+        assert!(cone_gap_m(&mesh, radius, &na::Point3::new(0.009, 0.0, 0.004)).is_none());
         // A ball above the rim is left to parry.
         let above = crate::pose::Pose::from_parts(
             na::Translation3::new(0.0095, 0.0, 0.0085),

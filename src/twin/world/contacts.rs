@@ -103,6 +103,17 @@ impl TwinWorld {
                 if centre_gap - reach >= margin_m {
                     continue;
                 }
+                // Inside the cone the facets lie at most its deviation farther
+                // than the cone: near without the exact query.
+                if let (Some(mesh), Some(ball_shape)) = (cup.shape().as_trimesh(), ball.shape().as_ball()) {
+                    let centre = super::to_na(cup.position())
+                        .inverse_transform_point(&na::Point3::from(na::Vector3::from(ball.position().translation)));
+                    if let Some((gap, deviation)) = super::cone::cone_gap_m(mesh, ball_shape.radius, &centre)
+                        && gap + deviation < margin_m
+                    {
+                        return true;
+                    }
+                }
                 let gap =
                     rapier3d_f64::parry::query::distance(ball.position(), ball.shape(), cup.position(), cup.shape())
                         .map(|d| d.distance)
@@ -144,8 +155,9 @@ impl TwinWorld {
 }
 
 /// The points of a manifold the last step solved (those its solver
-/// contacts stand for): a point the contact hook left out of the solver
-/// keeps the impulse of the last step that solved it.
+/// contacts stand for): a point left out of the solver (a cone plane
+/// waiting, see `cone::ConeCupDispatcher`) keeps the impulse of the last
+/// step that solved it.
 fn solved_points(manifold: &ContactManifold) -> impl Iterator<Item = &TrackedContact<ContactData>> {
     manifold
         .data
