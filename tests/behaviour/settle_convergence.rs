@@ -63,23 +63,26 @@ fn a_soft_overdamped_press_reads_the_same_after_a_longer_settle() {
 
 /// A settle that does not come to rest doubles its substeps, and each
 /// doubling restarts its watchdog: the kincal scene's SCARA at
-/// `contacts[17]` (its elbow nearly straight) in a 55° cup does not come to
-/// rest at one substep, doubles after 60 % of the watchdog, and needs more
-/// than the 40 % left (it ended in the watchdog before the restart).
+/// `contacts[18]` (its elbow nearly straight) in a 55° cup, with a 3 s
+/// watchdog, has not come to rest at one substep after 60 % of it (at one
+/// substep it settles in 2.9 s), doubles, and needs more than the 40 % left.
 #[test]
 fn a_settle_that_does_not_come_to_rest_doubles_its_substeps() {
-    let overrides = [Override::parse("stand.cup.half_angle_deg=55").unwrap()];
+    let overrides = [
+        Override::parse("stand.cup.half_angle_deg=55").unwrap(),
+        Override::parse("simulation.watchdog_s=3").unwrap(),
+    ];
     let mut scene = load_scene_with(
         Path::new("scenes/ur5e-scara-6m-kincal.toml"),
         &overrides,
         PlanRanges::Check,
     )
     .unwrap();
-    scene.contacts = vec![scene.contacts[17]];
+    scene.contacts = vec![scene.contacts[18]];
     let episode_55 = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
     let contact = &episode_55.contacts[0];
     println!(
-        "55° cup, kincal contacts[17] alone: {} substeps, settled in {:.2} s, seating error {:.3} µm",
+        "55° cup, kincal contacts[18] alone: {} substeps, settled in {:.2} s, seating error {:.3} µm",
         contact.solver_substeps,
         contact.settle_time_s,
         contact.seating_error_m() * 1e6
