@@ -177,6 +177,24 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// What the scene's cup cannot do, in words: a cup whose friction is at
+    /// least cot(half angle) cannot slide a ball pressed along its axis down
+    /// its wall (the press's push along the wall is at most what friction
+    /// holds), so the ball rests where it first touches, and another time
+    /// step or approach gives another rest. Empty for any other cup.
+    pub fn cup_notes(&self) -> Vec<String> {
+        let holding_friction = 1.0 / self.cup_half_angle_rad.tan();
+        if self.cup.friction + 1e-12 < holding_friction {
+            return Vec::new();
+        }
+        vec![format!(
+            "stand.cup.friction {} is at least cot(stand.cup.half_angle_deg {}) = {:.3}: a ball pressed along \
+             the cup axis cannot slide down the cup wall, so it rests where it first touches and the cup does \
+             not centre it; another time step or approach gives another rest (below {:.3} it slides)",
+            self.cup.friction, self.cup.half_angle_deg, holding_friction, holding_friction
+        )]
+    }
+
     /// Every file the scene was read from: the scene and each robot's URDF
     /// (what a command's outputs must not be, [`crate::output::check_paths`]).
     pub fn input_files(&self) -> Vec<&Path> {

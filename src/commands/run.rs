@@ -226,6 +226,7 @@ fn run_value(run: &RunReport) -> serde_json::Result<serde_json::Value> {
         "wall_s": run.wall_s,
         "steps": episode.steps,
         "contacts": contacts,
+        "notes": run.scene.cup_notes(),
         "solutions": solutions,
         "readings": run.readings_out.map(|p| p.display().to_string()),
         "recording": run.rrd_out.map(|(p, _)| p.display().to_string()),
@@ -283,6 +284,9 @@ fn run_text(run: &RunReport) -> String {
             outcome.settle_time_s,
             outcome.retract_peak_force_n
         );
+    }
+    for note in scene.cup_notes() {
+        let _ = writeln!(out, "\nnote: {note}");
     }
     for (method, solved) in &run.solutions {
         let _ = writeln!(out);

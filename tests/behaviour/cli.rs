@@ -187,6 +187,8 @@ fn run_json_has_the_episode_and_every_solution() {
     let contacts = run["contacts"].as_array().unwrap();
     assert_eq!(contacts.len(), 4);
     assert!(contacts.iter().all(|c| c["seating_m"].as_f64().unwrap() < 1e-4));
+    // The shipped cup centres the ball: no note.
+    assert_eq!(run["notes"], serde_json::json!([]));
     let solutions = run["solutions"].as_array().unwrap();
     assert_eq!(solutions.len(), 3);
     let ml = solutions.iter().find(|s| s["method"] == "ml").unwrap();

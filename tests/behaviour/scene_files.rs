@@ -218,3 +218,37 @@ fn run_writes_readings_that_solve_and_never_overwrites() {
     assert!(forced.status.success());
     assert_ne!(std::fs::read_to_string(&out).unwrap(), written, "--force replaced it");
 }
+
+/// A cup whose friction is at least cot(half angle) cannot slide an axially
+/// pressed ball down its wall: the scene says so (`run` prints it), naming
+/// the keys and the bound; any other cup says nothing.
+#[test]
+fn a_cup_that_cannot_centre_the_ball_is_named() {
+    use basecal::scene::PlanRanges;
+    use basecal::study::overrides::{Override, load_scene_with};
+    let notes = |texts: &[&str]| {
+        let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
+        load_scene_with(
+            std::path::Path::new("scenes/paper-exp1.toml"),
+            &overrides,
+            PlanRanges::Check,
+        )
+        .unwrap()
+        .cup_notes()
+    };
+    assert!(notes(&[]).is_empty());
+    assert!(notes(&["stand.cup.friction=0.99"]).is_empty());
+    let at_45 = notes(&["stand.cup.friction=1"]);
+    assert_eq!(at_45.len(), 1);
+    assert!(
+        at_45[0].starts_with("stand.cup.friction 1 is at least cot(stand.cup.half_angle_deg 45) = 1.000"),
+        "{}",
+        at_45[0]
+    );
+    // cot 65° = 0.466: μ 0.5 holds the ball where it lands, 0.45 does not.
+    assert_eq!(
+        notes(&["stand.cup.half_angle_deg=65", "stand.cup.friction=0.5"]).len(),
+        1
+    );
+    assert!(notes(&["stand.cup.half_angle_deg=65", "stand.cup.friction=0.45"]).is_empty());
+}
