@@ -38,10 +38,10 @@ use super::to_na;
 /// for 3 s). With 12 planes instead of 24 and the joints' limit rows out of
 /// the solver, paper-exp1's settle step went from 62.6 to 49.6 µs (each
 /// plane is three solver rows on the arm's multibody); computing the planes
-/// here instead of correcting parry's facet contacts in a physics hook took
-/// its episode from 694 to 613 M instructions, and a ball the cone's
-/// friction holds off the axis no longer creeps to it (see
-/// docs/known-issues.md).
+/// here instead of correcting parry's facet contacts in a physics hook
+/// (and from the cup's cone, one `sin_cos` a plane) took its episode from
+/// 694 to 595 M instructions, and a ball held off the axis at the friction
+/// band's edge creeps less far towards it (see docs/known-issues.md).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct ConeCupDispatcher;
 
@@ -175,7 +175,7 @@ impl PersistentQueryDispatcher<ContactManifoldData, ContactData> for ConeCupDisp
             } else {
                 (
                     -plane.normal_in_ball,
-                    -plane.normal_in,
+                    plane.normal_in,
                     plane.on_ball,
                     plane.foot,
                     PackedFeatureId::face(0),
