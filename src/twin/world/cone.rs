@@ -268,6 +268,45 @@ struct ConePlane {
     gap_m: f64,
 }
 
+/// A cup facet `[apex, ring, ring]` as `cup_mesh` makes it, in the cup frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Facet {
+    /// The corner on the axis.
+    apex: na::Point3<f64>,
+    /// The two ring corners.
+    ring: [na::Point3<f64>; 2],
+    /// The ring corners' distance from the axis, m.
+    corner_radius: f64,
+    /// The facet's unit normal, up.
+    normal: na::Vector3<f64>,
+    /// Its part across the axis: the cosine of the cone's half angle.
+    cos_half_angle: f64,
+}
+
+impl Facet {
+    /// The facet of three corners; `None` for a degenerate one.
+    fn of(corners: &[na::Point3<f64>; 3]) -> Option<Facet> {
+        let radial2 = |p: &na::Point3<f64>| p.x * p.x + p.y * p.y;
+        let apex_index = (0..3).min_by(|&a, &b| radial2(&corners[a]).total_cmp(&radial2(&corners[b])))?;
+        let apex = corners[apex_index];
+        let ring = [corners[(apex_index + 1) % 3], corners[(apex_index + 2) % 3]];
+        let corner_radius = na::Vector2::new(ring[0].x - apex.x, ring[0].y - apex.y).norm();
+        let mut normal = (ring[0] - apex).cross(&(ring[1] - apex));
+        if normal.z < 0.0 {
+            normal = -normal;
+        }
+        let normal = normal.try_normalize(1e-18)?;
+        let cos_half_angle = normal.x.hypot(normal.y);
+        (cos_half_angle > 0.0 && corner_radius > 0.0).then_some(Facet {
+            apex,
+            ring,
+            corner_radius,
+            normal,
+            cos_half_angle,
+        })
+    }
+}
+
 /// The true cone of a cup mesh laid out as `cup_mesh` makes it (apex
 /// first, the facets in order counter-clockwise from above, each tangent
 /// to the cone along its centre line), in the cup frame.
@@ -294,22 +333,13 @@ impl CupCone {
     /// The cone of `mesh`, from its facet 0; `None` for a degenerate facet.
     fn of(mesh: &TriMesh) -> Option<CupCone> {
         let triangle = mesh.triangle(0);
-        let corners = [triangle.a, triangle.b, triangle.c].map(|v| na::Point3::new(v.x, v.y, v.z));
-        let radial2 = |p: &na::Point3<f64>| p.x * p.x + p.y * p.y;
-        let apex_index = (0..3).min_by(|&a, &b| radial2(&corners[a]).total_cmp(&radial2(&corners[b])))?;
-        let apex = corners[apex_index];
-        let ring = [corners[(apex_index + 1) % 3], corners[(apex_index + 2) % 3]];
-        let across = |p: &na::Point3<f64>| na::Vector2::new(p.x - apex.x, p.y - apex.y);
-        let corner_radius = across(&ring[0]).norm();
-        let mut facet_normal = (ring[0] - apex).cross(&(ring[1] - apex));
-        if facet_normal.z < 0.0 {
-            facet_normal = -facet_normal;
-        }
-        let facet_normal = facet_normal.try_normalize(1e-18)?;
-        let cos_half_angle = facet_normal.x.hypot(facet_normal.y);
-        if cos_half_angle <= 0.0 || corner_radius <= 0.0 {
-            return None;
-        }
+        let Facet {
+            apex,
+            ring,
+            corner_radius,
+            normal: facet_normal,
+            cos_half_angle,
+        } = Facet::of(&[triangle.a, triangle.b, triangle.c].map(|v| na::Point3::new(v.x, v.y, v.z)))?;
         let centre_line = na::Vector2::new(-facet_normal.x, -facet_normal.y) / cos_half_angle;
         Some(CupCone {
             apex,
@@ -452,24 +482,16 @@ struct ConeContact {
 /// to it (see [`ConeCupDispatcher`]). `None` for a degenerate facet.
 #[cfg(test)]
 fn cone_tangent_contact(corners: &[na::Point3<f64>; 3], centre: &na::Point3<f64>) -> Option<ConeContact> {
-    let radial2 = |p: &na::Point3<f64>| p.x * p.x + p.y * p.y;
-    // The apex is the corner on the axis.
-    let apex_index = (0..3).min_by(|&a, &b| radial2(&corners[a]).total_cmp(&radial2(&corners[b])))?;
-    let apex = corners[apex_index];
-    let ring = [corners[(apex_index + 1) % 3], corners[(apex_index + 2) % 3]];
+    let Facet {
+        apex,
+        ring,
+        corner_radius,
+        normal: facet_normal,
+        cos_half_angle,
+    } = Facet::of(corners)?;
     let across = |p: &na::Point3<f64>| na::Vector2::new(p.x - apex.x, p.y - apex.y);
-    let corner_radius = across(&ring[0]).norm();
-    let mut facet_normal = (ring[0] - apex).cross(&(ring[1] - apex));
-    if facet_normal.z < 0.0 {
-        facet_normal = -facet_normal;
-    }
-    let facet_normal = facet_normal.try_normalize(1e-18)?;
     // Into the cup: (−cos α·û, sin α), û along the facet's centre line.
-    let cos_half_angle = facet_normal.x.hypot(facet_normal.y);
     let sin_half_angle = facet_normal.z;
-    if cos_half_angle <= 0.0 || corner_radius <= 0.0 {
-        return None;
-    }
     let centre_line = na::Vector2::new(-facet_normal.x, -facet_normal.y) / cos_half_angle;
     // The facets' spacing: twice the angle from the centre line to a ring corner.
     let spacing = 2.0
