@@ -29,7 +29,7 @@ pub enum CupContact {
     /// The true cone: the ball's contacts are the cone's tangent planes
     /// at the facets' azimuths turned about the cup axis so that the ball
     /// sits on a facet's centre line, where the facet touches the cone (the
-    /// exact cone contact under the ball; every second facet's plane beside
+    /// exact cone contact under the ball; every fourth facet's plane beside
     /// it), made in the narrow phase, so the ball rests where it would in a
     /// smooth cone for any facet count.
     #[default]

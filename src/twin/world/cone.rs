@@ -41,7 +41,8 @@ use super::to_na;
 /// here instead of correcting parry's facet contacts in a physics hook
 /// (and from the cup's cone, one `sin_cos` a plane) took its episode from
 /// 694 to 595 M instructions, and a ball held off the axis at the friction
-/// band's edge creeps less far towards it (see docs/known-issues.md).
+/// band's edge creeps less far towards it (see docs/known-issues.md); 6
+/// planes instead of 12 took it to 532 M.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct ConeCupDispatcher;
 
@@ -441,12 +442,14 @@ fn cone_planes(
 }
 
 /// About how many of the cone's tangent planes hold a ball (see
-/// [`ConeCupDispatcher`]): 12, 30° apart. A ball off the axis touches only the
+/// [`ConeCupDispatcher`]): 6, 60° apart. A ball off the axis touches only the
 /// plane under it, as it touches the true cone along one line; the planes
 /// either side engage only within a few contact depths of the axis, where
-/// the ball is held all round. paper-exp1's readings with 12 planes are
-/// within 0.11 µrad and 0.003 µm of those with all 24 of its facets'.
-pub const CONE_CONTACT_PLANES: usize = 12;
+/// the ball is held all round. The shipped scenes' readings with 6 planes
+/// are within 0.35 µrad and 0.06 µm of those with 12 (paper-exp1's with 12
+/// within 0.11 µrad and 0.003 µm of all 24 of its facets'), and as close
+/// to the converged reference.
+pub const CONE_CONTACT_PLANES: usize = 6;
 
 /// Every how many facets from the ball the cone contact keeps a tangent
 /// plane, for a cup of `facets` facets: [`CONE_CONTACT_PLANES`] planes, or
@@ -584,7 +587,7 @@ mod tests {
         }
         assert_eq!(
             (plane_stride(24), plane_stride(96), plane_stride(8), plane_stride(18)),
-            (2, 8, 1, 2)
+            (4, 16, 1, 3)
         );
         // A foot above the ring is marked.
         let high = na::Point3::new(0.009, 0.0, 0.012);
@@ -606,7 +609,7 @@ mod tests {
     }
 
     #[test]
-    fn a_ball_in_a_cup_meets_every_second_tangent_plane_of_its_cone() {
+    fn a_ball_in_a_cup_meets_every_strideth_tangent_plane_of_its_cone() {
         let (n, radius, alpha) = (24, 0.0015, 50.0_f64.to_radians());
         let mesh = cup(n, alpha);
         // A ball 1 mm off the axis, 1 µm into the cone, its frame turned.
@@ -617,11 +620,12 @@ mod tests {
             na::UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1),
         );
         let planes = cone_planes(&mesh, radius, &cup_from_ball, 0.002).unwrap().reached;
-        assert_eq!(planes.len(), 12);
+        let stride = plane_stride(n);
+        assert_eq!(planes.len(), n / stride as usize);
         let mut facets: Vec<u32> = planes.iter().map(|p| p.facet).collect();
         facets.sort_unstable();
         facets.dedup();
-        assert_eq!(facets.len(), 12);
+        assert_eq!(facets.len(), n / stride as usize);
         // The plane under the ball is the cone's: 1 µm deep, its normal at the ball's azimuth.
         let under = planes.iter().min_by(|a, b| a.gap_m.total_cmp(&b.gap_m)).unwrap();
         assert!((under.gap_m + 1e-6).abs() < 1e-15, "{}", under.gap_m);
@@ -641,12 +645,12 @@ mod tests {
                 contact.normal_in,
                 plane.normal_in
             );
-            assert_eq!(contact.spacings_from_ball.rem_euclid(2), 0);
+            assert_eq!(contact.spacings_from_ball.rem_euclid(stride), 0);
         }
         // A short prediction keeps only the planes it reaches.
         let near = cone_planes(&mesh, radius, &cup_from_ball, 1e-5).unwrap();
         assert!(!near.reached.is_empty() && near.reached.iter().all(|p| p.gap_m < 1e-5));
-        assert_eq!(near.reached.len() + near.out_of_reach.len(), 12);
+        assert_eq!(near.reached.len() + near.out_of_reach.len(), n / stride as usize);
         // The cone gap bounds the facets' distance from below, within the
         // facets' deviation from the cone.
         let (gap, deviation) = cone_gap_m(&mesh, radius, &centre).unwrap();
