@@ -63,14 +63,15 @@ fn a_soft_overdamped_press_reads_the_same_after_a_longer_settle() {
 
 /// A settle that does not come to rest doubles its substeps, and each
 /// doubling restarts its watchdog: the kincal scene's SCARA at
-/// `contacts[18]` (its elbow nearly straight) in a 55° cup, with a 3 s
+/// `contacts[18]` (its elbow nearly straight) in a 55° cup, with a 2 s
 /// watchdog, has not come to rest at one substep after 60 % of it (at one
-/// substep it settles in 2.9 s), doubles, and needs more than the 40 % left.
+/// substep it settles in 1.6 s), doubles, and needs more than the 40 % left
+/// (2 substeps, settled in 2.65 s).
 #[test]
 fn a_settle_that_does_not_come_to_rest_doubles_its_substeps() {
     let overrides = [
         Override::parse("stand.cup.half_angle_deg=55").unwrap(),
-        Override::parse("simulation.watchdog_s=3").unwrap(),
+        Override::parse("simulation.watchdog_s=2").unwrap(),
     ];
     let mut scene = load_scene_with(
         Path::new("scenes/ur5e-scara-6m-kincal.toml"),
