@@ -306,6 +306,12 @@ impl Facet {
             cos_half_angle,
         })
     }
+
+    /// The unit direction of the facet's centre line across the axis, out
+    /// from the apex.
+    fn centre_line(&self) -> na::Vector2<f64> {
+        na::Vector2::new(-self.normal.x, -self.normal.y) / self.cos_half_angle
+    }
 }
 
 /// The true cone of a cup mesh laid out as `cup_mesh` makes it (apex
@@ -334,23 +340,18 @@ impl CupCone {
     /// The cone of `mesh`, from its facet 0; `None` for a degenerate facet.
     fn of(mesh: &TriMesh) -> Option<CupCone> {
         let triangle = mesh.triangle(0);
-        let Facet {
-            apex,
-            ring,
-            corner_radius,
-            normal: facet_normal,
-            cos_half_angle,
-        } = Facet::of(&[triangle.a, triangle.b, triangle.c].map(|v| na::Point3::new(v.x, v.y, v.z)))?;
-        let centre_line = na::Vector2::new(-facet_normal.x, -facet_normal.y) / cos_half_angle;
+        let facet = Facet::of(&[triangle.a, triangle.b, triangle.c].map(|v| na::Point3::new(v.x, v.y, v.z)))?;
+        let centre_line = facet.centre_line();
+        let ring = facet.ring;
         Some(CupCone {
-            apex,
-            cos_half_angle,
-            sin_half_angle: facet_normal.z,
+            apex: facet.apex,
+            cos_half_angle: facet.cos_half_angle,
+            sin_half_angle: facet.normal.z,
             ring_z: ring[0].z.min(ring[1].z),
             spacing: std::f64::consts::TAU / mesh.num_triangles() as f64,
             first_azimuth: centre_line.y.atan2(centre_line.x),
             facets: mesh.num_triangles(),
-            facet_deviation_m: (ring[0] - ring[1]).norm_squared() / (4.0 * corner_radius),
+            facet_deviation_m: (ring[0] - ring[1]).norm_squared() / (4.0 * facet.corner_radius),
         })
     }
 
@@ -485,17 +486,13 @@ struct ConeContact {
 /// to it (see [`ConeCupDispatcher`]). `None` for a degenerate facet.
 #[cfg(test)]
 fn cone_tangent_contact(corners: &[na::Point3<f64>; 3], centre: &na::Point3<f64>) -> Option<ConeContact> {
-    let Facet {
-        apex,
-        ring,
-        corner_radius,
-        normal: facet_normal,
-        cos_half_angle,
-    } = Facet::of(corners)?;
+    let facet = Facet::of(corners)?;
+    let (apex, ring, corner_radius, cos_half_angle) =
+        (facet.apex, facet.ring, facet.corner_radius, facet.cos_half_angle);
     let across = |p: &na::Point3<f64>| na::Vector2::new(p.x - apex.x, p.y - apex.y);
     // Into the cup: (−cos α·û, sin α), û along the facet's centre line.
-    let sin_half_angle = facet_normal.z;
-    let centre_line = na::Vector2::new(-facet_normal.x, -facet_normal.y) / cos_half_angle;
+    let sin_half_angle = facet.normal.z;
+    let centre_line = facet.centre_line();
     // The facets' spacing: twice the angle from the centre line to a ring corner.
     let spacing = 2.0
         * (centre_line.dot(&across(&ring[0])) / corner_radius)
