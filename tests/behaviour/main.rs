@@ -23,6 +23,7 @@ mod fk_cli;
 mod formats_contract;
 mod fuzz_inputs;
 mod hostile_input;
+mod idle_arm_parking;
 mod kinematic_calibration;
 mod kinematics;
 mod ml_uncertainty;

@@ -103,6 +103,7 @@ impl TwinWorld {
             gains: robot.servo.gains(false),
             limits: Vec::new(),
             joint_frames: Vec::new(),
+            parked: None,
         };
         let mut body = base;
         let mut world_from_body = robot.world_from_base;

@@ -26,6 +26,9 @@ impl TwinWorld {
             .joints
             .iter()
             .map(|handle| {
+                if let Some((_, velocity)) = self.parked_joint(*handle) {
+                    return velocity;
+                }
                 self.multibody_joints
                     .get(*handle)
                     .and_then(|(multibody, id)| multibody.link(id).map(|link| multibody.joint_velocity(link)))
@@ -37,6 +40,7 @@ impl TwinWorld {
 
     /// Sets an arm's servo targets (rad, m), with its gains now.
     pub fn set_arm_targets(&mut self, arm: usize, targets: &[f64]) {
+        self.unpark_arm(arm);
         let (stiffness, damping) = self.arms[arm].gains;
         for ((handle, kind), target) in self.arms[arm].joints.iter().zip(&self.arms[arm].kinds).zip(targets) {
             if let Some((multibody, id)) = self.multibody_joints.get_mut(*handle)
@@ -51,15 +55,19 @@ impl TwinWorld {
         self.wake_arm(arm);
     }
 
-    /// Whether rapier has put an arm to sleep (at rest; its contacts are not solved).
+    /// Whether rapier has put an arm to sleep (at rest; its contacts are
+    /// not solved), parked or not.
     pub fn arm_is_sleeping(&self, arm: usize) -> bool {
-        self.bodies
-            .get(self.arms[arm].tip_body)
-            .is_some_and(|body| body.is_sleeping())
+        self.arm_is_parked(arm)
+            || self
+                .bodies
+                .get(self.arms[arm].tip_body)
+                .is_some_and(|body| body.is_sleeping())
     }
 
     /// Wakes an arm (and its island) up.
     pub fn wake_arm(&mut self, arm: usize) {
+        self.unpark_arm(arm);
         let tip_body = self.arms[arm].tip_body;
         if let Some(body) = self.bodies.get_mut(tip_body) {
             body.wake_up(true);
@@ -71,6 +79,9 @@ impl TwinWorld {
     /// joint's child and parent link, the way a torque-controlled drive acts;
     /// `None` removes them. They stay until changed.
     pub fn set_arm_joint_torques(&mut self, arm: usize, torques: Option<&[f64]>) {
+        if torques.is_some() {
+            self.unpark_arm(arm);
+        }
         let arm = &self.arms[arm];
         for (body, _) in &arm.bodies {
             if let Some(body) = self.bodies.get_mut(*body) {
@@ -108,6 +119,7 @@ impl TwinWorld {
     /// Moves an arm to joint coordinates `q` at once (no dynamics) and sets
     /// its servo targets there, for static checks of a pose.
     pub fn teleport_arm(&mut self, arm: usize, q: &[f64]) {
+        self.unpark_arm(arm);
         let current = self.arm_joints(arm);
         let delta: Vec<f64> = q.iter().zip(&current).map(|(a, b)| a - b).collect();
         if let Some(&first) = self.arms[arm].joints.first()

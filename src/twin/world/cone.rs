@@ -210,13 +210,19 @@ impl PersistentQueryDispatcher<ContactManifoldData, ContactData> for ConeCupDisp
             }
         }
         // The plane under the ball first, then the others by their distance
-        // from it: the solver meets the planes in this order.
+        // from it: the solver meets the planes in this order. Each facet has
+        // one manifold, so the keys are distinct and an unstable sort gives
+        // the one order; most steps keep last step's (the manifolds are
+        // large to move: checking is cheaper than sorting).
         let facets = planes.facet_count as i64;
         let under = planes.under as i64;
-        manifolds.sort_by_key(|m| {
+        let solver_order = |m: &ContactManifold<ContactManifoldData, ContactData>| {
             let from_under = (facet_of(m) as i64 - under).rem_euclid(facets);
             from_under.min(facets - from_under) * 2 + i64::from(from_under > facets / 2)
-        });
+        };
+        if !manifolds.is_sorted_by_key(solver_order) {
+            manifolds.sort_unstable_by_key(solver_order);
+        }
         Ok(())
     }
 
@@ -379,15 +385,32 @@ impl CupCone {
     }
 }
 
-/// A ball's distance from the true cone of the cup `mesh` (negative: into
-/// it) and how much farther the cup's facets can lie, m, for a ball centre
-/// `centre` (cup frame) inside the cone whose nearest point on the cone is
-/// below the ring; `None` otherwise.
-pub(super) fn cone_gap_m(mesh: &TriMesh, radius_m: f64, centre: &na::Point3<f64>) -> Option<(f64, f64)> {
+/// A ball's distance from the true cone of a cup, for a ball centre inside
+/// the (unbounded) cone: see [`cone_gap_m`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct ConeGap {
+    /// The ball's distance from the cone, m (negative: into it). No point of
+    /// the cup's mesh is nearer: every facet lies on a tangent plane, outside
+    /// the cone, and a segment from a point inside a convex region to one
+    /// outside it crosses its boundary.
+    pub gap_m: f64,
+    /// How much farther than `gap_m` the facets can lie where the ball's
+    /// nearest point on the cone is on the cup (below the ring), m; `None`
+    /// where it is above the ring (the cup's wall is not there, and only the
+    /// lower bound holds).
+    pub deviation_m: Option<f64>,
+}
+
+/// The [`ConeGap`] of a ball of `radius_m` centred at `centre` (cup frame)
+/// in the cup `mesh`; `None` for a centre outside the cone (or a degenerate mesh).
+pub(super) fn cone_gap_m(mesh: &TriMesh, radius_m: f64, centre: &na::Point3<f64>) -> Option<ConeGap> {
     let cone = CupCone::of(mesh)?;
     let (azimuth, _) = cone.azimuth_and_facet(centre);
     let (_, centre_gap_m, foot) = cone.plane(azimuth, centre);
-    (centre_gap_m >= 0.0 && foot.z <= cone.ring_z).then_some((centre_gap_m - radius_m, cone.facet_deviation_m))
+    (centre_gap_m >= 0.0).then_some(ConeGap {
+        gap_m: centre_gap_m - radius_m,
+        deviation_m: (foot.z <= cone.ring_z).then_some(cone.facet_deviation_m),
+    })
 }
 
 /// A ball's contact planes with the true cone of the cup `mesh` (see
@@ -650,11 +673,14 @@ mod tests {
         assert_eq!(near.reached.len() + near.out_of_reach.len(), n / stride as usize);
         // The cone gap bounds the facets' distance from below, within the
         // facets' deviation from the cone.
-        let (gap, deviation) = cone_gap_m(&mesh, radius, &centre).unwrap();
-        assert!((gap + 1e-6).abs() < 1e-15, "{gap}");
+        let under_ball = cone_gap_m(&mesh, radius, &centre).unwrap();
+        assert!((under_ball.gap_m + 1e-6).abs() < 1e-15, "{under_ball:?}");
+        let mut deviation = 0.0;
         for (offset, height) in [(0.001, 0.004), (0.003, 0.006), (0.0, 0.003), (0.005, 0.0066)] {
             let centre = na::Point3::new(offset * 0.4_f64.cos(), offset * 0.4_f64.sin(), height);
-            let (gap, deviation) = cone_gap_m(&mesh, radius, &centre).unwrap();
+            let cone_gap = cone_gap_m(&mesh, radius, &centre).unwrap();
+            let gap = cone_gap.gap_m;
+            deviation = cone_gap.deviation_m.unwrap();
             let ball = Ball::new(radius);
             let facets = rapier3d_f64::parry::query::distance(
                 &Pose::IDENTITY,
@@ -670,6 +696,24 @@ mod tests {
             );
         }
         assert!(deviation > 0.0 && deviation < 2e-4, "{deviation}");
+        // Above the ring (on the axis and off it) the cone gap is only a
+        // lower bound of the distance to the facets.
+        for centre in [na::Point3::new(0.0, 0.0, 0.03), na::Point3::new(0.006, 0.002, 0.02)] {
+            let cone_gap = cone_gap_m(&mesh, radius, &centre).unwrap();
+            assert_eq!(cone_gap.deviation_m, None);
+            let facets = rapier3d_f64::parry::query::distance(
+                &Pose::IDENTITY,
+                &mesh,
+                &Pose::from_translation(Vector::new(centre.x, centre.y, centre.z)),
+                &Ball::new(radius),
+            )
+            .unwrap()
+            .distance;
+            assert!(
+                facets >= cone_gap.gap_m - 1e-12 && facets > cone_gap.gap_m + 1e-4,
+                "{facets} {cone_gap:?}"
+            );
+        }
         // A centre outside the cone is left to the exact query.
         assert!(cone_gap_m(&mesh, radius, &na::Point3::new(0.009, 0.0, 0.004)).is_none());
         // A ball above the rim is left to parry.

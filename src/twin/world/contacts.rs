@@ -103,15 +103,23 @@ impl TwinWorld {
                 if centre_gap - reach >= margin_m {
                     continue;
                 }
-                // Inside the cone the facets lie at most its deviation farther
-                // than the cone: near without the exact query.
+                // Inside the cone no facet is nearer than the cone (far
+                // without the exact query), and where the cone under the
+                // ball is on the cup, the facets lie at most its deviation
+                // farther (near without it).
                 if let (Some(mesh), Some(ball_shape)) = (cup.shape().as_trimesh(), ball.shape().as_ball()) {
                     let centre = super::to_na(cup.position())
                         .inverse_transform_point(&na::Point3::from(na::Vector3::from(ball.position().translation)));
-                    if let Some((gap, deviation)) = super::cone::cone_gap_m(mesh, ball_shape.radius, &centre)
-                        && gap + deviation < margin_m
-                    {
-                        return true;
+                    if let Some(cone_gap) = super::cone::cone_gap_m(mesh, ball_shape.radius, &centre) {
+                        if cone_gap.gap_m >= margin_m {
+                            continue;
+                        }
+                        if cone_gap
+                            .deviation_m
+                            .is_some_and(|deviation| cone_gap.gap_m + deviation < margin_m)
+                        {
+                            return true;
+                        }
                     }
                 }
                 let gap =

@@ -12,6 +12,7 @@ mod arm_drive;
 mod cone;
 mod contacts;
 mod joint_limits;
+mod parking;
 mod stand_build;
 mod stand_drive;
 
@@ -117,6 +118,8 @@ pub struct Arm {
     /// Per moving joint: (parent body, child body, `child_body_from_joint`
     /// with x along the joint axis), for joint torques.
     pub joint_frames: Vec<(RigidBodyHandle, RigidBodyHandle, NaPose)>,
+    /// The arm's joints while it sleeps parked (see `parking`).
+    parked: Option<parking::ParkedChain>,
 }
 
 /// The stand in the world.
@@ -379,6 +382,7 @@ impl TwinWorld {
         );
         self.time_s += self.params.dt;
         self.steps += 1;
+        self.park_sleeping_arms();
     }
 
     /// Rapier's stage times of the last step (zero without the cargo feature `profile`).
@@ -416,6 +420,9 @@ impl TwinWorld {
     }
 
     fn joint_coordinate(&self, handle: MultibodyJointHandle, revolute: bool) -> f64 {
+        if let Some((coordinate, _)) = self.parked_joint(handle) {
+            return coordinate;
+        }
         self.multibody_joints
             .get(handle)
             .and_then(|(multibody, id)| multibody.link(id))
@@ -424,6 +431,14 @@ impl TwinWorld {
                 if revolute { coords[3] } else { coords[0] }
             })
             .unwrap_or(f64::NAN)
+    }
+
+    /// A parked arm's joint `handle`: its coordinate and velocity as parked.
+    fn parked_joint(&self, handle: MultibodyJointHandle) -> Option<(f64, f64)> {
+        self.arms
+            .iter()
+            .filter_map(|arm| arm.parked.as_ref()?.joint(handle))
+            .next()
     }
 
     /// World poses of every body with its label (`robot/link`, `stand/part`), for recording.
