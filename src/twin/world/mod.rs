@@ -147,6 +147,8 @@ pub struct Stand {
     pub chain: StandChain,
     /// The locked stand's compliance, when the scene gives one (see [`StandFlex`]).
     flex: Option<StandFlex>,
+    /// The locked stand's joints, parked (see `parking`).
+    parked: Option<parking::ParkedChain>,
 }
 
 /// A compliant stand while it is locked (`crate::stand::compliance`): the
@@ -342,6 +344,7 @@ impl TwinWorld {
                     rail_bow: RailBow::default(),
                 },
                 flex: None,
+                parked: None,
             },
             visuals: Vec::new(),
             time_s: 0.0,
@@ -382,7 +385,7 @@ impl TwinWorld {
         );
         self.time_s += self.params.dt;
         self.steps += 1;
-        self.park_sleeping_arms();
+        self.park_sleeping();
     }
 
     /// Rapier's stage times of the last step (zero without the cargo feature `profile`).
@@ -433,12 +436,14 @@ impl TwinWorld {
             .unwrap_or(f64::NAN)
     }
 
-    /// A parked arm's joint `handle`: its coordinate and velocity as parked.
+    /// A parked joint `handle` (an arm's or the stand's): its coordinate and velocity as parked.
     fn parked_joint(&self, handle: MultibodyJointHandle) -> Option<(f64, f64)> {
-        self.arms
+        let mut chains = self
+            .arms
             .iter()
-            .filter_map(|arm| arm.parked.as_ref()?.joint(handle))
-            .next()
+            .filter_map(|arm| arm.parked.as_ref())
+            .chain(&self.stand.parked);
+        chains.find_map(|chain| chain.joint(handle))
     }
 
     /// World poses of every body with its label (`robot/link`, `stand/part`), for recording.

@@ -1,21 +1,26 @@
-//! Parking: an idle arm that sleeps taken out of rapier's multibody set
-//! until it is commanded again.
+//! Parking: an idle arm that sleeps, and the locked stand, taken out of
+//! rapier's multibody set until they are commanded again.
 //!
 //! Rapier runs the forward kinematics of every multibody at the start of
 //! every step, asleep or not (its `PhysicsPipeline::step`: "TODO: do this
-//! only on user-change"): for the idle arm of paper-exp1 that was about
-//! 4 % of an episode's instructions, 6 % on `ur5e-scara-6m`. A parked arm's
-//! joints are removed and its bodies stay where they are, asleep (rapier
-//! skips sleeping bodies); unparking inserts the same joints again in the
-//! same order, with the coordinates, generalized velocities, damping and
-//! armature they had. A one-DOF joint's rotation is a function of its
-//! coordinate, so the arm goes on as it would have on waking: the shipped
-//! scenes' readings are the same to the byte with and without parking.
+//! only on user-change"): for the idle arm and the locked stand of
+//! paper-exp1 that was about 9 % of an episode's instructions. A parked
+//! chain's joints are removed and its bodies stay where they are, asleep
+//! (rapier skips sleeping bodies); unparking inserts the same joints again
+//! in the same order, with the coordinates, generalized velocities, damping
+//! and armature they had. A one-DOF joint's rotation is a function of its
+//! coordinate, so an arm goes on as it would have on waking: with the arms
+//! alone parked, the shipped scenes' readings were the same to the byte.
+//! With the stand parked too, its moves lock at other points within
+//! `stand_lock_tolerance` of their goals: the shipped scenes' stand
+//! readings moved by up to 0.14 µm (or µrad), and each scene's readings lie
+//! as close to the converged reference as before (docs/performance.md).
 //!
 //! An arm parks only with no contact pair on its needle (no cup within its
-//! bounding box), so that nothing touches its free, sleeping bodies; a body
-//! of a parked arm that something wakes all the same is put back where its
-//! joints hold it (the arm unparks) before the next step.
+//! bounding box), so that nothing touches its free, sleeping bodies; the
+//! locked stand's cups hang on their anchors, and only arm-link sensors
+//! meet its parts. A parked body that something wakes all the same is put
+//! back where its joints hold it (its chain unparks) before the next step.
 
 use nalgebra as na;
 use rapier3d_f64::prelude::*;
@@ -136,10 +141,12 @@ impl TwinWorld {
         }
     }
 
-    /// Parks every arm rapier has put to sleep (each of its moving bodies)
-    /// whose needle has no contact pair (a cup within its bounding box), and
-    /// unparks a parked arm one of whose bodies something woke.
-    pub(super) fn park_sleeping_arms(&mut self) {
+    /// After a step: parks every arm rapier has put to sleep (each of its
+    /// moving bodies) whose needle has no contact pair (a cup within its
+    /// bounding box) and the locked stand asleep, and unparks a parked arm
+    /// or stand one of whose bodies something woke.
+    pub(super) fn park_sleeping(&mut self) {
+        self.unpark_woken_stand();
         for arm in 0..self.arms.len() {
             if self.arms[arm].parked.is_some() {
                 let woken = self.arms[arm]
@@ -183,5 +190,38 @@ impl TwinWorld {
     /// Whether an arm is parked (asleep, out of rapier's multibody set).
     pub fn arm_is_parked(&self, arm: usize) -> bool {
         self.arms[arm].parked.is_some()
+    }
+
+    /// Parks the locked stand (asleep; its cups hang on their anchors).
+    pub(super) fn park_stand(&mut self) {
+        if self.stand.parked.is_none() {
+            let joints = self.stand.joints;
+            self.stand.parked = self.park(&joints, &[false, true, false]);
+        }
+    }
+
+    /// Unparks the stand if it is parked (before anything commands it).
+    pub(super) fn unpark_stand(&mut self) {
+        if let Some(parked) = self.stand.parked.take() {
+            self.unpark(&parked);
+        }
+    }
+
+    /// Unparks the stand if something woke one of its bodies, and parks
+    /// the locked stand again once rapier has put it back to sleep.
+    fn unpark_woken_stand(&mut self) {
+        let awake = self.stand.bodies[1..]
+            .iter()
+            .any(|body| self.bodies.get(*body).is_some_and(|b| !b.is_sleeping()));
+        if self.stand.parked.is_some() && awake {
+            self.unpark_stand();
+        } else if self.stand.parked.is_none() && self.stand.locked_at.is_some() && !awake {
+            self.park_stand();
+        }
+    }
+
+    /// Whether the stand is parked (locked and asleep, out of rapier's multibody set).
+    pub fn stand_is_parked(&self) -> bool {
+        self.stand.parked.is_some()
     }
 }

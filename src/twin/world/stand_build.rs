@@ -137,6 +137,7 @@ impl TwinWorld {
             parts,
             chain: scene.stand_chain(),
             flex,
+            parked: None,
         })
     }
 

@@ -44,6 +44,7 @@ impl TwinWorld {
     /// integral action, see `Runner::move_stand`), without touching its
     /// limits or cups; wakes the stand.
     pub fn retarget_stand(&mut self, targets: [f64; 3]) {
+        self.unpark_stand();
         let axes = [JointAxis::LinX, JointAxis::AngX, JointAxis::LinX];
         for (i, axis) in axes.into_iter().enumerate() {
             if let Some((multibody, id)) = self.multibody_joints.get_mut(self.stand.joints[i])
@@ -74,6 +75,7 @@ impl TwinWorld {
     /// While locked, [`TwinWorld::stand_coordinates`] are those it was
     /// locked at: where the cups are. Unlocking hands the cups back.
     pub fn command_stand(&mut self, targets: [f64; 3], lock: bool) {
+        self.unpark_stand();
         self.stand.locked_at = None;
         let current = self.stand_coordinates();
         let targets = if lock { current } else { targets };
@@ -118,6 +120,9 @@ impl TwinWorld {
                     body.wake_up(true);
                 }
             }
+        }
+        if lock {
+            self.park_stand();
         }
     }
 

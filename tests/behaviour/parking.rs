@@ -1,5 +1,6 @@
-//! An idle arm rapier puts to sleep leaves the multibody set (parked) and
-//! comes back on its next command as it was (`twin::world`'s `parking`).
+//! An idle arm rapier puts to sleep, and the locked stand, leave the
+//! multibody set (parked) and come back on their next command as they were
+//! (`twin::world`'s `parking`).
 
 #![allow(clippy::unwrap_used)]
 
@@ -102,4 +103,52 @@ fn a_parked_arm_moves_as_an_awake_one() {
     );
     assert!(largest < 1e-6, "the parked arm's move differs by {largest} rad");
     assert!(reached < 5e-3, "joint 1 is {reached} rad from its target");
+}
+
+#[test]
+fn the_locked_stand_is_parked_and_moves_again_when_unlocked() {
+    let scene = load_scene(&repo().join("scenes/paper-exp1.toml")).unwrap();
+    let mut world = TwinWorld::build(&scene).unwrap();
+    world.set_step(1e-3, 1);
+    world.step();
+    let start = world.stand_coordinates();
+    world.command_stand(start, true);
+    assert!(world.stand_is_parked());
+    assert!(
+        world
+            .stand
+            .joints
+            .iter()
+            .all(|j| world.multibody_joints.get(*j).is_none())
+    );
+    let rod = world.stand.bodies[3];
+    let rod_pose = *world.bodies[rod].position();
+    for _ in 0..300 {
+        world.step();
+    }
+    // Still parked, where it locked, to the bit.
+    assert!(world.stand_is_parked());
+    assert_eq!(world.stand_coordinates(), start);
+    assert_eq!(*world.bodies[rod].position(), rod_pose);
+    // Unlocked, it is back in the set at the same coordinates and drives to a new goal.
+    let mut goal = start;
+    goal[0] += 0.01;
+    goal[1] += 0.02;
+    world.command_stand(goal, false);
+    assert!(!world.stand_is_parked());
+    assert!(
+        world
+            .stand
+            .joints
+            .iter()
+            .all(|j| world.multibody_joints.get(*j).is_some())
+    );
+    assert_eq!(world.stand_coordinates(), start);
+    for _ in 0..1000 {
+        world.step();
+    }
+    let now = world.stand_coordinates();
+    let off = (0..3).map(|i| (now[i] - goal[i]).abs()).fold(0.0, f64::max);
+    eprintln!("the unlocked stand is {off:.2e} from its goal after 1 s");
+    assert!(off < 1e-4, "the stand is {off} from its goal: {now:?} against {goal:?}");
 }
