@@ -4,7 +4,7 @@
 //! Rapier runs the forward kinematics of every multibody at the start of
 //! every step, asleep or not (its `PhysicsPipeline::step`: "TODO: do this
 //! only on user-change"): for the idle arm and the locked stand of
-//! paper-exp1 that was about 9 % of an episode's instructions. A parked
+//! paper-exp1 that was about 6 % of an episode's instructions. A parked
 //! chain's joints are removed and its bodies stay where they are, asleep
 //! (rapier skips sleeping bodies); unparking inserts the same joints again
 //! in the same order, with the coordinates, generalized velocities, damping
