@@ -3,8 +3,8 @@
 //!
 //! Rapier runs the forward kinematics of every multibody at the start of
 //! every step, asleep or not (its `PhysicsPipeline::step`: "TODO: do this
-//! only on user-change"): for the idle arm and the locked stand of
-//! paper-exp1 that was about 6 % of an episode's instructions. A parked
+//! only on user-change"): parking the idle arm and the locked stand takes
+//! paper-exp1's episode from 518.3 to 484.6 M instructions. A parked
 //! chain's joints are removed and its bodies stay where they are, asleep
 //! (rapier skips sleeping bodies); unparking inserts the same joints again
 //! in the same order, with the coordinates, generalized velocities, damping
@@ -80,13 +80,12 @@ impl TwinWorld {
             let (multibody, id) = self.multibody_joints.get(handle)?;
             let link = multibody.link(id)?;
             let parent = multibody.link(link.parent_id()?)?.rigid_body_handle();
-            let coords = link.joint.coords();
             parked.push(ParkedJoint {
                 handle,
                 parent,
                 child: link.rigid_body_handle(),
                 joint: link.joint.data,
-                coordinate: if revolute { coords[3] } else { coords[0] },
+                coordinate: self.joint_coordinate(handle, revolute),
             });
         }
         // From the tip back, so that no removal splits the chain.
@@ -148,20 +147,13 @@ impl TwinWorld {
     pub(super) fn park_sleeping(&mut self) {
         self.unpark_woken_stand();
         for arm in 0..self.arms.len() {
+            let asleep = self.all_asleep(self.arms[arm].joint_frames.iter().map(|(_, child, _)| *child));
             if self.arms[arm].parked.is_some() {
-                let woken = self.arms[arm]
-                    .joint_frames
-                    .iter()
-                    .any(|(_, child, _)| self.bodies.get(*child).is_some_and(|b| !b.is_sleeping()));
-                if woken {
+                if !asleep {
                     self.unpark_arm(arm);
                 }
                 continue;
             }
-            let asleep = self.arms[arm]
-                .joint_frames
-                .iter()
-                .all(|(_, child, _)| self.bodies.get(*child).is_some_and(|b| b.is_sleeping()));
             let near_cup = self
                 .narrow_phase
                 .contact_pairs_with(self.arms[arm].tip_collider)
@@ -210,14 +202,17 @@ impl TwinWorld {
     /// Unparks the stand if something woke one of its bodies, and parks
     /// the locked stand again once rapier has put it back to sleep.
     fn unpark_woken_stand(&mut self) {
-        let awake = self.stand.bodies[1..]
-            .iter()
-            .any(|body| self.bodies.get(*body).is_some_and(|b| !b.is_sleeping()));
-        if self.stand.parked.is_some() && awake {
+        let asleep = self.all_asleep(self.stand.bodies[1..].iter().copied());
+        if self.stand.parked.is_some() && !asleep {
             self.unpark_stand();
-        } else if self.stand.parked.is_none() && self.stand.locked_at.is_some() && !awake {
+        } else if self.stand.parked.is_none() && self.stand.locked_at.is_some() && asleep {
             self.park_stand();
         }
+    }
+
+    /// Whether every one of `bodies` is in the world and asleep.
+    fn all_asleep(&self, mut bodies: impl Iterator<Item = RigidBodyHandle>) -> bool {
+        bodies.all(|body| self.bodies.get(body).is_some_and(|b| b.is_sleeping()))
     }
 
     /// Whether the stand is parked (locked and asleep, out of rapier's multibody set).
