@@ -226,7 +226,7 @@ fn run_value(run: &RunReport) -> serde_json::Result<serde_json::Value> {
         "wall_s": run.wall_s,
         "steps": episode.steps,
         "contacts": contacts,
-        "notes": run.scene.cup_notes(),
+        "notes": run_notes(run),
         "solutions": solutions,
         "readings": run.readings_out.map(|p| p.display().to_string()),
         "recording": run.rrd_out.map(|(p, _)| p.display().to_string()),
@@ -247,6 +247,14 @@ impl crate::commands::Report for RunReport<'_> {
     fn text(&self) -> String {
         run_text(self)
     }
+}
+
+/// The run's notes: the scene's cup's ([`Scene::cup_notes`]), then the
+/// episode's seating ([`crate::twin::Episode::seating_notes`]).
+fn run_notes(run: &RunReport) -> Vec<String> {
+    let mut notes = run.scene.cup_notes();
+    notes.extend(run.episode.seating_notes(run.scene));
+    notes
 }
 
 /// The readable report of a run.
@@ -285,7 +293,7 @@ fn run_text(run: &RunReport) -> String {
             outcome.retract_peak_force_n
         );
     }
-    for note in scene.cup_notes() {
+    for note in run_notes(run) {
         let _ = writeln!(out, "\nnote: {note}");
     }
     for (method, solved) in &run.solutions {

@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 
 use crate::readings::build::scene_document;
 use crate::readings::{Contact, Measurement, ReadingsFile};
-use crate::scene::Scene;
+use crate::scene::{PressMode, Scene};
 use crate::sensors::solver_sigma;
 
 /// What happened at one contact.
@@ -75,6 +75,93 @@ pub struct Episode {
     pub steps: u64,
 }
 
+/// A settled ball further than this from its seat point is held off it,
+/// m: a ball the cup is free to centre rests within the contact's
+/// compliance of it (within 0.12 µm in the four shipped scenes, 0.05 µm
+/// in `ur5e-scara-6m` at press 50 N, friction 0 or 0.6, a 45° cone, 2.5 mm
+/// of teaching error or a 25 × 2 mm aluminium rod), while a 20 000 N/m
+/// lateral spring holds its balls 15-135 µm off.
+pub const HELD_OFF_SEAT_M: f64 = 1e-6;
+
+impl Episode {
+    /// What the episode's readings cannot say by themselves, in words, one
+    /// note per robot: the contacts whose ball rests more than
+    /// [`HELD_OFF_SEAT_M`] from its seat point. Friction in the cup holds
+    /// such a ball against what pulls it sideways (the force-mode press's
+    /// lateral spring, or the position press's servos) where its sliding
+    /// stopped, so its rest depends on its path in: at a 20 000 N/m lateral
+    /// spring a ball that landed inside its friction band rests 6 µm
+    /// elsewhere at other time steps (docs/validation.md). Empty if every
+    /// ball is seated.
+    pub fn seating_notes(&self, scene: &Scene) -> Vec<String> {
+        let span = |values: &mut dyn Iterator<Item = f64>| {
+            let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            let (lo, hi) = (format!("{lo:.1}"), format!("{hi:.1}"));
+            if lo == hi { lo } else { format!("{lo}-{hi}") }
+        };
+        let mut notes = Vec::new();
+        for (robot, robot_scene) in scene.robots.iter().enumerate() {
+            let held: Vec<&ContactOutcome> = self
+                .contacts
+                .iter()
+                .filter(|c| c.robot == robot && c.seating_error_m() > HELD_OFF_SEAT_M)
+                .collect();
+            if held.is_empty() {
+                continue;
+            }
+            let indices: Vec<usize> = held.iter().map(|c| c.index).collect();
+            let (subject, whose) = if held.len() == 1 {
+                ("contact", "its ball rests")
+            } else {
+                ("contacts", "their balls rest")
+            };
+            let seats = if held.len() == 1 {
+                "its seat point"
+            } else {
+                "their seat points"
+            };
+            let name = &robot_scene.name;
+            let remedy = match robot_scene.press.mode {
+                PressMode::Force => format!(
+                    "a softer lateral spring (robots.{name}.press.lateral_stiffness_n_per_m) or less \
+                     stand.cup.friction lets the cup centre it"
+                ),
+                PressMode::Position => format!(
+                    "the position press holds the needle near its taught point; robots.{name}.press.mode = \
+                     \"force\" lets the cup centre it"
+                ),
+            };
+            notes.push(format!(
+                "{name}, {subject} {}: {whose} {} µm from {seats}, the wrist sensor reading {} N across the cup \
+                 axis against {} N along it: friction in the cup holds each ball against that pull where its \
+                 sliding stopped, so the rest depends on the path in (another approach or time step can rest it \
+                 µm elsewhere); {remedy}",
+                index_runs(&indices),
+                span(&mut held.iter().map(|c| c.seating_error_m() * 1e6)),
+                span(&mut held.iter().map(|c| c.lateral_force_n)),
+                span(&mut held.iter().map(|c| c.contact_force_n)),
+            ));
+        }
+        notes
+    }
+}
+
+/// Ascending indices as runs: `[0, 1, 2, 5, 7, 8]` is "0-2, 5, 7-8".
+fn index_runs(indices: &[usize]) -> String {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for &index in indices {
+        match runs.last_mut() {
+            Some((_, last)) if *last + 1 == index => *last = index,
+            _ => runs.push((index, index)),
+        }
+    }
+    let text: Vec<String> = runs
+        .iter()
+        .map(|&(a, b)| if a == b { a.to_string() } else { format!("{a}-{b}") })
+        .collect();
+    text.join(", ")
+}
+
 /// An arm link overlapping the stand while the stand moved for a contact.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StandMoveOverlap {
@@ -129,4 +216,16 @@ pub(super) fn readings_file(scene: &Scene, outcomes: &[ContactOutcome], seed: u6
         .contacts(outcomes.iter().map(|o| (o.contact(scene), Some(o.meta()))))
         .meta(serde_json::json!({ "scene": scene.name, "seed": seed, "source": "basecal twin (rapier physics)" }))
         .build()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::index_runs;
+
+    #[test]
+    fn indices_are_written_as_runs() {
+        assert_eq!(index_runs(&[0, 1, 2, 5, 7, 8]), "0-2, 5, 7-8");
+        assert_eq!(index_runs(&[3]), "3");
+        assert_eq!(index_runs(&[]), "");
+    }
 }

@@ -361,3 +361,80 @@ fn a_usage_error_is_one_line_and_the_hint() {
     assert_eq!(help.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&help.stdout).contains("Usage: basecal run"));
 }
+
+/// A press whose lateral spring friction can hold against leaves balls off
+/// their seat points, and the run says which and why, per robot:
+/// `ur5e-scara-6m` at 20 000 N/m (its balls rest 15-135 µm off; at the
+/// shipped 2000 N/m within 0.05 µm, and no note).
+#[test]
+fn run_names_the_balls_friction_holds_off_their_seat_points() {
+    let output = basecal(&[
+        "run",
+        "scenes/ur5e-scara-6m.toml",
+        "--method",
+        "rigid",
+        "--format",
+        "json",
+        "--set",
+        "robots.*.press.lateral_stiffness_n_per_m=20000",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let run: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let held: Vec<usize> = run["contacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["seating_m"].as_f64().unwrap() > basecal::twin::HELD_OFF_SEAT_M)
+        .map(|c| c["index"].as_u64().unwrap() as usize)
+        .collect();
+    assert_eq!(
+        held,
+        (0..6).collect::<Vec<_>>(),
+        "the balls held off their seats at 20 000 N/m"
+    );
+    let notes = run_notes(&run);
+    assert_eq!(notes.len(), 2, "{notes:?}");
+    assert!(
+        notes[0].starts_with("ur5e, contacts 0-2: their balls rest "),
+        "{}",
+        notes[0]
+    );
+    assert!(
+        notes[1].starts_with("scara, contacts 3-5: their balls rest "),
+        "{}",
+        notes[1]
+    );
+    for note in &notes {
+        assert!(note.contains("N across the cup axis against 20.0 N along it"), "{note}");
+        assert!(note.contains(".press.lateral_stiffness_n_per_m)"), "{note}");
+    }
+
+    // The position press holds a ball off its seat with the servos: the
+    // note says so, and names the force mode.
+    let output = basecal(&[
+        "run",
+        "scenes/paper-exp1.toml",
+        "--method",
+        "rigid",
+        "--format",
+        "json",
+        "--set",
+        "robots.*.press.mode=\"position\"",
+    ]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let run: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let notes = run_notes(&run);
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].starts_with("arm6, contacts 0-1: "), "{}", notes[0]);
+    assert!(notes[0].contains("robots.arm6.press.mode = \"force\""), "{}", notes[0]);
+}
+
+/// A `basecal/run@1` document's notes.
+fn run_notes(run: &serde_json::Value) -> Vec<String> {
+    run["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap().to_string())
+        .collect()
+}
