@@ -12,8 +12,10 @@
 //! stand locked from where the reference's did (the stand moves at the
 //! free-motion step, so its lock, which the readings record, differs by
 //! fractions of a µm, and a cup moved that much turns a nearly straight
-//! arm's joints by µrad). Markdown, one table per scene; the episodes run
-//! in parallel (rayon).
+//! arm's joints by µrad); and the reference's balls that rest more than
+//! `HELD_OFF_SEAT_M` from their seat points (friction holds them there,
+//! and where depends on the path in: `Episode::seating_notes`). Markdown,
+//! one table per scene; the episodes run in parallel (rayon).
 //!
 //! `cargo run --release --example convergence_grid [-- SCENE.toml ...]`
 //! (default: the four shipped scenes), from the repository root.
@@ -22,7 +24,7 @@ use std::path::Path;
 
 use basecal::scene::PlanRanges;
 use basecal::study::overrides::{Override, load_scene_with};
-use basecal::twin::{Episode, NoObserver, run_episode};
+use basecal::twin::{Episode, HELD_OFF_SEAT_M, NoObserver, run_episode};
 use rayon::prelude::*;
 
 /// One key changed per variant; `None` is the scene as shipped.
@@ -112,6 +114,27 @@ fn cell(episode: &Result<Episode, String>, reference: &Result<Episode, String>) 
     }
 }
 
+/// The reference's balls held off their seat points: how many, and how far
+/// (µm), or nothing if none is.
+fn held_off_seat(reference: &Result<Episode, String>) -> String {
+    let Ok(reference) = reference else {
+        return String::new();
+    };
+    let held: Vec<f64> = reference
+        .contacts
+        .iter()
+        .map(|c| c.seating_error_m() * 1e6)
+        .filter(|&seating_um| seating_um > HELD_OFF_SEAT_M * 1e6)
+        .collect();
+    if held.is_empty() {
+        return "0".to_string();
+    }
+    let (lo, hi) = held.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+        (lo.min(v), hi.max(v))
+    });
+    format!("{} ({lo:.1}-{hi:.1} µm)", held.len())
+}
+
 fn main() {
     let arguments: Vec<String> = std::env::args().skip(1).collect();
     let scenes: Vec<String> = if arguments.is_empty() {
@@ -138,9 +161,10 @@ fn main() {
         println!("\n**{scene}**\n");
         println!(
             "| variant | as the scene steps: joint, seating error | most substeps | with the convergence check | \
-             finest step ms | check's last change µrad, µm | the stand's lock, scene against reference µm, µrad |"
+             finest step ms | check's last change µrad, µm | the stand's lock, scene against reference µm, µrad | \
+             reference's balls held off their seats |"
         );
-        println!("|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|");
         for (v, variant) in VARIANTS.iter().enumerate() {
             let of = |stepping: Stepping| {
                 let index = jobs
@@ -180,9 +204,10 @@ fn main() {
                 _ => String::new(),
             };
             println!(
-                "| {name} | {} | {substeps} | {} | {finest} | {change} | {stand} |",
+                "| {name} | {} | {substeps} | {} | {finest} | {change} | {stand} | {} |",
                 cell(scene_stepped, reference),
-                cell(checked, reference)
+                cell(checked, reference),
+                held_off_seat(reference)
             );
         }
     }
