@@ -184,7 +184,7 @@ impl Scene {
     /// step or approach gives another rest. Empty for any other cup.
     pub fn cup_notes(&self) -> Vec<String> {
         let holding_friction = 1.0 / self.cup_half_angle_rad.tan();
-        if self.cup.friction + 1e-12 < holding_friction {
+        if !self.friction_holds_without_pull() {
             return Vec::new();
         }
         vec![format!(
@@ -193,6 +193,33 @@ impl Scene {
              not centre it; another time step or approach gives another rest (below {:.3} it slides)",
             self.cup.friction, self.cup.half_angle_deg, holding_friction, holding_friction
         )]
+    }
+
+    /// The largest pull across the cup axis, N, that still lets the cup
+    /// centre a ball pressed along the axis by `press_force_n`: a ball on
+    /// the cone's wall (half angle α, friction μ), pressed by F and pulled
+    /// outward by L, slides down the wall while `F·cos α − L·sin α >
+    /// μ·(F·sin α + L·cos α)`, so friction holds it off its seat point once
+    /// `L ≥ F·(cos α − μ·sin α)/(sin α + μ·cos α) = F·cot(α + atan μ)`.
+    /// `None` where friction
+    /// holds a ball with no pull at all (μ ≥ cot α; [`Scene::cup_notes`]).
+    /// 18.1 N for `ur5e-scara-6m` (45°, μ 0.05, 20 N), where the twin's
+    /// balls seat within 0.35 µm at 17 500 N/m of lateral stiffness and 1 mm
+    /// of teaching error (a 17.5 N pull) and rest up to 31 µm off at 18 500
+    /// (docs/validation.md).
+    pub fn centring_pull_limit_n(&self, press_force_n: f64) -> Option<f64> {
+        if self.friction_holds_without_pull() {
+            return None;
+        }
+        let (sin, cos) = self.cup_half_angle_rad.sin_cos();
+        let friction = self.cup.friction;
+        Some(press_force_n * (cos - friction * sin) / (sin + friction * cos))
+    }
+
+    /// Whether the cup's friction is at least cot(half angle) (within
+    /// 1e-12): a ball pressed along the axis cannot slide down its wall.
+    fn friction_holds_without_pull(&self) -> bool {
+        self.cup.friction + 1e-12 >= 1.0 / self.cup_half_angle_rad.tan()
     }
 
     /// Every file the scene was read from: the scene and each robot's URDF

@@ -21,7 +21,7 @@ use super::budget::{DimensionLaw, linear_budget};
 use super::overrides::{Override, load_scene_with};
 use crate::error::Result;
 use crate::robot::needle_joints;
-use crate::scene::{PlanRanges, PlannedContact, Scene};
+use crate::scene::{PlanRanges, PlannedContact, PressMode, Scene};
 use crate::stand::CupReading;
 use crate::twin::world::TwinWorld;
 
@@ -340,6 +340,72 @@ fn episode_bound_check(scene: &Scene) -> Check {
     )
 }
 
+/// Per force-mode robot: whether its press lets the cup centre the ball.
+/// At the seat point the lateral spring pulls `k_lat · teaching_error_m`
+/// across the cup axis (towards the taught point), and friction on the
+/// cone's wall holds a ball off the seat once the pull reaches
+/// [`Scene::centring_pull_limit_n`] at `simulation.press_force_n`. A
+/// position-press robot is skipped (its servos' pull is not a spring the
+/// scene states).
+fn centring_checks(scene: &Scene) -> Vec<Check> {
+    let press_force_n = scene.simulation.press_force_n;
+    let limit_n = scene.centring_pull_limit_n(press_force_n);
+    scene
+        .robots
+        .iter()
+        .map(|robot| {
+            let subject = format!("{} press: the cup centres the ball", robot.name);
+            if robot.press.mode == PressMode::Position {
+                return Check {
+                    subject,
+                    verdict: Verdict::Skip,
+                    detail: "position press: its servos hold the needle near its taught point, not a stated \
+                             lateral spring"
+                        .to_string(),
+                };
+            }
+            let stiffness = robot.press.lateral_stiffness_n_per_m;
+            let pull_n = stiffness * scene.teaching_error_m;
+            let Some(limit_n) = limit_n else {
+                return check(
+                    &subject,
+                    false,
+                    format!(
+                        "stand.cup.friction {} is at least cot(stand.cup.half_angle_deg {}): friction holds a \
+                         ball pressed along the axis wherever it first touches",
+                        scene.cup.friction, scene.cup.half_angle_deg
+                    ),
+                );
+            };
+            let pass = pull_n < limit_n;
+            let largest = if scene.teaching_error_m > 0.0 {
+                format!(
+                    "; at this teaching error it centres up to {} N/m of lateral stiffness, and from a press of {} N",
+                    crate::error::show_number((limit_n / scene.teaching_error_m).round()),
+                    crate::error::show_number((pull_n / limit_n * press_force_n * 100.0).ceil() / 100.0)
+                )
+            } else {
+                String::new()
+            };
+            check(
+                &subject,
+                pass,
+                format!(
+                    "the lateral spring pulls {pull_n:.2} N across the cup axis at the seat point \
+                     (lateral_stiffness_n_per_m {} × teaching_error_m {}) {} {limit_n:.2} N, where friction \
+                     holds a ball on the cone's wall (press {} N, half angle {}°, friction {}){largest}",
+                    crate::error::show_number(stiffness),
+                    crate::error::show_number(scene.teaching_error_m),
+                    if pass { "<" } else { "≥" },
+                    crate::error::show_number(press_force_n),
+                    crate::error::show_number(scene.cup.half_angle_deg),
+                    crate::error::show_number(scene.cup.friction),
+                ),
+            )
+        })
+        .collect()
+}
+
 /// Runs every check of a scene's design.
 pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
     let design = scene.design;
@@ -362,6 +428,7 @@ pub fn check_design(scene: &Scene) -> Result<Vec<Check>> {
         checks.extend(found.checks);
     }
     checks.extend(stand_move_checks(scene));
+    checks.extend(centring_checks(scene));
     checks.push(episode_bound_check(scene));
 
     // Predicted accuracy.

@@ -131,11 +131,16 @@ impl Episode {
                      \"force\" lets the cup centre it"
                 ),
             };
+            let limit = scene
+                .centring_pull_limit_n(scene.simulation.press_force_n)
+                .map_or(String::new(), |limit_n| {
+                    format!(" (on the cone's wall it holds a ball from a pull of {limit_n:.1} N)")
+                });
             notes.push(format!(
                 "{name}, {subject} {}: {whose} {} µm from {seats}, the wrist sensor reading {} N across the cup \
                  axis against {} N along it: friction in the cup holds each ball against that pull where its \
-                 sliding stopped, so the rest depends on the path in (another approach or time step can rest it \
-                 µm elsewhere); {remedy}",
+                 sliding stopped{limit}, so the rest depends on the path in (another approach or time step can \
+                 rest it µm elsewhere); {remedy}",
                 index_runs(&indices),
                 span(&mut held.iter().map(|c| c.seating_error_m() * 1e6)),
                 span(&mut held.iter().map(|c| c.lateral_force_n)),

@@ -35,6 +35,10 @@ fn shipped_scenes_pass() {
             text.contains("PASS  stand moves: no arm link overlaps the stand while it moves between the contacts"),
             "{text}"
         );
+        assert!(
+            text.contains("press: the cup centres the ball: the lateral spring pulls"),
+            "{text}"
+        );
     }
 }
 
@@ -88,6 +92,21 @@ fn each_flaw_fails_its_check() {
         (
             &["design.target_e_tran_m=0.001"],
             "FAIL  accuracy e_tran of scara in ur5e's frame: predicted RMS 2.3560 mm",
+        ),
+        (
+            // 20 N across the axis at the seat against the 18.10 N from
+            // which friction holds a ball on a 45° wall at μ 0.05 and 20 N.
+            &["robots.scara.press.lateral_stiffness_n_per_m=20000"],
+            "FAIL  scara press: the cup centres the ball: the lateral spring pulls 20.00 N across the cup axis at \
+             the seat point (lateral_stiffness_n_per_m 20000 × teaching_error_m 0.001) ≥ 18.10 N, where friction \
+             holds a ball on the cone's wall (press 20 N, half angle 45°, friction 0.05); at this teaching error \
+             it centres up to 18095 N/m of lateral stiffness, and from a press of 22.11 N",
+        ),
+        (
+            // μ ≥ cot 45°: no pull is needed to hold a ball.
+            &["stand.cup.friction=1"],
+            "FAIL  ur5e press: the cup centres the ball: stand.cup.friction 1 is at least \
+             cot(stand.cup.half_angle_deg 45): friction holds a ball pressed along the axis wherever it first touches",
         ),
     ];
     for (sets, expected) in cases {

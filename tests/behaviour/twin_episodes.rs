@@ -167,6 +167,54 @@ fn seating_error_comes_from_the_physics() {
     );
 }
 
+/// The cup stops centring the ball where the statics of the cone's wall
+/// says: `ur5e-scara-6m` (45°, μ 0.05, 20 N, 1 mm of teaching error) with
+/// its lateral spring at 0.95 of the largest stiffness that centres a ball
+/// (`Scene::centring_pull_limit_n` over the teaching error, 18 095 N/m)
+/// seats every ball, and at 1.05 friction holds most of them off their
+/// seats, the wrist sensor reading the limit's pull across the axis.
+#[test]
+fn the_cup_stops_centring_where_the_cones_statics_says() {
+    let shipped = scene("ur5e-scara-6m.toml");
+    let limit_n = shipped.centring_pull_limit_n(shipped.simulation.press_force_n).unwrap();
+    assert!((limit_n - 18.0951).abs() < 1e-3, "{limit_n}");
+    let largest = limit_n / shipped.teaching_error_m;
+    let at = |fraction: f64| {
+        let mut trial = shipped.clone();
+        for robot in &mut trial.robots {
+            robot.press.lateral_stiffness_n_per_m = fraction * largest;
+        }
+        run(&trial)
+    };
+    let below = at(0.95);
+    for c in &below.contacts {
+        assert!(
+            c.seating_error_m() < basecal::twin::HELD_OFF_SEAT_M,
+            "0.95 of the limit: contact {} rests {:.3} µm off its seat",
+            c.index,
+            c.seating_error_m() * 1e6
+        );
+    }
+    let above = at(1.05);
+    let held: Vec<_> = above
+        .contacts
+        .iter()
+        .filter(|c| c.seating_error_m() > basecal::twin::HELD_OFF_SEAT_M)
+        .collect();
+    assert!(
+        held.len() >= 4,
+        "1.05 of the limit: only {} balls held off their seats",
+        held.len()
+    );
+    let mut lateral: Vec<f64> = held.iter().map(|c| c.lateral_force_n).collect();
+    lateral.sort_by(f64::total_cmp);
+    let median = lateral[lateral.len() / 2];
+    assert!(
+        (median / limit_n - 1.0).abs() < 0.02,
+        "the held balls' lateral force {lateral:?} N against the limit {limit_n} N"
+    );
+}
+
 /// An episode's failure: its kind (a caller matches on it) and its message.
 fn episode_failure(scene: &Scene) -> (basecal::error::EpisodeFailure, String) {
     match run_episode(scene, scene.seed, &mut NoObserver) {
