@@ -344,12 +344,16 @@ fn episode_bound_check(scene: &Scene) -> Check {
 /// At the seat point the lateral spring pulls `k_lat · teaching_error_m`
 /// across the cup axis (towards the taught point), and friction on the
 /// cone's wall holds a ball off the seat once the pull reaches
-/// [`Scene::centring_pull_limit_n`] at `simulation.press_force_n`. A
-/// position-press robot is skipped (its servos' pull is not a spring the
-/// scene states).
+/// [`Scene::centring_pull_limit_n`] at `simulation.press_force_n`. With
+/// `press.read_force_n` the reading procedure moves the spring's reference
+/// to the seated tip and relaxes: a ball friction held at the press (at the
+/// limit's pull) slides back to its seat if what the spring then pulls,
+/// `k_lat · teaching_error_m` minus that limit, is below the limit at the
+/// read force. A position-press robot is skipped (its servos' pull is not a
+/// spring the scene states).
 fn centring_checks(scene: &Scene) -> Vec<Check> {
     let press_force_n = scene.simulation.press_force_n;
-    let limit_n = scene.centring_pull_limit_n(press_force_n);
+    let show = crate::error::show_number;
     scene
         .robots
         .iter()
@@ -364,9 +368,10 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                         .to_string(),
                 };
             }
-            let stiffness = robot.press.lateral_stiffness_n_per_m;
-            let pull_n = stiffness * scene.teaching_error_m;
-            let Some(limit_n) = limit_n else {
+            let (Some(limit_n), Some(read_limit_n)) = (
+                scene.centring_pull_limit_n(press_force_n),
+                scene.centring_pull_limit_n(robot.press.read_force_n.unwrap_or(press_force_n)),
+            ) else {
                 return check(
                     &subject,
                     false,
@@ -377,31 +382,51 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                     ),
                 );
             };
-            let pass = pull_n < limit_n;
-            let largest = if scene.teaching_error_m > 0.0 {
+            let stiffness = robot.press.lateral_stiffness_n_per_m;
+            let teaching_m = scene.teaching_error_m;
+            let pull_n = stiffness * teaching_m;
+            let at_press = format!(
+                "the lateral spring pulls {pull_n:.2} N across the cup axis at the seat point \
+                 (lateral_stiffness_n_per_m {} × teaching_error_m {}) {} {limit_n:.2} N, where friction holds a \
+                 ball on the cone's wall (press {} N, half angle {}°, friction {})",
+                show(stiffness),
+                show(teaching_m),
+                if pull_n < limit_n { "<" } else { "≥" },
+                show(press_force_n),
+                show(scene.cup.half_angle_deg),
+                show(scene.cup.friction),
+            );
+            let (pass, procedure, largest_n_per_m) = match robot.press.read_force_n {
+                None => (pull_n < limit_n, String::new(), limit_n / teaching_m),
+                Some(read_force_n) => {
+                    let left_n = (pull_n - limit_n).max(0.0);
+                    (
+                        left_n < read_limit_n,
+                        format!(
+                            "; the reading procedure moves the spring's reference to the seated tip and relaxes to \
+                             {} N, where the spring pulls the ball back with {left_n:.2} N {} {read_limit_n:.2} N",
+                            show(read_force_n),
+                            if left_n < read_limit_n { "<" } else { "≥" },
+                        ),
+                        (limit_n + read_limit_n) / teaching_m,
+                    )
+                }
+            };
+            let largest = if teaching_m <= 0.0 {
+                String::new()
+            } else if robot.press.read_force_n.is_none() {
                 format!(
                     "; at this teaching error it centres up to {} N/m of lateral stiffness, and from a press of {} N",
-                    crate::error::show_number((limit_n / scene.teaching_error_m).round()),
-                    crate::error::show_number((pull_n / limit_n * press_force_n * 100.0).ceil() / 100.0)
+                    show(largest_n_per_m.round()),
+                    show((pull_n / limit_n * press_force_n * 100.0).ceil() / 100.0)
                 )
             } else {
-                String::new()
-            };
-            check(
-                &subject,
-                pass,
                 format!(
-                    "the lateral spring pulls {pull_n:.2} N across the cup axis at the seat point \
-                     (lateral_stiffness_n_per_m {} × teaching_error_m {}) {} {limit_n:.2} N, where friction \
-                     holds a ball on the cone's wall (press {} N, half angle {}°, friction {}){largest}",
-                    crate::error::show_number(stiffness),
-                    crate::error::show_number(scene.teaching_error_m),
-                    if pass { "<" } else { "≥" },
-                    crate::error::show_number(press_force_n),
-                    crate::error::show_number(scene.cup.half_angle_deg),
-                    crate::error::show_number(scene.cup.friction),
-                ),
-            )
+                    "; at this teaching error it centres up to {} N/m of lateral stiffness",
+                    show(largest_n_per_m.round())
+                )
+            };
+            check(&subject, pass, format!("{at_press}{procedure}{largest}"))
         })
         .collect()
 }

@@ -121,20 +121,26 @@ impl Episode {
                 "their seat points"
             };
             let name = &robot_scene.name;
-            let remedy = match robot_scene.press.mode {
-                PressMode::Force => format!(
-                    "a softer lateral spring (robots.{name}.press.lateral_stiffness_n_per_m) or less \
+            let remedy = match (robot_scene.press.mode, robot_scene.press.read_force_n) {
+                (PressMode::Force, None) => format!(
+                    "a softer lateral spring (robots.{name}.press.lateral_stiffness_n_per_m), the reading \
+                     procedure (robots.{name}.press.read_force_n: the spring let go at the seated tip) or less \
                      stand.cup.friction lets the cup centre it"
                 ),
-                PressMode::Position => format!(
+                (PressMode::Force, Some(_)) => format!(
+                    "a softer lateral spring (robots.{name}.press.lateral_stiffness_n_per_m), a higher \
+                     robots.{name}.press.read_force_n or less stand.cup.friction lets the cup centre it"
+                ),
+                (PressMode::Position, _) => format!(
                     "the position press holds the needle near its taught point; robots.{name}.press.mode = \
                      \"force\" lets the cup centre it"
                 ),
             };
+            let read_force_n = robot_scene.press.read_force_n.unwrap_or(scene.simulation.press_force_n);
             let limit = scene
-                .centring_pull_limit_n(scene.simulation.press_force_n)
+                .centring_pull_limit_n(read_force_n)
                 .map_or(String::new(), |limit_n| {
-                    format!(" (on the cone's wall it holds a ball from a pull of {limit_n:.1} N)")
+                    format!(" (at {read_force_n:.1} N along the axis, from a pull of {limit_n:.1} N)")
                 });
             notes.push(format!(
                 "{name}, {subject} {}: {whose} {} µm from {seats}, the wrist sensor reading {} N across the cup \

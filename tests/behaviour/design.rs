@@ -103,6 +103,16 @@ fn each_flaw_fails_its_check() {
              it centres up to 18095 N/m of lateral stiffness, and from a press of 22.11 N",
         ),
         (
+            // Read at 1.5 N, the spring let go at the held tip pulls the
+            // ball back with 1.90 N, and friction holds it from 1.36 N.
+            &[
+                "robots.ur5e.press.lateral_stiffness_n_per_m=20000",
+                "robots.ur5e.press.read_force_n=1.5",
+            ],
+            "the reading procedure moves the spring's reference to the seated tip and relaxes to 1.5 N, where the \
+             spring pulls the ball back with 1.90 N ≥ 1.36 N",
+        ),
+        (
             // μ ≥ cot 45°: no pull is needed to hold a ball.
             &["stand.cup.friction=1"],
             "FAIL  ur5e press: the cup centres the ball: stand.cup.friction 1 is at least \
@@ -120,6 +130,19 @@ fn each_flaw_fails_its_check() {
             "{stderr}"
         );
     }
+    // Read at 2.5 N, the 1.90 N pull back is below the 2.26 N limit.
+    let (ok, text, _) = design(
+        "scenes/ur5e-scara-6m.toml",
+        &[
+            "robots.*.press.lateral_stiffness_n_per_m=20000",
+            "robots.*.press.read_force_n=2.5",
+        ],
+    );
+    assert!(ok, "{text}");
+    assert!(
+        text.contains("relaxes to 2.5 N, where the spring pulls the ball back with 1.90 N < 2.26 N"),
+        "{text}"
+    );
     let (ok, text, _) = design(
         "scenes/ur5e-scara-6m.toml",
         &["design.target_e_tran_m=0.005", "design.target_e_rot_rad=0.001"],

@@ -215,6 +215,54 @@ fn the_cup_stops_centring_where_the_cones_statics_says() {
     );
 }
 
+/// The reading procedure lets the cup centre a ball the press's stiff
+/// lateral spring held off its seat: `ur5e-scara-6m` at 20 000 N/m (a 20 N
+/// pull at the seat, against the 18.10 N from which friction holds a ball
+/// at 20 N) with `read_force_n`. The spring, let go at the held tip, pulls
+/// the ball back with 20 − 18.10 = 1.90 N as it slides to its seat: below
+/// the 2.26 N limit at 2.5 N every ball seats; above the 1.36 N at 1.5 N
+/// friction holds them, at that limit's pull across the axis.
+#[test]
+fn the_reading_procedure_lets_the_cup_centre_a_held_ball() {
+    let shipped = scene("ur5e-scara-6m.toml");
+    let at = |read_force_n: f64| {
+        let mut trial = shipped.clone();
+        for robot in &mut trial.robots {
+            robot.press.lateral_stiffness_n_per_m = 20_000.0;
+            robot.press.read_force_n = Some(read_force_n);
+        }
+        run(&trial)
+    };
+    for c in &at(2.5).contacts {
+        assert!(
+            c.seating_error_m() < basecal::twin::HELD_OFF_SEAT_M,
+            "read at 2.5 N: contact {} rests {:.3} µm off its seat",
+            c.index,
+            c.seating_error_m() * 1e6
+        );
+    }
+    let limit_n = shipped.centring_pull_limit_n(1.5).unwrap();
+    let read_low = at(1.5);
+    let held: Vec<_> = read_low
+        .contacts
+        .iter()
+        .filter(|c| c.seating_error_m() > basecal::twin::HELD_OFF_SEAT_M)
+        .collect();
+    assert!(
+        held.len() >= 4,
+        "read at 1.5 N: only {} balls held off their seats",
+        held.len()
+    );
+    for c in held {
+        assert!(
+            (c.lateral_force_n / limit_n - 1.0).abs() < 0.03,
+            "read at 1.5 N: contact {} reads {} N across the axis against the limit {limit_n} N",
+            c.index,
+            c.lateral_force_n
+        );
+    }
+}
+
 /// An episode's failure: its kind (a caller matches on it) and its message.
 fn episode_failure(scene: &Scene) -> (basecal::error::EpisodeFailure, String) {
     match run_episode(scene, scene.seed, &mut NoObserver) {
