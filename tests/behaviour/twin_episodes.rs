@@ -167,6 +167,34 @@ fn seating_error_comes_from_the_physics() {
     );
 }
 
+/// Every ball of an episode seated: within `HELD_OFF_SEAT_M` of its seat.
+fn assert_all_seated(episode: &Episode, case: &str) {
+    for c in &episode.contacts {
+        assert!(
+            c.seating_error_m() < basecal::twin::HELD_OFF_SEAT_M,
+            "{case}: contact {} rests {:.3} µm off its seat",
+            c.index,
+            c.seating_error_m() * 1e6
+        );
+    }
+}
+
+/// The contacts of an episode whose ball friction holds off its seat, at
+/// least four of them.
+fn held_off_seat<'a>(episode: &'a Episode, case: &str) -> Vec<&'a basecal::twin::ContactOutcome> {
+    let held: Vec<_> = episode
+        .contacts
+        .iter()
+        .filter(|c| c.seating_error_m() > basecal::twin::HELD_OFF_SEAT_M)
+        .collect();
+    assert!(
+        held.len() >= 4,
+        "{case}: only {} balls held off their seats",
+        held.len()
+    );
+    held
+}
+
 /// The cup stops centring the ball where the statics of the cone's wall
 /// says: `ur5e-scara-6m` (45°, μ 0.05, 20 N, 1 mm of teaching error) with
 /// its lateral spring at 0.95 of the largest stiffness that centres a ball
@@ -186,26 +214,9 @@ fn the_cup_stops_centring_where_the_cones_statics_says() {
         }
         run(&trial)
     };
-    let below = at(0.95);
-    for c in &below.contacts {
-        assert!(
-            c.seating_error_m() < basecal::twin::HELD_OFF_SEAT_M,
-            "0.95 of the limit: contact {} rests {:.3} µm off its seat",
-            c.index,
-            c.seating_error_m() * 1e6
-        );
-    }
+    assert_all_seated(&at(0.95), "0.95 of the limit");
     let above = at(1.05);
-    let held: Vec<_> = above
-        .contacts
-        .iter()
-        .filter(|c| c.seating_error_m() > basecal::twin::HELD_OFF_SEAT_M)
-        .collect();
-    assert!(
-        held.len() >= 4,
-        "1.05 of the limit: only {} balls held off their seats",
-        held.len()
-    );
+    let held = held_off_seat(&above, "1.05 of the limit");
     let mut lateral: Vec<f64> = held.iter().map(|c| c.lateral_force_n).collect();
     lateral.sort_by(f64::total_cmp);
     let median = lateral[lateral.len() / 2];
@@ -233,27 +244,10 @@ fn the_reading_procedure_lets_the_cup_centre_a_held_ball() {
         }
         run(&trial)
     };
-    for c in &at(2.5).contacts {
-        assert!(
-            c.seating_error_m() < basecal::twin::HELD_OFF_SEAT_M,
-            "read at 2.5 N: contact {} rests {:.3} µm off its seat",
-            c.index,
-            c.seating_error_m() * 1e6
-        );
-    }
+    assert_all_seated(&at(2.5), "read at 2.5 N");
     let limit_n = shipped.centring_pull_limit_n(1.5).unwrap();
     let read_low = at(1.5);
-    let held: Vec<_> = read_low
-        .contacts
-        .iter()
-        .filter(|c| c.seating_error_m() > basecal::twin::HELD_OFF_SEAT_M)
-        .collect();
-    assert!(
-        held.len() >= 4,
-        "read at 1.5 N: only {} balls held off their seats",
-        held.len()
-    );
-    for c in held {
+    for c in held_off_seat(&read_low, "read at 1.5 N") {
         assert!(
             (c.lateral_force_n / limit_n - 1.0).abs() < 0.03,
             "read at 1.5 N: contact {} reads {} N across the axis against the limit {limit_n} N",
