@@ -218,7 +218,7 @@ impl Scene {
 
     /// Whether the cup's friction is at least cot(half angle) (within
     /// 1e-12): a ball pressed along the axis cannot slide down its wall.
-    fn friction_holds_without_pull(&self) -> bool {
+    pub fn friction_holds_without_pull(&self) -> bool {
         self.cup.friction + 1e-12 >= 1.0 / self.cup_half_angle_rad.tan()
     }
 
