@@ -201,8 +201,8 @@ impl Scene {
     /// outward by L, slides down the wall while `F·cos α − L·sin α >
     /// μ·(F·sin α + L·cos α)`, so friction holds it off its seat point once
     /// `L ≥ F·(cos α − μ·sin α)/(sin α + μ·cos α) = F·cot(α + atan μ)`.
-    /// `None` where friction
-    /// holds a ball with no pull at all (μ ≥ cot α; [`Scene::cup_notes`]).
+    /// `None` where friction holds a ball with no pull at all (μ ≥ cot α;
+    /// [`Scene::cup_notes`]).
     /// 18.1 N for `ur5e-scara-6m` (45°, μ 0.05, 20 N), where the twin's
     /// balls seat within 0.35 µm at 17 500 N/m of lateral stiffness and 1 mm
     /// of teaching error (a 17.5 N pull) and rest up to 31 µm off at 18 500
