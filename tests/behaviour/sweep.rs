@@ -555,3 +555,42 @@ fn calibrated_sweep_json_carries_the_kinematic_columns() {
         .sqrt();
     assert!((k["z_rms"].as_f64().unwrap() - z).abs() < 1e-9 * z, "{k}");
 }
+
+/// A sweep counts the physics trials whose balls friction holds off their
+/// seats, and says so: `ur5e-scara-6m` at the shipped 2000 N/m (none) and
+/// at 20 000 N/m (every trial: its spring pulls 20 N at the seat point
+/// against the 18.1 N friction holds from).
+#[test]
+fn sweep_counts_the_trials_with_balls_held_off_their_seats() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("held.csv");
+    let args = [
+        "sweep",
+        "scenes/ur5e-scara-6m.toml",
+        "--trials",
+        "2",
+        "--vary",
+        "robots.*.press.lateral_stiffness_n_per_m=2000,20000",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let json = basecal(&[&args[..], &["--format", "json"]].concat());
+    assert!(json.status.success(), "{}", String::from_utf8_lossy(&json.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let held: Vec<u64> = summary["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|case| case["held_off_seat_trials"].as_u64().unwrap())
+        .collect();
+    assert_eq!(held, [0, 2], "{summary}");
+    let text = basecal(&[&args[..], &["--force"]].concat());
+    assert!(text.status.success(), "{}", String::from_utf8_lossy(&text.stderr));
+    let text = String::from_utf8(text.stdout).unwrap();
+    assert_eq!(
+        text.matches("in 2 of 2 trials a ball rests more than 1 µm from its seat point: friction holds it there")
+            .count(),
+        1,
+        "{text}"
+    );
+}

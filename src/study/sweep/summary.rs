@@ -155,6 +155,10 @@ pub struct CaseSummary {
     pub seating_mean_mm: Option<Stats>,
     /// The largest seating error of any contact of any trial, mm.
     pub seating_max_mm: Option<f64>,
+    /// Physics trials in which a ball rests more than
+    /// [`crate::twin::HELD_OFF_SEAT_M`] from its seat point: friction
+    /// holds it there (`basecal design`'s "the cup centres the ball").
+    pub held_off_seat_trials: usize,
     /// Every status other than `ok`, in order of first appearance.
     pub statuses: Vec<StatusCount>,
 }
@@ -253,6 +257,14 @@ impl CaseSummary {
             kinematics,
             seating_mean_mm: Stats::of(&seating),
             seating_max_mm,
+            held_off_seat_trials: rows
+                .iter()
+                .filter(|r| {
+                    r.mode == Mode::Physics
+                        && r.seating_max_mm
+                            .is_some_and(|max_mm| max_mm > crate::twin::HELD_OFF_SEAT_M * 1e3)
+                })
+                .count(),
             statuses,
         }
     }
@@ -497,6 +509,16 @@ fn statuses_text(out: &mut String, case: &CaseSummary) {
             out,
             "  seating error: mean {:.4} µm over contacts and trials",
             s.mean * 1e3
+        );
+    }
+    if case.held_off_seat_trials > 0 {
+        let _ = writeln!(
+            out,
+            "  in {} of {} trials a ball rests more than {} µm from its seat point: friction holds it there \
+             (basecal design: \"the cup centres the ball\")",
+            case.held_off_seat_trials,
+            case.trials,
+            crate::twin::HELD_OFF_SEAT_M * 1e6
         );
     }
     for status in case.statuses.iter().take(5) {
