@@ -71,33 +71,7 @@ pub fn run_timed(scene: &Scene, seed: u64, also: Option<&mut dyn Observer>) -> R
         None => run_episode(scene, seed, &mut progress),
     };
     progress.bar.finish_and_clear();
-    let episode = episode.map_err(|error| with_cup_hint(scene, error))?;
-    Ok((episode, started.elapsed().as_secs_f64()))
-}
-
-/// A watchdog's error in a cup whose friction holds a ball without any
-/// pull ([`Scene::friction_holds_without_pull`]) says so: such a ball may
-/// creep at the friction cone's edge instead of coming to rest.
-fn with_cup_hint(scene: &Scene, error: crate::Error) -> crate::Error {
-    match error {
-        crate::Error::Episode {
-            path,
-            contact,
-            failure: crate::error::EpisodeFailure::Watchdog,
-            message,
-        } if scene.friction_holds_without_pull() => crate::Error::Episode {
-            path,
-            contact,
-            failure: crate::error::EpisodeFailure::Watchdog,
-            message: format!(
-                "{message}; stand.cup.friction {} is at least cot(stand.cup.half_angle_deg {}), so the cup cannot \
-                 centre the ball and it may creep at the friction cone's edge instead of coming to rest (basecal \
-                 design checks it)",
-                scene.cup.friction, scene.cup.half_angle_deg
-            ),
-        },
-        other => other,
-    }
+    Ok((episode?, started.elapsed().as_secs_f64()))
 }
 
 /// What `basecal run` writes and solves.
@@ -344,45 +318,4 @@ fn run_text(run: &RunReport) -> String {
         );
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    #![allow(clippy::unwrap_used)]
-
-    use super::with_cup_hint;
-    use crate::error::{EpisodeFailure, Error};
-
-    fn watchdog(failure: EpisodeFailure) -> Error {
-        Error::episode("s.toml", 3, failure, "the needle did not settle")
-    }
-
-    /// A watchdog in a 45° cup at friction 1 names the cup's friction; any
-    /// other failure, or a cup that can centre the ball, is left as it is.
-    #[test]
-    fn a_watchdog_in_a_cup_that_cannot_centre_the_ball_says_so() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper-exp1.toml");
-        let mut scene = crate::scene::load_scene(&path).unwrap();
-        let plain = watchdog(EpisodeFailure::Watchdog).to_string();
-        assert_eq!(
-            with_cup_hint(&scene, watchdog(EpisodeFailure::Watchdog)).to_string(),
-            plain
-        );
-        scene.cup.friction = 1.0;
-        let hinted = with_cup_hint(&scene, watchdog(EpisodeFailure::Watchdog)).to_string();
-        assert!(
-            hinted.starts_with(&plain)
-                && hinted.ends_with(
-                    "; stand.cup.friction 1 is at least cot(stand.cup.half_angle_deg 45), so the cup cannot centre \
-                     the ball and it may creep at the friction cone's edge instead of coming to rest (basecal design \
-                     checks it)"
-                ),
-            "{hinted}"
-        );
-        let collision = watchdog(EpisodeFailure::Collision).to_string();
-        assert_eq!(
-            with_cup_hint(&scene, watchdog(EpisodeFailure::Collision)).to_string(),
-            collision
-        );
-    }
 }

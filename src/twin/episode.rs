@@ -69,8 +69,17 @@ pub fn run_episode(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Res
     run_episode_profiled(scene, seed, observer).map(|(episode, _)| episode)
 }
 
-/// [`run_episode`], with where its wall time went, per phase.
+/// [`run_episode`], with where its wall time went, per phase. A watchdog's
+/// error where friction holds the ball off its seat says so (a cup whose
+/// friction is at least cot(half angle), or a force-mode press whose
+/// lateral spring pulls at the seat point at least
+/// [`Scene::centring_pull_limit_n`]).
 pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Result<(Episode, Profile)> {
+    run_contacts(scene, seed, observer).map_err(|error| with_friction_hint(scene, error))
+}
+
+/// The episode's contacts in plan order, then the readings.
+fn run_contacts(scene: &Scene, seed: u64, observer: &mut dyn Observer) -> Result<(Episode, Profile)> {
     let mut world = TwinWorld::build(scene)?;
     let mut streams = Streams::new(seed, scene.robots.len());
     let mut runner = Runner::new(scene, &mut world, observer, None);
@@ -109,4 +118,111 @@ pub fn run_episode_profiled(scene: &Scene, seed: u64, observer: &mut dyn Observe
 /// its solver substeps within [`crate::scene::MAX_EPISODE_SUBSTEPS`]).
 pub fn episode_limit_s(scene: &Scene) -> f64 {
     crate::scene::episode_limit_s(&scene.simulation, scene.robots.len(), scene.contacts.len())
+}
+
+/// A watchdog's error where friction holds the ball off its seat says so:
+/// in a cup whose friction holds a ball without any pull
+/// ([`Scene::friction_holds_without_pull`]), or where the force-mode press's
+/// lateral spring pulls at the seat point at least the
+/// [`Scene::centring_pull_limit_n`] of its press. Such a ball may creep
+/// along the edge of its friction band for a while before it rests.
+fn with_friction_hint(scene: &Scene, error: crate::Error) -> crate::Error {
+    let crate::Error::Episode {
+        path,
+        contact,
+        failure: crate::error::EpisodeFailure::Watchdog,
+        message,
+    } = error
+    else {
+        return error;
+    };
+    let hint = if scene.friction_holds_without_pull() {
+        Some(format!(
+            "stand.cup.friction {} is at least cot(stand.cup.half_angle_deg {}), so the cup cannot centre the ball \
+             and it may creep at the friction cone's edge instead of coming to rest (basecal design checks it)",
+            scene.cup.friction, scene.cup.half_angle_deg
+        ))
+    } else {
+        scene.contacts.get(contact).and_then(|planned| {
+            let robot = &scene.robots[planned.robot];
+            let pull_n = robot.press.lateral_stiffness_n_per_m * scene.teaching_error_m;
+            let limit_n = scene.centring_pull_limit_n(scene.simulation.press_force_n)?;
+            (robot.press.mode == crate::scene::PressMode::Force && pull_n >= limit_n).then(|| {
+                format!(
+                    "the lateral spring of '{}' pulls {pull_n:.2} N at the seat point against the {limit_n:.2} N \
+                     from which friction holds a ball, so the ball rests off its seat and may creep along the edge \
+                     of its friction band for a while (basecal design: \"the cup centres the ball\")",
+                    robot.name
+                )
+            })
+        })
+    };
+    crate::Error::Episode {
+        path,
+        contact,
+        failure: crate::error::EpisodeFailure::Watchdog,
+        message: match hint {
+            Some(hint) => format!("{message}; {hint}"),
+            None => message,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::with_friction_hint;
+    use crate::error::{EpisodeFailure, Error};
+
+    fn watchdog(failure: EpisodeFailure) -> Error {
+        Error::episode("s.toml", 3, failure, "the needle did not settle")
+    }
+
+    /// A watchdog in a 45° cup at friction 1 names the cup's friction; any
+    /// other failure, or a cup that can centre the ball, is left as it is.
+    #[test]
+    fn a_watchdog_in_a_cup_that_cannot_centre_the_ball_says_so() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/paper-exp1.toml");
+        let mut scene = crate::scene::load_scene(&path).unwrap();
+        let plain = watchdog(EpisodeFailure::Watchdog).to_string();
+        assert_eq!(
+            with_friction_hint(&scene, watchdog(EpisodeFailure::Watchdog)).to_string(),
+            plain
+        );
+        scene.cup.friction = 1.0;
+        let hinted = with_friction_hint(&scene, watchdog(EpisodeFailure::Watchdog)).to_string();
+        assert!(
+            hinted.starts_with(&plain)
+                && hinted.ends_with(
+                    "; stand.cup.friction 1 is at least cot(stand.cup.half_angle_deg 45), so the cup cannot centre \
+                     the ball and it may creep at the friction cone's edge instead of coming to rest (basecal design \
+                     checks it)"
+                ),
+            "{hinted}"
+        );
+        let collision = watchdog(EpisodeFailure::Collision).to_string();
+        assert_eq!(
+            with_friction_hint(&scene, watchdog(EpisodeFailure::Collision)).to_string(),
+            collision
+        );
+
+        // A press whose spring friction can hold against: 20 000 N/m × 1 mm
+        // = 20 N at the seat against the 14.78 N friction 0.15 holds from at
+        // 20 N in a 45° cup (contacts[3] is the SCARA's).
+        scene.cup.friction = 0.15;
+        scene.teaching_error_m = 1e-3;
+        for robot in &mut scene.robots {
+            robot.press.lateral_stiffness_n_per_m = 20_000.0;
+        }
+        let hinted = with_friction_hint(&scene, watchdog(EpisodeFailure::Watchdog)).to_string();
+        assert!(
+            hinted.starts_with(&plain)
+                && hinted.contains(
+                    "; the lateral spring of 'scara' pulls 20.00 N at the seat point against the 14.78 N from which \
+                     friction holds a ball"
+                ),
+            "{hinted}"
+        );
+    }
 }
