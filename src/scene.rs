@@ -216,6 +216,16 @@ impl Scene {
         Some(press_force_n * (cos - friction * sin) / (sin + friction * cos))
     }
 
+    /// What the force-mode press of robot `robot` pulls across the cup axis
+    /// at the seat point, N: its lateral spring stretched by the teaching
+    /// error (`lateral_stiffness_n_per_m · teaching_error_m`, towards the
+    /// taught point). `None` for a position press (its servos' pull is not
+    /// a spring the scene states).
+    pub fn seat_pull_n(&self, robot: usize) -> Option<f64> {
+        let press = &self.robots[robot].press;
+        (press.mode == PressMode::Force).then_some(press.lateral_stiffness_n_per_m * self.teaching_error_m)
+    }
+
     /// Whether the cup's friction is at least cot(half angle) (within
     /// 1e-12): a ball pressed along the axis cannot slide down its wall.
     pub fn friction_holds_without_pull(&self) -> bool {

@@ -21,7 +21,7 @@ use super::budget::{DimensionLaw, linear_budget};
 use super::overrides::{Override, load_scene_with};
 use crate::error::Result;
 use crate::robot::needle_joints;
-use crate::scene::{PlanRanges, PlannedContact, PressMode, Scene};
+use crate::scene::{PlanRanges, PlannedContact, Scene};
 use crate::stand::CupReading;
 use crate::twin::world::TwinWorld;
 
@@ -357,9 +357,10 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
     scene
         .robots
         .iter()
-        .map(|robot| {
+        .enumerate()
+        .map(|(index, robot)| {
             let subject = format!("{} press: the cup centres the ball", robot.name);
-            if robot.press.mode == PressMode::Position {
+            let Some(pull_n) = scene.seat_pull_n(index) else {
                 return Check {
                     subject,
                     verdict: Verdict::Skip,
@@ -367,7 +368,7 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                              lateral spring"
                         .to_string(),
                 };
-            }
+            };
             let (Some(limit_n), Some(read_limit_n)) = (
                 scene.centring_pull_limit_n(press_force_n),
                 scene.centring_pull_limit_n(robot.press.read_force_n.unwrap_or(press_force_n)),
@@ -384,7 +385,6 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
             };
             let stiffness = robot.press.lateral_stiffness_n_per_m;
             let teaching_m = scene.teaching_error_m;
-            let pull_n = stiffness * teaching_m;
             let at_press = format!(
                 "the lateral spring pulls {pull_n:.2} N across the cup axis at the seat point \
                  (lateral_stiffness_n_per_m {} × teaching_error_m {}) {} {limit_n:.2} N, where friction holds a \
@@ -396,8 +396,18 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                 show(scene.cup.half_angle_deg),
                 show(scene.cup.friction),
             );
-            let (pass, procedure, largest_n_per_m) = match robot.press.read_force_n {
-                None => (pull_n < limit_n, String::new(), limit_n / teaching_m),
+            // The pull the cup can still centre against, and what the
+            // detail adds about the reading procedure and the least press.
+            let (pass, procedure, centred_pull_n, least_press) = match robot.press.read_force_n {
+                None => (
+                    pull_n < limit_n,
+                    String::new(),
+                    limit_n,
+                    format!(
+                        ", and from a press of {} N",
+                        show((pull_n / limit_n * press_force_n * 100.0).ceil() / 100.0)
+                    ),
+                ),
                 Some(read_force_n) => {
                     let left_n = (pull_n - limit_n).max(0.0);
                     (
@@ -408,23 +418,18 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                             show(read_force_n),
                             if left_n < read_limit_n { "<" } else { "≥" },
                         ),
-                        (limit_n + read_limit_n) / teaching_m,
+                        limit_n + read_limit_n,
+                        String::new(),
                     )
                 }
             };
-            let largest = if teaching_m <= 0.0 {
-                String::new()
-            } else if robot.press.read_force_n.is_none() {
+            let largest = if teaching_m > 0.0 {
                 format!(
-                    "; at this teaching error it centres up to {} N/m of lateral stiffness, and from a press of {} N",
-                    show(largest_n_per_m.round()),
-                    show((pull_n / limit_n * press_force_n * 100.0).ceil() / 100.0)
+                    "; at this teaching error it centres up to {} N/m of lateral stiffness{least_press}",
+                    show((centred_pull_n / teaching_m).round())
                 )
             } else {
-                format!(
-                    "; at this teaching error it centres up to {} N/m of lateral stiffness",
-                    show(largest_n_per_m.round())
-                )
+                String::new()
             };
             check(&subject, pass, format!("{at_press}{procedure}{largest}"))
         })

@@ -144,15 +144,14 @@ fn with_friction_hint(scene: &Scene, error: crate::Error) -> crate::Error {
         ))
     } else {
         scene.contacts.get(contact).and_then(|planned| {
-            let robot = &scene.robots[planned.robot];
-            let pull_n = robot.press.lateral_stiffness_n_per_m * scene.teaching_error_m;
+            let pull_n = scene.seat_pull_n(planned.robot)?;
             let limit_n = scene.centring_pull_limit_n(scene.simulation.press_force_n)?;
-            (robot.press.mode == crate::scene::PressMode::Force && pull_n >= limit_n).then(|| {
+            (pull_n >= limit_n).then(|| {
                 format!(
                     "the lateral spring of '{}' pulls {pull_n:.2} N at the seat point against the {limit_n:.2} N \
                      from which friction holds a ball, so the ball rests off its seat and may creep along the edge \
                      of its friction band for a while (basecal design: \"the cup centres the ball\")",
-                    robot.name
+                    scene.robots[planned.robot].name
                 )
             })
         })

@@ -110,15 +110,10 @@ impl Episode {
                 continue;
             }
             let indices: Vec<usize> = held.iter().map(|c| c.index).collect();
-            let (subject, whose) = if held.len() == 1 {
-                ("contact", "its ball rests")
+            let (subject, whose, seats) = if held.len() == 1 {
+                ("contact", "its ball rests", "its seat point")
             } else {
-                ("contacts", "their balls rest")
-            };
-            let seats = if held.len() == 1 {
-                "its seat point"
-            } else {
-                "their seat points"
+                ("contacts", "their balls rest", "their seat points")
             };
             let name = &robot_scene.name;
             let remedy = match (robot_scene.press.mode, robot_scene.press.read_force_n) {
