@@ -139,7 +139,8 @@ fn with_friction_hint(scene: &Scene, error: crate::Error) -> crate::Error {
     let hint = if scene.friction_holds_without_pull() {
         Some(format!(
             "stand.cup.friction {} is at least cot(stand.cup.half_angle_deg {}), so the cup cannot centre the ball \
-             and it may creep at the friction cone's edge instead of coming to rest (basecal design checks it)",
+             and it may creep at the friction cone's edge for a while before it rests: raise simulation.watchdog_s \
+             (basecal design checks it)",
             scene.cup.friction, scene.cup.half_angle_deg
         ))
     } else {
@@ -150,7 +151,8 @@ fn with_friction_hint(scene: &Scene, error: crate::Error) -> crate::Error {
                 format!(
                     "the lateral spring of '{}' pulls {pull_n:.2} N at the seat point against the {limit_n:.2} N \
                      from which friction holds a ball, so the ball rests off its seat and may creep along the edge \
-                     of its friction band for a while (basecal design: \"the cup centres the ball\")",
+                     of its friction band for a while before it rests: raise simulation.watchdog_s (basecal \
+                     design: \"the cup centres the ball\")",
                     scene.robots[planned.robot].name
                 )
             })
@@ -195,8 +197,8 @@ mod tests {
             hinted.starts_with(&plain)
                 && hinted.ends_with(
                     "; stand.cup.friction 1 is at least cot(stand.cup.half_angle_deg 45), so the cup cannot centre \
-                     the ball and it may creep at the friction cone's edge instead of coming to rest (basecal design \
-                     checks it)"
+                     the ball and it may creep at the friction cone's edge for a while before it rests: raise \
+                     simulation.watchdog_s (basecal design checks it)"
                 ),
             "{hinted}"
         );

@@ -167,19 +167,20 @@ fn rest_across_m(case: (f64, f64, f64, f64, f64), contact: &str, segments: usize
 }
 
 /// Issue 21's bad case (45°, μ 0.5, 5000 N/m, 30 N, e0 2.5 mm): the ball
-/// slides in to the friction band's edge and then sideways; on a faceted
-/// cup the facet's tilt holds it there, on the cone it creeps on. Settled
-/// at rest (the settle's drift limits follow the press's 0.6 s time
-/// constant) the cone ball ends 4.9 µm from the axis, 192 facets hold it
-/// 477 µm off: which a smooth real cup does is open (issue 21, item 6).
+/// slides in to the friction band's edge and stops there, 0.48 mm off the
+/// axis, where friction holds it against the spring. Until friction was
+/// solved in rapier's biased pass too, the cone ball crept on from there
+/// to 4.9 µm from the axis, settled at rest (the settle's drift limits
+/// following the press's 0.6 s time constant), while 192 facets held it.
 const CREEPING_CASE: (f64, f64, f64, f64, f64) = (45.0, 0.5, 5000.0, 30.0, 2.5);
 
 #[test]
-#[ignore = "at rest the cone and the faceted cups part by 470 µm in this case (issue 21, item 6)"]
-fn the_cone_cup_rests_where_a_fine_faceted_cup_does_in_the_creeping_case() {
+fn the_cone_cup_rests_where_a_fine_faceted_cup_does_at_the_friction_bands_edge() {
     let cone = rest_across_m(CREEPING_CASE, "cone", 24).norm();
     let reference = rest_across_m(CREEPING_CASE, "facets", 192).norm();
     println!("cone {cone} m, 192 facets {reference} m");
+    // Off the axis, at the band's edge: not met by centring.
+    assert!(reference > 0.4e-3, "192 facets rest {reference} m off the axis");
     assert!(
         (cone - reference).abs() < 10e-6,
         "cone {cone} m, 192 facets {reference} m"
@@ -189,8 +190,7 @@ fn the_cone_cup_rests_where_a_fine_faceted_cup_does_in_the_creeping_case() {
 #[test]
 fn the_cone_cup_rests_within_10_um_of_a_fine_faceted_cup() {
     // (half angle °, μ, k N/m, F N, e0 mm): frictionless sliding at 45°,
-    // sticking where it landed at 65° (the creeping case is the ignored
-    // test above).
+    // sticking where it landed at 65° (the band's edge is the test above).
     let cases = [(45.0, 0.0, 5000.0, 10.0, 2.5), (65.0, 0.5, 1000.0, 10.0, 2.5)];
     println!("| half angle ° | μ | k N/m | F N | e0 mm | cone, 24 facets mm | 192 facets mm | Δ offset µm |");
     println!("|---|---|---|---|---|---|---|---|");
@@ -214,10 +214,10 @@ fn the_cone_cup_rests_within_10_um_of_a_fine_faceted_cup() {
             failures.push(format!("{case:?}: cone {cone} m, 192 facets {reference} m"));
         }
     }
-    // The bound is one 24 facets miss in the creeping case.
+    // The bound is one 24 facets miss at the band's edge.
     let facets = rest_across_m(CREEPING_CASE, "facets", 24).norm();
     let reference = rest_across_m(CREEPING_CASE, "facets", 192).norm();
-    println!("24 facets in the creeping case: {:.4} mm", facets * 1e3);
+    println!("24 facets at the band's edge: {:.4} mm", facets * 1e3);
     assert!(
         (facets - reference).abs() > 20e-6,
         "24 facets rest {facets} m, 192 {reference} m"

@@ -306,6 +306,12 @@ impl TwinWorld {
             contact_recycling: false,
             contact_clustering: false,
             friction_model: FrictionModel::Coulomb,
+            // Friction in the biased solve too: without it each substep's
+            // push out of the cup's wall moves the arm's tip along the wall
+            // unresisted (its multibody couples the directions), and a ball
+            // that friction should hold off the axis creeps on towards it
+            // (docs/validation.md, "The cone cup against polygonal cups").
+            friction_in_bias_pass: true,
             // Allowed penetration 1 µm, prediction 2 mm (length unit 1 m).
             normalized_allowed_linear_error: 1e-6,
             normalized_prediction_distance: 2e-3,
