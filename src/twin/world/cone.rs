@@ -40,9 +40,10 @@ use super::to_na;
 /// plane is three solver rows on the arm's multibody); computing the planes
 /// here instead of correcting parry's facet contacts in a physics hook
 /// (and from the cup's cone, one `sin_cos` a plane) took its episode from
-/// 694 to 595 M instructions, and a ball held off the axis at the friction
-/// band's edge creeps less far towards it (see docs/known-issues.md); 6
-/// planes instead of 12 took it to 532 M.
+/// 694 to 595 M instructions; 6 planes instead of 12 took it to 532 M. A
+/// ball that friction holds off the axis rests where 192 facets hold it
+/// since friction is solved in rapier's biased pass too (`TwinWorld::build`;
+/// docs/validation.md, "The cone cup against polygonal cups").
 #[derive(Debug, Clone, Copy)]
 pub(super) struct ConeCupDispatcher;
 
