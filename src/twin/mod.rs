@@ -193,8 +193,11 @@ pub use crate::scene::GRAVITY_M_PER_S2;
 /// Steps over which the settling speed is measured from tip positions.
 const SETTLE_WINDOW_STEPS: usize = 50;
 
-/// A settled needle's joints move slower than this, rad/s or m/s.
-pub const SETTLE_JOINT_SPEED: f64 = 2e-5;
+/// A settled needle's joints move slower than this, rad/s or m/s. An arm
+/// turning about its seated ball comes to rest with a time constant of
+/// about 0.1 s (the kincal scene's UR5e): at 2e-5 rad/s it still had 1-2
+/// µrad to go, and its readings were 1.4 µrad from a converged reference's.
+pub const SETTLE_JOINT_SPEED: f64 = 5e-6;
 /// A settled contact force's window mean changes by less than this fraction
 /// of the press force (or of the mean, if larger) from one window to the
 /// next: a ball pressed into a faceted cone chatters by about 5 % of the
@@ -206,7 +209,7 @@ pub const FORCE_MODE_JOINT_DAMPING_FRACTION: f64 = 0.05;
 /// slowest time constant τ bounds the distance an exponential approach
 /// still has to go, so the drift limits (`settle_speed_m_per_s`,
 /// [`SETTLE_JOINT_SPEED`]) hold for τ up to this and shrink as `1/τ`
-/// beyond it, s: the joint limit is 1 µrad still to go. The shipped
+/// beyond it, s: the joint limit is 0.25 µrad still to go. The shipped
 /// presses' τ (`lateral_damping / lateral_stiffness`, 100 / 2000) is this.
 pub const SETTLE_TIME_CONSTANT_FLOOR_S: f64 = 0.05;
 

@@ -243,7 +243,7 @@ fn bad_bags_get_one_clear_line() {
         |_, _, data| data,
     );
     let mut short = options(&unmarked, &out);
-    short.criteria.min_duration_s = 0.15;
+    short.criteria.min_duration_s = 0.2;
     let error = import_error(&e.scene, &short);
     assert!(
         error.contains("topic '/scara/joint_states'")
