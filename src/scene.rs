@@ -204,9 +204,9 @@ impl Scene {
     /// `None` where friction holds a ball with no pull at all (μ ≥ cot α;
     /// [`Scene::cup_notes`]).
     /// 18.1 N for `ur5e-scara-6m` (45°, μ 0.05, 20 N), where the twin's
-    /// balls seat within 0.35 µm at 17 500 N/m of lateral stiffness and 1 mm
-    /// of teaching error (a 17.5 N pull) and rest up to 31 µm off at 18 500
-    /// (docs/validation.md).
+    /// balls seated within 0.35 µm at 17 500 N/m of lateral stiffness and 1
+    /// mm of teaching error (a 17.5 N pull) and rested up to 31 µm off at
+    /// 18 500 (028d214, docs/validation.md).
     pub fn centring_pull_limit_n(&self, press_force_n: f64) -> Option<f64> {
         if self.friction_holds_without_pull() {
             return None;

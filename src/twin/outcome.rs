@@ -77,10 +77,11 @@ pub struct Episode {
 
 /// A settled ball further than this from its seat point is held off it,
 /// m: a ball the cup is free to centre rests within the contact's
-/// compliance of it (within 0.12 µm in the four shipped scenes, 0.05 µm
-/// in `ur5e-scara-6m` at press 50 N, friction 0 or 0.6, a 45° cone, 2.5 mm
-/// of teaching error or a 25 × 2 mm aluminium rod), while a 20 000 N/m
-/// lateral spring holds its balls 15-135 µm off.
+/// compliance of it (within 0.025 µm in the four shipped scenes at
+/// 03f844d; at 49ca97a within 0.12 µm, and 0.05 µm in `ur5e-scara-6m` at
+/// press 50 N, friction 0 or 0.6, a 45° cone, 2.5 mm of teaching error or
+/// a 25 × 2 mm aluminium rod), while a 20 000 N/m lateral spring holds its
+/// balls 15-135 µm off.
 pub const HELD_OFF_SEAT_M: f64 = 1e-6;
 
 impl Episode {
@@ -90,8 +91,8 @@ impl Episode {
     /// such a ball against what pulls it sideways (the force-mode press's
     /// lateral spring, or the position press's servos) where its sliding
     /// stopped, so its rest depends on its path in: at a 20 000 N/m lateral
-    /// spring a ball that landed inside its friction band rests 6 µm
-    /// elsewhere at other time steps (docs/validation.md). Empty if every
+    /// spring a ball that landed inside its friction band rested 6 µm
+    /// elsewhere at other time steps (7d5345a, docs/validation.md). Empty if every
     /// ball is seated.
     pub fn seating_notes(&self, scene: &Scene) -> Vec<String> {
         let span = |values: &mut dyn Iterator<Item = f64>| {

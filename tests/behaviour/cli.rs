@@ -368,7 +368,7 @@ fn a_usage_error_is_one_line_and_the_hint() {
 /// shipped 2000 N/m within 0.05 µm, and no note).
 #[test]
 fn run_names_the_balls_friction_holds_off_their_seat_points() {
-    let output = basecal(&[
+    let run = basecal_json(&[
         "run",
         "scenes/ur5e-scara-6m.toml",
         "--method",
@@ -378,8 +378,6 @@ fn run_names_the_balls_friction_holds_off_their_seat_points() {
         "--set",
         "robots.*.press.lateral_stiffness_n_per_m=20000",
     ]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    let run: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let held: Vec<usize> = run["contacts"]
         .as_array()
         .unwrap()
@@ -411,7 +409,7 @@ fn run_names_the_balls_friction_holds_off_their_seat_points() {
 
     // The position press holds a ball off its seat with the servos: the
     // note says so, and names the force mode.
-    let output = basecal(&[
+    let run = basecal_json(&[
         "run",
         "scenes/paper-exp1.toml",
         "--method",
@@ -421,8 +419,6 @@ fn run_names_the_balls_friction_holds_off_their_seat_points() {
         "--set",
         "robots.*.press.mode=\"position\"",
     ]);
-    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    let run: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let notes = run_notes(&run);
     assert_eq!(notes.len(), 1, "{notes:?}");
     assert!(notes[0].starts_with("arm6, contacts 0-1: "), "{}", notes[0]);

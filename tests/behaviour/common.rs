@@ -126,6 +126,18 @@ pub fn basecal(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// Runs `basecal` with `args`, asserts that it succeeded, and returns its
+/// stdout as JSON (for `--format json`).
+pub fn basecal_json(args: &[&str]) -> serde_json::Value {
+    let output = basecal(args);
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
 /// Runs `basecal` with `args` then `extra`, asserts that it succeeded, and returns its stdout.
 pub fn basecal_stdout(args: &[&str], extra: &[&str]) -> String {
     let all: Vec<&str> = args.iter().chain(extra).copied().collect();

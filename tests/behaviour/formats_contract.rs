@@ -108,22 +108,11 @@ fn formats_md_example(tag: &str) -> Value {
     serde_json::from_str(&block.join("\n")).unwrap_or_else(|e| panic!("{tag} example: {e}"))
 }
 
-/// The output of a command run in the repository.
-fn json_of(args: &[&str]) -> Value {
-    let output = crate::common::basecal(args);
-    assert!(
-        output.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    serde_json::from_slice(&output.stdout).unwrap()
-}
-
 #[test]
 fn sweep_plan_and_fk_reports_have_the_example_fields() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("lambda.csv").display().to_string();
-    let sweep = json_of(&[
+    let sweep = crate::common::basecal_json(&[
         "sweep",
         "scenes/paper-exp1.toml",
         "--fast",
@@ -140,7 +129,7 @@ fn sweep_plan_and_fk_reports_have_the_example_fields() {
     ]);
     same_shape(&formats_md_example("basecal/sweep@1"), &sweep, "sweep");
     let plan_toml = dir.path().join("plan.toml").display().to_string();
-    let plan = json_of(&[
+    let plan = crate::common::basecal_json(&[
         "plan",
         "scenes/ur5e-scara-6m-kincal.toml",
         "--contacts",
@@ -153,7 +142,7 @@ fn sweep_plan_and_fk_reports_have_the_example_fields() {
         "json",
     ]);
     same_shape(&formats_md_example("basecal/plan@1"), &plan, "plan");
-    let fk = json_of(&[
+    let fk = crate::common::basecal_json(&[
         "fk",
         "assets/robots/paper-6r/robot.urdf",
         "--tip",

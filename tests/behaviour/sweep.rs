@@ -574,9 +574,7 @@ fn sweep_counts_the_trials_with_balls_held_off_their_seats() {
         "--out",
         out.to_str().unwrap(),
     ];
-    let json = basecal(&[&args[..], &["--format", "json"]].concat());
-    assert!(json.status.success(), "{}", String::from_utf8_lossy(&json.stderr));
-    let summary: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let summary = basecal_json(&[&args[..], &["--format", "json"]].concat());
     let held: Vec<u64> = summary["cases"]
         .as_array()
         .unwrap()
