@@ -12,7 +12,7 @@ pub struct SimulationFile {
     /// Solver substeps per contact step to start from (default 1): the
     /// settle doubles them, for the rest of that robot's contacts, while
     /// the wrist sensor's axial force at rest is off the press setpoint or
-    /// when the needle has not come to rest in most of the watchdog (the
+    /// when the needle has made no progress in most of the watchdog (the
     /// twin's convergence check), up to `max_solver_iterations`.
     pub solver_iterations: usize,
     /// The most solver substeps per contact step the convergence check may

@@ -213,6 +213,27 @@ pub const FORCE_MODE_JOINT_DAMPING_FRACTION: f64 = 0.05;
 /// presses' τ (`lateral_damping / lateral_stiffness`, 100 / 2000) is this.
 pub const SETTLE_TIME_CONSTANT_FLOOR_S: f64 = 0.05;
 
+/// Settled means at rest, extrapolated: the joints' drift `v` and its decay
+/// over the last [`SETTLE_REST_LOOKBACK_S`] (or the press's time constant,
+/// if longer), `L`, bound the distance still to travel as
+/// `v·L / ln(v_then / v)` (exact for an exponential approach); a settled
+/// needle's joints have less than this to go, rad or m (the decay is
+/// measured over two windows at least). A ball creeping along the edge of
+/// its friction band slows with a time constant of seconds, not the
+/// press's (the kincal scene at friction 0.9: about 6.5 s at
+/// `contacts[1]`), and the drift limit alone called it at rest 20-30 µrad
+/// early.
+pub const SETTLE_REST_JOINT: f64 = 1e-6;
+/// See [`SETTLE_REST_JOINT`], s.
+pub const SETTLE_REST_LOOKBACK_S: f64 = 0.25;
+/// A joint drift under this counts as rest whatever its decay (1 µrad in
+/// 10 s), rad/s or m/s.
+pub const SETTLE_REST_FLOOR: f64 = 1e-7;
+/// A joint drift within this many standard errors of the difference of two
+/// window means (from the scatter of the last window's samples: a pressed
+/// ball chatters, more so at finer steps) counts as rest whatever its decay.
+pub const SETTLE_REST_NOISE_SIGMAS: f64 = 10.0;
+
 /// The convergence check (`simulation.convergence_check`): a reading is
 /// pressed again from the same state (the arm above its cup) at half the
 /// time steps, contact and free-motion, and the finer reading stands when
@@ -233,12 +254,16 @@ pub const CONVERGED_TIP_CHANGE_M: f64 = 5e-7;
 pub const SETTLE_PROGRESS_M: f64 = 10e-6;
 /// Progress checks per `watchdog_s` (see [`SETTLE_PROGRESS_M`]).
 pub const SETTLE_PROGRESS_CHECKS: usize = 5;
+/// A settle whose joints' drift fell below this fraction of the last
+/// progress check's makes progress too: a ball creeping along the edge of
+/// its friction band, too slowly for [`SETTLE_PROGRESS_M`], comes to rest.
+pub const SETTLE_PROGRESS_DECAY: f64 = 0.9;
 /// A settle that makes progress ends in the watchdog after this many
 /// `watchdog_s` in all (the episode's own bound, `watchdog_s` per phase,
 /// holds too).
-pub const SETTLE_MAX_WATCHDOGS: usize = 6;
+pub const SETTLE_MAX_WATCHDOGS: usize = 12;
 /// A settle that has not come to rest after this fraction of `watchdog_s`
-/// doubles the contact substeps (up to `max_solver_iterations`) and goes
+/// without progress doubles the contact substeps (up to `max_solver_iterations`) and goes
 /// on (the kincal scene's longest settle takes 2.4 of its 5 s).
 pub const SETTLE_ESCALATE_AFTER: f64 = 0.6;
 

@@ -10,7 +10,8 @@ use nalgebra::Vector3;
 use super::{
     CUP_REST_FRACTION, CUP_REST_SHIFT_M, CUP_REST_TURN_RAD, FORCE_BALANCE_TOLERANCE, MAX_CUP_MOVES, Phase, Runner,
     SETTLE_ESCALATE_AFTER, SETTLE_FORCE_TOLERANCE, SETTLE_JOINT_SPEED, SETTLE_MAX_WATCHDOGS, SETTLE_PROGRESS_CHECKS,
-    SETTLE_PROGRESS_M, SETTLE_TIME_CONSTANT_FLOOR_S, SETTLE_WINDOW_STEPS, Settled, contact_error,
+    SETTLE_PROGRESS_DECAY, SETTLE_PROGRESS_M, SETTLE_REST_FLOOR, SETTLE_REST_JOINT, SETTLE_REST_LOOKBACK_S,
+    SETTLE_REST_NOISE_SIGMAS, SETTLE_TIME_CONSTANT_FLOOR_S, SETTLE_WINDOW_STEPS, Settled, contact_error,
     press_time_constant_s,
 };
 use crate::error::{EpisodeFailure, Error, Result};
@@ -56,6 +57,10 @@ struct Limits {
     progress_check: usize,
     /// The most steps a settle runs, all watchdogs included.
     most_steps: usize,
+    /// Steps over which the joints' drift's decay is measured.
+    lookback: usize,
+    /// The step, s.
+    dt_s: f64,
 }
 
 /// What the last comparison of two windows found (for the watchdog's message).
@@ -68,6 +73,8 @@ struct LastWindow {
     force_change_n: f64,
     /// The limit of that change, N.
     force_limit_n: f64,
+    /// The joints' distance still to travel, extrapolated (rad or m).
+    to_travel: f64,
 }
 
 /// Two consecutive windows compared.
@@ -97,17 +104,69 @@ impl Limits {
             joint_speed_limit: SETTLE_JOINT_SPEED / slowness,
             force_mode: runner.scene.robots[robot].press.mode == PressMode::Force,
             window_s: sim.dt_s * SETTLE_WINDOW_STEPS as f64,
-            // A settle that has not come to rest within most of the watchdog
-            // doubles the contact substeps (as an unbalanced force does).
+            // A settle that has not come to rest, nor made progress, within
+            // most of the watchdog doubles the contact substeps (as an
+            // unbalanced force does).
             escalate_after: ((limit as f64 * SETTLE_ESCALATE_AFTER) as usize).max(1),
             // The watchdog counts the time without progress: a needle that
             // still slides into its cup (the tip's window mean moving more than
-            // SETTLE_PROGRESS_M per progress check) keeps settling, up to
-            // SETTLE_MAX_WATCHDOGS watchdogs in all.
+            // SETTLE_PROGRESS_M per progress check, or its joints' drift
+            // falling below SETTLE_PROGRESS_DECAY of the last check's) keeps
+            // settling, up to SETTLE_MAX_WATCHDOGS watchdogs in all.
             progress_check: (limit / SETTLE_PROGRESS_CHECKS).max(1),
             most_steps: limit.saturating_mul(SETTLE_MAX_WATCHDOGS),
+            lookback: runner
+                .steps_for(SETTLE_REST_LOOKBACK_S.max(time_constant_s))
+                .max(2 * SETTLE_WINDOW_STEPS),
+            dt_s: sim.dt_s,
         }
     }
+}
+
+/// The joints' distance still to travel, extrapolated from their drift now
+/// and `lookback_s` earlier as an exponential approach would go on
+/// ([`SETTLE_REST_JOINT`]): zero under `noise` (the drift the window means'
+/// own scatter gives) or [`SETTLE_REST_FLOOR`], infinite where the drift
+/// has not decayed.
+fn still_to_travel(drift_now: f64, drift_then: f64, lookback_s: f64, noise: f64) -> f64 {
+    if drift_now <= SETTLE_REST_FLOOR.max(noise) {
+        return 0.0;
+    }
+    // `!(a > b)` and not `a <= b`: a NaN drift is no decay either.
+    if !(drift_then > drift_now && lookback_s > 0.0) {
+        return f64::INFINITY;
+    }
+    drift_now * lookback_s / (drift_then / drift_now).ln()
+}
+
+/// The drift of joint `joint` that the scatter of its samples in the last
+/// window of `samples` about their straight line (the chatter, not the
+/// drift) gives two window means, rad/s or m/s: [`SETTLE_REST_NOISE_SIGMAS`]
+/// standard errors of their difference over a window (a pressed ball
+/// chatters, and more so at finer steps).
+fn drift_noise(samples: &[Sample], joint: usize, window_s: f64) -> f64 {
+    let window = &samples[samples.len().saturating_sub(SETTLE_WINDOW_STEPS)..];
+    let n = window.len() as f64;
+    if n < 3.0 {
+        return 0.0;
+    }
+    // The least-squares line through (k, x_k), k centred.
+    let centre = (n - 1.0) / 2.0;
+    let mean = window.iter().map(|s| s.1[joint]).sum::<f64>() / n;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (k, sample) in window.iter().enumerate() {
+        let dk = k as f64 - centre;
+        sxy += dk * (sample.1[joint] - mean);
+        sxx += dk * dk;
+    }
+    let slope = sxy / sxx;
+    let residuals = window
+        .iter()
+        .enumerate()
+        .map(|(k, sample)| (sample.1[joint] - mean - slope * (k as f64 - centre)).powi(2))
+        .sum::<f64>();
+    let variance = residuals / (n - 2.0);
+    SETTLE_REST_NOISE_SIGMAS * (2.0 * variance / n).sqrt() / window_s
 }
 
 /// Compares the two windows of `samples` (exactly two windows long).
@@ -137,6 +196,7 @@ fn compare(samples: &[Sample], axis_world: &Vector3<f64>, setpoint_n: f64, windo
             joint_drift_at,
             force_change_n: (force_now - force_before).abs(),
             force_limit_n: SETTLE_FORCE_TOLERANCE * force_scale_n,
+            to_travel: f64::INFINITY,
         },
     }
 }
@@ -146,8 +206,9 @@ impl Runner<'_> {
     /// the tip position, the joints and the contact force over a window of
     /// [`SETTLE_WINDOW_STEPS`] differ from the previous window's by less
     /// than `settle_speed_m_per_s`, [`SETTLE_JOINT_SPEED`] (both per unit
-    /// time) and [`SETTLE_FORCE_TOLERANCE`] of `setpoint_n` (the force the press holds), for
-    /// `settle_time_s`. Means, not single steps: a ball in a faceted cone
+    /// time) and [`SETTLE_FORCE_TOLERANCE`] of `setpoint_n` (the force the press holds),
+    /// and the joints' drift extrapolated over its decay leaves less than
+    /// [`SETTLE_REST_JOINT`] to travel, for `settle_time_s`. Means, not single steps: a ball in a faceted cone
     /// chatters from step to step. The arm is kept awake (commands wake it),
     /// so its contacts are solved to the end. Returns the last window's
     /// means: what the controller reads (a cell averages its encoders over
@@ -172,8 +233,16 @@ impl Runner<'_> {
             joint_drift_at: (0, f64::INFINITY),
             force_change_n: f64::INFINITY,
             force_limit_n: SETTLE_FORCE_TOLERANCE * setpoint_n,
+            to_travel: f64::INFINITY,
         };
+        // The joints' largest drift after each compared step, over the lookback.
+        let mut drifts: VecDeque<f64> = VecDeque::with_capacity(limits.lookback + 2);
+        let mut drift_mark: Option<f64> = None;
         let mut since_escalation = 0;
+        // The drift's decay is measured over two windows at least, and
+        // after a new start (twice the substeps, a cup move) over the
+        // whole lookback: the step change leaves a transient.
+        let mut decay_steps = 2 * window;
         let mut last_progress = 0;
         // The watchdog counts from the last progress or substep doubling.
         let mut watch_from = 0;
@@ -185,11 +254,24 @@ impl Runner<'_> {
             if step % limits.progress_check == 0 && history.len() >= window {
                 let samples = history.make_contiguous();
                 let tip_now = mean_of(&samples[samples.len() - window..]).0;
-                if progress_mark.is_some_and(|mark| (tip_now - mark).norm() > SETTLE_PROGRESS_M) {
+                let drift_now = last.joint_drift_at.1;
+                let slid = progress_mark.is_some_and(|mark| (tip_now - mark).norm() > SETTLE_PROGRESS_M);
+                // A falling drift is progress only while the needle is not
+                // still (a still needle's drift falls into the noise), and
+                // only by more than the drift's noise (a chattering contact).
+                let noise = drift_noise(samples, last.joint_drift_at.0, limits.window_s);
+                let slowed = still == 0
+                    && drift_mark
+                        .is_some_and(|mark| drift_now < SETTLE_PROGRESS_DECAY * mark && mark - drift_now > noise);
+                if slid || slowed {
                     last_progress = step;
                     watch_from = step;
+                    // Substeps help a contact that does not converge, not a
+                    // ball that still slides or creeps.
+                    since_escalation = 0;
                 }
                 progress_mark = Some(tip_now);
+                drift_mark = drift_now.is_finite().then_some(drift_now);
             }
             since_escalation += 1;
             if since_escalation > limits.escalate_after && self.double_substeps(&sim, robot) {
@@ -199,6 +281,8 @@ impl Runner<'_> {
                 still = 0;
                 watch_from = step;
                 history.clear();
+                drifts.clear();
+                decay_steps = limits.lookback;
             }
             self.settle_step(index, robot, control, &mut history)?;
             if history.len() < 2 * window {
@@ -206,9 +290,22 @@ impl Runner<'_> {
             }
             let compared = compare(history.make_contiguous(), axis_world, setpoint_n, limits.window_s);
             last = compared.last;
+            drifts.push_back(last.joint_drift_at.1);
+            if drifts.len() > limits.lookback + 1 {
+                drifts.pop_front();
+            }
+            let measured = drifts.len() - 1;
+            let drift_then = drifts.front().copied().unwrap_or(f64::INFINITY);
+            last.to_travel = still_to_travel(
+                last.joint_drift_at.1,
+                if measured >= decay_steps { drift_then } else { 0.0 },
+                measured as f64 * limits.dt_s,
+                drift_noise(history.make_contiguous(), last.joint_drift_at.0, limits.window_s),
+            );
             let force_steady = last.force_change_n <= last.force_limit_n;
             if !(last.drift < limits.tip_speed_limit
                 && last.joint_drift_at.1 < limits.joint_speed_limit
+                && last.to_travel < SETTLE_REST_JOINT
                 && force_steady)
             {
                 still = 0;
@@ -226,10 +323,14 @@ impl Runner<'_> {
                 since_escalation = 0;
                 still = 0;
                 history.clear();
+                drifts.clear();
+                decay_steps = limits.lookback;
             } else if self.stand_follows(index, &tip_now, &force_vector_now) {
                 // The compliant stand's cup moves to this load: settle anew.
                 still = 0;
                 history.clear();
+                drifts.clear();
+                decay_steps = limits.lookback;
                 moves += 1;
                 if moves > MAX_CUP_MOVES {
                     return Err(self.cup_moves_error(index, robot));
@@ -326,6 +427,7 @@ impl Runner<'_> {
             joint_drift_at,
             force_change_n,
             force_limit_n,
+            to_travel,
         } = *last;
         contact_error(
             index,
@@ -333,7 +435,8 @@ impl Runner<'_> {
             EpisodeFailure::Watchdog,
             format!(
                 "watchdog: the needle of '{}' did not settle within {}{} (last window: tip drift {drift:.2e} m/s, \
-                 limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; force change \
+                 limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; joints still to \
+                 travel {to_travel:.1e} by their drift's decay, limit {SETTLE_REST_JOINT:.0e}; force change \
                  {force_change_n:.3} N, limit {force_limit_n:.3}){}",
                 self.scene.robots[robot].name,
                 if watch_from + limit >= most_steps {
@@ -346,12 +449,14 @@ impl Runner<'_> {
                 },
                 if watch_from + limit >= most_steps {
                     format!(
-                        ", its tip still moving more than {SETTLE_PROGRESS_M:.0e} m per {:.2} s",
+                        ", still making progress (its tip moving more than {SETTLE_PROGRESS_M:.0e} m or its joints' \
+                         drift falling by more than {:.0} % per {:.2} s)",
+                        (1.0 - SETTLE_PROGRESS_DECAY) * 100.0,
                         progress_check as f64 * sim.dt_s
                     )
                 } else if last_progress > 0 {
                     format!(
-                        " without progress, after its tip slid for {:.2} s",
+                        " without progress (it made progress for its first {:.2} s)",
                         last_progress as f64 * sim.dt_s
                     )
                 } else {
@@ -370,5 +475,56 @@ impl Runner<'_> {
                 }
             ),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An exponential approach `v(t) = v0·e^(−t/τ)` has `v·τ` still to go,
+    /// whatever the lookback; a drift that has not decayed has no bound; a
+    /// drift under the floor or within the noise is rest.
+    #[test]
+    fn the_distance_still_to_travel_of_an_exponential_approach() {
+        let tau_s = 6.5;
+        let drift = |t: f64| 4e-5 * (-t / tau_s).exp();
+        for lookback_s in [0.25, 1.0, 5.0] {
+            let to_travel = still_to_travel(drift(20.0), drift(20.0 - lookback_s), lookback_s, 0.0);
+            assert!(
+                (to_travel - drift(20.0) * tau_s).abs() < 1e-12,
+                "{lookback_s} s: {to_travel}"
+            );
+        }
+        assert_eq!(still_to_travel(2e-6, 2e-6, 0.25, 0.0), f64::INFINITY);
+        assert_eq!(still_to_travel(2e-6, 1e-6, 0.25, 0.0), f64::INFINITY);
+        assert_eq!(still_to_travel(2e-6, 4e-6, 0.0, 0.0), f64::INFINITY);
+        assert_eq!(still_to_travel(f64::NAN, 4e-6, 0.25, 0.0), f64::INFINITY);
+        // A drift's own line is not noise; a chatter of ±1e-7 rad about it is.
+        let line: Vec<Sample> = (0..50)
+            .map(|k| (Vector3::zeros(), vec![1e-3 + 5e-9 * k as f64], Vector3::zeros()))
+            .collect();
+        assert!(drift_noise(&line, 0, 0.05) < 1e-12, "{}", drift_noise(&line, 0, 0.05));
+        let chatter: Vec<Sample> = (0..50)
+            .map(|k| {
+                let x = 5e-9 * k as f64 + if k % 2 == 0 { 1e-7 } else { -1e-7 };
+                (Vector3::zeros(), vec![x], Vector3::zeros())
+            })
+            .collect();
+        let noise = drift_noise(&chatter, 0, 0.05);
+        // The residuals about the line are ±1e-7 (less the alternation's own slope).
+        assert!(
+            noise > 0.9 * SETTLE_REST_NOISE_SIGMAS * (2.0 * 1e-14 / 50.0_f64).sqrt() / 0.05,
+            "{noise}"
+        );
+        assert!(
+            noise < 1.1 * SETTLE_REST_NOISE_SIGMAS * (2.0 * 1e-14 / 50.0_f64).sqrt() / 0.05,
+            "{noise}"
+        );
+        assert_eq!(
+            still_to_travel(SETTLE_REST_FLOOR / 2.0, SETTLE_REST_FLOOR, 0.25, 0.0),
+            0.0
+        );
+        assert_eq!(still_to_travel(2e-6, 2e-6, 0.25, 3e-6), 0.0);
     }
 }

@@ -1,9 +1,10 @@
 //! The settle's own convergence: settled means at rest (the drift limits
 //! shrink with the press's time constant, so a 3× or 5× longer settle
 //! reads the same within 1 µrad and 1 µm on a soft, overdamped press); a
-//! settle that does not come to rest doubles the contact substeps and
-//! goes on, and the doubling restarts its watchdog (the kincal scene's
-//! SCARA near its straight elbow in a 55° cup); `simulation.convergence_check` presses each
+//! settle extrapolates the distance still to travel from its drift's decay
+//! (a ball creeping along the edge of its friction band); a settle whose
+//! drift still falls keeps its substeps (the kincal scene's SCARA near its
+//! straight elbow in a 55° cup); `simulation.convergence_check` presses each
 //! reading again at half the time steps until it stays, and then reads
 //! what a converged reference reads.
 
@@ -61,14 +62,59 @@ fn a_soft_overdamped_press_reads_the_same_after_a_longer_settle() {
     }
 }
 
-/// A settle that does not come to rest doubles its substeps, and each
-/// doubling restarts its watchdog: the kincal scene's SCARA at
-/// `contacts[18]` (its elbow nearly straight) in a 55° cup, with a 2 s
-/// watchdog, has not come to rest at one substep after 60 % of it (at one
-/// substep it settles in 1.6 s), doubles, and needs more than the 40 % left
-/// (2 substeps, settled in 2.65 s).
+/// A ball at the edge of its friction band creeps along it, slowing with a
+/// time constant of seconds, not the press's: the kincal scene's UR5e at
+/// `contacts[1]` at friction 0.9 (its spring pulls 2.0 N at the seat
+/// point, friction holds a ball from 1.05 N). The settle extrapolates the
+/// distance still to travel from the drift's decay, counts a falling drift
+/// as progress, and reads where the ball rests: still 3 s longer, it reads
+/// within 1 µrad (at a drift limit alone it read 20-30 µrad short of rest,
+/// or ended in the watchdog). It takes about 45 s: a one-contact episode
+/// has 40 s at the shipped `watchdog_s`, so it gets 10.
 #[test]
-fn a_settle_that_does_not_come_to_rest_doubles_its_substeps() {
+fn a_ball_creeping_along_its_friction_bands_edge_settles_at_rest() {
+    let with_settle = |seconds: f64| {
+        let overrides = [
+            "stand.cup.friction=0.9".to_string(),
+            "simulation.watchdog_s=10".to_string(),
+            format!("simulation.settle_time_s={seconds}"),
+        ]
+        .map(|text| Override::parse(&text).unwrap());
+        let mut scene = load_scene_with(
+            Path::new("scenes/ur5e-scara-6m-kincal.toml"),
+            &overrides,
+            PlanRanges::Check,
+        )
+        .unwrap();
+        scene.contacts = vec![scene.contacts[1]];
+        run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
+    };
+    let (once, longer) = (with_settle(0.05), with_settle(3.0));
+    let (joint, tip) = largest_difference(&once, &longer);
+    let contact = &once.contacts[0];
+    println!(
+        "settled in {:.2} s, {:.1} µm off its seat; 3 s still: joints {:.3} µrad, tip {:.3} µm",
+        contact.settle_time_s,
+        contact.seating_error_m() * 1e6,
+        joint * 1e6,
+        tip * 1e6
+    );
+    assert!(
+        contact.seating_error_m() > 100e-6,
+        "friction holds the ball off its seat"
+    );
+    assert!(joint < 1e-6 && tip < 1e-6, "{joint} rad, {tip} m");
+}
+
+/// A settle that makes progress keeps its substeps: the kincal scene's
+/// SCARA at `contacts[18]` (its elbow nearly straight) in a 55° cup, with a
+/// 2 s watchdog, has not come to rest after 60 % of it, where a settle
+/// without progress doubles its substeps; its joints' drift still falls,
+/// so it settles on at one substep, past the watchdog, and seats (until
+/// the drift's fall counted as progress it doubled to 2 substeps and
+/// settled in 2.65 s).
+#[test]
+fn a_settle_that_makes_progress_keeps_its_substeps() {
     let overrides = [
         Override::parse("stand.cup.half_angle_deg=55").unwrap(),
         Override::parse("simulation.watchdog_s=2").unwrap(),
@@ -88,9 +134,9 @@ fn a_settle_that_does_not_come_to_rest_doubles_its_substeps() {
         contact.settle_time_s,
         contact.seating_error_m() * 1e6
     );
-    assert!(contact.solver_substeps >= 2, "{}", contact.solver_substeps);
+    assert_eq!(contact.solver_substeps, 1);
     assert!(
-        contact.settle_time_s > scene.simulation.watchdog_s,
+        contact.settle_time_s > 0.6 * scene.simulation.watchdog_s,
         "{}",
         contact.settle_time_s
     );

@@ -549,7 +549,8 @@ fn a_settle_that_never_ends_names_each_criterion() {
     for part in [
         "contacts[0]: watchdog: the needle of 'arm6' did not settle within 5 s",
         "limit 1e-3; joint",
-        "per s, limit 5e-6; force change",
+        "per s, limit 5e-6; joints still to travel",
+        "by their drift's decay, limit 1e-6; force change",
     ] {
         assert!(stderr.contains(part), "{part} in {stderr}");
     }
