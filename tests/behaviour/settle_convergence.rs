@@ -20,6 +20,19 @@ fn episode(scene: &str, texts: &[&str]) -> Episode {
     run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
 }
 
+/// One contact of the kincal scene alone, with `texts` set.
+fn kincal_contact(contact: usize, texts: &[&str]) -> Episode {
+    let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
+    let mut scene = load_scene_with(
+        Path::new("scenes/ur5e-scara-6m-kincal.toml"),
+        &overrides,
+        PlanRanges::Check,
+    )
+    .unwrap();
+    scene.contacts = vec![scene.contacts[contact]];
+    run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
+}
+
 /// The largest joint (rad or m) and tip (m) difference between two episodes' readings.
 fn largest_difference(a: &Episode, b: &Episode) -> (f64, f64) {
     a.contacts
@@ -74,20 +87,8 @@ fn a_soft_overdamped_press_reads_the_same_after_a_longer_settle() {
 #[test]
 fn a_ball_creeping_along_its_friction_bands_edge_settles_at_rest() {
     let with_settle = |seconds: f64| {
-        let overrides = [
-            "stand.cup.friction=0.9".to_string(),
-            "simulation.watchdog_s=10".to_string(),
-            format!("simulation.settle_time_s={seconds}"),
-        ]
-        .map(|text| Override::parse(&text).unwrap());
-        let mut scene = load_scene_with(
-            Path::new("scenes/ur5e-scara-6m-kincal.toml"),
-            &overrides,
-            PlanRanges::Check,
-        )
-        .unwrap();
-        scene.contacts = vec![scene.contacts[1]];
-        run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
+        let settle = format!("simulation.settle_time_s={seconds}");
+        kincal_contact(1, &["stand.cup.friction=0.9", "simulation.watchdog_s=10", &settle])
     };
     let (once, longer) = (with_settle(0.05), with_settle(3.0));
     let (joint, tip) = largest_difference(&once, &longer);
@@ -115,18 +116,9 @@ fn a_ball_creeping_along_its_friction_bands_edge_settles_at_rest() {
 /// settled in 2.65 s).
 #[test]
 fn a_settle_that_makes_progress_keeps_its_substeps() {
-    let overrides = [
-        Override::parse("stand.cup.half_angle_deg=55").unwrap(),
-        Override::parse("simulation.watchdog_s=2").unwrap(),
-    ];
-    let mut scene = load_scene_with(
-        Path::new("scenes/ur5e-scara-6m-kincal.toml"),
-        &overrides,
-        PlanRanges::Check,
-    )
-    .unwrap();
-    scene.contacts = vec![scene.contacts[18]];
-    let episode_55 = run_episode(&scene, scene.seed, &mut NoObserver).unwrap();
+    let watchdog_s = 2.0;
+    let watchdog = format!("simulation.watchdog_s={watchdog_s}");
+    let episode_55 = kincal_contact(18, &["stand.cup.half_angle_deg=55", &watchdog]);
     let contact = &episode_55.contacts[0];
     println!(
         "55° cup, kincal contacts[18] alone: {} substeps, settled in {:.2} s, seating error {:.3} µm",
@@ -135,11 +127,7 @@ fn a_settle_that_makes_progress_keeps_its_substeps() {
         contact.seating_error_m() * 1e6
     );
     assert_eq!(contact.solver_substeps, 1);
-    assert!(
-        contact.settle_time_s > 0.6 * scene.simulation.watchdog_s,
-        "{}",
-        contact.settle_time_s
-    );
+    assert!(contact.settle_time_s > 0.6 * watchdog_s, "{}", contact.settle_time_s);
     assert!(contact.seating_error_m() < 1e-5, "{}", contact.seating_error_m());
     // At `ur5e-scara-6m`'s shipped settings nothing doubles.
     let shipped = episode("scenes/ur5e-scara-6m.toml", &[]);
@@ -183,17 +171,7 @@ fn the_convergence_check_presses_each_reading_again_until_it_stays() {
 /// within 1e-7 of its goal, as the check locks it.
 #[test]
 fn the_convergence_check_reads_what_a_converged_reference_reads() {
-    let single = |texts: &[&str]| {
-        let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
-        let mut scene = load_scene_with(
-            Path::new("scenes/ur5e-scara-6m-kincal.toml"),
-            &overrides,
-            PlanRanges::Check,
-        )
-        .unwrap();
-        scene.contacts = vec![scene.contacts[19]];
-        run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
-    };
+    let single = |texts: &[&str]| kincal_contact(19, texts);
     let reference = single(&[
         "simulation.solver_iterations=8",
         "simulation.max_solver_iterations=8",
