@@ -4,7 +4,8 @@
 //! settle extrapolates the distance still to travel from its drift's decay
 //! (a ball creeping along the edge of its friction band); a settle whose
 //! drift still falls keeps its substeps (the kincal scene's SCARA near its
-//! straight elbow in a 55° cup); `simulation.convergence_check` presses each
+//! straight elbow in a 55° cup), one without progress doubles them (the
+//! same SCARA at friction 0); `simulation.convergence_check` presses each
 //! reading again at half the time steps until it stays, and then reads
 //! what a converged reference reads.
 
@@ -132,6 +133,24 @@ fn a_settle_that_makes_progress_keeps_its_substeps() {
     // At `ur5e-scara-6m`'s shipped settings nothing doubles.
     let shipped = episode("scenes/ur5e-scara-6m.toml", &[]);
     assert!(shipped.contacts.iter().all(|c| c.solver_substeps == 1));
+}
+
+/// A settle that makes no progress doubles its substeps: the kincal
+/// scene's SCARA at `contacts[17]` (its elbow nearly straight) at friction
+/// 0 chatters at one substep without coming to rest or its drift falling,
+/// doubles after 60 % of the watchdog, and seats.
+#[test]
+fn a_settle_without_progress_doubles_its_substeps() {
+    let episode = kincal_contact(17, &["stand.cup.friction=0"]);
+    let contact = &episode.contacts[0];
+    println!(
+        "friction 0, kincal contacts[17] alone: {} substeps, settled in {:.2} s, seating error {:.3} µm",
+        contact.solver_substeps,
+        contact.settle_time_s,
+        contact.seating_error_m() * 1e6
+    );
+    assert!(contact.solver_substeps >= 2, "{}", contact.solver_substeps);
+    assert!(contact.seating_error_m() < 1e-6, "{}", contact.seating_error_m());
 }
 
 #[test]
