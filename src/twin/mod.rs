@@ -230,8 +230,9 @@ pub const SETTLE_REST_LOOKBACK_S: f64 = 0.25;
 /// 10 s), rad/s or m/s.
 pub const SETTLE_REST_FLOOR: f64 = 1e-7;
 /// A joint drift within this many standard errors of the difference of two
-/// window means (from the scatter of the last window's samples: a pressed
-/// ball chatters, more so at finer steps) counts as rest whatever its decay.
+/// window means (from the scatter of the last window's samples about their
+/// straight line: a pressed ball chatters, more so at finer steps) counts
+/// as rest whatever its decay.
 pub const SETTLE_REST_NOISE_SIGMAS: f64 = 10.0;
 
 /// The convergence check (`simulation.convergence_check`): a reading is
@@ -255,8 +256,9 @@ pub const SETTLE_PROGRESS_M: f64 = 10e-6;
 /// Progress checks per `watchdog_s` (see [`SETTLE_PROGRESS_M`]).
 pub const SETTLE_PROGRESS_CHECKS: usize = 5;
 /// A settle whose joints' drift fell below this fraction of the last
-/// progress check's makes progress too: a ball creeping along the edge of
-/// its friction band, too slowly for [`SETTLE_PROGRESS_M`], comes to rest.
+/// progress check's, and by more than the drift's noise, while it is not
+/// still, makes progress too: a ball creeping along the edge of its
+/// friction band, too slowly for [`SETTLE_PROGRESS_M`], comes to rest.
 pub const SETTLE_PROGRESS_DECAY: f64 = 0.9;
 /// A settle that makes progress ends in the watchdog after this many
 /// `watchdog_s` in all (the episode's own bound, `watchdog_s` per phase,
