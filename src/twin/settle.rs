@@ -59,8 +59,6 @@ struct Limits {
     most_steps: usize,
     /// Steps over which the joints' drift's decay is measured.
     lookback: usize,
-    /// The step, s.
-    dt_s: f64,
 }
 
 /// What the last comparison of two windows found (for the watchdog's message).
@@ -118,8 +116,51 @@ impl Limits {
             lookback: runner
                 .steps_for(SETTLE_REST_LOOKBACK_S.max(time_constant_s))
                 .max(2 * SETTLE_WINDOW_STEPS),
-            dt_s: sim.dt_s,
         }
+    }
+}
+
+/// The joints' largest drift after each compared step, over a lookback,
+/// and the least span its decay is measured over.
+struct DriftHistory {
+    /// The drifts, oldest first (at most `lookback + 1`).
+    drifts: VecDeque<f64>,
+    /// The longest span, steps.
+    lookback: usize,
+    /// The least span, steps: two windows, and after a new start (twice
+    /// the substeps, a cup move) the whole lookback, as the step change
+    /// leaves a transient.
+    least: usize,
+}
+
+impl DriftHistory {
+    fn new(lookback: usize) -> DriftHistory {
+        DriftHistory {
+            drifts: VecDeque::with_capacity(lookback + 2),
+            lookback,
+            least: 2 * SETTLE_WINDOW_STEPS,
+        }
+    }
+
+    /// A new start: the drifts so far are forgotten.
+    fn restart(&mut self) {
+        self.drifts.clear();
+        self.least = self.lookback;
+    }
+
+    /// Keeps `drift` and returns the joints' distance still to travel
+    /// ([`still_to_travel`]) with `noise`, at steps of `dt_s`.
+    fn push(&mut self, drift: f64, noise: f64, dt_s: f64) -> f64 {
+        self.drifts.push_back(drift);
+        if self.drifts.len() > self.lookback + 1 {
+            self.drifts.pop_front();
+        }
+        let measured = self.drifts.len() - 1;
+        let drift_then = match self.drifts.front() {
+            Some(&then) if measured >= self.least => then,
+            _ => 0.0,
+        };
+        still_to_travel(drift, drift_then, measured as f64 * dt_s, noise)
     }
 }
 
@@ -235,14 +276,9 @@ impl Runner<'_> {
             force_limit_n: SETTLE_FORCE_TOLERANCE * setpoint_n,
             to_travel: f64::INFINITY,
         };
-        // The joints' largest drift after each compared step, over the lookback.
-        let mut drifts: VecDeque<f64> = VecDeque::with_capacity(limits.lookback + 2);
+        let mut drifts = DriftHistory::new(limits.lookback);
         let mut drift_mark: Option<f64> = None;
         let mut since_escalation = 0;
-        // The drift's decay is measured over two windows at least, and
-        // after a new start (twice the substeps, a cup move) over the
-        // whole lookback: the step change leaves a transient.
-        let mut decay_steps = 2 * window;
         let mut last_progress = 0;
         // The watchdog counts from the last progress or substep doubling.
         let mut watch_from = 0;
@@ -281,8 +317,7 @@ impl Runner<'_> {
                 still = 0;
                 watch_from = step;
                 history.clear();
-                drifts.clear();
-                decay_steps = limits.lookback;
+                drifts.restart();
             }
             self.settle_step(index, robot, control, &mut history)?;
             if history.len() < 2 * window {
@@ -290,17 +325,10 @@ impl Runner<'_> {
             }
             let compared = compare(history.make_contiguous(), axis_world, setpoint_n, limits.window_s);
             last = compared.last;
-            drifts.push_back(last.joint_drift_at.1);
-            if drifts.len() > limits.lookback + 1 {
-                drifts.pop_front();
-            }
-            let measured = drifts.len() - 1;
-            let drift_then = drifts.front().copied().unwrap_or(f64::INFINITY);
-            last.to_travel = still_to_travel(
+            last.to_travel = drifts.push(
                 last.joint_drift_at.1,
-                if measured >= decay_steps { drift_then } else { 0.0 },
-                measured as f64 * limits.dt_s,
                 drift_noise(history.make_contiguous(), last.joint_drift_at.0, limits.window_s),
+                sim.dt_s,
             );
             let force_steady = last.force_change_n <= last.force_limit_n;
             if !(last.drift < limits.tip_speed_limit
@@ -323,14 +351,12 @@ impl Runner<'_> {
                 since_escalation = 0;
                 still = 0;
                 history.clear();
-                drifts.clear();
-                decay_steps = limits.lookback;
+                drifts.restart();
             } else if self.stand_follows(index, &tip_now, &force_vector_now) {
                 // The compliant stand's cup moves to this load: settle anew.
                 still = 0;
                 history.clear();
-                drifts.clear();
-                decay_steps = limits.lookback;
+                drifts.restart();
                 moves += 1;
                 if moves > MAX_CUP_MOVES {
                     return Err(self.cup_moves_error(index, robot));
