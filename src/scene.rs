@@ -187,11 +187,12 @@ impl Scene {
         if !self.friction_holds_without_pull() {
             return Vec::new();
         }
+        let (friction, key) = self.holding_friction();
         vec![format!(
-            "stand.cup.friction {} is at least cot(stand.cup.half_angle_deg {}) = {:.3}: a ball pressed along \
+            "{key} {friction} is at least cot(stand.cup.half_angle_deg {}) = {:.3}: a ball pressed along \
              the cup axis cannot slide down the cup wall, so it rests where it first touches and the cup does \
              not centre it; another time step or approach gives another rest (below {:.3} it slides)",
-            self.cup.friction, self.cup.half_angle_deg, holding_friction, holding_friction
+            self.cup.half_angle_deg, holding_friction, holding_friction
         )]
     }
 
@@ -212,7 +213,7 @@ impl Scene {
             return None;
         }
         let (sin, cos) = self.cup_half_angle_rad.sin_cos();
-        let friction = self.cup.friction;
+        let friction = self.holding_friction().0;
         Some(press_force_n * (cos - friction * sin) / (sin + friction * cos))
     }
 
@@ -226,10 +227,23 @@ impl Scene {
         (press.mode == PressMode::Force).then_some(press.lateral_stiffness_n_per_m * self.teaching_error_m)
     }
 
-    /// Whether the cup's friction is at least cot(half angle) (within
-    /// 1e-12): a ball pressed along the axis cannot slide down its wall.
+    /// Whether the cup's holding friction ([`Scene::holding_friction`]) is
+    /// at least cot(half angle) (within 1e-12): a ball pressed along the
+    /// axis cannot slide down its wall.
     pub fn friction_holds_without_pull(&self) -> bool {
-        self.cup.friction + 1e-12 >= 1.0 / self.cup_half_angle_rad.tan()
+        self.holding_friction().0 + 1e-12 >= 1.0 / self.cup_half_angle_rad.tan()
+    }
+
+    /// The friction that holds a ball where it comes to rest, and its key:
+    /// `stand.cup.static_friction` where it exceeds `stand.cup.friction`
+    /// (a ball that slows sticks), else `stand.cup.friction`.
+    pub fn holding_friction(&self) -> (f64, &'static str) {
+        let stick = self.cup.static_friction();
+        if stick > self.cup.friction {
+            (stick, "stand.cup.static_friction")
+        } else {
+            (self.cup.friction, "stand.cup.friction")
+        }
     }
 
     /// Every file the scene was read from: the scene and each robot's URDF

@@ -11,8 +11,18 @@ pub struct CupFile {
     pub half_angle_deg: f64,
     /// Rim radius, m (default 0.008).
     pub rim_radius_m: f64,
-    /// Coulomb friction coefficient between needle and cup (default 0.15).
+    /// Coulomb friction coefficient between needle and cup while the ball
+    /// slides (default 0.15).
     pub friction: f64,
+    /// The coefficient while the ball sticks, at least `friction` (default:
+    /// `friction`; see [`CupFile::static_friction`]).
+    pub static_friction: Option<f64>,
+    /// A ball whose surface slips over the cup slower than this sticks
+    /// (static friction holds it), m/s (default 1e-4: a seating ball slides
+    /// down the wall at millimetres a second, one at the edge of its
+    /// friction band creeps at micrometres a second). Used only where
+    /// `static_friction` exceeds `friction`.
+    pub stick_speed_m_per_s: f64,
     /// Facets around the cone, each tangent to the true cone along its
     /// centre line (default 24). With [`CupContact::Cone`] they only find
     /// the needle ball's contacts; with [`CupContact::Facets`] the ball
@@ -39,12 +49,23 @@ pub enum CupContact {
     Facets,
 }
 
+impl CupFile {
+    /// The friction coefficient while the ball sticks (its surface slips
+    /// over the cup slower than `stick_speed_m_per_s`): `static_friction`,
+    /// or `friction` where not given (Coulomb's law with one coefficient).
+    pub fn static_friction(&self) -> f64 {
+        self.static_friction.unwrap_or(self.friction)
+    }
+}
+
 impl Default for CupFile {
     fn default() -> Self {
         CupFile {
             half_angle_deg: 45.0,
             rim_radius_m: 0.008,
             friction: 0.15,
+            static_friction: None,
+            stick_speed_m_per_s: 1e-4,
             segments: 24,
             contact: CupContact::Cone,
         }
@@ -322,6 +343,20 @@ fn check_cup(at: &Located, cup: &CupFile) -> Result<()> {
     }
     at.positive_up_to("stand.cup.rim_radius_m", cup.rim_radius_m, 0.1, " m")?;
     at.within("stand.cup.friction", cup.friction, 0.0, 2.0, "")?;
+    at.positive_up_to("stand.cup.stick_speed_m_per_s", cup.stick_speed_m_per_s, 0.01, " m/s")?;
+    if let Some(stick) = cup.static_friction {
+        at.within("stand.cup.static_friction", stick, 0.0, 2.0, "")?;
+        if stick < cup.friction {
+            return Err(at.err(
+                "stand.cup.static_friction",
+                format!(
+                    "{stick} is below stand.cup.friction {} (the friction while the ball slides): static \
+                     friction is at least the kinetic one",
+                    cup.friction
+                ),
+            ));
+        }
+    }
     at.count("stand.cup.segments", cup.segments, 8, MAX_CUP_SEGMENTS)?;
     Ok(())
 }

@@ -377,9 +377,11 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                     &subject,
                     false,
                     format!(
-                        "stand.cup.friction {} is at least cot(stand.cup.half_angle_deg {}): friction holds a \
-                         ball pressed along the axis wherever it first touches",
-                        scene.cup.friction, scene.cup.half_angle_deg
+                        "{} {} is at least cot(stand.cup.half_angle_deg {}): friction holds a ball pressed \
+                         along the axis wherever it first touches",
+                        scene.holding_friction().1,
+                        scene.holding_friction().0,
+                        scene.cup.half_angle_deg
                     ),
                 );
             };
@@ -394,7 +396,7 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                 if pull_n < limit_n { "<" } else { "≥" },
                 show(press_force_n),
                 show(scene.cup.half_angle_deg),
-                show(scene.cup.friction),
+                show(scene.holding_friction().0),
             );
             // The pull the cup can still centre against, and what the
             // detail adds about the reading procedure and the least press.

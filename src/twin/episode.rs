@@ -137,11 +137,12 @@ fn with_friction_hint(scene: &Scene, error: crate::Error) -> crate::Error {
         return error;
     };
     let hint = if scene.friction_holds_without_pull() {
+        let (friction, key) = scene.holding_friction();
         Some(format!(
-            "stand.cup.friction {} is at least cot(stand.cup.half_angle_deg {}), so the cup cannot centre the ball \
+            "{key} {friction} is at least cot(stand.cup.half_angle_deg {}), so the cup cannot centre the ball \
              and it may creep at the friction cone's edge for a while before it rests: raise simulation.watchdog_s \
              (basecal design checks it)",
-            scene.cup.friction, scene.cup.half_angle_deg
+            scene.cup.half_angle_deg
         ))
     } else {
         scene.contacts.get(contact).and_then(|planned| {
@@ -158,12 +159,19 @@ fn with_friction_hint(scene: &Scene, error: crate::Error) -> crate::Error {
             })
         })
     };
+    // Coulomb's law with one coefficient lets such a ball creep for long;
+    // a cup's static friction above its kinetic one stops it.
+    let stick = if scene.cup.static_friction.is_none() {
+        ", or state the cup's static friction (stand.cup.static_friction above stand.cup.friction stops the creep)"
+    } else {
+        ""
+    };
     crate::Error::Episode {
         path,
         contact,
         failure: crate::error::EpisodeFailure::Watchdog,
         message: match hint {
-            Some(hint) => format!("{message}; {hint}"),
+            Some(hint) => format!("{message}; {hint}{stick}"),
             None => message,
         },
     }
@@ -198,10 +206,25 @@ mod tests {
                 && hinted.ends_with(
                     "; stand.cup.friction 1 is at least cot(stand.cup.half_angle_deg 45), so the cup cannot centre \
                      the ball and it may creep at the friction cone's edge for a while before it rests: raise \
-                     simulation.watchdog_s (basecal design checks it)"
+                     simulation.watchdog_s (basecal design checks it), or state the cup's static friction \
+                     (stand.cup.static_friction above stand.cup.friction stops the creep)"
                 ),
             "{hinted}"
         );
+        // A stated static friction is the one that holds, and the hint no
+        // longer asks for it.
+        scene.cup.friction = 0.9;
+        scene.cup.static_friction = Some(1.2);
+        let hinted = with_friction_hint(&scene, watchdog(EpisodeFailure::Watchdog)).to_string();
+        assert!(
+            hinted.ends_with(
+                "; stand.cup.static_friction 1.2 is at least cot(stand.cup.half_angle_deg 45), so the cup cannot \
+                 centre the ball and it may creep at the friction cone's edge for a while before it rests: raise \
+                 simulation.watchdog_s (basecal design checks it)"
+            ),
+            "{hinted}"
+        );
+        scene.cup.static_friction = None;
         let collision = watchdog(EpisodeFailure::Collision).to_string();
         assert_eq!(
             with_friction_hint(&scene, watchdog(EpisodeFailure::Collision)).to_string(),

@@ -255,10 +255,12 @@ pub const CONVERGED_TIP_CHANGE_M: f64 = 5e-7;
 pub const SETTLE_PROGRESS_M: f64 = 10e-6;
 /// Progress checks per `watchdog_s` (see [`SETTLE_PROGRESS_M`]).
 pub const SETTLE_PROGRESS_CHECKS: usize = 5;
-/// A settle whose joints' drift fell below this fraction of the last
-/// progress check's, and by more than the drift's noise, while it is not
-/// still, makes progress too: a ball creeping along the edge of its
-/// friction band, too slowly for [`SETTLE_PROGRESS_M`], comes to rest.
+/// A settle whose joints' drift fell below this fraction of its drift at
+/// the last progress (checked every fifth of `watchdog_s`), and by more
+/// than the drift's noise, while it is not still, makes progress too: a
+/// ball creeping along the edge of its friction band, too slowly for
+/// [`SETTLE_PROGRESS_M`], comes to rest (a creep whose drift falls 10 %
+/// in several checks still counts).
 pub const SETTLE_PROGRESS_DECAY: f64 = 0.9;
 /// A settle that makes progress ends in the watchdog after this many
 /// `watchdog_s` in all (the episode's own bound, `watchdog_s` per phase,

@@ -307,7 +307,12 @@ impl Runner<'_> {
                     since_escalation = 0;
                 }
                 progress_mark = Some(tip_now);
-                drift_mark = drift_now.is_finite().then_some(drift_now);
+                // The drift's mark stays at the last progress: a slow decay
+                // (a creep whose time constant is many progress checks)
+                // makes progress once it has fallen far enough since.
+                if slid || slowed || drift_mark.is_none() {
+                    drift_mark = drift_now.is_finite().then_some(drift_now);
+                }
             }
             since_escalation += 1;
             if since_escalation > limits.escalate_after && self.double_substeps(&sim, robot) {
@@ -475,10 +480,10 @@ impl Runner<'_> {
                 },
                 if watch_from + limit >= most_steps {
                     format!(
-                        ", still making progress (its tip moving more than {SETTLE_PROGRESS_M:.0e} m or its joints' \
-                         drift falling by more than {:.0} % per {:.2} s)",
-                        (1.0 - SETTLE_PROGRESS_DECAY) * 100.0,
-                        progress_check as f64 * sim.dt_s
+                        ", still making progress (its tip moving more than {SETTLE_PROGRESS_M:.0e} m per {:.2} s or \
+                         its joints' drift falling by more than {:.0} % since its last progress)",
+                        progress_check as f64 * sim.dt_s,
+                        (1.0 - SETTLE_PROGRESS_DECAY) * 100.0
                     )
                 } else if last_progress > 0 {
                     format!(

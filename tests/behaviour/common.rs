@@ -252,3 +252,19 @@ pub fn refused_one_line(args: &[&str]) -> String {
     assert!(stderr.starts_with("error: "), "{stderr}");
     stderr.trim_end().to_string()
 }
+
+/// The largest joint (rad or m) and tip (m) difference between two episodes' readings.
+pub fn largest_difference(a: &basecal::twin::Episode, b: &basecal::twin::Episode) -> (f64, f64) {
+    a.contacts
+        .iter()
+        .zip(&b.contacts)
+        .fold((0.0, 0.0), |(joint, tip), (x, y)| {
+            let dq = x
+                .joints_true
+                .iter()
+                .zip(&y.joints_true)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            (joint.max(dq), tip.max((x.tip_world_m - y.tip_world_m).norm()))
+        })
+}

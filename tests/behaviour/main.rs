@@ -49,6 +49,7 @@ mod slurm_script;
 mod solver_recovery;
 #[cfg(feature = "sqlite")]
 mod sqlite_bags;
+mod static_friction;
 mod study_inputs;
 mod sweep;
 mod sweep_resume;

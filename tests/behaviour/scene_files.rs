@@ -108,6 +108,15 @@ fn bad_scenes_are_located_errors() {
             ],
         ),
         (
+            "static-friction.toml",
+            Box::new(|t| t.replace("friction = 0.15 }", "friction = 0.15, static_friction = 0.1 }")),
+            vec![
+                "stand.cup.static_friction",
+                "0.1 is below stand.cup.friction 0.15 (the friction while the ball slides): static friction is at \
+                 least the kinetic one",
+            ],
+        ),
+        (
             "free-substeps.toml",
             Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\nfree_motion_substeps = 0")),
             vec!["simulation.free_motion_substeps", "0 is outside [1, 64]"],
@@ -251,4 +260,12 @@ fn a_cup_that_cannot_centre_the_ball_is_named() {
         1
     );
     assert!(notes(&["stand.cup.half_angle_deg=65", "stand.cup.friction=0.45"]).is_empty());
+    // A ball that slows sticks: the static friction is the one that holds.
+    let sticking = notes(&["stand.cup.friction=0.9", "stand.cup.static_friction=1.05"]);
+    assert_eq!(sticking.len(), 1);
+    assert!(
+        sticking[0].starts_with("stand.cup.static_friction 1.05 is at least cot(stand.cup.half_angle_deg 45)"),
+        "{}",
+        sticking[0]
+    );
 }

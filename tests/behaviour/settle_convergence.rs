@@ -15,6 +15,8 @@ use basecal::scene::PlanRanges;
 use basecal::study::overrides::{Override, load_scene_with};
 use basecal::twin::{Episode, NoObserver, run_episode};
 
+use crate::common::largest_difference;
+
 fn episode(scene: &str, texts: &[&str]) -> Episode {
     let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
     let scene = load_scene_with(Path::new(scene), &overrides, PlanRanges::Check).unwrap();
@@ -32,22 +34,6 @@ fn kincal_contact(contact: usize, texts: &[&str]) -> Episode {
     .unwrap();
     scene.contacts = vec![scene.contacts[contact]];
     run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
-}
-
-/// The largest joint (rad or m) and tip (m) difference between two episodes' readings.
-fn largest_difference(a: &Episode, b: &Episode) -> (f64, f64) {
-    a.contacts
-        .iter()
-        .zip(&b.contacts)
-        .fold((0.0, 0.0), |(joint, tip), (x, y)| {
-            let dq = x
-                .joints_true
-                .iter()
-                .zip(&y.joints_true)
-                .map(|(p, q)| (p - q).abs())
-                .fold(0.0, f64::max);
-            (joint.max(dq), tip.max((x.tip_world_m - y.tip_world_m).norm()))
-        })
 }
 
 #[test]

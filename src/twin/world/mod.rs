@@ -11,6 +11,7 @@ mod arm_build;
 mod arm_drive;
 mod cone;
 mod contacts;
+mod friction;
 mod joint_limits;
 mod parking;
 mod stand_build;
@@ -28,6 +29,7 @@ use crate::stand::compliance::{CupMotion, StandCompliance, StandPoints};
 use crate::stand::{CupReading, RailBow, StandChain};
 use arm_build::physical_inertias;
 use cone::ConeCupDispatcher;
+use friction::CupFriction;
 
 /// Collision group of the needle balls.
 const NEEDLE: Group = Group::GROUP_1;
@@ -234,6 +236,8 @@ pub struct TwinWorld {
     pub time_s: f64,
     /// Steps taken.
     pub steps: u64,
+    /// The cups' friction (the physics hook of their static friction).
+    cup_friction: CupFriction,
 }
 
 /// A copy of the world to step from again (the twin's convergence check
@@ -260,6 +264,7 @@ impl Clone for TwinWorld {
             visuals: self.visuals.clone(),
             time_s: self.time_s,
             steps: self.steps,
+            cup_friction: self.cup_friction,
         }
     }
 }
@@ -355,6 +360,11 @@ impl TwinWorld {
             visuals: Vec::new(),
             time_s: 0.0,
             steps: 0,
+            cup_friction: CupFriction {
+                kinetic: scene.cup.friction,
+                stick: scene.cup.static_friction(),
+                stick_speed_m_per_s: scene.cup.stick_speed_m_per_s,
+            },
         };
         for (index, robot) in scene.robots.iter().enumerate() {
             physical_inertias(scene, index)?;
@@ -386,7 +396,7 @@ impl TwinWorld {
             &mut self.multibody_joints,
             &mut self.soft_bodies,
             &mut self.ccd,
-            &(),
+            &self.cup_friction,
             &(),
         );
         self.time_s += self.params.dt;

@@ -88,12 +88,20 @@ impl TwinWorld {
             .map_err(|e| Error::UnsupportedGeometry {
                 message: format!("cup mesh: {e}"),
             })?;
+        // Static friction above kinetic is the cups' physics hook
+        // (`friction::CupFriction`); without it no hook runs.
+        let hooks = if scene.cup.static_friction() > scene.cup.friction {
+            ActiveHooks::MODIFY_SOLVER_CONTACTS
+        } else {
+            ActiveHooks::empty()
+        };
         // No mass: the stand bodies carry their stated masses whichever
         // body holds the cups (see `TwinWorld::command_stand`).
         Ok(builder
             .density(0.0)
             .friction(scene.cup.friction)
             .friction_combine_rule(CoefficientCombineRule::Min)
+            .active_hooks(hooks)
             .collision_groups(groups(CUP, NEEDLE | ARM_LINK)))
     }
 
