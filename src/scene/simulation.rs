@@ -94,6 +94,12 @@ impl SimulationFile {
 /// The most solver substeps an episode may take ([`episode_substeps_bound`]).
 pub const MAX_EPISODE_SUBSTEPS: f64 = 1e8;
 
+/// A settle that makes progress ends in the watchdog after this many
+/// `watchdog_s` in all (the episode's own bound, `watchdog_s` per phase,
+/// holds too); a convergence check's press again may simulate its first
+/// press's time plus as many `watchdog_s` (its settle may take as long).
+pub const SETTLE_MAX_WATCHDOGS: usize = 12;
+
 /// The most times `simulation.convergence_check` halves the time steps of
 /// a press (down to an eighth of `dt_s`).
 pub const MAX_REFINEMENTS: u32 = 3;
@@ -126,7 +132,8 @@ pub fn episode_limit_s(simulation: &SimulationFile, robots: usize, contacts: usi
 /// free_motion_dt_s, stand_move_substeps / free_motion_dt_s)` substeps per
 /// simulated second; with `convergence_check`, plus the presses again at
 /// 2, 4 and 8 times that density, each simulating at most its first press's
-/// time plus `watchdog_s` (the first presses take at most the episode).
+/// time plus [`SETTLE_MAX_WATCHDOGS`] × `watchdog_s` (the first presses
+/// take at most the episode).
 pub fn episode_substeps_bound(simulation: &SimulationFile, robots: usize, contacts: usize) -> f64 {
     let free_dt_s = simulation.free_motion_dt_s();
     let per_s = (simulation.max_substeps() as f64 / simulation.dt_s)
@@ -134,7 +141,8 @@ pub fn episode_substeps_bound(simulation: &SimulationFile, robots: usize, contac
         .max(simulation.stand_move_substeps() as f64 / free_dt_s);
     let presses_again = if simulation.convergence_check {
         let density: f64 = (1..=MAX_REFINEMENTS).map(|k| 2.0_f64.powi(k as i32)).sum();
-        (episode_limit_s(simulation, robots, contacts) + contacts as f64 * simulation.watchdog_s) * per_s * density
+        let slack_s = contacts as f64 * SETTLE_MAX_WATCHDOGS as f64 * simulation.watchdog_s;
+        (episode_limit_s(simulation, robots, contacts) + slack_s) * per_s * density
     } else {
         0.0
     };

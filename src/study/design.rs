@@ -390,12 +390,17 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
             let at_press = format!(
                 "the lateral spring pulls {pull_n:.2} N across the cup axis at the seat point \
                  (lateral_stiffness_n_per_m {} × teaching_error_m {}) {} {limit_n:.2} N, where friction holds a \
-                 ball on the cone's wall (press {} N, half angle {}°, friction {})",
+                 ball on the cone's wall (press {} N, half angle {}°, {} {})",
                 show(stiffness),
                 show(teaching_m),
                 if pull_n < limit_n { "<" } else { "≥" },
                 show(press_force_n),
                 show(scene.cup.half_angle_deg),
+                if scene.cup.static_friction() > scene.cup.friction {
+                    "static friction"
+                } else {
+                    "friction"
+                },
                 show(scene.holding_friction().0),
             );
             // The pull the cup can still centre against, and what the

@@ -3,7 +3,7 @@
 
 use crate::error::{Error, Result};
 
-use super::{CONVERGED_JOINT_CHANGE, CONVERGED_TIP_CHANGE_M, Runner, Settled, Taught};
+use super::{CONVERGED_JOINT_CHANGE, CONVERGED_TIP_CHANGE_M, Runner, SETTLE_MAX_WATCHDOGS, Settled, Taught};
 
 impl Runner<'_> {
     /// The convergence check ([`CONVERGED_JOINT_CHANGE`]): the press at the
@@ -28,7 +28,9 @@ impl Runner<'_> {
         );
         let mut settled = self.press_once(index, robot, taught, above.to_vec())?;
         let observed_clock = (self.world.time_s, self.world.steps);
-        self.press_deadline_s = Some(self.world.time_s + self.scene.simulation.watchdog_s);
+        // The press again may settle as long as a settle may.
+        self.press_deadline_s =
+            Some(self.world.time_s + SETTLE_MAX_WATCHDOGS as f64 * self.scene.simulation.watchdog_s);
         let mut outcome = Ok(());
         for refinement in 1..=crate::scene::MAX_REFINEMENTS {
             *self.world = start.0.clone();

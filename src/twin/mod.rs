@@ -130,7 +130,8 @@ struct Runner<'a> {
     /// Steps reach the observer (not while the convergence check presses again).
     observing: bool,
     /// The convergence check's press again may not simulate past this, s:
-    /// its first press's time plus `watchdog_s` from the same start.
+    /// its first press's time plus [`SETTLE_MAX_WATCHDOGS`] × `watchdog_s`
+    /// from the same start.
     press_deadline_s: Option<f64>,
 }
 
@@ -262,10 +263,7 @@ pub const SETTLE_PROGRESS_CHECKS: usize = 5;
 /// [`SETTLE_PROGRESS_M`], comes to rest (a creep whose drift falls 10 %
 /// in several checks still counts).
 pub const SETTLE_PROGRESS_DECAY: f64 = 0.9;
-/// A settle that makes progress ends in the watchdog after this many
-/// `watchdog_s` in all (the episode's own bound, `watchdog_s` per phase,
-/// holds too).
-pub const SETTLE_MAX_WATCHDOGS: usize = 12;
+pub use crate::scene::SETTLE_MAX_WATCHDOGS;
 /// A settle that has not come to rest after this fraction of `watchdog_s`
 /// without progress doubles the contact substeps (up to `max_solver_iterations`) and goes
 /// on (the kincal scene's longest settle takes 2.4 of its 5 s).

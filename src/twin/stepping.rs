@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use crate::error::{EpisodeFailure, Result};
-use crate::scene::{FINE_STEP_CLEARANCE_M, SimulationFile};
+use crate::scene::{FINE_STEP_CLEARANCE_M, SETTLE_MAX_WATCHDOGS, SimulationFile};
 
 use super::{Phase, Runner, StandMoveOverlap, contact_error, profile};
 
@@ -34,7 +34,7 @@ impl Runner<'_> {
                 EpisodeFailure::Watchdog,
                 format!(
                     "watchdog: the convergence check's press ran past {deadline_s:.3} s of simulated time (the \
-                     first press's time plus watchdog_s) during {}",
+                     first press's time plus {SETTLE_MAX_WATCHDOGS} × watchdog_s) during {}",
                     phase.name()
                 ),
             ));

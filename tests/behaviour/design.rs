@@ -113,6 +113,13 @@ fn each_flaw_fails_its_check() {
              spring pulls the ball back with 1.90 N ≥ 1.36 N",
         ),
         (
+            // A ball that slows sticks: static friction 0.95 holds one on a
+            // 45° wall at 20 N from 0.51 N (kinetic 0.9 from 1.05 N).
+            &["stand.cup.friction=0.9", "stand.cup.static_friction=0.95"],
+            "≥ 0.51 N, where friction holds a ball on the cone's wall (press 20 N, half angle 45°, static friction \
+             0.95)",
+        ),
+        (
             // μ ≥ cot 45°: no pull is needed to hold a ball.
             &["stand.cup.friction=1"],
             "FAIL  ur5e press: the cup centres the ball: stand.cup.friction 1 is at least \

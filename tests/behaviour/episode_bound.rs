@@ -82,9 +82,9 @@ fn shipped_scenes_are_far_inside_the_bound() {
 }
 
 /// `simulation.convergence_check` presses again at 2, 4 and 8 times the
-/// step density, each press again at most its first press's time plus
-/// `watchdog_s`: the bound grows by `(episode time + contacts · watchdog_s)
-/// · density · 14`, and the limit is ten times the unchecked one, so every
+/// step density, each press again at most its first press's time plus 12
+/// `watchdog_s` (a settle's own bound): the bound grows by `(episode time +
+/// contacts · 12 · watchdog_s) · density · 14`, and the limit is ten times the unchecked one, so every
 /// shipped scene still loads with the check.
 #[test]
 fn the_convergence_check_widens_the_bound_and_its_limit() {
@@ -92,10 +92,10 @@ fn the_convergence_check_widens_the_bound_and_its_limit() {
     let paper = load_scene(&repo().join("scenes/paper-exp1.toml")).unwrap();
     let mut checked = paper.simulation;
     checked.convergence_check = true;
-    // 145 s and 4 presses of 5 s more at 16 substeps per 1 ms, at 2 + 4 + 8 times.
+    // 145 s and 4 presses of 60 s more at 16 substeps per 1 ms, at 2 + 4 + 8 times.
     assert_eq!(
         episode_substeps_bound(&checked, 2, 4).round(),
-        2_320_000.0 + (145.0 + 20.0) * 16_000.0 * 14.0
+        2_320_000.0 + (145.0 + 240.0) * 16_000.0 * 14.0
     );
     assert_eq!(episode_substeps_limit(&paper.simulation), MAX_EPISODE_SUBSTEPS);
     assert_eq!(
