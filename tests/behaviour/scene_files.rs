@@ -117,6 +117,16 @@ fn bad_scenes_are_located_errors() {
             ],
         ),
         (
+            "stick-speed.toml",
+            Box::new(|t| t.replace("friction = 0.15 }", "friction = 0.15, stick_speed_m_per_s = 0.0 }")),
+            vec!["stand.cup.stick_speed_m_per_s", "0 is outside (0, 0.01] m/s"],
+        ),
+        (
+            "static-friction-nan.toml",
+            Box::new(|t| t.replace("friction = 0.15 }", "friction = 0.15, static_friction = nan }")),
+            vec!["stand.cup.static_friction", "NaN is outside [0, 2]"],
+        ),
+        (
             "free-substeps.toml",
             Box::new(|t| t.replace("dt_s = 0.001", "dt_s = 0.001\nfree_motion_substeps = 0")),
             vec!["simulation.free_motion_substeps", "0 is outside [1, 64]"],
