@@ -168,6 +168,33 @@ fn the_convergence_check_presses_each_reading_again_until_it_stays() {
     assert!(joint < 1e-6 && tip < 1e-6, "{joint} {tip}");
 }
 
+/// A drift that decays over many progress checks is progress: on
+/// `ur5e-scara-6m` at 1000 N/m the convergence check's press at half the
+/// step leaves the UR5e's wrist joints drifting 2-4e-6 rad/s for seconds,
+/// falling less than 10 % per check (at 7216b4b, whose drift mark moved
+/// every check, that press ran out of the check's time at `contacts[0]`);
+/// with the mark kept from the last progress every reading settles and
+/// stays within the check's tolerance or at its finest step.
+#[test]
+fn a_slowly_decaying_drift_is_progress_in_the_convergence_check() {
+    let checked = episode(
+        "scenes/ur5e-scara-6m.toml",
+        &[
+            "robots.*.press.lateral_stiffness_n_per_m=1000",
+            "simulation.convergence_check=true",
+        ],
+    );
+    for contact in &checked.contacts {
+        let (joint, tip) = contact.convergence_change.expect("checked");
+        let stayed = joint <= 5e-7 && tip <= 5e-7;
+        assert!(
+            stayed || contact.contact_dt_s < 0.00013,
+            "{joint} {tip} at {}",
+            contact.contact_dt_s
+        );
+    }
+}
+
 /// Where the scene's steps are not enough, the check finds the reading a
 /// converged reference has: the kincal scene's SCARA at `contacts[19]`
 /// (its elbow nearly straight, so a tip moved 0.2 µm turns its first two
