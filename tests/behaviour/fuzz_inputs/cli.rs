@@ -134,7 +134,8 @@ const OUTPUTS: &[&str] = &[
 #[rustfmt::skip]
 const SET_KEYS: &[&str] = &[
     "seed", "teaching_error_m", "name", "reference", "simulation.dt_s", "simulation.solver_iterations",
-    "simulation.watchdog_s", "stand.cup.friction", "stand.cup.half_angle_deg", "stand.cup.rim_radius_m",
+    "simulation.watchdog_s", "stand.cup.friction", "stand.cup.static_friction", "stand.cup.stick_speed_m_per_s",
+    "stand.cup.half_angle_deg", "stand.cup.rim_radius_m",
     "stand.cup.segments", "stand.rail_travel_m", "stand.rod_length_range_m", "stand.rod_angle_range_deg",
     "stand.slide_cup_m", "stand.rod_cup_rise_m", "stand.world_from_stand.xyz_m", "needle.tip_radius_m",
     "sensors.joint.lambda", "sensors.joint.model", "sensors.joint.sigma", "sensors.angle.sigma",

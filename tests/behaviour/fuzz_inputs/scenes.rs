@@ -39,7 +39,7 @@ const SCENE_KEYS: &[&str] = &[
     "contacts", "design", "urdf", "tip_link", "world_from_base", "home_joints", "servo", "as_built", "xyz_m",
     "rpy_rad", "rpy_deg", "rail_travel_m", "rod_length_range_m", "rod_angle_range_rad", "rod_angle_range_deg",
     "cup", "friction", "rod_angle_deg", "sigma", "bias", "resolution", "seating_sigma_m", "target_e_tran_m", "dt_s",
-    "press",
+    "press", "static_friction", "stick_speed_m_per_s",
 ];
 
 pub(super) fn toml_op() -> impl Strategy<Value = TomlOp> {
