@@ -24,7 +24,7 @@ use std::path::Path;
 
 use basecal::scene::PlanRanges;
 use basecal::study::overrides::{Override, load_scene_with};
-use basecal::twin::{Episode, HELD_OFF_SEAT_M, NoObserver, run_episode};
+use basecal::twin::{Episode, HELD_OFF_SEAT_M, NoObserver, largest_joint_difference, run_episode};
 use rayon::prelude::*;
 
 /// One key changed per variant; `None` is the scene as shipped.
@@ -83,12 +83,7 @@ fn largest_differences(episode: &Episode, reference: &Episode) -> (f64, f64, f64
     episode.contacts.iter().zip(&reference.contacts).fold(
         (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64),
         |(joint, seating, stand_m, stand_rad), (a, b)| {
-            let joint_now = a
-                .joints_true
-                .iter()
-                .zip(&b.joints_true)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f64::max);
+            let joint_now = largest_joint_difference(&a.joints_true, &b.joints_true);
             let seating_now = ((a.tip_world_m - a.seat_world_m) - (b.tip_world_m - b.seat_world_m)).norm();
             let stand = |i: usize| (a.stand_true[i] - b.stand_true[i]).abs();
             (

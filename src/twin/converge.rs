@@ -61,12 +61,7 @@ impl Runner<'_> {
                     break;
                 }
             };
-            let joint_change = finer
-                .joints
-                .iter()
-                .zip(&settled.joints)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let joint_change = super::largest_joint_difference(&finer.joints, &settled.joints);
             let tip_change = (finer.tip_world_m - settled.tip_world_m).norm();
             settled = Settled {
                 convergence_change: Some((joint_change, tip_change)),

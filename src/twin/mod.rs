@@ -44,7 +44,7 @@ use crate::scene::{PressMode, Scene};
 use crate::stand::CupReading;
 pub use episode::{episode_limit_s, rehearse_stand_moves, run_episode, run_episode_profiled};
 use outcome::readings_file;
-pub use outcome::{ContactOutcome, Episode, HELD_OFF_SEAT_M, StandMoveOverlap};
+pub use outcome::{ContactOutcome, Episode, HELD_OFF_SEAT_M, StandMoveOverlap, largest_joint_difference};
 pub use profile::Profile;
 use stand_move::{StandGoal, stand_goal};
 use world::TwinWorld;

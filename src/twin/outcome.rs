@@ -62,6 +62,12 @@ impl ContactOutcome {
     }
 }
 
+/// The largest difference between two readings' joints, element by
+/// element (rad or m; 0 for no joints).
+pub fn largest_joint_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
 /// The result of an episode.
 #[derive(Debug, Clone)]
 pub struct Episode {

@@ -259,12 +259,21 @@ pub fn largest_difference(a: &basecal::twin::Episode, b: &basecal::twin::Episode
         .iter()
         .zip(&b.contacts)
         .fold((0.0, 0.0), |(joint, tip), (x, y)| {
-            let dq = x
-                .joints_true
-                .iter()
-                .zip(&y.joints_true)
-                .map(|(p, q)| (p - q).abs())
-                .fold(0.0, f64::max);
+            let dq = basecal::twin::largest_joint_difference(&x.joints_true, &y.joints_true);
             (joint.max(dq), tip.max((x.tip_world_m - y.tip_world_m).norm()))
         })
+}
+
+/// One contact of the kincal scene alone, with `texts` set (`--set` keys).
+pub fn kincal_contact(contact: usize, texts: &[&str]) -> basecal::Result<basecal::twin::Episode> {
+    use basecal::study::overrides::{Override, load_scene_with};
+    let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
+    let mut scene = load_scene_with(
+        Path::new("scenes/ur5e-scara-6m-kincal.toml"),
+        &overrides,
+        basecal::scene::PlanRanges::Check,
+    )
+    .unwrap();
+    scene.contacts = vec![scene.contacts[contact]];
+    basecal::twin::run_episode(&scene, scene.seed, &mut basecal::twin::NoObserver)
 }

@@ -15,24 +15,11 @@ use basecal::scene::PlanRanges;
 use basecal::study::overrides::{Override, load_scene_with};
 use basecal::twin::{Episode, NoObserver, run_episode};
 
-use crate::common::largest_difference;
+use crate::common::{kincal_contact, largest_difference};
 
 fn episode(scene: &str, texts: &[&str]) -> Episode {
     let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
     let scene = load_scene_with(Path::new(scene), &overrides, PlanRanges::Check).unwrap();
-    run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
-}
-
-/// One contact of the kincal scene alone, with `texts` set.
-fn kincal_contact(contact: usize, texts: &[&str]) -> Episode {
-    let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
-    let mut scene = load_scene_with(
-        Path::new("scenes/ur5e-scara-6m-kincal.toml"),
-        &overrides,
-        PlanRanges::Check,
-    )
-    .unwrap();
-    scene.contacts = vec![scene.contacts[contact]];
     run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
 }
 
@@ -75,7 +62,7 @@ fn a_soft_overdamped_press_reads_the_same_after_a_longer_settle() {
 fn a_ball_creeping_along_its_friction_bands_edge_settles_at_rest() {
     let with_settle = |seconds: f64| {
         let settle = format!("simulation.settle_time_s={seconds}");
-        kincal_contact(1, &["stand.cup.friction=0.9", "simulation.watchdog_s=10", &settle])
+        kincal_contact(1, &["stand.cup.friction=0.9", "simulation.watchdog_s=10", &settle]).unwrap()
     };
     let (once, longer) = (with_settle(0.05), with_settle(3.0));
     let (joint, tip) = largest_difference(&once, &longer);
@@ -105,7 +92,7 @@ fn a_ball_creeping_along_its_friction_bands_edge_settles_at_rest() {
 fn a_settle_that_makes_progress_keeps_its_substeps() {
     let watchdog_s = 2.0;
     let watchdog = format!("simulation.watchdog_s={watchdog_s}");
-    let episode_55 = kincal_contact(18, &["stand.cup.half_angle_deg=55", &watchdog]);
+    let episode_55 = kincal_contact(18, &["stand.cup.half_angle_deg=55", &watchdog]).unwrap();
     let contact = &episode_55.contacts[0];
     println!(
         "55° cup, kincal contacts[18] alone: {} substeps, settled in {:.2} s, seating error {:.3} µm",
@@ -127,7 +114,7 @@ fn a_settle_that_makes_progress_keeps_its_substeps() {
 /// doubles after 60 % of the watchdog, and seats.
 #[test]
 fn a_settle_without_progress_doubles_its_substeps() {
-    let episode = kincal_contact(17, &["stand.cup.friction=0"]);
+    let episode = kincal_contact(17, &["stand.cup.friction=0"]).unwrap();
     let contact = &episode.contacts[0];
     println!(
         "friction 0, kincal contacts[17] alone: {} substeps, settled in {:.2} s, seating error {:.3} µm",
@@ -203,7 +190,7 @@ fn a_slowly_decaying_drift_is_progress_in_the_convergence_check() {
 /// within 1e-7 of its goal, as the check locks it.
 #[test]
 fn the_convergence_check_reads_what_a_converged_reference_reads() {
-    let single = |texts: &[&str]| kincal_contact(19, texts);
+    let single = |texts: &[&str]| kincal_contact(19, texts).unwrap();
     let reference = single(&[
         "simulation.solver_iterations=8",
         "simulation.max_solver_iterations=8",

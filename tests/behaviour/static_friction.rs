@@ -4,27 +4,15 @@
 //! edge of its friction band creeps along it for minutes; a static
 //! friction above the kinetic one, which a real cup has, stops it.
 
-use std::path::Path;
+use basecal::twin::Episode;
 
-use basecal::scene::PlanRanges;
-use basecal::study::overrides::{Override, load_scene_with};
-use basecal::twin::{Episode, NoObserver, run_episode};
-
-use crate::common::largest_difference;
+use crate::common::{kincal_contact, largest_difference};
 
 /// The kincal scene's `contacts[11]` (the UR5e) alone, at friction 0.9, with `texts` set.
 fn creeping_contact(texts: &[&str]) -> basecal::Result<Episode> {
     let mut all = vec!["stand.cup.friction=0.9"];
     all.extend_from_slice(texts);
-    let overrides: Vec<Override> = all.iter().map(|t| Override::parse(t).unwrap()).collect();
-    let mut scene = load_scene_with(
-        Path::new("scenes/ur5e-scara-6m-kincal.toml"),
-        &overrides,
-        PlanRanges::Check,
-    )
-    .unwrap();
-    scene.contacts = vec![scene.contacts[11]];
-    run_episode(&scene, scene.seed, &mut NoObserver)
+    kincal_contact(11, &all)
 }
 
 /// At friction 0.9 the UR5e's ball at `contacts[11]` (its spring pulls

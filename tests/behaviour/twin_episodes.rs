@@ -448,12 +448,7 @@ fn a_tilted_needle_seats_like_an_untilted_one() {
             y.index,
             y.seating_error_m()
         );
-        let moved = x
-            .joints_true
-            .iter()
-            .zip(&y.joints_true)
-            .map(|(p, q)| (p - q).abs())
-            .fold(0.0, f64::max);
+        let moved = basecal::twin::largest_joint_difference(&x.joints_true, &y.joints_true);
         if base.robots[x.robot].name == "ur5e" {
             assert!(moved > 0.05, "contact {}: the wrist moved only {moved} rad", x.index);
         } else {
