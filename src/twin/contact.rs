@@ -16,6 +16,7 @@ impl Runner<'_> {
     pub(super) fn touch(&mut self, index: usize, streams: &mut Streams) -> Result<ContactOutcome> {
         let robot = self.scene.contacts[index].robot;
         self.substeps_now = self.contact_substeps[robot];
+        self.pgs_iterations_now = self.contact_pgs_iterations[robot];
         let taught = self.teach(index, robot, streams)?;
         let above = self.approach(index, robot, &taught)?;
         let descent_start = self.world.time_s;
@@ -242,6 +243,7 @@ impl Runner<'_> {
             stand_read,
             retract_peak_force_n: 0.0,
             solver_substeps: settled.substeps,
+            solver_pgs_iterations: settled.pgs_iterations,
             contact_dt_s: settled.dt_s,
             convergence_change: settled.convergence_change,
         }

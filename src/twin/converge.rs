@@ -25,6 +25,8 @@ impl Runner<'_> {
             self.targets.clone(),
             self.contact_substeps.clone(),
             self.substeps_now,
+            self.contact_pgs_iterations.clone(),
+            self.pgs_iterations_now,
         );
         let mut settled = self.press_once(index, robot, taught, above.to_vec())?;
         let observed_clock = (self.world.time_s, self.world.steps);
@@ -37,6 +39,8 @@ impl Runner<'_> {
             self.targets.clone_from(&start.1);
             self.contact_substeps.clone_from(&start.2);
             self.substeps_now = start.3;
+            self.contact_pgs_iterations.clone_from(&start.4);
+            self.pgs_iterations_now = start.5;
             self.refinement = refinement;
             self.observing = false;
             let finer = match self.press_once(index, robot, taught, above.to_vec()) {
@@ -78,6 +82,7 @@ impl Runner<'_> {
         (self.world.time_s, self.world.steps) = observed_clock;
         // The finest press's substeps are where the robot's next contact starts.
         self.substeps_now = self.contact_substeps[robot];
+        self.pgs_iterations_now = self.contact_pgs_iterations[robot];
         Ok(settled)
     }
 }

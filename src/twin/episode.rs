@@ -30,6 +30,8 @@ impl<'a> Runner<'a> {
             step_planned: false,
             contact_substeps: vec![scene.simulation.solver_iterations; scene.robots.len()],
             substeps_now: scene.simulation.solver_iterations,
+            contact_pgs_iterations: vec![1; scene.robots.len()],
+            pgs_iterations_now: 1,
             refinement: 0,
             observing: true,
             press_deadline_s: None,

@@ -124,6 +124,13 @@ struct Runner<'a> {
     contact_substeps: Vec<usize>,
     /// The contact substeps of the robot touching now.
     substeps_now: usize,
+    /// Per robot, the solver's Gauss-Seidel iterations per substep of its
+    /// contact steps: 1, doubled by the settle where its needle chatters
+    /// (up to [`SETTLE_MAX_PGS_ITERATIONS`]), kept for the robot's later
+    /// contacts.
+    contact_pgs_iterations: Vec<usize>,
+    /// The contact Gauss-Seidel iterations of the robot touching now.
+    pgs_iterations_now: usize,
     /// Halvings of the time steps (`dt_s`, `free_motion_dt_s`) the runner
     /// steps at: 0, or the convergence check's re-press ([`Runner::sim`]).
     refinement: u32,
@@ -151,6 +158,8 @@ struct Settled {
     landing_world_m: Option<Vector3<f64>>,
     /// The contact substeps the reading was settled at.
     substeps: usize,
+    /// The Gauss-Seidel iterations per substep the reading was settled at.
+    pgs_iterations: usize,
     /// The contact time step the reading was settled at, s.
     dt_s: f64,
     /// The convergence check's change of the reading from the same press
@@ -268,6 +277,22 @@ pub use crate::scene::SETTLE_MAX_WATCHDOGS;
 /// without progress doubles the contact substeps (up to `max_solver_iterations`) and goes
 /// on (the kincal scene's longest settle takes 2.4 of its 5 s).
 pub const SETTLE_ESCALATE_AFTER: f64 = 0.6;
+/// A needle chatters when, over a whole window, the solver leaves its tip
+/// moving faster than [`SETTLE_CHATTER_SPEED`] of the settle's tip limit
+/// and than this many times the tip's drift: the velocity the solve ends
+/// with is not the one that moved the tip (the kincal scene's UR5e at
+/// friction 1 in a 45° cup, 5 N and 10 000 N/m, left its tip at 45 mm/s
+/// while it drifted 0.16 mm/s, and never rested; its SCARA in a 60° cup at
+/// 50 N crept at 15 µm/s, its tip at 0.15 mm/s). The settle then doubles
+/// its Gauss-Seidel iterations and starts again.
+pub const SETTLE_CHATTER_RATIO: f64 = 10.0;
+/// The fraction of the settle's tip limit (`settle_speed_m_per_s`, lower
+/// for a slow press) a chattering tip's solver speed exceeds (see
+/// [`SETTLE_CHATTER_RATIO`]).
+pub const SETTLE_CHATTER_SPEED: f64 = 0.1;
+/// The most Gauss-Seidel iterations per substep a chattering settle raises
+/// its solver to (rapier's default is 1).
+pub const SETTLE_MAX_PGS_ITERATIONS: usize = 8;
 
 /// The settle's force-balance check: at rest the wrist sensor's axial force
 /// is the force-mode press's setpoint; a solver that has not converged

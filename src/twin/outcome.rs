@@ -46,6 +46,9 @@ pub struct ContactOutcome {
     /// Solver substeps of the contact steps at the reading (the settle's
     /// force-balance check may raise `simulation.solver_iterations`).
     pub solver_substeps: usize,
+    /// The solver's Gauss-Seidel iterations per substep at the reading (1,
+    /// or more where the settle found the needle chattering).
+    pub solver_pgs_iterations: usize,
     /// The contact time step the reading was settled at, s (`dt_s`, or
     /// finer where the convergence check halved it).
     pub contact_dt_s: f64,
@@ -217,6 +220,9 @@ impl ContactOutcome {
         });
         if self.convergence_change.is_some() {
             meta["contact_dt_s"] = serde_json::json!(self.contact_dt_s);
+        }
+        if self.solver_pgs_iterations > 1 {
+            meta["solver_pgs_iterations"] = serde_json::json!(self.solver_pgs_iterations);
         }
         meta
     }

@@ -9,10 +9,10 @@ use nalgebra::Vector3;
 
 use super::{
     CUP_REST_FRACTION, CUP_REST_SHIFT_M, CUP_REST_TURN_RAD, FORCE_BALANCE_TOLERANCE, MAX_CUP_MOVES, Phase, Runner,
-    SETTLE_ESCALATE_AFTER, SETTLE_FORCE_TOLERANCE, SETTLE_JOINT_SPEED, SETTLE_MAX_WATCHDOGS, SETTLE_PROGRESS_CHECKS,
-    SETTLE_PROGRESS_DECAY, SETTLE_PROGRESS_M, SETTLE_REST_FLOOR, SETTLE_REST_JOINT, SETTLE_REST_LOOKBACK_S,
-    SETTLE_REST_NOISE_SIGMAS, SETTLE_TIME_CONSTANT_FLOOR_S, SETTLE_WINDOW_STEPS, Settled, contact_error,
-    press_time_constant_s,
+    SETTLE_CHATTER_RATIO, SETTLE_CHATTER_SPEED, SETTLE_ESCALATE_AFTER, SETTLE_FORCE_TOLERANCE, SETTLE_JOINT_SPEED,
+    SETTLE_MAX_PGS_ITERATIONS, SETTLE_MAX_WATCHDOGS, SETTLE_PROGRESS_CHECKS, SETTLE_PROGRESS_DECAY, SETTLE_PROGRESS_M,
+    SETTLE_REST_FLOOR, SETTLE_REST_JOINT, SETTLE_REST_LOOKBACK_S, SETTLE_REST_NOISE_SIGMAS,
+    SETTLE_TIME_CONSTANT_FLOOR_S, SETTLE_WINDOW_STEPS, Settled, contact_error, press_time_constant_s,
 };
 use crate::error::{EpisodeFailure, Error, Result};
 use crate::scene::{PressMode, SimulationFile};
@@ -267,6 +267,10 @@ impl Runner<'_> {
         let window = SETTLE_WINDOW_STEPS;
         // (tip, joints, the wrist sensor's force) of the last two windows.
         let mut history: VecDeque<Sample> = VecDeque::with_capacity(2 * window + 1);
+        // The solver's tip speed of the last window's steps, m/s.
+        let mut speeds: VecDeque<f64> = VecDeque::with_capacity(window + 1);
+        // Compared steps in a row whose window chattered.
+        let mut chattering = 0;
         let mut still = 0;
         let mut moves = 0;
         let mut last = LastWindow {
@@ -322,14 +326,37 @@ impl Runner<'_> {
                 still = 0;
                 watch_from = step;
                 history.clear();
+                chattering = 0;
                 drifts.restart();
             }
             self.settle_step(index, robot, control, &mut history)?;
+            speeds.push_back(self.world.tip_speed(robot));
+            if speeds.len() > window {
+                speeds.pop_front();
+            }
             if history.len() < 2 * window {
                 continue;
             }
             let compared = compare(history.make_contiguous(), axis_world, setpoint_n, limits.window_s);
             last = compared.last;
+            // The velocity the solve ends with does not move the tip: more
+            // Gauss-Seidel iterations, and a new start.
+            let speed = speeds.iter().sum::<f64>() / speeds.len() as f64;
+            if speed > SETTLE_CHATTER_SPEED * limits.tip_speed_limit && speed > SETTLE_CHATTER_RATIO * last.drift {
+                chattering += 1;
+            } else {
+                chattering = 0;
+            }
+            if chattering >= window && self.double_pgs_iterations(robot) {
+                chattering = 0;
+                since_escalation = 0;
+                still = 0;
+                watch_from = step;
+                history.clear();
+                speeds.clear();
+                drifts.restart();
+                continue;
+            }
             last.to_travel = drifts.push(
                 last.joint_drift_at.1,
                 drift_noise(history.make_contiguous(), last.joint_drift_at.0, limits.window_s),
@@ -356,11 +383,13 @@ impl Runner<'_> {
                 since_escalation = 0;
                 still = 0;
                 history.clear();
+                chattering = 0;
                 drifts.restart();
             } else if self.stand_follows(index, &tip_now, &force_vector_now) {
                 // The compliant stand's cup moves to this load: settle anew.
                 still = 0;
                 history.clear();
+                chattering = 0;
                 drifts.restart();
                 moves += 1;
                 if moves > MAX_CUP_MOVES {
@@ -374,12 +403,24 @@ impl Runner<'_> {
                     joints: joints_now,
                     landing_world_m: None,
                     substeps: self.substeps_now,
+                    pgs_iterations: self.pgs_iterations_now,
                     dt_s: sim.dt_s,
                     convergence_change: None,
                 });
             }
         }
         Err(self.settle_watchdog_error(index, robot, &sim, &limits, &last, (last_progress, watch_from)))
+    }
+
+    /// Doubles the contact Gauss-Seidel iterations of `robot` (up to
+    /// [`SETTLE_MAX_PGS_ITERATIONS`]); false when they are at the most already.
+    fn double_pgs_iterations(&mut self, robot: usize) -> bool {
+        if self.pgs_iterations_now >= SETTLE_MAX_PGS_ITERATIONS {
+            return false;
+        }
+        self.pgs_iterations_now = (2 * self.pgs_iterations_now).min(SETTLE_MAX_PGS_ITERATIONS);
+        self.contact_pgs_iterations[robot] = self.pgs_iterations_now;
+        true
     }
 
     /// Doubles the contact substeps of `robot` (up to the scene's most);

@@ -112,7 +112,8 @@ impl Runner<'_> {
     /// servos are implicit, stable at any step), in substeps no longer than
     /// `dt_s` while the stand moves. The controllers run once per step, so a
     /// force-mode descent far above the cup runs its law at
-    /// `1/free_motion_dt_s`; contacts always see `dt_s`.
+    /// `1/free_motion_dt_s`; contacts always see `dt_s`. The settle's steps
+    /// run the robot's contact Gauss-Seidel iterations, the others one.
     pub(super) fn plan_step(&mut self, phase: Phase) -> f64 {
         let sim = self.sim();
         let free_dt = sim.free_motion_dt_s();
@@ -133,6 +134,13 @@ impl Runner<'_> {
             }
         };
         self.world.set_step(dt, substeps);
+        // The settle's own Gauss-Seidel iterations (raised where a needle
+        // chatters); one elsewhere.
+        self.world.set_pgs_iterations(if matches!(phase, Phase::Settle) {
+            self.pgs_iterations_now
+        } else {
+            1
+        });
         self.step_planned = true;
         dt
     }

@@ -4,8 +4,8 @@
 //! settle extrapolates the distance still to travel from its drift's decay
 //! (a ball creeping along the edge of its friction band); a settle whose
 //! drift still falls keeps its substeps (the kincal scene's SCARA near its
-//! straight elbow in a 55° cup), one without progress doubles them (the
-//! same SCARA at friction 0); `simulation.convergence_check` presses each
+//! straight elbow in a 55° cup), one whose needle chatters doubles its
+//! Gauss-Seidel iterations (the same SCARA, and at friction 0); `simulation.convergence_check` presses each
 //! reading again at half the time steps until it stays, and then reads
 //! what a converged reference reads.
 
@@ -17,7 +17,7 @@ use basecal::twin::{Episode, NoObserver, run_episode};
 
 use crate::common::{kincal_contact, largest_difference};
 
-fn episode(scene: &str, texts: &[&str]) -> Episode {
+fn episode_of(scene: &str, texts: &[&str]) -> Episode {
     let overrides: Vec<Override> = texts.iter().map(|t| Override::parse(t).unwrap()).collect();
     let scene = load_scene_with(Path::new(scene), &overrides, PlanRanges::Check).unwrap();
     run_episode(&scene, scene.seed, &mut NoObserver).unwrap()
@@ -34,7 +34,7 @@ fn a_soft_overdamped_press_reads_the_same_after_a_longer_settle() {
         let settle = format!("simulation.settle_time_s={seconds}");
         let mut texts = soft.to_vec();
         texts.push(&settle);
-        episode("scenes/ur5e-scara-6m.toml", &texts)
+        episode_of("scenes/ur5e-scara-6m.toml", &texts)
     };
     let once = with_settle(0.05);
     for factor in [3.0, 5.0] {
@@ -104,31 +104,38 @@ fn a_settle_that_makes_progress_keeps_its_substeps() {
     assert!(contact.settle_time_s > 0.6 * watchdog_s, "{}", contact.settle_time_s);
     assert!(contact.seating_error_m() < 1e-5, "{}", contact.seating_error_m());
     // At `ur5e-scara-6m`'s shipped settings nothing doubles.
-    let shipped = episode("scenes/ur5e-scara-6m.toml", &[]);
+    let shipped = episode_of("scenes/ur5e-scara-6m.toml", &[]);
     assert!(shipped.contacts.iter().all(|c| c.solver_substeps == 1));
 }
 
-/// A settle that makes no progress doubles its substeps: the kincal
+/// A settle that does not come to rest raises its solver: the kincal
 /// scene's SCARA at `contacts[17]` (its elbow nearly straight) at friction
-/// 0 chatters at one substep without coming to rest or its drift falling,
-/// doubles after 60 % of the watchdog, and seats.
+/// 0 chatters at one substep and one Gauss-Seidel iteration without coming
+/// to rest (until the chatter check it doubled its substeps after 60 % of
+/// the watchdog; now its Gauss-Seidel iterations double first), and seats.
 #[test]
-fn a_settle_without_progress_doubles_its_substeps() {
+fn a_settle_without_rest_raises_its_solver() {
     let episode = kincal_contact(17, &["stand.cup.friction=0"]).unwrap();
     let contact = &episode.contacts[0];
     println!(
-        "friction 0, kincal contacts[17] alone: {} substeps, settled in {:.2} s, seating error {:.3} µm",
+        "friction 0, kincal contacts[17] alone: {} substeps, {} Gauss-Seidel iterations, settled in {:.2} s, seating error {:.3} µm",
         contact.solver_substeps,
+        contact.solver_pgs_iterations,
         contact.settle_time_s,
         contact.seating_error_m() * 1e6
     );
-    assert!(contact.solver_substeps >= 2, "{}", contact.solver_substeps);
+    assert!(
+        contact.solver_substeps >= 2 || contact.solver_pgs_iterations >= 2,
+        "{} substeps, {} iterations",
+        contact.solver_substeps,
+        contact.solver_pgs_iterations
+    );
     assert!(contact.seating_error_m() < 1e-6, "{}", contact.seating_error_m());
 }
 
 #[test]
 fn the_convergence_check_presses_each_reading_again_until_it_stays() {
-    let checked = episode("scenes/paper-exp1.toml", &["simulation.convergence_check=true"]);
+    let checked = episode_of("scenes/paper-exp1.toml", &["simulation.convergence_check=true"]);
     for contact in &checked.contacts {
         let (joint, tip) = contact.convergence_change.expect("checked");
         // At least one halving of the scene's 1 ms step, at most three.
@@ -144,7 +151,7 @@ fn the_convergence_check_presses_each_reading_again_until_it_stays() {
             contact.contact_dt_s
         );
     }
-    let unchecked = episode("scenes/paper-exp1.toml", &[]);
+    let unchecked = episode_of("scenes/paper-exp1.toml", &[]);
     assert!(unchecked.contacts.iter().all(|c| c.convergence_change.is_none()));
     let (joint, tip) = largest_difference(&checked, &unchecked);
     println!(
@@ -164,7 +171,7 @@ fn the_convergence_check_presses_each_reading_again_until_it_stays() {
 /// stays within the check's tolerance or at its finest step.
 #[test]
 fn a_slowly_decaying_drift_is_progress_in_the_convergence_check() {
-    let checked = episode(
+    let checked = episode_of(
         "scenes/ur5e-scara-6m.toml",
         &[
             "robots.*.press.lateral_stiffness_n_per_m=1000",
@@ -281,4 +288,62 @@ fn the_stand_lock_tolerance_has_a_default_and_is_bounded() {
         error.contains("simulation.stand_lock_tolerance") && error.contains("0.01"),
         "{error}"
     );
+}
+
+/// A needle whose solve leaves its tip moving while it goes nowhere (the
+/// velocity the solver ends a step with is not the one that moved the
+/// tip) chatters; the settle doubles its Gauss-Seidel iterations. The
+/// kincal scene's SCARA at `contacts[17]` (its elbow nearly straight)
+/// chatters at one; raised, it seats and reads the press's force.
+#[test]
+fn a_chattering_settle_doubles_its_gauss_seidel_iterations() {
+    let episode = kincal_contact(17, &[]).unwrap();
+    let contact = &episode.contacts[0];
+    println!(
+        "kincal contacts[17] alone: {} Gauss-Seidel iterations, {} substeps, settled in {:.2} s, seating error {:.3} µm, axial force {:.3} N",
+        contact.solver_pgs_iterations,
+        contact.solver_substeps,
+        contact.settle_time_s,
+        contact.seating_error_m() * 1e6,
+        contact.contact_force_n
+    );
+    assert!(contact.solver_pgs_iterations >= 2, "{}", contact.solver_pgs_iterations);
+    assert!(contact.seating_error_m() < 1e-6, "{}", contact.seating_error_m());
+    assert!(
+        (contact.contact_force_n - 20.0).abs() < 0.4,
+        "{}",
+        contact.contact_force_n
+    );
+    // At `ur5e-scara-6m`'s shipped settings nothing chatters.
+    let shipped = episode_of("scenes/ur5e-scara-6m.toml", &[]);
+    assert!(shipped.contacts.iter().all(|c| c.solver_pgs_iterations == 1));
+}
+
+/// The kincal scene at friction 1 in a 45° cup with a 5 N press and a
+/// 10 000 N/m lateral spring (2 mm of teaching error): at one Gauss-Seidel
+/// iteration the UR5e's needle at `contacts[9]` hovered a few µm off the
+/// wall with the solver's tip speed at 45 mm/s for the settle's whole 60 s
+/// (a watchdog); the chattering settle raises the iterations and every
+/// contact settles.
+#[test]
+fn a_chattering_needle_at_the_friction_limit_settles() {
+    let episode = episode_of(
+        "scenes/ur5e-scara-6m-kincal.toml",
+        &[
+            "simulation.press_force_n=5",
+            "stand.cup.friction=1",
+            "robots.*.press.lateral_stiffness_n_per_m=10000",
+            "stand.cup.half_angle_deg=45",
+            "teaching_error_m=0.002",
+        ],
+    );
+    let raised: Vec<usize> = episode
+        .contacts
+        .iter()
+        .filter(|c| c.solver_pgs_iterations > 1)
+        .map(|c| c.index)
+        .collect();
+    println!("settled every contact; Gauss-Seidel iterations raised at {raised:?}");
+    assert_eq!(episode.contacts.len(), 28);
+    assert!(raised.contains(&9), "{raised:?}");
 }

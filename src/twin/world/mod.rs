@@ -433,6 +433,12 @@ impl TwinWorld {
         self.params.num_solver_iterations = substeps.max(1);
     }
 
+    /// Sets the solver's projected Gauss-Seidel iterations per substep
+    /// (rapier's `num_internal_pgs_iterations`; at least 1).
+    pub fn set_pgs_iterations(&mut self, iterations: usize) {
+        self.params.num_internal_pgs_iterations = iterations.max(1);
+    }
+
     /// The physics time step, s.
     pub fn dt_s(&self) -> f64 {
         self.params.dt
