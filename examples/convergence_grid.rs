@@ -7,9 +7,10 @@
 //! of its goals (the converged reference). Per variant and stepping: whether
 //! every contact settled, the largest difference of a true joint (µrad, or
 //! µm for a prismatic joint) and of the seating error vector (tip minus
-//! seat, µm) at a reading; the most contact substeps the settle raised
-//! itself to; the check's finest step and its last change; and how far the
-//! stand locked from where the reference's did (the stand moves at the
+//! seat, µm) at a reading; the most contact substeps and Gauss-Seidel
+//! iterations the settle raised itself to; the check's finest step and its
+//! last change; and how far the stand locked from where the reference's
+//! did (the stand moves at the
 //! free-motion step, so its lock, which the readings record, differs by
 //! fractions of a µm, and a cup moved that much turns a nearly straight
 //! arm's joints by µrad); and the reference's balls that rest more than
@@ -155,7 +156,7 @@ fn main() {
     for (s, scene) in scenes.iter().enumerate() {
         println!("\n**{scene}**\n");
         println!(
-            "| variant | as the scene steps: joint, seating error | most substeps | with the convergence check | \
+            "| variant | as the scene steps: joint, seating error | most substeps, Gauss-Seidel iterations | with the convergence check | \
              finest step ms | check's last change µrad, µm | the stand's lock, scene against reference µm, µrad | \
              reference's balls held off their seats |"
         );
@@ -172,12 +173,9 @@ fn main() {
             let (scene_stepped, checked, reference) =
                 (of(Stepping::Scene), of(Stepping::Checked), of(Stepping::Reference));
             let substeps = scene_stepped.as_ref().map_or(String::new(), |e| {
-                e.contacts
-                    .iter()
-                    .map(|c| c.solver_substeps)
-                    .max()
-                    .unwrap_or(0)
-                    .to_string()
+                let most =
+                    |of: fn(&basecal::twin::ContactOutcome) -> usize| e.contacts.iter().map(of).max().unwrap_or(0);
+                format!("{}, {}", most(|c| c.solver_substeps), most(|c| c.solver_pgs_iterations))
             });
             let (finest, change) = checked.as_ref().map_or((String::new(), String::new()), |e| {
                 let finest = e.contacts.iter().map(|c| c.contact_dt_s).fold(f64::INFINITY, f64::min);
