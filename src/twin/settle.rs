@@ -73,6 +73,9 @@ struct LastWindow {
     force_limit_n: f64,
     /// The joints' distance still to travel, extrapolated (rad or m).
     to_travel: f64,
+    /// The mean of the tip's speed as the solver left it each step, m/s
+    /// (well above the drift where the needle chatters).
+    solver_speed: f64,
 }
 
 /// Two consecutive windows compared.
@@ -238,6 +241,7 @@ fn compare(samples: &[Sample], axis_world: &Vector3<f64>, setpoint_n: f64, windo
             force_change_n: (force_now - force_before).abs(),
             force_limit_n: SETTLE_FORCE_TOLERANCE * force_scale_n,
             to_travel: f64::INFINITY,
+            solver_speed: 0.0,
         },
     }
 }
@@ -279,6 +283,7 @@ impl Runner<'_> {
             force_change_n: f64::INFINITY,
             force_limit_n: SETTLE_FORCE_TOLERANCE * setpoint_n,
             to_travel: f64::INFINITY,
+            solver_speed: 0.0,
         };
         let mut drifts = DriftHistory::new(limits.lookback);
         let mut drift_mark: Option<f64> = None;
@@ -319,9 +324,12 @@ impl Runner<'_> {
                 }
             }
             since_escalation += 1;
-            if since_escalation > limits.escalate_after && self.double_substeps(&sim, robot) {
-                // Twice the substeps is a new start: the watchdog counts
-                // from here (the settle still ends within `most_steps`).
+            if since_escalation > limits.escalate_after
+                && (self.double_substeps(&sim, robot) || self.double_pgs_iterations(robot))
+            {
+                // Twice the substeps (at their most, twice the Gauss-Seidel
+                // iterations) is a new start: the watchdog counts from here
+                // (the settle still ends within `most_steps`).
                 since_escalation = 0;
                 still = 0;
                 watch_from = step;
@@ -342,6 +350,7 @@ impl Runner<'_> {
             // The velocity the solve ends with does not move the tip: more
             // Gauss-Seidel iterations, and a new start.
             let speed = speeds.iter().sum::<f64>() / speeds.len() as f64;
+            last.solver_speed = speed;
             if speed > SETTLE_CHATTER_SPEED * limits.tip_speed_limit && speed > SETTLE_CHATTER_RATIO * last.drift {
                 chattering += 1;
             } else {
@@ -500,6 +509,7 @@ impl Runner<'_> {
             force_change_n,
             force_limit_n,
             to_travel,
+            solver_speed,
         } = *last;
         contact_error(
             index,
@@ -507,7 +517,8 @@ impl Runner<'_> {
             EpisodeFailure::Watchdog,
             format!(
                 "watchdog: the needle of '{}' did not settle within {}{} (last window: tip drift {drift:.2e} m/s, \
-                 limit {tip_speed_limit:.0e}; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; joints still to \
+                 limit {tip_speed_limit:.0e}, the solver's tip speed {solver_speed:.2e} m/s at {} Gauss-Seidel \
+                 iterations; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; joints still to \
                  travel {to_travel:.1e} by their drift's decay, limit {SETTLE_REST_JOINT:.0e}; force change \
                  {force_change_n:.3} N, limit {force_limit_n:.3}){}",
                 self.scene.robots[robot].name,
@@ -534,6 +545,7 @@ impl Runner<'_> {
                 } else {
                     String::new()
                 },
+                self.pgs_iterations_now,
                 joint_drift_at.0 + 1,
                 joint_drift_at.1,
                 if slowness > 1.0 {
