@@ -543,7 +543,8 @@ fn a_settle_that_never_ends_names_each_criterion() {
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     for part in [
         "contacts[0]: watchdog: the needle of 'arm6' did not settle within 5 s",
-        "limit 1e-3; joint",
+        "limit 1e-3, the solver's tip speed",
+        "m/s at 8 Gauss-Seidel iterations; joint",
         "per s, limit 5e-6; joints still to travel",
         "by their drift's decay, limit 1e-6; force change",
     ] {
