@@ -517,8 +517,8 @@ impl Runner<'_> {
             EpisodeFailure::Watchdog,
             format!(
                 "watchdog: the needle of '{}' did not settle within {}{} (last window: tip drift {drift:.2e} m/s, \
-                 limit {tip_speed_limit:.0e}, the solver's tip speed {solver_speed:.2e} m/s at {} Gauss-Seidel \
-                 iterations; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; joints still to \
+                 limit {tip_speed_limit:.0e}, the solver's tip speed {solver_speed:.2e} m/s at {} substeps and {} \
+                 Gauss-Seidel iterations; joint {} drift {:.2e} per s, limit {joint_speed_limit:.0e}; joints still to \
                  travel {to_travel:.1e} by their drift's decay, limit {SETTLE_REST_JOINT:.0e}; force change \
                  {force_change_n:.3} N, limit {force_limit_n:.3}){}",
                 self.scene.robots[robot].name,
@@ -545,6 +545,7 @@ impl Runner<'_> {
                 } else {
                     String::new()
                 },
+                self.substeps_now,
                 self.pgs_iterations_now,
                 joint_drift_at.0 + 1,
                 joint_drift_at.1,

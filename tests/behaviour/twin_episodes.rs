@@ -527,7 +527,8 @@ fn a_needle_still_sliding_into_its_cup_outlives_the_watchdog() {
 }
 
 /// A needle that never meets the settle criterion ends in one error line that
-/// names the contact and every criterion's last value against its limit.
+/// names the contact and every criterion's last value against its limit,
+/// and the substeps and Gauss-Seidel iterations it ended at.
 /// (A seated needle comes to rest exactly, at any speed limit: here the
 /// still time left after the settle's two windows is shorter than asked.)
 #[test]
@@ -544,7 +545,9 @@ fn a_settle_that_never_ends_names_each_criterion() {
     for part in [
         "contacts[0]: watchdog: the needle of 'arm6' did not settle within 5 s",
         "limit 1e-3, the solver's tip speed",
-        "m/s at 8 Gauss-Seidel iterations; joint",
+        // Without progress the settle doubled its substeps to their most
+        // (16), then its Gauss-Seidel iterations to theirs (8).
+        "m/s at 16 substeps and 8 Gauss-Seidel iterations; joint",
         "per s, limit 5e-6; joints still to travel",
         "by their drift's decay, limit 1e-6; force change",
     ] {
