@@ -360,6 +360,7 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
         .enumerate()
         .map(|(index, robot)| {
             let subject = format!("{} press: the cup centres the ball", robot.name);
+            let (holding_friction, holding_key) = scene.holding_friction();
             let Some(pull_n) = scene.seat_pull_n(index) else {
                 return Check {
                     subject,
@@ -377,10 +378,8 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                     &subject,
                     false,
                     format!(
-                        "{} {} is at least cot(stand.cup.half_angle_deg {}): friction holds a ball pressed \
-                         along the axis wherever it first touches",
-                        scene.holding_friction().1,
-                        scene.holding_friction().0,
+                        "{holding_key} {holding_friction} is at least cot(stand.cup.half_angle_deg {}): friction \
+                         holds a ball pressed along the axis wherever it first touches",
                         scene.cup.half_angle_deg
                     ),
                 );
@@ -396,12 +395,12 @@ fn centring_checks(scene: &Scene) -> Vec<Check> {
                 if pull_n < limit_n { "<" } else { "≥" },
                 show(press_force_n),
                 show(scene.cup.half_angle_deg),
-                if scene.cup.static_friction() > scene.cup.friction {
+                if holding_key == "stand.cup.static_friction" {
                     "static friction"
                 } else {
                     "friction"
                 },
-                show(scene.holding_friction().0),
+                show(holding_friction),
             );
             // The pull the cup can still centre against, and what the
             // detail adds about the reading procedure and the least press.

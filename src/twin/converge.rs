@@ -20,7 +20,9 @@ impl Runner<'_> {
         taught: &Taught,
         above: &[f64],
     ) -> Result<Settled> {
-        let start = (
+        // Where each press again starts from: the world, the servo targets,
+        // and the solver effort (substeps, Gauss-Seidel iterations).
+        let (start_world, start_targets, start_substeps, start_substeps_now, start_pgs, start_pgs_now) = (
             self.world.clone(),
             self.targets.clone(),
             self.contact_substeps.clone(),
@@ -35,12 +37,12 @@ impl Runner<'_> {
             Some(self.world.time_s + SETTLE_MAX_WATCHDOGS as f64 * self.scene.simulation.watchdog_s);
         let mut outcome = Ok(());
         for refinement in 1..=crate::scene::MAX_REFINEMENTS {
-            *self.world = start.0.clone();
-            self.targets.clone_from(&start.1);
-            self.contact_substeps.clone_from(&start.2);
-            self.substeps_now = start.3;
-            self.contact_pgs_iterations.clone_from(&start.4);
-            self.pgs_iterations_now = start.5;
+            *self.world = start_world.clone();
+            self.targets.clone_from(&start_targets);
+            self.contact_substeps.clone_from(&start_substeps);
+            self.substeps_now = start_substeps_now;
+            self.contact_pgs_iterations.clone_from(&start_pgs);
+            self.pgs_iterations_now = start_pgs_now;
             self.refinement = refinement;
             self.observing = false;
             let finer = match self.press_once(index, robot, taught, above.to_vec()) {
